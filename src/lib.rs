@@ -1,0 +1,3 @@
+//! effopt: co-design of the shape and the motion of planar robot effectors by nonlinear
+//! programming, after the thesis *Effector Shape and Motion Optimization* (R. H. Jiang, MIT).
+#![warn(missing_docs)]
