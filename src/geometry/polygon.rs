@@ -1,0 +1,256 @@
+//! Simple polygons: validated on construction, stored counter-clockwise.
+
+use nalgebra::{Point2, Vector2};
+use thiserror::Error;
+
+/// Why a vertex list is not a simple polygon.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PolygonError {
+    /// Fewer than three vertices.
+    #[error("a polygon needs at least 3 vertices, got {0}")]
+    TooFewVertices(usize),
+    /// A coordinate is NaN or infinite.
+    #[error("vertex {0} has a non-finite coordinate")]
+    NonFinite(usize),
+    /// Two vertices coincide (including the first repeated at the end).
+    #[error("vertices {0} and {1} coincide")]
+    RepeatedVertex(usize, usize),
+    /// The enclosed area is zero (all vertices on a line, or a degenerate loop).
+    #[error("the polygon has zero area")]
+    ZeroArea,
+    /// Two non-adjacent edges cross or touch.
+    #[error("edges {0} and {1} intersect: the polygon is not simple")]
+    SelfIntersecting(usize, usize),
+}
+
+/// A simple polygon (no self-intersections, non-zero area), its vertices stored
+/// counter-clockwise whatever the input orientation.
+///
+/// Edge `e` runs from vertex `e` to vertex `(e + 1) % n` *in the stored order*; when the input
+/// was clockwise the stored order is the reverse of the input, and [`Polygon::was_reversed`]
+/// says so (callers that index edges as written in a file need it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polygon {
+    vertices: Vec<Point2<f64>>,
+    reversed: bool,
+}
+
+impl Polygon {
+    /// Validates `vertices` as a simple polygon and stores it counter-clockwise.
+    ///
+    /// # Errors
+    /// [`PolygonError`] when there are fewer than 3 vertices, a coordinate is not finite, two
+    /// vertices coincide, the area is zero, or two non-adjacent edges intersect.
+    ///
+    /// ```
+    /// use effopt::geometry::Polygon;
+    /// use nalgebra::Point2;
+    /// let cw = vec![Point2::new(0.0, 0.0), Point2::new(0.0, 1.0), Point2::new(1.0, 0.0)];
+    /// let p = Polygon::new(cw).unwrap();
+    /// assert!(p.was_reversed());
+    /// assert!((p.area() - 0.5).abs() < 1e-12);
+    /// ```
+    pub fn new(vertices: Vec<Point2<f64>>) -> Result<Self, PolygonError> {
+        let n = vertices.len();
+        if n < 3 {
+            return Err(PolygonError::TooFewVertices(n));
+        }
+        if let Some(i) = vertices
+            .iter()
+            .position(|v| !v.x.is_finite() || !v.y.is_finite())
+        {
+            return Err(PolygonError::NonFinite(i));
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                if vertices[i] == vertices[j] {
+                    return Err(PolygonError::RepeatedVertex(i, j));
+                }
+            }
+        }
+        let area2 = signed_area2(&vertices);
+        let scale = bounding_scale(&vertices);
+        if area2.abs() <= 1e-14 * scale * scale {
+            return Err(PolygonError::ZeroArea);
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+                if adjacent {
+                    continue;
+                }
+                let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+                let (c, d) = (vertices[j], vertices[(j + 1) % n]);
+                if segments_intersect(&a, &b, &c, &d) {
+                    return Err(PolygonError::SelfIntersecting(i, j));
+                }
+            }
+        }
+        // Adjacent edges that fold back onto each other also break simplicity.
+        for i in 0..n {
+            let a = vertices[(i + n - 1) % n];
+            let b = vertices[i];
+            let c = vertices[(i + 1) % n];
+            let (u, v) = (b - a, c - b);
+            if cross(&u, &v).abs() <= 1e-14 * u.norm() * v.norm() && u.dot(&v) < 0.0 {
+                return Err(PolygonError::SelfIntersecting((i + n - 1) % n, i));
+            }
+        }
+        let mut vertices = vertices;
+        let reversed = area2 < 0.0;
+        if reversed {
+            vertices.reverse();
+        }
+        Ok(Self { vertices, reversed })
+    }
+
+    /// The vertices, counter-clockwise.
+    pub fn vertices(&self) -> &[Point2<f64>] {
+        &self.vertices
+    }
+
+    /// The number of vertices (and of edges).
+    pub fn len(&self) -> usize {
+        self.vertices.len()
+    }
+
+    /// Always false: a valid polygon has at least 3 vertices.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// True when the input was clockwise, so that the stored order is the input's reversed.
+    pub fn was_reversed(&self) -> bool {
+        self.reversed
+    }
+
+    /// The edge `e` as `(start, end)`, counter-clockwise order.
+    pub fn edge(&self, e: usize) -> (Point2<f64>, Point2<f64>) {
+        let n = self.vertices.len();
+        (self.vertices[e % n], self.vertices[(e + 1) % n])
+    }
+
+    /// The enclosed area (positive).
+    pub fn area(&self) -> f64 {
+        0.5 * signed_area2(&self.vertices)
+    }
+
+    /// The vertex centroid's complement: the area centroid of the enclosed region.
+    pub fn centroid(&self) -> Point2<f64> {
+        let n = self.vertices.len();
+        let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            let (p, q) = (self.vertices[i], self.vertices[(i + 1) % n]);
+            let c = p.x * q.y - q.x * p.y;
+            a2 += c;
+            cx += (p.x + q.x) * c;
+            cy += (p.y + q.y) * c;
+        }
+        Point2::new(cx / (3.0 * a2), cy / (3.0 * a2))
+    }
+
+    /// Axis-aligned bounds `(min, max)`.
+    pub fn bounds(&self) -> (Point2<f64>, Point2<f64>) {
+        let mut lo = self.vertices[0];
+        let mut hi = self.vertices[0];
+        for v in &self.vertices {
+            lo = Point2::new(lo.x.min(v.x), lo.y.min(v.y));
+            hi = Point2::new(hi.x.max(v.x), hi.y.max(v.y));
+        }
+        (lo, hi)
+    }
+}
+
+/// Twice the signed area (positive for counter-clockwise vertex order).
+pub fn signed_area2(vertices: &[Point2<f64>]) -> f64 {
+    let n = vertices.len();
+    (0..n)
+        .map(|i| {
+            let (p, q) = (vertices[i], vertices[(i + 1) % n]);
+            p.x * q.y - q.x * p.y
+        })
+        .sum()
+}
+
+fn bounding_scale(vertices: &[Point2<f64>]) -> f64 {
+    let mut lo = vertices[0];
+    let mut hi = vertices[0];
+    for v in vertices {
+        lo = Point2::new(lo.x.min(v.x), lo.y.min(v.y));
+        hi = Point2::new(hi.x.max(v.x), hi.y.max(v.y));
+    }
+    (hi - lo).norm().max(f64::MIN_POSITIVE)
+}
+
+/// The 2D cross product `u_x v_y - u_y v_x`.
+pub fn cross(u: &Vector2<f64>, v: &Vector2<f64>) -> f64 {
+    u.x * v.y - u.y * v.x
+}
+
+/// True when the closed segments `ab` and `cd` share a point.
+pub fn segments_intersect(
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+    c: &Point2<f64>,
+    d: &Point2<f64>,
+) -> bool {
+    let d1 = cross(&(b - a), &(c - a));
+    let d2 = cross(&(b - a), &(d - a));
+    let d3 = cross(&(d - c), &(a - c));
+    let d4 = cross(&(d - c), &(b - c));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    let on = |p: &Point2<f64>, q: &Point2<f64>, r: &Point2<f64>, o: f64| {
+        o == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
+    };
+    on(a, b, c, d1) || on(a, b, d, d2) || on(c, d, a, d3) || on(c, d, b, d4)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(v: &[[f64; 2]]) -> Vec<Point2<f64>> {
+        v.iter().map(|p| Point2::new(p[0], p[1])).collect()
+    }
+
+    #[test]
+    fn rejects_invalid_input() {
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [1., 0.]])),
+            Err(PolygonError::TooFewVertices(2))
+        );
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [1., f64::NAN], [0., 1.]])),
+            Err(PolygonError::NonFinite(1))
+        );
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [1., 0.], [0., 1.], [0., 0.]])),
+            Err(PolygonError::RepeatedVertex(0, 3))
+        );
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [1., 1.], [2., 2.]])),
+            Err(PolygonError::ZeroArea)
+        );
+        assert!(matches!(
+            Polygon::new(pts(&[[0., 0.], [1., 1.], [1., 0.], [0., 1.]])),
+            Err(PolygonError::SelfIntersecting(_, _))
+        ));
+    }
+
+    #[test]
+    fn stores_counter_clockwise() {
+        let p = Polygon::new(pts(&[[0., 0.], [1., 0.], [1., 1.], [0., 1.]])).unwrap();
+        assert!(!p.was_reversed());
+        assert!((p.area() - 1.0).abs() < 1e-12);
+        let c = p.centroid();
+        assert!((c.x - 0.5).abs() < 1e-12 && (c.y - 0.5).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,3 @@
+//! Parallel-jaw gripper design for sets of objects, thesis Chapter 3.
+
+pub mod problem;
