@@ -4,4 +4,5 @@
 pub mod contact;
 pub mod geometry;
 pub mod grasp;
+pub mod io;
 pub mod nlp;
