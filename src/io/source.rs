@@ -69,6 +69,30 @@ impl<'a> Source<'a> {
                 Ok((Document::Toml(table), kind))
             }
             Format::Json => {
+                // A derived struct would also accept an array, so look at the text itself.
+                let first = self.text.trim_start_matches([' ', '\t', '\n', '\r']);
+                if !first.is_empty() && !first.starts_with('{') {
+                    // Still report a syntax error first when the text is not JSON at all.
+                    if let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(self.text) {
+                        return Err(LoadError::Syntax {
+                            file: self.file.to_owned(),
+                            location: (e.line() > 0).then_some(Location {
+                                line: e.line(),
+                                column: e.column(),
+                            }),
+                            message: strip_json_position(&e.to_string()),
+                        });
+                    }
+                    let offset = self.text.len() - first.len();
+                    return Err(self.at_offset(
+                        Issue::new(
+                            &FieldPath::root(),
+                            "the top level is not an object",
+                            "a JSON object { \"kind\": ..., ... }",
+                        ),
+                        Some(offset),
+                    ));
+                }
                 let probe: KindProbe = serde_json::from_str(self.text).map_err(|e| {
                     let location = (e.line() > 0).then_some(Location {
                         line: e.line(),
@@ -187,6 +211,11 @@ impl<'a> Source<'a> {
                 problem,
                 format!("a value for `{name}` (see docs/problem-format.md)"),
             )
+        } else if message.starts_with("number out of range") {
+            (
+                "the number is too large for a 64-bit float".to_owned(),
+                "a finite number".to_owned(),
+            )
         } else if let Some((p, x)) = message.split_once(", expected ") {
             (p.to_owned(), x.to_owned())
         } else {
@@ -205,13 +234,11 @@ impl<'a> Source<'a> {
                 Some(s) => self.at_offset(issue, Some(s)),
                 None => self.error(issue),
             },
+            // The scanner gives the start of the value (or of the enclosing value, e.g. the
+            // object that misses a field); serde_json's own position is after the value.
             Format::Json => match json_locate(self.text, issue.field.segments()) {
-                Some((off, true)) => self.at_offset(issue, Some(off)),
-                Some((off, false)) if json_pos.is_none() => self.at_offset(issue, Some(off)),
-                _ => {
-                    let loc = json_pos;
-                    self.invalid(&issue.field, loc, &issue.problem, &issue.expected)
-                }
+                Some((off, _)) => self.at_offset(issue, Some(off)),
+                None => self.invalid(&issue.field, json_pos, &issue.problem, &issue.expected),
             },
         }
     }
