@@ -1071,3 +1071,43 @@ mod never_panics {
         parse(&deep, Format::Json);
     }
 }
+
+#[test]
+fn contact_check_budget() {
+    let mut opts = LoadOptions::default();
+    // One contact against a 4-vertex object per step: two steps fit, the third does not.
+    opts.limits.max_contact_checks = 8;
+    let text = many_steps(3);
+    let e = effopt::io::parse_str_with(&text, effopt::io::Format::Toml, "p.toml".as_ref(), &opts)
+        .unwrap_err();
+    check(&e, &text, "steps[2]", None, "max_contact_checks");
+}
+
+#[test]
+fn total_vertex_budget() {
+    let mut opts = LoadOptions::default();
+    // The square (shared by all steps, counted once) has 4 vertices, the obstacle 3.
+    opts.limits.max_total_vertices = 6;
+    let e = effopt::io::parse_str_with(
+        CONTACT_TOML,
+        effopt::io::Format::Toml,
+        "p.toml".as_ref(),
+        &opts,
+    )
+    .unwrap_err();
+    check(
+        &e,
+        CONTACT_TOML,
+        "obstacles[0].polygon",
+        Some("polygon = |[[3.0"),
+        "max_total_vertices",
+    );
+    opts.limits.max_total_vertices = 7;
+    assert!(effopt::io::parse_str_with(
+        CONTACT_TOML,
+        effopt::io::Format::Toml,
+        "p.toml".as_ref(),
+        &opts
+    )
+    .is_ok());
+}

@@ -92,8 +92,13 @@ pub struct Limits {
     /// Most vertices of one polygon (also the largest `regular` shorthand). Default 10 000.
     pub max_vertices: usize,
     /// Most vertices over all distinct polygons of a problem (a step object repeated from the
-    /// previous step counts once). Default 200 000.
+    /// previous step counts once). Default 50 000. (Validating a simple polygon costs time
+    /// quadratic in its vertex count, about 2 s for 10 000 vertices.)
     pub max_total_vertices: usize,
+    /// Most contact-against-edge checks of a contact problem: the sum over steps of `N_c`
+    /// times the vertex count of the step's object (each check of thesis Sec. 2.1.1 scans the
+    /// object's edges). Default 20 000 000 (well under a second).
+    pub max_contact_checks: usize,
     /// Most objects of a grasp problem. Default 100.
     pub max_objects: usize,
     /// Most obstacles of a contact problem. Default 100.
@@ -114,7 +119,8 @@ impl Default for Limits {
             max_contacts_per_step: 64,
             max_total_contacts: 100_000,
             max_vertices: 10_000,
-            max_total_vertices: 200_000,
+            max_total_vertices: 50_000,
+            max_contact_checks: 20_000_000,
             max_objects: 100,
             max_obstacles: 100,
             max_cost_terms: 64,

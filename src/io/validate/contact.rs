@@ -176,6 +176,7 @@ fn steps(raw: &[RawStep], path: &FieldPath, ctx: &mut Ctx<'_>) -> Result<Vec<Ste
 
     let mut out: Vec<Step> = Vec::with_capacity(raw.len());
     let mut previous: Option<(&RawPolygon, Arc<Polygon>)> = None;
+    let mut checks = 0usize;
     for (k, s) in raw.iter().enumerate() {
         let spath = path.index(k);
         let object = match (&s.object, &previous) {
@@ -197,6 +198,19 @@ fn steps(raw: &[RawStep], path: &FieldPath, ctx: &mut Ctx<'_>) -> Result<Vec<Ste
         }
         let pose = finite_all(s.pose, &spath.key("pose"))?;
         let h = positive(s.h.unwrap_or(1.0), &spath.key("h"), "time step h")?;
+        checks += n_c * object.len();
+        if checks > ctx.limits.max_contact_checks {
+            return Err(Issue::new(
+                &spath,
+                format!(
+                    "checking the contacts of steps 0..={k} against their objects' edges takes \
+                     more than {} point-edge tests",
+                    ctx.limits.max_contact_checks
+                ),
+                "fewer steps or contacts, or objects with fewer vertices \
+                 (Limits::max_contact_checks)",
+            ));
+        }
         let mut contacts = Vec::with_capacity(n_c);
         let object_name = format!("steps[{k}].object");
         for (i, c) in s.contacts.iter().enumerate() {

@@ -194,10 +194,10 @@ pub(super) fn unit(v: [f64; 2]) -> Option<Vector2<f64>> {
     Some(s / s.norm())
 }
 
-fn distance_to_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+fn distance2_to_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
     let ab = b - a;
     let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-    (p - (a + ab * t)).norm()
+    (p - (a + ab * t)).norm_squared()
 }
 
 /// The contact checks of thesis Sec. 2.1.1 for a contact at `point` (object frame) with unit
@@ -226,12 +226,13 @@ pub(super) fn check_contact(
     let n = v.len();
     let (mut best, mut edge) = (f64::INFINITY, 0);
     for e in 0..n {
-        let d = distance_to_segment(point, &v[e], &v[(e + 1) % n]);
-        if d < best {
-            best = d;
+        let d2 = distance2_to_segment(point, &v[e], &v[(e + 1) % n]);
+        if d2 < best {
+            best = d2;
             edge = e;
         }
     }
+    let best = best.sqrt();
     if best > eps {
         return Err(Issue::new(
             point_path,
