@@ -1,0 +1,78 @@
+//! Typed Ipopt options with effopt's defaults.
+
+/// One option value, passed to Ipopt's typed setter.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OptionValue {
+    /// A string option (`AddIpoptStrOption`).
+    Str(String),
+    /// A numeric option (`AddIpoptNumOption`).
+    Num(f64),
+    /// An integer option (`AddIpoptIntOption`).
+    Int(i32),
+}
+
+/// Ipopt options, built fluently. Anything Ipopt 3.11 accepts can be set with
+/// [`SolverOptions::string`], [`SolverOptions::number`] and [`SolverOptions::integer`]; an
+/// unknown option or a bad value makes the solve fail with an error that names it.
+///
+/// Defaults (set before the user's options, so the user's win):
+/// - `print_level = 0` and `sb = yes`: Ipopt prints nothing unless asked
+///   ([`SolverOptions::verbose`]);
+/// - `hessian_approximation = limited-memory` when the problem gives no Hessian.
+///
+/// ```
+/// use effopt::nlp::SolverOptions;
+/// let opts = SolverOptions::default().max_iterations(500).tolerance(1e-9);
+/// assert_eq!(opts.entries().len(), 2);
+/// ```
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SolverOptions {
+    entries: Vec<(String, OptionValue)>,
+    verbose: bool,
+}
+
+impl SolverOptions {
+    /// Sets a string option.
+    pub fn string(mut self, name: &str, value: &str) -> Self {
+        self.entries.push((name.to_owned(), OptionValue::Str(value.to_owned())));
+        self
+    }
+
+    /// Sets a numeric option.
+    pub fn number(mut self, name: &str, value: f64) -> Self {
+        self.entries.push((name.to_owned(), OptionValue::Num(value)));
+        self
+    }
+
+    /// Sets an integer option.
+    pub fn integer(mut self, name: &str, value: i32) -> Self {
+        self.entries.push((name.to_owned(), OptionValue::Int(value)));
+        self
+    }
+
+    /// `max_iter`.
+    pub fn max_iterations(self, n: usize) -> Self {
+        self.integer("max_iter", i32::try_from(n).unwrap_or(i32::MAX))
+    }
+
+    /// `tol`, Ipopt's convergence tolerance.
+    pub fn tolerance(self, tol: f64) -> Self {
+        self.number("tol", tol)
+    }
+
+    /// Lets Ipopt print its iteration table to stdout (`print_level = 5`).
+    pub fn verbose(mut self, on: bool) -> Self {
+        self.verbose = on;
+        self
+    }
+
+    /// Whether Ipopt's console output is on.
+    pub fn is_verbose(&self) -> bool {
+        self.verbose
+    }
+
+    /// The user's options in the order they were set.
+    pub fn entries(&self) -> &[(String, OptionValue)] {
+        &self.entries
+    }
+}
