@@ -73,7 +73,11 @@ impl NlpProblem for Hs071 {
                     _ => 0.0,
                 };
                 // g0 = prod x: d2/dx_r dx_c = prod of the other two (r != c).
-                let g0 = if r == c { 0.0 } else { x.iter().product::<f64>() / (x[r] * x[c]) };
+                let g0 = if r == c {
+                    0.0
+                } else {
+                    x.iter().product::<f64>() / (x[r] * x[c])
+                };
                 let g1 = if r == c { 2.0 } else { 0.0 };
                 v[k] = s * f + l[0] * g0 + l[1] * g1;
                 k += 1;

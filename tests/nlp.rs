@@ -102,24 +102,38 @@ impl NlpProblem for Hs071 {
 
 fn assert_hs071_optimum(objective: f64) {
     let rel = (objective - HS071_OPTIMUM).abs() / HS071_OPTIMUM;
-    assert!(rel < 1e-6, "objective {objective} is {rel:e} off 17.0140173");
+    assert!(
+        rel < 1e-6,
+        "objective {objective} is {rel:e} off 17.0140173"
+    );
 }
 
 #[test]
 fn hs071_with_exact_hessian() {
-    let mut p = Hs071 { exact_hessian: true, ..Default::default() };
-    let r = Solver::new(SolverOptions::default()).solve(&mut p, None).unwrap();
+    let mut p = Hs071 {
+        exact_hessian: true,
+        ..Default::default()
+    };
+    let r = Solver::new(SolverOptions::default())
+        .solve(&mut p, None)
+        .unwrap();
     assert_eq!(r.ipopt_status, IpoptStatus::SolveSucceeded);
     assert_eq!(r.status, Status::Solved);
     assert_hs071_optimum(r.objective);
-    assert!(r.iterations > 0 && r.iterations < 50, "{} iterations", r.iterations);
+    assert!(
+        r.iterations > 0 && r.iterations < 50,
+        "{} iterations",
+        r.iterations
+    );
     assert!((r.g[1] - 40.0).abs() < 1e-6);
 }
 
 #[test]
 fn hs071_with_limited_memory() {
     let mut p = Hs071::default();
-    let r = Solver::new(SolverOptions::default()).solve(&mut p, None).unwrap();
+    let r = Solver::new(SolverOptions::default())
+        .solve(&mut p, None)
+        .unwrap();
     assert_eq!(r.status, Status::Solved);
     assert_hs071_optimum(r.objective);
 }
@@ -130,27 +144,60 @@ fn derivative_checker_passes_hs071_and_catches_faults() {
     let opts = CheckOptions::default();
     assert!(check_problem(&mut Hs071::default(), &x, &opts).passed());
 
-    let wrong = check_problem(&mut Hs071 { wrong_jacobian_entry: true, ..Default::default() }, &x, &opts);
+    let wrong = check_problem(
+        &mut Hs071 {
+            wrong_jacobian_entry: true,
+            ..Default::default()
+        },
+        &x,
+        &opts,
+    );
     assert!(!wrong.passed());
     assert_eq!(wrong.jacobian.failure_count, 1);
-    assert_eq!((wrong.jacobian.failures[0].row, wrong.jacobian.failures[0].col), (0, 2));
+    assert_eq!(
+        (
+            wrong.jacobian.failures[0].row,
+            wrong.jacobian.failures[0].col
+        ),
+        (0, 2)
+    );
 
-    let missing = check_problem(&mut Hs071 { drop_jacobian_entry: true, ..Default::default() }, &x, &opts);
+    let missing = check_problem(
+        &mut Hs071 {
+            drop_jacobian_entry: true,
+            ..Default::default()
+        },
+        &x,
+        &opts,
+    );
     assert!(!missing.passed());
     assert_eq!(missing.jacobian.missing.len(), 1);
-    assert_eq!((missing.jacobian.missing[0].row, missing.jacobian.missing[0].col), (1, 3));
+    assert_eq!(
+        (
+            missing.jacobian.missing[0].row,
+            missing.jacobian.missing[0].col
+        ),
+        (1, 3)
+    );
 }
 
 #[test]
 fn a_panicking_callback_ends_the_solve_with_an_error() {
-    let mut p = Hs071 { panic_in_objective: true, ..Default::default() };
-    let err = Solver::new(SolverOptions::default()).solve(&mut p, None).unwrap_err();
+    let mut p = Hs071 {
+        panic_in_objective: true,
+        ..Default::default()
+    };
+    let err = Solver::new(SolverOptions::default())
+        .solve(&mut p, None)
+        .unwrap_err();
     match err {
         SolverError::CallbackPanicked(msg) => assert!(msg.contains("deliberate panic"), "{msg}"),
         other => panic!("unexpected error {other:?}"),
     }
     // The process survived, and the solver still works afterwards.
-    let r = Solver::new(SolverOptions::default()).solve(&mut Hs071::default(), None).unwrap();
+    let r = Solver::new(SolverOptions::default())
+        .solve(&mut Hs071::default(), None)
+        .unwrap();
     assert_eq!(r.status, Status::Solved);
 }
 
@@ -236,12 +283,17 @@ impl NlpProblem for NanRegion {
 #[test]
 fn nan_evaluations_make_ipopt_backtrack() {
     let mut p = NanRegion { failures: 0 };
-    let r = Solver::new(SolverOptions::default()).solve(&mut p, None).unwrap();
+    let r = Solver::new(SolverOptions::default())
+        .solve(&mut p, None)
+        .unwrap();
     assert_eq!(r.status, Status::Solved);
     // The minimizer of (x-2)^2 + 0.1 x^4: 2(x-2) + 0.4 x^3 = 0.
     let x = r.x[0];
     assert!((2.0 * (x - 2.0) + 0.4 * x.powi(3)).abs() < 1e-6, "x = {x}");
-    assert!(p.failures > 0, "the NaN region was never hit; the test does not test anything");
+    assert!(
+        p.failures > 0,
+        "the NaN region was never hit; the test does not test anything"
+    );
 }
 
 #[test]
@@ -251,8 +303,14 @@ fn solves_from_two_threads_at_once_are_both_right() {
             std::thread::spawn(move || {
                 (0..10)
                     .map(|i| {
-                        let mut p = Hs071 { exact_hessian: (t + i) % 2 == 0, ..Default::default() };
-                        Solver::new(SolverOptions::default()).solve(&mut p, None).unwrap().objective
+                        let mut p = Hs071 {
+                            exact_hessian: (t + i) % 2 == 0,
+                            ..Default::default()
+                        };
+                        Solver::new(SolverOptions::default())
+                            .solve(&mut p, None)
+                            .unwrap()
+                            .objective
                     })
                     .collect::<Vec<f64>>()
             })

@@ -34,19 +34,22 @@ pub struct SolverOptions {
 impl SolverOptions {
     /// Sets a string option.
     pub fn string(mut self, name: &str, value: &str) -> Self {
-        self.entries.push((name.to_owned(), OptionValue::Str(value.to_owned())));
+        self.entries
+            .push((name.to_owned(), OptionValue::Str(value.to_owned())));
         self
     }
 
     /// Sets a numeric option.
     pub fn number(mut self, name: &str, value: f64) -> Self {
-        self.entries.push((name.to_owned(), OptionValue::Num(value)));
+        self.entries
+            .push((name.to_owned(), OptionValue::Num(value)));
         self
     }
 
     /// Sets an integer option.
     pub fn integer(mut self, name: &str, value: i32) -> Self {
-        self.entries.push((name.to_owned(), OptionValue::Int(value)));
+        self.entries
+            .push((name.to_owned(), OptionValue::Int(value)));
         self
     }
 

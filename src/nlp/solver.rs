@@ -204,7 +204,10 @@ impl Solver {
 
         let mut options: Vec<(String, OptionValue)> = vec![
             ("sb".into(), OptionValue::Str("yes".into())),
-            ("print_level".into(), OptionValue::Int(if self.options.is_verbose() { 5 } else { 0 })),
+            (
+                "print_level".into(),
+                OptionValue::Int(if self.options.is_verbose() { 5 } else { 0 }),
+            ),
         ];
         if !has_hessian {
             options.push((
@@ -216,7 +219,8 @@ impl Solver {
         let options = options
             .into_iter()
             .map(|(k, v)| {
-                let key = CString::new(k.clone()).map_err(|_| SolverError::NulInOption(k.clone()))?;
+                let key =
+                    CString::new(k.clone()).map_err(|_| SolverError::NulInOption(k.clone()))?;
                 Ok((k, key, v))
             })
             .collect::<Result<Vec<_>, SolverError>>()?;
@@ -271,7 +275,11 @@ impl Solver {
                     OptionValue::Str(s) => {
                         let val = CString::new(s.as_str())
                             .map_err(|_| SolverError::NulInOption(name.clone()))?;
-                        sys::AddIpoptStrOption(problem_handle.0, key.as_ptr() as *mut _, val.as_ptr() as *mut _)
+                        sys::AddIpoptStrOption(
+                            problem_handle.0,
+                            key.as_ptr() as *mut _,
+                            val.as_ptr() as *mut _,
+                        )
                     }
                     OptionValue::Num(v) => {
                         sys::AddIpoptNumOption(problem_handle.0, key.as_ptr() as *mut _, *v)
@@ -287,7 +295,10 @@ impl Solver {
                     OptionValue::Num(v) => format!("{v}"),
                     OptionValue::Int(v) => format!("{v}"),
                 };
-                return Err(SolverError::InvalidOption { name: name.clone(), value });
+                return Err(SolverError::InvalidOption {
+                    name: name.clone(),
+                    value,
+                });
             }
         }
         let user_data = &mut ctx as *mut Context<'_, '_, P> as *mut c_void;
@@ -436,7 +447,9 @@ unsafe extern "C" fn eval_g<P: NlpProblem + ?Sized>(
     unsafe {
         let x = std::slice::from_raw_parts(x, n as usize);
         let g = std::slice::from_raw_parts_mut(g, m as usize);
-        with_context::<P>(user_data, |ctx| ctx.problem.constraints(x, g).is_ok() && all_finite(g))
+        with_context::<P>(user_data, |ctx| {
+            ctx.problem.constraints(x, g).is_ok() && all_finite(g)
+        })
     }
 }
 
@@ -517,11 +530,17 @@ unsafe extern "C" fn eval_h<P: NlpProblem + ?Sized>(
             })
         } else {
             let x = std::slice::from_raw_parts(x, n as usize);
-            let lambda: &[f64] =
-                if m == 0 { &[] } else { std::slice::from_raw_parts(lambda, m as usize) };
+            let lambda: &[f64] = if m == 0 {
+                &[]
+            } else {
+                std::slice::from_raw_parts(lambda, m as usize)
+            };
             let vals = std::slice::from_raw_parts_mut(values, len);
             with_context::<P>(user_data, |ctx| {
-                ctx.problem.hessian_values(x, obj_factor, lambda, vals).is_ok() && all_finite(vals)
+                ctx.problem
+                    .hessian_values(x, obj_factor, lambda, vals)
+                    .is_ok()
+                    && all_finite(vals)
             })
         }
     }

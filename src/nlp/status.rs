@@ -151,12 +151,20 @@ mod tests {
 
     #[test]
     fn every_code_maps() {
-        for code in [0, 1, 2, 3, 4, 5, 6, -1, -2, -3, -4, -10, -11, -12, -13, -100, -101, -102, -199] {
-            assert!(!matches!(IpoptStatus::from_code(code), IpoptStatus::Unknown(_)), "{code}");
+        for code in [
+            0, 1, 2, 3, 4, 5, 6, -1, -2, -3, -4, -10, -11, -12, -13, -100, -101, -102, -199,
+        ] {
+            assert!(
+                !matches!(IpoptStatus::from_code(code), IpoptStatus::Unknown(_)),
+                "{code}"
+            );
         }
         assert_eq!(IpoptStatus::from_code(42), IpoptStatus::Unknown(42));
         assert_eq!(Status::from(IpoptStatus::from_code(0)), Status::Solved);
         assert_eq!(Status::from(IpoptStatus::from_code(5)), Status::Interrupted);
-        assert_eq!(serde_json::to_string(&Status::TimeLimit).unwrap(), "\"time_limit\"");
+        assert_eq!(
+            serde_json::to_string(&Status::TimeLimit).unwrap(),
+            "\"time_limit\""
+        );
     }
 }
