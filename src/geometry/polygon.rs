@@ -240,7 +240,7 @@ mod tests {
             Err(PolygonError::ZeroArea)
         );
         assert!(matches!(
-            Polygon::new(pts(&[[0., 0.], [1., 1.], [1., 0.], [0., 1.]])),
+            Polygon::new(pts(&[[0., 0.], [3., 0.], [0., 2.], [2., 2.]])),
             Err(PolygonError::SelfIntersecting(_, _))
         ));
     }
