@@ -248,6 +248,10 @@ SD_BETA0 = math.radians(-45.0)
 TABLE = [(-4.0, -2.0), (5.0, -2.0), (5.0, -0.01), (-4.0, -0.01)]
 
 
+SD_C = 0.7          # reference motion: theta_E = SD_C * theta_O while scooping (README)
+SD_S0_SLIDE = 0.04  # reference motion: s_0 per step while sliding
+
+
 def screwdriver_steps():
     steps = []
     tip = SCREWDRIVER[3]
@@ -256,33 +260,76 @@ def screwdriver_steps():
             u = k / SD_K1
             g = -SD_TILT * u
             b = SD_BETA0 * (1 - u)
-            cts = [((0.0, 0.0), (math.cos(b), math.sin(b))), ((0.3 + 0.15 * u, 0.3), (1.0, 0.0))]
+            # contact 0: the handle's bottom-left vertex, tangent turning from (-1, 1)/sqrt2 to (-1, 0);
+            # contact 1: sliding back along the handle top from x = 0.3 to x = 0.05
+            cts = [((0.0, 0.0), (-math.cos(b), -math.sin(b))), ((0.3 - 0.25 * u, 0.3), (-1.0, 0.0))]
         else:
-            u = (k - SD_K1) / SD_K2
             g = -SD_TILT
-            cts = [((0.3 * u, 0.0), (1.0, 0.0)), ((0.45 + 0.4 * u, 0.3), (1.0, 0.0))]
+            # sliding: both contacts fixed on the handle, tangents parallel (the degenerate phase)
+            cts = [((0.0, 0.0), (-1.0, 0.0)), ((0.05, 0.3), (-1.0, 0.0))]
         rt = rot(g, tip)
         steps.append({"object": SCREWDRIVER if k == 0 else None,
                       "pose": (tip[0] - rt[0], tip[1] - rt[1], g), "contacts": cts})
     return steps
 
 
+def solve_linear(a, b):
+    n = len(b)
+    m = [row[:] + [b[i]] for i, row in enumerate(a)]
+    for c in range(n):
+        piv = max(range(c, n), key=lambda r: abs(m[r][c]))
+        m[c], m[piv] = m[piv], m[c]
+        for r in range(n):
+            if r != c:
+                fac = m[r][c] / m[c][c]
+                for q in range(c, n + 1):
+                    m[r][q] -= fac * m[c][q]
+    return [m[i][n] / m[i][i] for i in range(n)]
+
+
 def screwdriver_reference(steps):
-    """The feasible reference motion of README: theta_E = theta_O while scooping (contact 0 then
-    stays one effector point), then s_0 = 0 while sliding; positions from continuity (Eq. 2.1)."""
+    """The feasible reference motion of README. Scooping: theta_E = SD_C * theta_O, and the position
+    and s_0, s_1 solve continuity (Eq. 2.1, linear once theta_E is set). Sliding: theta_E keeps the
+    object's orientation in E (forced: d_0 and d_1 are parallel), s_0 = SD_S0_SLIDE, the position from
+    contact 0's continuity (the reduced parameterization by s_0 of Sec. 2.5.5)."""
+    def world(k, i):
+        ob = steps[k]["pose"]
+        w = rot(ob[2], steps[k]["contacts"][i][0])
+        return (w[0] + ob[0], w[1] + ob[1])
+
+    def tangent_e(k, i, th):
+        return unit(rot(steps[k]["pose"][2] - th, steps[k]["contacts"][i][1]))
+
     poses = [(0.0, 0.0, 0.0)]
     for k in range(1, len(steps)):
-        th = steps[k]["pose"][2]
-        # theta_E = theta_O keeps the object fixed in E up to translation; contact 0 (the corner, or a
-        # bottom-edge point) must stay at its E position p0E (s_0 = 0 while scooping; sliding: s_0 = 0 too)
-        ob = steps[0]["pose"]
-        w00 = rot(ob[2], steps[0]["contacts"][0][0])
-        p0E = (w00[0] + ob[0], w00[1] + ob[1])  # effector frame = world at k = 0
-        obk = steps[k]["pose"]
-        wk = rot(obk[2], steps[k]["contacts"][0][0])
-        wk = (wk[0] + obk[0], wk[1] + obk[1])
-        q = rot(th, p0E)
-        poses.append((wk[0] - q[0], wk[1] - q[1], th))
+        prev = poses[-1]
+        pe_prev = [rot(-prev[2], (world(k - 1, i)[0] - prev[0], world(k - 1, i)[1] - prev[1])) for i in range(2)]
+        if k <= SD_K1:
+            th = SD_C * steps[k]["pose"][2]
+        else:
+            th = prev[2] + steps[k]["pose"][2] - steps[k - 1]["pose"][2]
+        c, sn = math.cos(th), math.sin(th)
+        m = []
+        for i in range(2):
+            a, b = tangent_e(k - 1, i, prev[2]), tangent_e(k, i, th)
+            m.append(((a[0] + b[0]) / 2, (a[1] + b[1]) / 2))
+        if k <= SD_K1:
+            # R(-th)(w_i - p) - pe_prev_i - s_i m_i = 0, unknowns (px, py, s0, s1)
+            rows, rhs = [], []
+            for i in range(2):
+                w = world(k, i)
+                rw = (c * w[0] + sn * w[1], -sn * w[0] + c * w[1])
+                rows.append([-c, -sn, -m[i][0] if i == 0 else 0.0, -m[i][0] if i == 1 else 0.0])
+                rhs.append(pe_prev[i][0] - rw[0])
+                rows.append([sn, -c, -m[i][1] if i == 0 else 0.0, -m[i][1] if i == 1 else 0.0])
+                rhs.append(pe_prev[i][1] - rw[1])
+            px, py, _, _ = solve_linear(rows, rhs)
+        else:
+            target = (pe_prev[0][0] + SD_S0_SLIDE * m[0][0], pe_prev[0][1] + SD_S0_SLIDE * m[0][1])
+            q = rot(th, target)
+            w = world(k, 0)
+            px, py = w[0] - q[0], w[1] - q[1]
+        poses.append((px, py, th))
     return poses
 
 
@@ -291,10 +338,11 @@ def screwdriver():
     hdr = """Screwdriver, thesis Sec. 2.5.5 (Fig. 2-9, Fig. A-2), cost J_const. Generated by scripts/gen-problems.py.
 Side view of a screwdriver (handle 1 x 0.3, tapered shaft to the tip at x = 2.4) lying on a table.
 Steps 0-12 (scoop): the effector lifts the handle's bottom-left corner (contact 0, a vertex, tangent
-turning from -45 deg to 0) while its upper surface slides along the handle top (contact 1); the
-screwdriver pivots 10 deg about its tip. Steps 12-20 (slide): the screwdriver is still, contact 0
-slides along the handle bottom, contact 1 along the top: d_0^O and d_1^O are parallel (the degenerate
-phase of Sec. 2.5.5). The table top is at y = -0.01 (README). initial_guess is a feasible motion."""
+turning from 135 deg to 180 deg) while the handle top slides along its upper surface (contact 1, from
+x = 0.3 back to 0.05); the screwdriver pivots 10 deg about its tip. Steps 12-20 (slide): the
+screwdriver is still and the effector slides further onto the handle; both contacts stay at fixed
+handle points and d_0^O = d_1^O (the degenerate phase of Sec. 2.5.5). The table top is at y = -0.01
+(README). initial_guess is a feasible motion (README)."""
     return contact_problem("screwdriver", hdr, ["x", "y", "theta"], (0.0, 0.0, 0.0), steps,
                            obstacles=[TABLE], cost=[{"term": "constant"}], max_speed=0.12, max_turn_rate=0.05,
                            solver={"initial_guess": screwdriver_reference(steps)})
