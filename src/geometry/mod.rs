@@ -2,8 +2,12 @@
 //!
 //! This module is a leaf: it knows nothing of optimization, problems or files.
 
+pub mod boolean;
+pub mod bvh;
+pub mod composite;
 pub mod polygon;
 pub mod pose;
+pub mod sweep;
 
 pub use polygon::{Polygon, PolygonError};
 pub use pose::{perp, rotation, Pose};
