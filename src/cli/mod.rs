@@ -1,15 +1,61 @@
-//! Command-line parsing (clap) and the commands' rendering of results, errors and progress.
+//! The `effopt` command line: parsing (clap), then one module per command. This is the only
+//! place that prints, exits, or shows progress; the library reports through return values and
+//! observers.
+//!
+//! Exit statuses (also in docs/limits.md): 0 success; 1 an error outside the problem (an output
+//! file that cannot be written, a worker that died); 2 invalid input (nothing written; the
+//! message names the file, the field and the reason); 3 a solve ended without a solution (the
+//! solution file is still written, with its status).
 
-use clap::Parser;
+mod check;
+
+use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 /// Co-design the shape and motion of planar robot effectors by nonlinear programming.
 #[derive(Debug, Parser)]
 #[command(name = "effopt", version, about, long_about = None)]
-pub struct Cli {}
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Reads and validates problem files without solving them.
+    Check(check::Args),
+}
+
+/// How a command ended, mapped onto the process's exit status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Everything asked for was done (exit 0).
+    Success,
+    /// An error outside the problem itself (exit 1).
+    Error,
+    /// Invalid input (exit 2).
+    InvalidInput,
+    /// A solve ended without a solution (exit 3).
+    NoSolution,
+}
+
+impl From<Outcome> for ExitCode {
+    fn from(o: Outcome) -> Self {
+        ExitCode::from(match o {
+            Outcome::Success => 0,
+            Outcome::Error => 1,
+            Outcome::InvalidInput => 2,
+            Outcome::NoSolution => 3,
+        })
+    }
+}
 
 /// Parses the arguments and runs the command; returns the process's exit status.
 pub fn run() -> ExitCode {
-    let _cli = Cli::parse();
-    ExitCode::SUCCESS
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::Check(args) => check::run(&args),
+    };
+    outcome.into()
 }
