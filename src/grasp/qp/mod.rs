@@ -228,7 +228,8 @@ pub struct QpSolution {
 }
 
 /// A reusable solver workspace for the grasp QP of one object: built once, re-solved for any
-/// effector orientation `theta` and contact positions `t` with the same structure.
+/// effector orientation `theta` and contact positions `t` with the same structure. It is
+/// `Send`, so the QPs of several objects may run on different threads.
 pub struct GraspQp {
     contacts: Vec<ContactGeometry>,
     layout: Layout,
@@ -542,139 +543,11 @@ fn point(c: &ContactGeometry, t: f64) -> [f64; 2] {
     [c.start.x + t * c.edge.x, c.start.y + t * c.edge.y]
 }
 
+// The NLP may move workspaces to worker threads.
+const _: fn() = || {
+    fn assert_send<T: Send>() {}
+    assert_send::<GraspQp>();
+};
+
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::geometry::Polygon;
-    use crate::grasp::problem::{EdgeContact, Jaw};
-    use nalgebra::Point2;
-
-    fn square(contacts: Vec<EdgeContact>) -> GraspObject {
-        let v: Vec<Point2<f64>> = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
-            .iter()
-            .map(|p| Point2::new(p[0], p[1]))
-            .collect();
-        GraspObject {
-            polygon: Polygon::new(v.clone()).unwrap(),
-            vertices_as_written: v,
-            contacts,
-        }
-    }
-
-    fn opposing() -> GraspObject {
-        // Edge 3 is the left edge (x = -1), edge 1 the right edge (x = +1).
-        square(vec![
-            EdgeContact {
-                edge: 3,
-                t: 0.5,
-                jaw: Jaw::Zero,
-            },
-            EdgeContact {
-                edge: 1,
-                t: 0.5,
-                jaw: Jaw::One,
-            },
-        ])
-    }
-
-    #[test]
-    fn intuitive_square_grasp_has_metric_two() {
-        let mut qp = GraspQp::new(
-            &opposing(),
-            0.3,
-            Preload::Fixed(1.0),
-            [0.0; 3],
-            &QpSettings::default(),
-        )
-        .unwrap();
-        let s = qp.solve(0.0, &[0.5, 0.5]).unwrap().clone();
-        assert!((s.grasp_metric - 2.0).abs() < 1e-7, "{s:?}");
-        assert!((s.q[0] - 1.0).abs() < 1e-6 && (s.q[1] - 1.0).abs() < 1e-6);
-        assert!((s.normal_forces[0] - 1.0).abs() < 1e-7);
-        assert!((s.normal_forces[1] - 1.0).abs() < 1e-7);
-        assert!(s.tangent_forces.iter().all(|f| f.abs() < 1e-7));
-        assert!((s.preload - 1.0).abs() < 1e-9);
-    }
-
-    #[test]
-    fn opposing_square_matches_closed_form() {
-        // Two opposing contacts make the object a two-force body: c = F / cos(theta) along the
-        // contact normals, q_j = F / cos^2(theta), r = 0, so J_G* = 2 F^2 / cos^4(theta) / L^2.
-        let mut qp = GraspQp::new(
-            &opposing(),
-            0.3,
-            Preload::Fixed(1.0),
-            [0.0; 3],
-            &QpSettings::default(),
-        )
-        .unwrap();
-        for theta in [-1.2, -0.7, -0.2, 0.3, 0.9, 1.3] {
-            let m = qp.grasp_metric(theta, &[0.5, 0.5]).unwrap();
-            let expected = 2.0 / theta.cos().powi(4);
-            assert!(
-                (m - expected).abs() < 1e-6 * expected,
-                "{theta}: {m} vs {expected}"
-            );
-        }
-    }
-
-    #[test]
-    fn jaws_pulling_is_infeasible() {
-        let mut qp = GraspQp::new(
-            &opposing(),
-            0.3,
-            Preload::Fixed(1.0),
-            [0.0; 3],
-            &QpSettings::default(),
-        )
-        .unwrap();
-        assert_eq!(qp.solve(3.0, &[0.5, 0.5]).unwrap_err(), QpError::Infeasible);
-        let mut g = [0.0; 3];
-        assert_eq!(qp.gradient(&mut g).unwrap_err(), QpError::NotSolved);
-        // The workspace recovers after an infeasible solve.
-        assert!((qp.grasp_metric(0.0, &[0.5, 0.5]).unwrap() - 2.0).abs() < 1e-7);
-    }
-
-    #[test]
-    fn rejects_bad_input() {
-        let s = QpSettings::default();
-        let empty = square(vec![]);
-        assert_eq!(
-            GraspQp::new(&empty, 0.3, Preload::Fixed(1.0), [0.0; 3], &s).unwrap_err(),
-            QpError::NoContacts
-        );
-        assert!(matches!(
-            GraspQp::new(&opposing(), -0.1, Preload::Fixed(1.0), [0.0; 3], &s),
-            Err(QpError::BadFriction(_))
-        ));
-        assert!(matches!(
-            GraspQp::new(&opposing(), 0.3, Preload::Fixed(0.0), [0.0; 3], &s),
-            Err(QpError::BadPreload(_))
-        ));
-        let mut qp = GraspQp::new(&opposing(), 0.3, Preload::Fixed(1.0), [0.0; 3], &s).unwrap();
-        assert!(matches!(
-            qp.solve(0.0, &[0.5]),
-            Err(QpError::WrongContactCount {
-                expected: 2,
-                got: 1
-            })
-        ));
-        assert_eq!(
-            qp.solve(f64::NAN, &[0.5, 0.5]).unwrap_err(),
-            QpError::NonFiniteParameter
-        );
-    }
-
-    #[test]
-    fn zero_friction_square_is_solved() {
-        let mut qp = GraspQp::new(
-            &opposing(),
-            0.0,
-            Preload::Fixed(1.0),
-            [0.0; 3],
-            &QpSettings::default(),
-        )
-        .unwrap();
-        assert!((qp.grasp_metric(0.0, &[0.5, 0.5]).unwrap() - 2.0).abs() < 1e-7);
-    }
-}
+mod tests;
