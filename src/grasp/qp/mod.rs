@@ -240,8 +240,12 @@ pub struct GraspQp {
     points: Vec<[f64; 2]>,
     /// Effector x axis at the last solve.
     axis: [f64; 2],
-    /// `(theta, t)` of the last successful solve, for reuse by repeated calls.
-    last: Option<(f64, Vec<f64>)>,
+    /// Whether the last solve succeeded (then `last_theta`, `last_t` are its parameters).
+    solved: bool,
+    /// `theta` of the last successful solve, for reuse by repeated calls.
+    last_theta: f64,
+    /// `t` of the last successful solve (allocated once).
+    last_t: Vec<f64>,
     solution: QpSolution,
 }
 
@@ -250,7 +254,7 @@ impl std::fmt::Debug for GraspQp {
         f.debug_struct("GraspQp")
             .field("contacts", &self.contacts)
             .field("settings", &self.settings)
-            .field("last", &self.last)
+            .field("solved", &self.solved)
             .finish_non_exhaustive()
     }
 }
@@ -367,7 +371,9 @@ impl GraspQp {
             settings: settings.clone(),
             points,
             axis,
-            last: None,
+            solved: false,
+            last_theta: f64::NAN,
+            last_t: vec![f64::NAN; n],
             solution: QpSolution {
                 grasp_metric: f64::NAN,
                 r: [0.0; 3],
@@ -402,7 +408,7 @@ impl GraspQp {
         self.solver
             .update_b(&self.b)
             .map_err(|e| QpError::Setup(e.to_string()))?;
-        self.last = None;
+        self.solved = false;
         Ok(())
     }
 
@@ -424,12 +430,10 @@ impl GraspQp {
         if !theta.is_finite() || t.iter().any(|v| !v.is_finite()) {
             return Err(QpError::NonFiniteParameter);
         }
-        if let Some((last_theta, last_t)) = &self.last {
-            if *last_theta == theta && last_t.as_slice() == t {
-                return Ok(&self.solution);
-            }
+        if self.solved && self.last_theta == theta && self.last_t.as_slice() == t {
+            return Ok(&self.solution);
         }
-        self.last = None;
+        self.solved = false;
 
         for (i, c) in self.contacts.iter().enumerate() {
             self.points[i] = point(c, t[i]);
@@ -474,7 +478,9 @@ impl GraspQp {
         out.preload = preload;
         out.characteristic_length = length;
         out.iterations = sol.iterations;
-        self.last = Some((theta, t.to_vec()));
+        self.last_theta = theta;
+        self.last_t.copy_from_slice(t);
+        self.solved = true;
         Ok(&self.solution)
     }
 
@@ -494,7 +500,7 @@ impl GraspQp {
     /// [`QpError::NotSolved`] when the last solve failed or none was done;
     /// [`QpError::WrongContactCount`] for a wrong `grad` length.
     pub fn gradient(&self, grad: &mut [f64]) -> Result<(), QpError> {
-        if self.last.is_none() {
+        if !self.solved {
             return Err(QpError::NotSolved);
         }
         let n = self.contacts.len();
