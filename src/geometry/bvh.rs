@@ -94,6 +94,8 @@ struct Node {
 pub struct Bvh {
     nodes: Vec<Node>,
     items: Vec<u32>,
+    /// The items' boxes, by item index (leaves test them individually).
+    boxes: Vec<Aabb>,
 }
 
 const LEAF_SIZE: usize = 4;
@@ -112,7 +114,11 @@ impl Bvh {
             });
             build_node(&mut nodes, 0, &mut items, 0, boxes);
         }
-        Self { nodes, items }
+        Self {
+            nodes,
+            items,
+            boxes: boxes.to_vec(),
+        }
     }
 
     /// The number of items.
@@ -126,7 +132,7 @@ impl Bvh {
     }
 
     /// Branch-and-bound nearest search. `visit(item, best)` is called for every item whose box
-    /// is closer (squared) than the current `best`; it returns the new best squared distance
+    /// is nearer (squared distance) than the current `best`; it returns the new best squared distance
     /// (`best` itself to reject the item). Returns the final best. Children are visited nearer
     /// first so that pruning bites early.
     pub fn nearest(
@@ -151,7 +157,9 @@ impl Bvh {
             if node.count > 0 {
                 let s = node.first as usize;
                 for &it in &self.items[s..s + node.count as usize] {
-                    best = visit(it, best);
+                    if self.boxes[it as usize].distance_squared(p) < best {
+                        best = visit(it, best);
+                    }
                 }
             } else {
                 let (l, r) = (node.first, node.first + 1);
@@ -176,7 +184,7 @@ impl Bvh {
         best
     }
 
-    /// Calls `f(item)` for every item whose box contains `p`; stops early when `f` returns
+    /// Calls `f(item)` for every item whose own box contains `p` (and only those); stops early when `f` returns
     /// `false`. Returns `false` when stopped early.
     pub fn for_each_containing(&self, p: &Point2<f64>, mut f: impl FnMut(u32) -> bool) -> bool {
         self.for_each_where(|b| b.contains(p), &mut f)
@@ -209,7 +217,7 @@ impl Bvh {
             if node.count > 0 {
                 let s = node.first as usize;
                 for &it in &self.items[s..s + node.count as usize] {
-                    if !f(it) {
+                    if test(&self.boxes[it as usize]) && !f(it) {
                         return false;
                     }
                 }

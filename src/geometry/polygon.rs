@@ -68,11 +68,8 @@ impl Polygon {
                 }
             }
         }
-        let area2 = signed_area2(&vertices);
-        let scale = bounding_scale(&vertices);
-        if area2.abs() <= 1e-14 * scale * scale {
-            return Err(PolygonError::ZeroArea);
-        }
+        // Crossing edges before the area: a bow-tie has zero signed area but is reported as
+        // self-intersecting.
         for i in 0..n {
             for j in i + 1..n {
                 let adjacent = j == i + 1 || (i == 0 && j == n - 1);
@@ -85,6 +82,11 @@ impl Polygon {
                     return Err(PolygonError::SelfIntersecting(i, j));
                 }
             }
+        }
+        let area2 = signed_area2(&vertices);
+        let scale = bounding_scale(&vertices);
+        if area2.abs() <= 1e-14 * scale * scale {
+            return Err(PolygonError::ZeroArea);
         }
         // Adjacent edges that fold back onto each other also break simplicity.
         for i in 0..n {

@@ -128,8 +128,10 @@ mod tests {
         let pose = Pose::new(0.3, -1.2, 0.7);
         let l = Point2::new(0.5, 2.0);
         let w = pose.transform_point(&l);
-        assert_relative_eq!(pose.inverse_transform_point(&w), l, epsilon = 1e-12);
-        assert_relative_eq!(pose.inverse().transform_point(&w), l, epsilon = 1e-12);
+        // nalgebra implements approx 0.5's traits, the crate's dev-dependency is approx 0.7:
+        // compare distances.
+        assert!((pose.inverse_transform_point(&w) - l).norm() < 1e-12);
+        assert!((pose.inverse().transform_point(&w) - l).norm() < 1e-12);
         let id = pose.compose(&pose.inverse());
         assert_relative_eq!(id.x, 0.0, epsilon = 1e-12);
         assert_relative_eq!(id.y, 0.0, epsilon = 1e-12);

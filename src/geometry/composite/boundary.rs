@@ -16,6 +16,7 @@
 
 use super::frame::{closest_on_segment, segment_crossing, Frame};
 use crate::geometry::bvh::{Aabb, Bvh};
+use crate::geometry::polygon::cross;
 use nalgebra::Point2;
 
 pub(crate) const NO_EDGE: u32 = u32::MAX;
@@ -55,6 +56,21 @@ impl Piece {
     }
 }
 
+/// The tag of a stretch covered by `cover` (member indices) on an edge of owner `owner`, or
+/// `None` when the stretch can never be on a one-owner-excluded union's boundary (covered by
+/// two owners, or by another member of its own owner).
+fn tag_of(frame: &Frame, cover: &[u32], owner: usize) -> Option<Cover> {
+    let Some(&first) = cover.first() else {
+        return Some(Cover::Free);
+    };
+    let o = frame.owners[first as usize];
+    if o == owner || cover.iter().any(|&m| frame.owners[m as usize] != o) {
+        None
+    } else {
+        Some(Cover::Single(o))
+    }
+}
+
 pub(crate) struct Boundary {
     pub pieces: Vec<Piece>,
     bvh: Bvh,
@@ -63,10 +79,11 @@ pub(crate) struct Boundary {
 impl Boundary {
     pub fn build(frame: &Frame) -> Self {
         let mut pieces = Vec::with_capacity(frame.edges.len() * 2);
-        let mut cuts: Vec<(f64, u32)> = Vec::with_capacity(16);
+        let mut cuts: Vec<(f64, u32)> = Vec::with_capacity(32);
+        let mut cover: Vec<u32> = Vec::with_capacity(16);
+        let mut end_cover: Vec<u32> = Vec::with_capacity(16);
         for (g, e) in frame.edges.iter().enumerate() {
             cuts.clear();
-            cuts.push((0.0, NO_EDGE));
             let own = e.member;
             frame
                 .edge_bvh
@@ -78,45 +95,13 @@ impl Boundary {
                         }
                     }
                 });
-            cuts.push((1.0, NO_EDGE));
             cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
-            let owner = frame.owners[own as usize];
-            for w in cuts.windows(2) {
-                let ((t0, s), (t1, f)) = (w[0], w[1]);
-                if t1 <= t0 {
-                    continue;
-                }
-                let tm = 0.5 * (t0 + t1);
-                let mid = e.a + (e.b - e.a) * tm;
-                // None: uncovered so far; Some(Some(o)): covered by owner o only; Some(None): by
-                // two or more owners.
-                let mut tag: Option<Option<usize>> = None;
-                frame.covers(&mid, own as usize, |j| {
-                    let oj = frame.owners[j];
-                    tag = match tag {
-                        None => Some(Some(oj)),
-                        Some(Some(o)) if o == oj => Some(Some(o)),
-                        _ => Some(None),
-                    };
-                });
-                let cover = match tag {
-                    None => Cover::Free,
-                    // Covered by its own owner's other members: never on a boundary.
-                    Some(Some(o)) if o == owner => continue,
-                    Some(Some(o)) => Cover::Single(o),
-                    Some(None) => continue,
-                };
-                pieces.push(Piece {
-                    a: e.a + (e.b - e.a) * t0,
-                    b: e.a + (e.b - e.a) * t1,
-                    edge: g as u32,
-                    t0,
-                    t1,
-                    start_cross: s,
-                    end_cross: f,
-                    cover,
-                    owner,
-                });
+            let before = pieces.len();
+            if !Self::walk_edge(frame, g, &cuts, &mut cover, &mut end_cover, &mut pieces) {
+                // The walk's enter/leave bookkeeping disagreed with the direct inside test
+                // (a crossing within rounding of a vertex): classify each piece directly.
+                pieces.truncate(before);
+                Self::classify_edge(frame, g, &cuts, &mut pieces);
             }
         }
         let boxes: Vec<Aabb> = pieces
@@ -126,6 +111,95 @@ impl Boundary {
         Self {
             bvh: Bvh::build(&boxes),
             pieces,
+        }
+    }
+
+    /// Walks edge `g` from its start vertex through its sorted crossings, updating the set of
+    /// members covering the current stretch: crossing an edge of a counter-clockwise member
+    /// from its right to its left enters it, the other way leaves it. One direct inside test
+    /// at each end instead of one per piece; returns false when the bookkeeping is inconsistent
+    /// with the end vertex's direct test.
+    fn walk_edge(
+        frame: &Frame,
+        g: usize,
+        cuts: &[(f64, u32)],
+        cover: &mut Vec<u32>,
+        end_cover: &mut Vec<u32>,
+        pieces: &mut Vec<Piece>,
+    ) -> bool {
+        let e = &frame.edges[g];
+        let own = e.member as usize;
+        let owner = frame.owners[own];
+        let r = e.b - e.a;
+        cover.clear();
+        frame.covers(&e.a, own, |j| cover.push(j as u32));
+        let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
+        for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
+            if t > t_prev {
+                if let Some(tag) = tag_of(frame, cover, owner) {
+                    pieces.push(Piece {
+                        a: e.a + r * t_prev,
+                        b: e.a + r * t,
+                        edge: g as u32,
+                        t0: t_prev,
+                        t1: t,
+                        start_cross: c_prev,
+                        end_cross: h,
+                        cover: tag,
+                        owner,
+                    });
+                }
+            }
+            if h != NO_EDGE {
+                let o = &frame.edges[h as usize];
+                let entering = cross(&(o.b - o.a), &r) > 0.0;
+                let at = cover.iter().position(|&m| m == o.member);
+                match (entering, at) {
+                    (true, None) => cover.push(o.member),
+                    (false, Some(i)) => {
+                        cover.swap_remove(i);
+                    }
+                    _ => return false,
+                }
+            }
+            t_prev = t;
+            c_prev = h;
+        }
+        end_cover.clear();
+        frame.covers(&e.b, own, |j| end_cover.push(j as u32));
+        end_cover.len() == cover.len() && end_cover.iter().all(|m| cover.contains(m))
+    }
+
+    /// Classifies every piece of edge `g` by a direct inside test at its midpoint.
+    fn classify_edge(frame: &Frame, g: usize, cuts: &[(f64, u32)], pieces: &mut Vec<Piece>) {
+        let e = &frame.edges[g];
+        let own = e.member as usize;
+        let owner = frame.owners[own];
+        let r = e.b - e.a;
+        let mut cover = Vec::new();
+        let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
+        for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
+            if t > t_prev {
+                cover.clear();
+                frame.covers(&(e.a + r * (0.5 * (t_prev + t))), own, |j| {
+                    cover.push(j as u32)
+                });
+                if let Some(tag) = tag_of(frame, &cover, owner) {
+                    pieces.push(Piece {
+                        a: e.a + r * t_prev,
+                        b: e.a + r * t,
+                        edge: g as u32,
+                        t0: t_prev,
+                        t1: t,
+                        start_cross: c_prev,
+                        end_cross: h,
+                        cover: tag,
+                        owner,
+                    });
+                }
+            }
+            t_prev = t;
+            c_prev = h;
         }
     }
 
@@ -147,5 +221,67 @@ impl Boundary {
             }
         });
         found
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::composite::Member;
+    use crate::geometry::{Polygon, Pose};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::sync::Arc;
+
+    #[test]
+    fn walking_an_edge_agrees_with_direct_classification() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let poly = Arc::new(
+            Polygon::new(
+                (0..14)
+                    .map(|i| {
+                        let a = i as f64 * std::f64::consts::TAU / 14.0;
+                        let r = if i % 2 == 0 { 1.0 } else { 0.5 };
+                        nalgebra::Point2::new(r * a.cos(), r * a.sin())
+                    })
+                    .collect(),
+            )
+            .unwrap(),
+        );
+        let members: Vec<Member> = (0..25)
+            .map(|i| Member {
+                polygon: poly.clone(),
+                pose: Pose::new(
+                    rng.random_range(0.0..3.0),
+                    rng.random_range(0.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                ),
+                owner: i / 3,
+            })
+            .collect();
+        let frame = Frame::build(&members);
+        let (mut walked, mut cover, mut end) = (0, Vec::new(), Vec::new());
+        for g in 0..frame.edges.len() {
+            let e = &frame.edges[g];
+            let mut cuts = Vec::new();
+            for (h, o) in frame.edges.iter().enumerate() {
+                if o.member != e.member {
+                    if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
+                        cuts.push((t, h as u32));
+                    }
+                }
+            }
+            cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            if Boundary::walk_edge(&frame, g, &cuts, &mut cover, &mut end, &mut a) {
+                walked += 1;
+                Boundary::classify_edge(&frame, g, &cuts, &mut b);
+                assert_eq!(a.len(), b.len());
+                for (x, y) in a.iter().zip(&b) {
+                    assert_eq!((x.t0, x.t1, x.cover), (y.t0, y.t1, y.cover));
+                }
+            }
+        }
+        assert_eq!(walked, frame.edges.len(), "no edge needed the fallback");
     }
 }
