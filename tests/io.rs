@@ -1111,3 +1111,17 @@ fn total_vertex_budget() {
     )
     .is_ok());
 }
+
+#[test]
+fn every_example_problem_loads() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if effopt::io::Format::from_path(&path).is_some() {
+            load_problem(&path).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n > 0, "no problem files in {}", dir.display());
+}
