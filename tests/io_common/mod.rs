@@ -154,3 +154,37 @@ pub fn edit(text: &str, from: &str, to: &str) -> String {
     assert_eq!(text.matches(from).count(), 1, "{from:?} is not unique");
     text.replacen(from, to, 1)
 }
+
+/// Asserts a TOML text fails on `field`, located at `at` (the first, unique occurrence of that
+/// text), with `words` in the message; returns the message.
+pub fn bad_toml(text: &str, field: &str, at: Option<&str>, words: &str) -> String {
+    let e = toml(text).expect_err("the text must be refused");
+    check(&e, text, field, at, words);
+    e.to_string()
+}
+
+pub fn bad_json(text: &str, field: &str, at: Option<&str>, words: &str) -> String {
+    let e = json(text).expect_err("the text must be refused");
+    check(&e, text, field, at, words);
+    e.to_string()
+}
+
+pub fn check(e: &LoadError, text: &str, field: &str, at: Option<&str>, words: &str) {
+    let msg = e.to_string();
+    assert!(matches!(e, LoadError::Invalid { .. }), "{msg}");
+    assert_eq!(e.field().unwrap().to_string(), field, "{msg}");
+    assert!(msg.contains(&format!(": {field}: ")), "{msg}");
+    assert!(msg.contains(words), "{msg:?} lacks {words:?}");
+    let l = e.location().expect("a location");
+    if let Some(at) = at {
+        assert_eq!(l, loc(text, at), "{msg}");
+    }
+    assert!(msg.starts_with(&format!("{}:{}:{}: ", e.file().display(), l.line, l.column)));
+}
+
+pub fn contact(p: Problem) -> effopt::contact::ContactProblem {
+    match p {
+        Problem::Contact(c) => c,
+        other => panic!("not a contact problem: {other:?}"),
+    }
+}
