@@ -8,6 +8,7 @@
 //! solution file is still written, with its status).
 
 mod check;
+mod quality;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,6 +26,8 @@ pub struct Cli {
 enum Command {
     /// Reads and validates problem files without solving them.
     Check(check::Args),
+    /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
+    GraspQuality(quality::Args),
 }
 
 /// How a command ended, mapped onto the process's exit status.
@@ -56,6 +59,7 @@ pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Check(args) => check::run(&args),
+        Command::GraspQuality(args) => quality::run(&args),
     };
     outcome.into()
 }
