@@ -1,8 +1,286 @@
-//! Contact-trajectory effector design, thesis Chapter 2.
+//! Contact-trajectory effector design, thesis Chapter 2: given an object's trajectory and the
+//! contact points and tangents the effector must meet over time, find the effector's motion
+//! (and with it the shape of its contact surfaces) by solving Problem (2.3) with Ipopt.
+//!
+//! - [`problem`]: the typed problem (plain data; build it in code or read it with `crate::io`);
+//! - [`layout`]: the full and reduced parameterizations of Sec. 2.4;
+//! - [`constraints`](self#constraint-families): continuity (2.1), non-penetration (2.2), obstacles (2.3d), rates (2.3e-f);
+//! - [`costs`]: the built-in terms and the [`costs::CostFunction`] trait for your own;
+//! - [`nlp`]: the assembled [`crate::nlp::NlpProblem`];
+//! - [`solution`], [`verify`]: the contract's `solution.json` and its independent check.
+//!
+//! # Constraint families
+//! See `constraints.rs`: continuity rows (full parameterization only), signed-distance rows
+//! (declared dense in the poses: any step's snapshot can own the closest feature), squared
+//! speed rows, linear turn-rate rows.
+//!
+//! # Solving a problem built in code
+//! A wall translating away from a pivot; the effector may only rotate about the pivot and must
+//! touch the wall at a constant contact angle: the rock-climbing cam of Sec. 2.5.1.
+//! ```
+//! use std::sync::Arc;
+//! use effopt::contact::{self, Contact, ContactProblem, DofSet, EffectorSpec, SolverSpec, Step};
+//! use effopt::geometry::{Polygon, Pose};
+//! use effopt::nlp::Status;
+//! use nalgebra::{Point2, Vector2};
+//!
+//! let alpha: f64 = 0.35; // contact angle
+//! let wall = Arc::new(Polygon::new(vec![
+//!     Point2::new(0.0, -2.0), Point2::new(1.0, -2.0), Point2::new(1.0, 3.0), Point2::new(0.0, 3.0),
+//! ]).unwrap());
+//! let steps = (0..=10).map(|k| {
+//!     let x = 1.0 + 0.08 * k as f64; // the wall's face at x, moving right
+//!     Step {
+//!         object: wall.clone(),
+//!         pose: Pose::new(x, 0.0, 0.0),
+//!         h: 1.0,
+//!         contacts: vec![Contact {
+//!             point_o: Point2::new(0.0, x * alpha.tan()),
+//!             tangent_o: Vector2::new(0.0, 1.0),
+//!         }],
+//!     }
+//! }).collect();
+//! let problem = ContactProblem {
+//!     name: Some("cam".into()),
+//!     effector: EffectorSpec {
+//!         dofs: DofSet { x: false, y: false, theta: true },
+//!         start: Pose::identity(),
+//!         fix_start: true,
+//!         max_speed: None,
+//!         max_turn_rate: None,
+//!     },
+//!     steps,
+//!     obstacles: vec![],
+//!     cost: vec![],
+//!     solver: SolverSpec::default(),
+//! };
+//! let solution = contact::solve(&problem, &contact::SolveOptions::default(), None).unwrap();
+//! assert_eq!(solution.status, Status::Solved);
+//! // The effector turns backwards as the wall recedes (a logarithmic spiral).
+//! assert!(solution.effector[10][2] < 0.0);
+//! let check = contact::verify::verify(&problem, &solution).unwrap();
+//! assert!(check.passed(1e-8));
+//! ```
 
+pub mod constraints;
+pub mod costs;
+pub(crate) mod guess;
+pub(crate) mod kinematics;
+pub mod layout;
+pub mod nlp;
 pub mod problem;
+pub mod samples;
+pub mod solution;
+pub mod verify;
+
+use std::time::Instant;
+
+use thiserror::Error;
 
 pub use problem::{
     Contact, ContactProblem, CostKind, CostTerm, DofSet, EffectorSpec, Parameterization,
     SolverSpec, Step,
 };
+pub use solution::ContactSolution;
+
+use crate::nlp::{IpoptStatus, Observer, OptionValue, SolverError, SolverOptions, Status};
+use constraints::Violations;
+use costs::CostFunction;
+use layout::{LayoutError, ReducedOptions};
+use nlp::{ContactNlp, NlpSettings};
+
+/// Errors of the contact module.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ContactError {
+    /// The problem violates an invariant of [`ContactProblem`].
+    #[error("invalid contact problem: {reason}")]
+    InvalidProblem {
+        /// Which invariant.
+        reason: String,
+    },
+    /// `initial_guess` does not have `N_t + 1` poses.
+    #[error("initial_guess has {got} poses, expected N_t + 1 = {expected}")]
+    InitialGuessLength {
+        /// `N_t + 1`.
+        expected: usize,
+        /// The given count.
+        got: usize,
+    },
+    /// The parameterization could not be built.
+    #[error(transparent)]
+    Layout(#[from] LayoutError),
+    /// Ipopt could not be run.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+    /// A solution's lists do not match the problem's sizes.
+    #[error("the solution does not fit the problem: {reason}")]
+    SolutionShape {
+        /// What does not fit.
+        reason: String,
+    },
+}
+
+/// Settings of [`solve`] beyond the problem's own `[solver]` table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolveOptions {
+    /// Overrides the problem's parameterization when set. Default `None`.
+    pub parameterization: Option<Parameterization>,
+    /// Settings of the reduced parameterization. Default [`ReducedOptions::default`].
+    pub reduced: ReducedOptions,
+    /// Make the initial guess continuity-feasible before the solve (see `guess.rs`). Default
+    /// `true`.
+    pub project_initial_guess: bool,
+    /// Let Ipopt print its iteration table (the library prints nothing otherwise). Default
+    /// `false`.
+    pub verbose: bool,
+    /// Extra Ipopt options, applied last. Default none.
+    pub ipopt: Vec<(String, OptionValue)>,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        Self {
+            parameterization: None,
+            reduced: ReducedOptions::default(),
+            project_initial_guess: true,
+            verbose: false,
+            ipopt: Vec::new(),
+        }
+    }
+}
+
+/// A solve's solution with the figures that are not part of `solution.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactOutcome {
+    /// The contract's solution.
+    pub solution: ContactSolution,
+    /// The worst violation of each family at the final iterate.
+    pub violations: Violations,
+    /// The parameterization used (`Full` or `Reduced`).
+    pub parameterization: Parameterization,
+    /// Ipopt's own return code.
+    pub ipopt_status: IpoptStatus,
+    /// NLP variables.
+    pub variables: usize,
+    /// NLP constraints.
+    pub constraints: usize,
+    /// Non-zeros declared in the constraint Jacobian.
+    pub jacobian_nonzeros: usize,
+    /// Wall time inside Ipopt, seconds.
+    pub ipopt_seconds: f64,
+    /// Wall time inside our callbacks, seconds.
+    pub callback_seconds: f64,
+}
+
+/// Solves `problem` (Problem (2.3)) and returns the contract's solution.
+///
+/// # Errors
+/// See [`ContactError`]; a solve that ends without converging is not an error (its status
+/// says so).
+pub fn solve(
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    observer: Option<&mut dyn Observer>,
+) -> Result<ContactSolution, ContactError> {
+    solve_with_costs(problem, options, Vec::new(), observer).map(|o| o.solution)
+}
+
+fn validate(problem: &ContactProblem) -> Result<(), ContactError> {
+    let bad = |reason: String| Err(ContactError::InvalidProblem { reason });
+    if problem.steps.len() < 2 {
+        return bad(format!("{} steps given, at least 2 needed", problem.steps.len()));
+    }
+    let n_c = problem.num_contacts();
+    if n_c == 0 {
+        return bad("no contacts at step 0".into());
+    }
+    if problem.effector.dofs.count() == 0 {
+        return bad("the effector has no DOFs".into());
+    }
+    for (k, s) in problem.steps.iter().enumerate() {
+        if s.contacts.len() != n_c {
+            return bad(format!("step {k} has {} contacts, step 0 has {n_c}", s.contacts.len()));
+        }
+        if k > 0 && !(s.h > 0.0 && s.h.is_finite()) {
+            return bad(format!("step {k} has h = {}, must be > 0", s.h));
+        }
+        if s.contacts.iter().any(|c| !(c.tangent_o.norm() > 0.0)) {
+            return bad(format!("step {k} has a zero contact tangent"));
+        }
+    }
+    Ok(())
+}
+
+/// [`solve`] with extra user cost terms (`(weight, term)`, added to the problem's own) and the
+/// figures of [`ContactOutcome`].
+///
+/// # Errors
+/// See [`ContactError`].
+pub fn solve_with_costs(
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    extra: Vec<(f64, &dyn CostFunction)>,
+    observer: Option<&mut dyn Observer>,
+) -> Result<ContactOutcome, ContactError> {
+    let started = Instant::now();
+    validate(problem)?;
+    let settings = NlpSettings {
+        parameterization: options
+            .parameterization
+            .unwrap_or(problem.solver.parameterization),
+        reduced: options.reduced.clone(),
+        project_initial_guess: options.project_initial_guess,
+    };
+    let parameterization = nlp::resolve_parameterization(problem, settings.parameterization);
+    let mut nlp = ContactNlp::new(problem, &settings, extra)?;
+    use crate::nlp::NlpProblem;
+    let (variables, constraints) = (nlp.num_variables(), nlp.num_constraints());
+    let jacobian_nonzeros = nlp.jacobian_structure().len();
+    let tol = problem.solver.tolerance;
+    // Ipopt's `tol` bounds the scaled optimality error; the contract's max_violation is
+    // unscaled, so the constraint tolerance is set to the same value, and inequality bounds
+    // are not relaxed (a relaxed bound would let phi end slightly negative).
+    let mut opts = SolverOptions::default()
+        .max_iterations(problem.solver.max_iterations)
+        .tolerance(tol)
+        .number("constr_viol_tol", tol)
+        .number("bound_relax_factor", 0.0)
+        .string("mu_strategy", "adaptive")
+        .verbose(options.verbose);
+    for (name, value) in &options.ipopt {
+        opts = match value {
+            OptionValue::Str(s) => opts.string(name, s),
+            OptionValue::Num(v) => opts.number(name, *v),
+            OptionValue::Int(v) => opts.integer(name, *v),
+        };
+    }
+    let result = crate::nlp::Solver::new(opts).solve(&mut nlp, observer)?;
+    if nlp.evaluate(&result.x).is_err() {
+        // The final iterate cannot be evaluated (a failed solve): report the start instead.
+        let x0 = nlp.initial_x().to_vec();
+        nlp.evaluate(&x0)
+            .map_err(|e| ContactError::Layout(LayoutError::Propagation { step: 0, reason: e.reason }))?;
+    }
+    let violations = nlp.violations();
+    let kin = kinematics::Kinematics::new(problem);
+    let mut solution = ContactSolution::from_state(&kin, nlp.state());
+    solution.objective = result.objective;
+    solution.iterations = result.iterations;
+    solution.max_violation = violations.max();
+    solution.status = match result.status {
+        Status::Solved if solution.max_violation > tol => Status::NotConverged,
+        s => s,
+    };
+    solution.seconds = started.elapsed().as_secs_f64();
+    Ok(ContactOutcome {
+        solution,
+        violations,
+        parameterization,
+        ipopt_status: result.ipopt_status,
+        variables,
+        constraints,
+        jacobian_nonzeros,
+        ipopt_seconds: result.seconds,
+        callback_seconds: result.callback_seconds,
+    })
+}

@@ -1,0 +1,112 @@
+//! Contact points and tangents seen from the effector (thesis Sec. 2.1.1) and their
+//! derivatives with respect to the effector pose.
+//!
+//! The world contact point and tangent of contact `i` at step `k` are precomputed once:
+//! `w_i[k] = R(theta_O[k]) p_i^O[k] + p_O[k]` and `delta_i[k] = R(theta_O[k]) d_i^O[k]`.
+//! In the effector frame `p_i^E[k] = R(-theta_E[k]) (w_i[k] - p_E[k])` and
+//! `d_i^E[k] = R(-theta_E[k]) delta_i[k]`.
+
+use nalgebra::{Matrix2x3, Point2, Vector2};
+
+use crate::contact::problem::ContactProblem;
+use crate::geometry::{perp, Pose};
+
+/// The world-frame contact data of a problem, indexed `[k * n_c + i]`.
+#[derive(Debug, Clone)]
+pub(crate) struct Kinematics {
+    pub n_t: usize,
+    pub n_c: usize,
+    /// `w_i[k]`, world contact points.
+    pub w: Vec<Point2<f64>>,
+    /// `delta_i[k]`, unit world contact tangents.
+    pub delta: Vec<Vector2<f64>>,
+    /// The object poses `O[k]` in the world.
+    pub object_poses: Vec<Pose>,
+}
+
+impl Kinematics {
+    /// Precomputes the world contact data (tangents normalized here as well).
+    pub fn new(problem: &ContactProblem) -> Self {
+        let n_t = problem.num_intervals();
+        let n_c = problem.num_contacts();
+        let mut w = Vec::with_capacity((n_t + 1) * n_c);
+        let mut delta = Vec::with_capacity((n_t + 1) * n_c);
+        for step in &problem.steps {
+            for c in &step.contacts {
+                w.push(step.pose.transform_point(&c.point_o));
+                let d = step.pose.transform_vector(&c.tangent_o);
+                delta.push(d / d.norm());
+            }
+        }
+        Self {
+            n_t,
+            n_c,
+            w,
+            delta,
+            object_poses: problem.steps.iter().map(|s| s.pose).collect(),
+        }
+    }
+
+    /// `p_i^E[k]` for the effector pose `e` at step `k`.
+    #[inline]
+    pub fn point_e(&self, e: &Pose, i: usize, k: usize) -> Point2<f64> {
+        e.inverse_transform_point(&self.w[k * self.n_c + i])
+    }
+
+    /// `d_i^E[k]` for the effector pose `e` at step `k`.
+    #[inline]
+    pub fn tangent_e(&self, e: &Pose, i: usize, k: usize) -> Vector2<f64> {
+        e.inverse_transform_vector(&self.delta[k * self.n_c + i])
+    }
+
+    /// `d p_i^E[k] / d (x, y, theta)_E[k]`.
+    #[inline]
+    pub fn point_e_jacobian(&self, e: &Pose, i: usize, k: usize) -> Matrix2x3<f64> {
+        e.inverse_transform_point_jacobian(&self.w[k * self.n_c + i])
+    }
+}
+
+/// The continuity residual (Eq. (2.1), (2.3b)) of contact `i` between steps `k - 1` and `k`,
+/// in the effector frame:
+/// `c = p_i^E[k] - p_i^E[k-1] - s/2 (d_i^E[k-1] + d_i^E[k])`,
+/// with its derivatives with respect to `E[k-1]`, `E[k]` (each `2 x 3`, columns `x, y, theta`)
+/// and `s = s_i[k]`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ContinuityEval {
+    pub residual: Vector2<f64>,
+    pub d_prev: Matrix2x3<f64>,
+    pub d_cur: Matrix2x3<f64>,
+    pub d_s: Vector2<f64>,
+}
+
+/// Evaluates [`ContinuityEval`]. `d d^E / d theta_E = -perp(d^E)` (a rotation of the frame by
+/// `+dtheta` turns every effector-frame vector by `-dtheta`).
+#[inline]
+pub(crate) fn continuity(
+    kin: &Kinematics,
+    e_prev: &Pose,
+    e_cur: &Pose,
+    s: f64,
+    i: usize,
+    k: usize,
+) -> ContinuityEval {
+    let p_prev = kin.point_e(e_prev, i, k - 1);
+    let p_cur = kin.point_e(e_cur, i, k);
+    let d_prev = kin.tangent_e(e_prev, i, k - 1);
+    let d_cur = kin.tangent_e(e_cur, i, k);
+    let residual = p_cur - p_prev - 0.5 * s * (d_prev + d_cur);
+    let mut jp = -kin.point_e_jacobian(e_prev, i, k - 1);
+    let mut jc = kin.point_e_jacobian(e_cur, i, k);
+    let turn_prev = -perp(&d_prev);
+    let turn_cur = -perp(&d_cur);
+    for r in 0..2 {
+        jp[(r, 2)] -= 0.5 * s * turn_prev[r];
+        jc[(r, 2)] -= 0.5 * s * turn_cur[r];
+    }
+    ContinuityEval {
+        residual,
+        d_prev: jp,
+        d_cur: jc,
+        d_s: -0.5 * (d_prev + d_cur),
+    }
+}
