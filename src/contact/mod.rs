@@ -133,8 +133,44 @@ pub struct SolveOptions {
     /// Let Ipopt print its iteration table (the library prints nothing otherwise). Default
     /// `false`.
     pub verbose: bool,
+    /// When a solve may end at a feasible point where Ipopt's progress has stalled (see
+    /// [`Acceptance`]); `None` keeps Ipopt's own acceptable-point rules. Default
+    /// `Some(Acceptance::default())`.
+    pub acceptance: Option<Acceptance>,
     /// Extra Ipopt options, applied last. Default none.
     pub ipopt: Vec<(String, OptionValue)>,
+}
+
+/// Termination at a stalled feasible point.
+///
+/// The signed distances are not differentiable on ridges (Sec. 2.7, Appendix A): at a
+/// solution where a non-penetration row is active on a ridge, or where `J_d` itself sits on
+/// one, the KKT conditions cannot be met to a tight tolerance and Ipopt's dual infeasibility
+/// stalls while the iterate no longer moves. Ipopt's "acceptable point" test is set up to stop
+/// there: the constraint violation within the problem's tolerance, complementarity within
+/// [`Acceptance::complementarity`], and the relative objective change below
+/// [`Acceptance::objective_change`] for [`Acceptance::iterations`] consecutive iterations
+/// (dual infeasibility is not required to vanish). Such an ending is reported by Ipopt as
+/// `Solved_To_Acceptable_Level` and becomes `solved` only if our own `max_violation` is within
+/// tolerance too.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Acceptance {
+    /// Consecutive acceptable iterations required (`acceptable_iter`). Default 10.
+    pub iterations: usize,
+    /// Relative objective change per iteration (`acceptable_obj_change_tol`). Default 1e-9.
+    pub objective_change: f64,
+    /// Complementarity (`acceptable_compl_inf_tol`). Default 1e-6.
+    pub complementarity: f64,
+}
+
+impl Default for Acceptance {
+    fn default() -> Self {
+        Self {
+            iterations: 10,
+            objective_change: 1e-9,
+            complementarity: 1e-6,
+        }
+    }
 }
 
 impl Default for SolveOptions {
@@ -144,6 +180,7 @@ impl Default for SolveOptions {
             reduced: ReducedOptions::default(),
             project_initial_guess: true,
             verbose: false,
+            acceptance: Some(Acceptance::default()),
             ipopt: Vec::new(),
         }
     }
@@ -247,6 +284,15 @@ pub fn solve_with_costs(
         .number("bound_relax_factor", 0.0)
         .string("mu_strategy", "adaptive")
         .verbose(options.verbose);
+    if let Some(a) = options.acceptance {
+        opts = opts
+            .number("acceptable_tol", 1e20)
+            .number("acceptable_dual_inf_tol", 1e20)
+            .number("acceptable_constr_viol_tol", tol)
+            .number("acceptable_compl_inf_tol", a.complementarity)
+            .number("acceptable_obj_change_tol", a.objective_change)
+            .integer("acceptable_iter", i32::try_from(a.iterations).unwrap_or(i32::MAX));
+    }
     for (name, value) in &options.ipopt {
         opts = match value {
             OptionValue::Str(s) => opts.string(name, s),
