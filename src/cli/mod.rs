@@ -8,7 +8,9 @@
 //! solution file is still written, with its status).
 
 mod check;
+mod observe;
 mod quality;
+mod solve;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,6 +28,8 @@ pub struct Cli {
 enum Command {
     /// Reads and validates problem files without solving them.
     Check(check::Args),
+    /// Solves problem files and writes solution.json per problem.
+    Solve(solve::Args),
     /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
     GraspQuality(quality::Args),
 }
@@ -60,6 +64,7 @@ pub fn run() -> ExitCode {
     let outcome = match cli.command {
         Command::Check(args) => check::run(&args),
         Command::GraspQuality(args) => quality::run(&args),
+        Command::Solve(args) => solve::run(&args),
     };
     outcome.into()
 }

@@ -225,7 +225,10 @@ pub fn solve(
 fn validate(problem: &ContactProblem) -> Result<(), ContactError> {
     let bad = |reason: String| Err(ContactError::InvalidProblem { reason });
     if problem.steps.len() < 2 {
-        return bad(format!("{} steps given, at least 2 needed", problem.steps.len()));
+        return bad(format!(
+            "{} steps given, at least 2 needed",
+            problem.steps.len()
+        ));
     }
     let n_c = problem.num_contacts();
     if n_c == 0 {
@@ -236,7 +239,10 @@ fn validate(problem: &ContactProblem) -> Result<(), ContactError> {
     }
     for (k, s) in problem.steps.iter().enumerate() {
         if s.contacts.len() != n_c {
-            return bad(format!("step {k} has {} contacts, step 0 has {n_c}", s.contacts.len()));
+            return bad(format!(
+                "step {k} has {} contacts, step 0 has {n_c}",
+                s.contacts.len()
+            ));
         }
         if k > 0 && !(s.h > 0.0 && s.h.is_finite()) {
             return bad(format!("step {k} has h = {}, must be > 0", s.h));
@@ -291,7 +297,10 @@ pub fn solve_with_costs(
             .number("acceptable_constr_viol_tol", tol)
             .number("acceptable_compl_inf_tol", a.complementarity)
             .number("acceptable_obj_change_tol", a.objective_change)
-            .integer("acceptable_iter", i32::try_from(a.iterations).unwrap_or(i32::MAX));
+            .integer(
+                "acceptable_iter",
+                i32::try_from(a.iterations).unwrap_or(i32::MAX),
+            );
     }
     for (name, value) in &options.ipopt {
         opts = match value {
@@ -304,8 +313,12 @@ pub fn solve_with_costs(
     if nlp.evaluate(&result.x).is_err() {
         // The final iterate cannot be evaluated (a failed solve): report the start instead.
         let x0 = nlp.initial_x().to_vec();
-        nlp.evaluate(&x0)
-            .map_err(|e| ContactError::Layout(LayoutError::Propagation { step: 0, reason: e.reason }))?;
+        nlp.evaluate(&x0).map_err(|e| {
+            ContactError::Layout(LayoutError::Propagation {
+                step: 0,
+                reason: e.reason,
+            })
+        })?;
     }
     let violations = nlp.violations();
     let kin = kinematics::Kinematics::new(problem);

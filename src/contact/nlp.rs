@@ -105,16 +105,27 @@ impl<'p> ContactNlp<'p> {
                         n_c,
                     }));
                 }
-                let (l, x) =
-                    ReducedLayout::new(kin.clone(), &dofs, start, fix_start, &guess, &settings.reduced)?;
+                let (l, x) = ReducedLayout::new(
+                    kin.clone(),
+                    &dofs,
+                    start,
+                    fix_start,
+                    &guess,
+                    &settings.reduced,
+                )?;
                 (Layout::Reduced(l), x)
             }
             _ => {
                 let mut state: State = with_path_lengths(&kin, guess.clone());
                 if settings.project_initial_guess && dofs.len() >= n_c {
-                    if let Ok((l, _)) =
-                        ReducedLayout::new(kin.clone(), &dofs, start, fix_start, &guess, &settings.reduced)
-                    {
+                    if let Ok((l, _)) = ReducedLayout::new(
+                        kin.clone(),
+                        &dofs,
+                        start,
+                        fix_start,
+                        &guess,
+                        &settings.reduced,
+                    ) {
                         state = l.state().clone();
                     }
                 }
