@@ -11,6 +11,7 @@ mod check;
 mod observe;
 mod quality;
 mod solve;
+mod verify;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +31,8 @@ enum Command {
     Check(check::Args),
     /// Solves problem files and writes solution.json per problem.
     Solve(solve::Args),
+    /// Recomputes every constraint of a solution and prints each family's worst violation.
+    Verify(verify::Args),
     /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
     GraspQuality(quality::Args),
 }
@@ -65,6 +68,7 @@ pub fn run() -> ExitCode {
         Command::Check(args) => check::run(&args),
         Command::GraspQuality(args) => quality::run(&args),
         Command::Solve(args) => solve::run(&args),
+        Command::Verify(args) => verify::run(&args),
     };
     outcome.into()
 }
