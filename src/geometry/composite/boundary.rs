@@ -82,26 +82,35 @@ impl Boundary {
         let mut cuts: Vec<(f64, u32)> = Vec::with_capacity(32);
         let mut cover: Vec<u32> = Vec::with_capacity(16);
         let mut end_cover: Vec<u32> = Vec::with_capacity(16);
-        for (g, e) in frame.edges.iter().enumerate() {
-            cuts.clear();
-            let own = e.member;
-            frame
-                .edge_bvh
-                .for_each_overlapping(&Aabb::of_segment(&e.a, &e.b), |h| {
-                    let o = &frame.edges[h as usize];
-                    if o.member != own {
-                        if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
-                            cuts.push((t, h));
-                        }
-                    }
-                });
-            cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+        for m in 0..frame.owners.len() {
+            let edges = frame.offsets[m]..frame.offsets[m + 1];
             let before = pieces.len();
-            if !Self::walk_edge(frame, g, &cuts, &mut cover, &mut end_cover, &mut pieces) {
-                // The walk's enter/leave bookkeeping disagreed with the direct inside test
-                // (a crossing within rounding of a vertex): classify each piece directly.
+            // Walk the member's loop from vertex 0: the cover at each edge's end is the next
+            // edge's start, so one direct inside test per member (and one to check the walk).
+            cover.clear();
+            frame.covers(&frame.edges[edges.start].a, m, |j| cover.push(j as u32));
+            let mut consistent = true;
+            for g in edges.clone() {
+                Self::crossings(frame, g, &mut cuts);
+                if !Self::walk_edge(frame, g, &cuts, &mut cover, &mut pieces) {
+                    consistent = false;
+                    break;
+                }
+            }
+            if consistent {
+                end_cover.clear();
+                frame.covers(&frame.edges[edges.start].a, m, |j| end_cover.push(j as u32));
+                consistent =
+                    end_cover.len() == cover.len() && end_cover.iter().all(|j| cover.contains(j));
+            }
+            if !consistent {
+                // The enter/leave bookkeeping disagreed with the direct inside test (a crossing
+                // within rounding of a vertex): classify each piece directly.
                 pieces.truncate(before);
-                Self::classify_edge(frame, g, &cuts, &mut pieces);
+                for g in edges {
+                    Self::crossings(frame, g, &mut cuts);
+                    Self::classify_edge(frame, g, &cuts, &mut pieces);
+                }
             }
         }
         let boxes: Vec<Aabb> = pieces
@@ -114,25 +123,38 @@ impl Boundary {
         }
     }
 
-    /// Walks edge `g` from its start vertex through its sorted crossings, updating the set of
-    /// members covering the current stretch: crossing an edge of a counter-clockwise member
-    /// from its right to its left enters it, the other way leaves it. One direct inside test
-    /// at each end instead of one per piece; returns false when the bookkeeping is inconsistent
-    /// with the end vertex's direct test.
+    /// The crossings of edge `g` with other members' edges, sorted along `g`.
+    fn crossings(frame: &Frame, g: usize, cuts: &mut Vec<(f64, u32)>) {
+        let e = &frame.edges[g];
+        cuts.clear();
+        frame
+            .edge_bvh
+            .for_each_overlapping(&Aabb::of_segment(&e.a, &e.b), |h| {
+                let o = &frame.edges[h as usize];
+                if o.member != e.member {
+                    if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
+                        cuts.push((t, h));
+                    }
+                }
+            });
+        cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+    }
+
+    /// Walks edge `g` through its sorted crossings, starting with `cover` (the members covering
+    /// its start vertex) and leaving in it the members covering its end: crossing an edge of a
+    /// counter-clockwise member from its right to its left enters it, the other way leaves it.
+    /// Returns false when a crossing enters a member already entered or leaves one not entered.
     fn walk_edge(
         frame: &Frame,
         g: usize,
         cuts: &[(f64, u32)],
         cover: &mut Vec<u32>,
-        end_cover: &mut Vec<u32>,
         pieces: &mut Vec<Piece>,
     ) -> bool {
         let e = &frame.edges[g];
         let own = e.member as usize;
         let owner = frame.owners[own];
         let r = e.b - e.a;
-        cover.clear();
-        frame.covers(&e.a, own, |j| cover.push(j as u32));
         let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
         for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
             if t > t_prev {
@@ -165,9 +187,7 @@ impl Boundary {
             t_prev = t;
             c_prev = h;
         }
-        end_cover.clear();
-        frame.covers(&e.b, own, |j| end_cover.push(j as u32));
-        end_cover.len() == cover.len() && end_cover.iter().all(|m| cover.contains(m))
+        true
     }
 
     /// Classifies every piece of edge `g` by a direct inside test at its midpoint.
@@ -260,26 +280,36 @@ mod tests {
             })
             .collect();
         let frame = Frame::build(&members);
-        let (mut walked, mut cover, mut end) = (0, Vec::new(), Vec::new());
+        let (mut walked, mut cover, mut cuts) = (0, Vec::new(), Vec::new());
         for g in 0..frame.edges.len() {
             let e = &frame.edges[g];
-            let mut cuts = Vec::new();
+            // Brute-force crossings, independent of the hierarchy.
+            let mut brute = Vec::new();
             for (h, o) in frame.edges.iter().enumerate() {
                 if o.member != e.member {
                     if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
-                        cuts.push((t, h as u32));
+                        brute.push((t, h as u32));
                     }
                 }
             }
-            cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+            brute.sort_by(|x, y| x.0.total_cmp(&y.0));
+            Boundary::crossings(&frame, g, &mut cuts);
+            assert_eq!(cuts, brute);
+            cover.clear();
+            frame.covers(&e.a, e.member as usize, |j| cover.push(j as u32));
             let (mut a, mut b) = (Vec::new(), Vec::new());
-            if Boundary::walk_edge(&frame, g, &cuts, &mut cover, &mut end, &mut a) {
+            if Boundary::walk_edge(&frame, g, &cuts, &mut cover, &mut a) {
                 walked += 1;
                 Boundary::classify_edge(&frame, g, &cuts, &mut b);
                 assert_eq!(a.len(), b.len());
                 for (x, y) in a.iter().zip(&b) {
                     assert_eq!((x.t0, x.t1, x.cover), (y.t0, y.t1, y.cover));
                 }
+                let mut end = Vec::new();
+                frame.covers(&e.b, e.member as usize, |j| end.push(j as u32));
+                end.sort();
+                cover.sort();
+                assert_eq!(cover, end, "the walk ends with the end vertex's cover");
             }
         }
         assert_eq!(walked, frame.edges.len(), "no edge needed the fallback");

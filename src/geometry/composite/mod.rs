@@ -193,7 +193,6 @@ pub enum Smoothing {
 ///
 /// Queries take `&self`; world-frame data and the union boundary are built on first use and
 /// kept until a pose changes (the type is `Send + Sync`; builds are race-free via `OnceLock`).
-#[derive(Debug)]
 pub struct Composite {
     members: Vec<Member>,
     settings: SdfSettings,
@@ -204,6 +203,17 @@ pub struct Composite {
 impl Clone for Composite {
     fn clone(&self) -> Self {
         Self::with_settings(self.members.clone(), self.settings)
+    }
+}
+
+impl std::fmt::Debug for Composite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Composite")
+            .field("members", &self.members.len())
+            .field("settings", &self.settings)
+            .field("frame", &self.frame.get())
+            .field("boundary", &self.boundary.get())
+            .finish()
     }
 }
 
