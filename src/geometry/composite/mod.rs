@@ -173,21 +173,6 @@ fn pose_gradient(
     [g[0], g[1], g[2]]
 }
 
-/// Settings of the signed-distance queries.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct SdfSettings {
-    /// Optional smoothing of the distance (default [`Smoothing::None`]: the exact SDF).
-    pub smoothing: Smoothing,
-}
-
-/// How (whether) to smooth the signed distance's ridges (Appendix A).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub enum Smoothing {
-    /// The exact signed distance (the default).
-    #[default]
-    None,
-}
-
 /// A set of posed, owner-tagged polygons and the lazily built data for exact signed-distance
 /// queries against the union of all members or of all members but one owner's.
 ///
@@ -195,14 +180,13 @@ pub enum Smoothing {
 /// kept until a pose changes (the type is `Send + Sync`; builds are race-free via `OnceLock`).
 pub struct Composite {
     members: Vec<Member>,
-    settings: SdfSettings,
     frame: OnceLock<Frame>,
     boundary: OnceLock<Boundary>,
 }
 
 impl Clone for Composite {
     fn clone(&self) -> Self {
-        Self::with_settings(self.members.clone(), self.settings)
+        Self::new(self.members.clone())
     }
 }
 
@@ -210,7 +194,6 @@ impl std::fmt::Debug for Composite {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Composite")
             .field("members", &self.members.len())
-            .field("settings", &self.settings)
             .field("frame", &self.frame.get())
             .field("boundary", &self.boundary.get())
             .finish()
@@ -230,16 +213,10 @@ impl std::fmt::Debug for Boundary {
 }
 
 impl Composite {
-    /// A composite of `members` with default settings (exact SDF).
+    /// A composite of `members` (no data is built until the first query).
     pub fn new(members: Vec<Member>) -> Self {
-        Self::with_settings(members, SdfSettings::default())
-    }
-
-    /// A composite with explicit settings.
-    pub fn with_settings(members: Vec<Member>, settings: SdfSettings) -> Self {
         Self {
             members,
-            settings,
             frame: OnceLock::new(),
             boundary: OnceLock::new(),
         }
@@ -263,11 +240,6 @@ impl Composite {
     /// True without members.
     pub fn is_empty(&self) -> bool {
         self.members.is_empty()
-    }
-
-    /// The query settings.
-    pub fn settings(&self) -> &SdfSettings {
-        &self.settings
     }
 
     /// Sets member `i`'s pose; cheap: drops the cached world data and union boundary, which
