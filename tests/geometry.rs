@@ -269,3 +269,9 @@ fn derivatives_at_union_crossings() {
     }
     assert!(found >= 15, "only {found} crossing points checked");
 }
+
+#[test]
+fn composite_is_send_and_sync() {
+    fn shareable<T: Send + Sync>() {}
+    shareable::<Composite>();
+}

@@ -278,6 +278,34 @@ impl Composite {
     /// The exact signed distance from `p` (composite frame) to the union of every member whose
     /// owner is not `exclude` (`None`: all members), with the closest feature and what is needed
     /// for derivatives (see [`SdfQuery`]).
+    ///
+    /// ```
+    /// use effopt::geometry::composite::{Composite, Feature, Member};
+    /// use effopt::geometry::{Polygon, Pose};
+    /// use nalgebra::Point2;
+    /// use std::sync::Arc;
+    /// let square = Arc::new(Polygon::new(vec![
+    ///     Point2::new(0.0, 0.0), Point2::new(2.0, 0.0), Point2::new(2.0, 2.0), Point2::new(0.0, 2.0),
+    /// ]).unwrap());
+    /// let c = Composite::new(vec![
+    ///     Member { polygon: square.clone(), pose: Pose::identity(), owner: 0 },
+    ///     Member { polygon: square, pose: Pose::new(1.0, 0.0, 0.0), owner: 1 },
+    /// ]);
+    /// // Inside the union [0, 3] x [0, 2]: 0.5 below the top edge.
+    /// let q = c.signed_distance(&Point2::new(1.5, 1.5), None);
+    /// assert!((q.distance + 0.5).abs() < 1e-12);
+    /// // Leaving out owner 1, the same point is inside the first square only.
+    /// let q = c.signed_distance(&Point2::new(1.5, 1.5), Some(1));
+    /// assert!((q.distance + 0.5).abs() < 1e-12);
+    /// assert_eq!((q.member, q.owner), (0, 0));
+    /// // Outside: distance to the nearest member, here the right edge of the second square.
+    /// let q = c.signed_distance(&Point2::new(4.0, 1.0), None);
+    /// assert!((q.distance - 1.0).abs() < 1e-12);
+    /// assert_eq!((q.member, q.feature), (1, Feature::Edge(1)));
+    /// // Moving that member right brings it nearer; turning it about its origin (1, 0) moves the
+    /// // closest point (3, 1) left, away from p.
+    /// assert_eq!(q.gradient_member_pose(&c), [-1.0, 0.0, 1.0]);
+    /// ```
     pub fn signed_distance(&self, p: &Point2<f64>, exclude: Option<usize>) -> SdfQuery {
         let frame = self.frame();
         if frame.contains(p, exclude) {
