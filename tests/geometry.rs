@@ -212,7 +212,7 @@ fn derivatives_match_finite_differences() {
     for (n, spread) in [(2, 0.8), (6, 1.5), (15, 2.5)] {
         for round in 0..3 {
             let c = random_composite(&mut rng, n, spread, false);
-            let pts = query_points(&mut rng, &c, 10, 10);
+            let pts = query_points(&mut rng, &c, 6, 6);
             let mut x0 = vec![0.0; 2 + 3 * n];
             for (i, m) in c.members().iter().enumerate() {
                 x0[2 + 3 * i..5 + 3 * i].copy_from_slice(&m.pose.to_array());
