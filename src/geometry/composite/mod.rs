@@ -173,37 +173,30 @@ fn pose_gradient(
     [g[0], g[1], g[2]]
 }
 
-/// Settings of the signed-distance queries.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct SdfSettings {
-    /// Optional smoothing of the distance (default [`Smoothing::None`]: the exact SDF).
-    pub smoothing: Smoothing,
-}
-
-/// How (whether) to smooth the signed distance's ridges (Appendix A).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub enum Smoothing {
-    /// The exact signed distance (the default).
-    #[default]
-    None,
-}
-
 /// A set of posed, owner-tagged polygons and the lazily built data for exact signed-distance
 /// queries against the union of all members or of all members but one owner's.
 ///
 /// Queries take `&self`; world-frame data and the union boundary are built on first use and
 /// kept until a pose changes (the type is `Send + Sync`; builds are race-free via `OnceLock`).
-#[derive(Debug)]
 pub struct Composite {
     members: Vec<Member>,
-    settings: SdfSettings,
     frame: OnceLock<Frame>,
     boundary: OnceLock<Boundary>,
 }
 
 impl Clone for Composite {
     fn clone(&self) -> Self {
-        Self::with_settings(self.members.clone(), self.settings)
+        Self::new(self.members.clone())
+    }
+}
+
+impl std::fmt::Debug for Composite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Composite")
+            .field("members", &self.members.len())
+            .field("frame", &self.frame.get())
+            .field("boundary", &self.boundary.get())
+            .finish()
     }
 }
 
@@ -220,16 +213,10 @@ impl std::fmt::Debug for Boundary {
 }
 
 impl Composite {
-    /// A composite of `members` with default settings (exact SDF).
+    /// A composite of `members` (no data is built until the first query).
     pub fn new(members: Vec<Member>) -> Self {
-        Self::with_settings(members, SdfSettings::default())
-    }
-
-    /// A composite with explicit settings.
-    pub fn with_settings(members: Vec<Member>, settings: SdfSettings) -> Self {
         Self {
             members,
-            settings,
             frame: OnceLock::new(),
             boundary: OnceLock::new(),
         }
@@ -253,11 +240,6 @@ impl Composite {
     /// True without members.
     pub fn is_empty(&self) -> bool {
         self.members.is_empty()
-    }
-
-    /// The query settings.
-    pub fn settings(&self) -> &SdfSettings {
-        &self.settings
     }
 
     /// Sets member `i`'s pose; cheap: drops the cached world data and union boundary, which
@@ -296,6 +278,34 @@ impl Composite {
     /// The exact signed distance from `p` (composite frame) to the union of every member whose
     /// owner is not `exclude` (`None`: all members), with the closest feature and what is needed
     /// for derivatives (see [`SdfQuery`]).
+    ///
+    /// ```
+    /// use effopt::geometry::composite::{Composite, Feature, Member};
+    /// use effopt::geometry::{Polygon, Pose};
+    /// use nalgebra::Point2;
+    /// use std::sync::Arc;
+    /// let square = Arc::new(Polygon::new(vec![
+    ///     Point2::new(0.0, 0.0), Point2::new(2.0, 0.0), Point2::new(2.0, 2.0), Point2::new(0.0, 2.0),
+    /// ]).unwrap());
+    /// let c = Composite::new(vec![
+    ///     Member { polygon: square.clone(), pose: Pose::identity(), owner: 0 },
+    ///     Member { polygon: square, pose: Pose::new(1.0, 0.0, 0.0), owner: 1 },
+    /// ]);
+    /// // Inside the union [0, 3] x [0, 2]: 0.5 below the top edge.
+    /// let q = c.signed_distance(&Point2::new(1.5, 1.5), None);
+    /// assert!((q.distance + 0.5).abs() < 1e-12);
+    /// // Leaving out owner 1, the same point is inside the first square only.
+    /// let q = c.signed_distance(&Point2::new(1.5, 1.5), Some(1));
+    /// assert!((q.distance + 0.5).abs() < 1e-12);
+    /// assert_eq!((q.member, q.owner), (0, 0));
+    /// // Outside: distance to the nearest member, here the right edge of the second square.
+    /// let q = c.signed_distance(&Point2::new(4.0, 1.0), None);
+    /// assert!((q.distance - 1.0).abs() < 1e-12);
+    /// assert_eq!((q.member, q.feature), (1, Feature::Edge(1)));
+    /// // Moving that member right brings it nearer; turning it about its origin (1, 0) moves the
+    /// // closest point (3, 1) left, away from p.
+    /// assert_eq!(q.gradient_member_pose(&c), [-1.0, 0.0, 1.0]);
+    /// ```
     pub fn signed_distance(&self, p: &Point2<f64>, exclude: Option<usize>) -> SdfQuery {
         let frame = self.frame();
         if frame.contains(p, exclude) {
