@@ -1,0 +1,481 @@
+//! The gripper design NLP, Problem (3.4) (thesis Secs. 3.1-3.5).
+//!
+//! ```text
+//! min_{P, Theta, Gamma, T}  w J_P + sum_k J_G*[k](theta_E[k] - theta_O[k], t[k])      (3.4a)
+//! s.t.  phi_j(p_i^{E_j}[k]) >= 0   for all j, k, i in M_j[k]                          (3.4b)
+//!       0 <= t_i[k] <= 1,  gamma[k] >= 0
+//! ```
+//! With `torque_robust`, `J_G*[k]` is replaced by the sum of Problem (3.5) at `w = [0, 0, +1]`
+//! and `[0, 0, -1]` (Sec. 3.5.2), two free-preload QP workspaces per object.
+//!
+//! Variables per object (see [`points::VariableLayout`]): the effector pose `x_E, y_E,
+//! theta_E`, the opening `gamma`, and the contacts' `t_i`.
+//!
+//! # Gauge freedoms
+//! The problem is invariant under (a) a common shift `s` of every jaw-frame point (move every
+//! `p_E[k]` by `-R(theta_E[k]) s`: the contact points, the swept objects and `J_PC` all shift or
+//! stay), and (b) a common change of every opening by `2 delta` (jaw 0's points move by
+//! `+delta e_x`, jaw 1's by `-delta e_x`, each jaw's composite with them). Flat directions slow
+//! a quasi-Newton method down, so by default ([`GraspSettings::fix_gauge`]) `x_E[0]`, `y_E[0]`
+//! and `gamma[0]` are fixed at their starting values (equal bounds; Ipopt removes them). This
+//! loses no solution: any solution can be shifted to match. `gamma >= 0` is kept as a bound on
+//! every object (a physical opening); with the gauge fixed it is rarely active.
+//!
+//! # Failed evaluations
+//! Where a grasp QP is infeasible the objective evaluation fails ([`EvalFailure`]), so Ipopt
+//! backtracks (Sec. 3.4); starts must be QP-feasible (see [`crate::grasp::multistart`]).
+
+pub mod nonpen;
+pub mod points;
+pub mod swept;
+
+use std::time::Instant;
+
+use crate::grasp::cost::{CompactCost, CostContext, PlacementCost};
+use crate::grasp::problem::{GraspProblem, GripperCost};
+use crate::grasp::qp::{GraspQp, Preload, QpError, QpSettings};
+use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
+
+use self::nonpen::SweptScene;
+use self::points::{contact_points, ContactPoint, VariableLayout, POSE_VARS};
+
+/// Settings of the gripper design NLP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspSettings {
+    /// The grasp QP solver's settings. Default: [`QpSettings::default`].
+    pub qp: QpSettings,
+    /// Sweep length `L_s` of Eq. (3.3) in the jaw frames. Default `None`: `sweep_factor` times
+    /// the largest object diameter.
+    pub sweep_length: Option<f64>,
+    /// Default `3.0`: the swept object must reach past the fully open jaw; the opening is at
+    /// most about one object diameter when the gripper closes on an object, plus the object's
+    /// own extent, plus a margin of one diameter.
+    pub sweep_factor: f64,
+    /// Fix the gauge freedoms (module docs). Default `true`.
+    pub fix_gauge: bool,
+    /// Ipopt's iteration limit per run. Default `300`.
+    pub max_iterations: usize,
+    /// Ipopt's `tol`. Default `1e-6`.
+    pub tolerance: f64,
+    /// Ipopt's `acceptable_tol`. Default `1e-4`.
+    pub acceptable_tolerance: f64,
+    /// Largest constraint violation (`max(0, -phi)`) for a run to count as solved. Default
+    /// `1e-6`.
+    pub constraint_tolerance: f64,
+}
+
+impl Default for GraspSettings {
+    fn default() -> Self {
+        Self {
+            qp: QpSettings::default(),
+            sweep_length: None,
+            sweep_factor: 3.0,
+            fix_gauge: true,
+            max_iterations: 300,
+            tolerance: 1e-6,
+            acceptable_tolerance: 1e-4,
+            constraint_tolerance: 1e-6,
+        }
+    }
+}
+
+/// Errors while setting up the NLP.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GraspNlpError {
+    /// A grasp QP workspace could not be built.
+    #[error("object {object}: {source}")]
+    Qp {
+        /// The object index.
+        object: usize,
+        /// The QP error.
+        source: QpError,
+    },
+    /// The problem has no objects.
+    #[error("the problem has no objects")]
+    NoObjects,
+    /// The starting point has the wrong length.
+    #[error("starting point has {got} entries, expected {expected}")]
+    StartLength {
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+}
+
+/// Time spent in the evaluations (for the QP's share of the run time).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EvalStats {
+    /// Seconds in the grasp QPs.
+    pub qp_seconds: f64,
+    /// Seconds in the swept shapes and signed distances.
+    pub geometry_seconds: f64,
+    /// Number of cost evaluations (each solves every QP once).
+    pub cost_evaluations: usize,
+    /// Number of constraint evaluations.
+    pub constraint_evaluations: usize,
+}
+
+/// The largest object diameter (the sweep length's scale).
+pub fn max_diameter(problem: &GraspProblem) -> f64 {
+    problem
+        .objects
+        .iter()
+        .map(|o| {
+            let v = o.object.polygon.vertices();
+            let mut d: f64 = 0.0;
+            for a in v {
+                for b in v {
+                    d = d.max((a - b).norm());
+                }
+            }
+            d
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Problem (3.4) as an [`NlpProblem`], with per-`x` caches of the cost and of the constraints.
+pub struct GraspNlp<'p> {
+    problem: &'p GraspProblem,
+    layout: VariableLayout,
+    /// One (Problem (3.1)) or two (Problem (3.5) at `+-` torque) workspaces per object.
+    qps: Vec<Vec<GraspQp>>,
+    terms: Vec<Box<dyn PlacementCost>>,
+    start: Vec<f64>,
+    fix_gauge: bool,
+    sweep_length: f64,
+    points: Vec<ContactPoint>,
+    qp_grad: Vec<f64>,
+    cost_x: Vec<f64>,
+    cost_value: EvalResult<f64>,
+    cost_grad: Vec<f64>,
+    con_x: Vec<f64>,
+    con_value: EvalResult<()>,
+    con_g: Vec<f64>,
+    /// Dense rows, `4 K + 1` entries per contact.
+    con_rows: Vec<f64>,
+    stats: EvalStats,
+}
+
+impl std::fmt::Debug for GraspNlp<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GraspNlp")
+            .field("variables", &self.layout.len())
+            .field("sweep_length", &self.sweep_length)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'p> GraspNlp<'p> {
+    /// The NLP of `problem` starting at `start` (see [`VariableLayout`]), with the problem's
+    /// own `J_P` (`cost = "compact"`: [`CompactCost`]).
+    ///
+    /// # Errors
+    /// [`GraspNlpError`] for a bad start length, no objects, or a QP that cannot be set up.
+    pub fn new(
+        problem: &'p GraspProblem,
+        settings: &GraspSettings,
+        start: Vec<f64>,
+    ) -> Result<Self, GraspNlpError> {
+        let terms: Vec<Box<dyn PlacementCost>> = match problem.cost {
+            GripperCost::Compact => vec![Box::new(CompactCost)],
+            GripperCost::None => Vec::new(),
+        };
+        Self::with_cost_terms(problem, settings, start, terms)
+    }
+
+    /// As [`GraspNlp::new`] with explicit `J_P` terms (summed, then weighted by the problem's
+    /// `cost_weight`) instead of the problem's `cost`.
+    ///
+    /// # Errors
+    /// As [`GraspNlp::new`].
+    pub fn with_cost_terms(
+        problem: &'p GraspProblem,
+        settings: &GraspSettings,
+        start: Vec<f64>,
+        terms: Vec<Box<dyn PlacementCost>>,
+    ) -> Result<Self, GraspNlpError> {
+        if problem.objects.is_empty() {
+            return Err(GraspNlpError::NoObjects);
+        }
+        let layout = VariableLayout::new(problem);
+        if start.len() != layout.len() {
+            return Err(GraspNlpError::StartLength {
+                expected: layout.len(),
+                got: start.len(),
+            });
+        }
+        let qps = build_qps(problem, &settings.qp)?;
+        let sweep_length = settings
+            .sweep_length
+            .unwrap_or(settings.sweep_factor * max_diameter(problem));
+        let n = layout.len();
+        let m: usize = problem.objects.iter().map(|o| o.object.contacts.len()).sum();
+        let k = problem.objects.len();
+        let max_contacts = problem
+            .objects
+            .iter()
+            .map(|o| o.object.contacts.len())
+            .max()
+            .unwrap_or(0);
+        Ok(Self {
+            problem,
+            layout,
+            qps,
+            terms,
+            start,
+            fix_gauge: settings.fix_gauge,
+            sweep_length,
+            points: Vec::with_capacity(m),
+            qp_grad: vec![0.0; max_contacts + 1],
+            cost_x: Vec::new(),
+            cost_value: Err(EvalFailure::new("not evaluated")),
+            cost_grad: vec![0.0; n],
+            con_x: Vec::new(),
+            con_value: Err(EvalFailure::new("not evaluated")),
+            con_g: vec![0.0; m],
+            con_rows: vec![0.0; m * (POSE_VARS * k + 1)],
+            stats: EvalStats::default(),
+        })
+    }
+
+    /// The variable layout.
+    pub fn layout(&self) -> &VariableLayout {
+        &self.layout
+    }
+
+    /// The sweep length `L_s` in use.
+    pub fn sweep_length(&self) -> f64 {
+        self.sweep_length
+    }
+
+    /// Time and evaluation counts so far.
+    pub fn stats(&self) -> EvalStats {
+        self.stats
+    }
+
+    /// The grasp metric term of each object at `x` (for torque robustness the sum of both
+    /// torque directions); `None` where a QP is infeasible.
+    pub fn object_metrics(&mut self, x: &[f64]) -> Vec<Option<f64>> {
+        let mut out = Vec::with_capacity(self.qps.len());
+        for k in 0..self.qps.len() {
+            let theta = x[self.layout.theta(k)] - self.problem.objects[k].pose.theta;
+            let t0 = self.layout.t(k, 0);
+            let t = &x[t0..t0 + self.layout.contacts(k)];
+            let mut sum = Some(0.0);
+            for qp in &mut self.qps[k] {
+                sum = match (sum, qp.grasp_metric(theta, t)) {
+                    (Some(s), Ok(v)) => Some(s + v),
+                    _ => None,
+                };
+            }
+            out.push(sum);
+        }
+        out
+    }
+
+    /// The largest violation `max(0, -phi)` of (3.4b) at `x` (`+inf` when the swept shapes
+    /// cannot be formed).
+    pub fn max_violation(&mut self, x: &[f64]) -> f64 {
+        if self.eval_constraints(x).is_err() {
+            return f64::INFINITY;
+        }
+        self.con_g.iter().fold(0.0, |m, &g| m.max(-g))
+    }
+
+    /// The contact points in their jaw frames at `x`.
+    pub fn contact_points(&mut self, x: &[f64]) -> &[ContactPoint] {
+        contact_points(self.problem, &self.layout, x, &mut self.points);
+        &self.points
+    }
+
+    fn eval_cost(&mut self, x: &[f64]) -> EvalResult<f64> {
+        if self.cost_x.as_slice() == x {
+            return self.cost_value.clone();
+        }
+        self.cost_x.clear();
+        self.cost_x.extend_from_slice(x);
+        self.cost_value = self.compute_cost(x);
+        self.cost_value.clone()
+    }
+
+    fn compute_cost(&mut self, x: &[f64]) -> EvalResult<f64> {
+        self.stats.cost_evaluations += 1;
+        self.cost_grad.fill(0.0);
+        let clock = Instant::now();
+        let mut total = 0.0;
+        for k in 0..self.qps.len() {
+            let theta = x[self.layout.theta(k)] - self.problem.objects[k].pose.theta;
+            let nc = self.layout.contacts(k);
+            let t0 = self.layout.t(k, 0);
+            for qp in &mut self.qps[k] {
+                let grad = &mut self.qp_grad[..nc + 1];
+                let v = qp
+                    .metric_and_gradient(theta, &x[t0..t0 + nc], grad)
+                    .map_err(|e| {
+                        EvalFailure::new(format!("grasp QP of object {k}: {e}"))
+                    })?;
+                total += v;
+                // d/dtheta_E = d/dtheta (theta = theta_E - theta_O), Eq. (3.4a).
+                self.cost_grad[self.layout.theta(k)] += grad[0];
+                for i in 0..nc {
+                    self.cost_grad[t0 + i] += grad[1 + i];
+                }
+            }
+        }
+        self.stats.qp_seconds += clock.elapsed().as_secs_f64();
+        if !self.terms.is_empty() {
+            contact_points(self.problem, &self.layout, x, &mut self.points);
+            let ctx = CostContext {
+                x,
+                layout: &self.layout,
+                points: &self.points,
+                objects: self.problem.objects.len(),
+            };
+            let w = self.problem.cost_weight;
+            let mut g = vec![0.0; x.len()];
+            for term in &self.terms {
+                total += w * term.value(&ctx);
+                term.add_gradient(&ctx, &mut g);
+            }
+            for (a, b) in self.cost_grad.iter_mut().zip(&g) {
+                *a += w * b;
+            }
+        }
+        Ok(total)
+    }
+
+    fn eval_constraints(&mut self, x: &[f64]) -> EvalResult<()> {
+        if self.con_x.as_slice() == x {
+            return self.con_value.clone();
+        }
+        self.con_x.clear();
+        self.con_x.extend_from_slice(x);
+        self.con_value = self.compute_constraints(x);
+        self.con_value.clone()
+    }
+
+    fn compute_constraints(&mut self, x: &[f64]) -> EvalResult<()> {
+        self.stats.constraint_evaluations += 1;
+        let clock = Instant::now();
+        let scene = SweptScene::build(self.problem, &self.layout, x, self.sweep_length)
+            .map_err(|e| EvalFailure::new(format!("swept objects: {e}")))?;
+        contact_points(self.problem, &self.layout, x, &mut self.points);
+        let width = POSE_VARS * self.problem.objects.len() + 1;
+        for (r, c) in self.points.iter().enumerate() {
+            let row = &mut self.con_rows[r * width..(r + 1) * width];
+            self.con_g[r] = scene.distance(c, row);
+        }
+        self.stats.geometry_seconds += clock.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// The gauge variables fixed at their start values (module docs).
+    fn fixed(&self) -> [usize; 3] {
+        [self.layout.pose(0), self.layout.pose(0) + 1, self.layout.gamma(0)]
+    }
+}
+
+fn build_qps(
+    problem: &GraspProblem,
+    settings: &QpSettings,
+) -> Result<Vec<Vec<GraspQp>>, GraspNlpError> {
+    problem
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let mk = |preload, wrench| {
+                GraspQp::new(&o.object, problem.friction, preload, wrench, settings)
+                    .map_err(|source| GraspNlpError::Qp { object: k, source })
+            };
+            if problem.torque_robust {
+                // Sec. 3.5.2: Problem (3.5) at w = [0, 0, +1] and [0, 0, -1].
+                Ok(vec![
+                    mk(Preload::Free, [0.0, 0.0, 1.0])?,
+                    mk(Preload::Free, [0.0, 0.0, -1.0])?,
+                ])
+            } else {
+                Ok(vec![mk(Preload::Fixed(problem.preload), problem.wrench)?])
+            }
+        })
+        .collect()
+}
+
+impl NlpProblem for GraspNlp<'_> {
+    fn num_variables(&self) -> usize {
+        self.layout.len()
+    }
+
+    fn num_constraints(&self) -> usize {
+        self.con_g.len()
+    }
+
+    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(f64::NEG_INFINITY);
+        upper.fill(f64::INFINITY);
+        for k in 0..self.layout.objects() {
+            lower[self.layout.gamma(k)] = 0.0;
+            for i in 0..self.layout.contacts(k) {
+                lower[self.layout.t(k, i)] = 0.0;
+                upper[self.layout.t(k, i)] = 1.0;
+            }
+        }
+        if self.fix_gauge {
+            for v in self.fixed() {
+                lower[v] = self.start[v];
+                upper[v] = self.start[v];
+            }
+        }
+    }
+
+    fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        lower.fill(0.0);
+        upper.fill(f64::INFINITY);
+    }
+
+    fn initial_point(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.start);
+    }
+
+    fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
+        self.eval_cost(x)
+    }
+
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> EvalResult<()> {
+        self.eval_cost(x)?;
+        grad.copy_from_slice(&self.cost_grad);
+        Ok(())
+    }
+
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
+        self.eval_constraints(x)?;
+        g.copy_from_slice(&self.con_g);
+        Ok(())
+    }
+
+    /// Row of contact `(k, i)`: the four configuration variables of every object (the closest
+    /// swept feature may belong to any object), then `t_i[k]`.
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        let mut s = Vec::with_capacity(self.con_rows.len());
+        let mut r = 0;
+        for k in 0..self.layout.objects() {
+            for i in 0..self.layout.contacts(k) {
+                for m in 0..self.layout.objects() {
+                    for c in 0..POSE_VARS {
+                        s.push((r, self.layout.pose(m) + c));
+                    }
+                }
+                s.push((r, self.layout.t(k, i)));
+                r += 1;
+            }
+        }
+        s
+    }
+
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> EvalResult<()> {
+        self.eval_constraints(x)?;
+        values.copy_from_slice(&self.con_rows);
+        Ok(())
+    }
+}

@@ -1,0 +1,246 @@
+//! The gripper design NLP, Problem (3.4): derivative checks of every constraint and cost (plain
+//! and torque-robust), a small two-object problem that solves, determinism of runs, and shard
+//! selection equal to single selection.
+
+use effopt::geometry::{Polygon, Pose};
+use effopt::grasp::cost::{CompactCost, CostContext, PlacementCost};
+use effopt::grasp::multistart::{
+    self, make_start, select, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec,
+};
+use effopt::grasp::nlp::points::VariableLayout;
+use effopt::grasp::nlp::{GraspNlp, GraspSettings};
+use effopt::grasp::problem::{
+    DesignObject, EdgeContact, GraspObject, GraspProblem, GripperCost, Jaw,
+};
+use effopt::io::{load_problem, Problem};
+use effopt::nlp::check::{check_gradient, check_jacobian, CheckOptions};
+use effopt::nlp::{NlpProblem, Status};
+use nalgebra::Point2;
+
+fn example(name: &str) -> GraspProblem {
+    let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    match load_problem(&path).unwrap() {
+        Problem::Grasp(p) => p,
+        other => panic!("{name} is not a grasp problem: {other:?}"),
+    }
+}
+
+fn object(vertices: &[[f64; 2]], pose: Pose, contacts: &[(usize, f64, Jaw)]) -> DesignObject {
+    let v: Vec<Point2<f64>> = vertices.iter().map(|p| Point2::new(p[0], p[1])).collect();
+    DesignObject {
+        object: GraspObject {
+            polygon: Polygon::new(v.clone()).unwrap(),
+            vertices_as_written: v,
+            contacts: contacts
+                .iter()
+                .map(|&(edge, t, jaw)| EdgeContact { edge, t, jaw })
+                .collect(),
+        },
+        pose,
+        t_given: vec![true; contacts.len()],
+    }
+}
+
+/// A square and a perturbed triangle-ish quadrilateral, two contacts per jaw on the square.
+fn two_objects(torque_robust: bool) -> GraspProblem {
+    let square = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+    let quad = [[-0.8, -0.7], [0.9, -0.6], [0.7, 0.8], [-0.9, 0.6]];
+    GraspProblem {
+        name: None,
+        friction: 0.3,
+        preload: 1.0,
+        torque_robust,
+        wrench: [0.0; 3],
+        cost: GripperCost::Compact,
+        cost_weight: 1.0,
+        restarts: 4,
+        keep: 2,
+        seed: 7,
+        objects: vec![
+            object(
+                &square,
+                Pose::new(0.0, 0.0, 0.0),
+                &[
+                    (3, 0.3, Jaw::Zero),
+                    (3, 0.7, Jaw::Zero),
+                    (1, 0.3, Jaw::One),
+                    (1, 0.7, Jaw::One),
+                ],
+            ),
+            object(
+                &quad,
+                Pose::new(4.0, 1.0, 0.3),
+                &[(3, 0.5, Jaw::Zero), (1, 0.5, Jaw::One)],
+            ),
+        ],
+    }
+}
+
+fn start_of(problem: &GraspProblem, run: usize) -> Vec<f64> {
+    let s = make_start(problem, run, &MultistartSettings::default());
+    assert!(s.report.feasible, "{:?}", s.report);
+    let layout = VariableLayout::new(problem);
+    let mut x = vec![0.0; layout.len()];
+    layout.write(&s.grasps, &mut x);
+    x
+}
+
+/// Checks the objective gradient and the constraint Jacobian at `x`.
+fn check_all(problem: &GraspProblem, x: &[f64]) {
+    let settings = GraspSettings::default();
+    let mut a = GraspNlp::new(problem, &settings, x.to_vec()).unwrap();
+    let mut b = GraspNlp::new(problem, &settings, x.to_vec()).unwrap();
+    let opts = CheckOptions::default();
+    let rep = check_gradient(
+        x,
+        |x| a.objective(x).unwrap(),
+        |x, g: &mut [f64]| b.gradient(x, g).unwrap(),
+        &opts,
+    );
+    assert!(rep.passed(), "objective: {rep}");
+    let m = b.num_constraints();
+    let structure = b.jacobian_structure();
+    let mut c = GraspNlp::new(problem, &settings, x.to_vec()).unwrap();
+    let rep = check_jacobian(
+        x,
+        m,
+        |x, g: &mut [f64]| a.constraints(x, g).unwrap(),
+        &structure,
+        |x, v: &mut [f64]| c.jacobian_values(x, v).unwrap(),
+        &opts,
+    );
+    assert!(rep.passed(), "constraints: {rep}");
+}
+
+#[test]
+fn derivatives_of_the_two_object_problem() {
+    for torque in [false, true] {
+        let p = two_objects(torque);
+        for run in 0..3 {
+            check_all(&p, &start_of(&p, run));
+        }
+    }
+}
+
+#[test]
+fn derivatives_on_the_examples_at_starts_and_solutions() {
+    for name in ["grasp-compact", "grasp-torque", "grasp-nonconvex"] {
+        let p = example(name);
+        for run in 0..2 {
+            check_all(&p, &start_of(&p, run));
+        }
+        let out = multistart::run(&p, 0, &MultistartSettings::default());
+        if out.cost.is_some() {
+            let layout = VariableLayout::new(&p);
+            let mut x = vec![0.0; layout.len()];
+            let grasps: Vec<_> = out
+                .grasps
+                .iter()
+                .map(|g| effopt::grasp::config::ObjectGrasp {
+                    effector: Pose::from_array(g.effector),
+                    opening: g.opening,
+                    t: g.t.clone(),
+                })
+                .collect();
+            layout.write(&grasps, &mut x);
+            // Keep t strictly inside [0, 1] for central differences.
+            for k in 0..layout.objects() {
+                for i in 0..layout.contacts(k) {
+                    let v = &mut x[layout.t(k, i)];
+                    *v = v.clamp(1e-4, 1.0 - 1e-4);
+                }
+            }
+            check_all(&p, &x);
+        }
+    }
+}
+
+/// A user J_P term: the squared opening of every object (a smaller gripper stroke).
+struct Stroke;
+impl PlacementCost for Stroke {
+    fn value(&self, ctx: &CostContext<'_>) -> f64 {
+        (0..ctx.objects)
+            .map(|k| ctx.x[ctx.layout.gamma(k)].powi(2))
+            .sum()
+    }
+    fn add_gradient(&self, ctx: &CostContext<'_>, grad: &mut [f64]) {
+        for k in 0..ctx.objects {
+            grad[ctx.layout.gamma(k)] += 2.0 * ctx.x[ctx.layout.gamma(k)];
+        }
+    }
+}
+
+#[test]
+fn user_cost_terms_enter_the_objective() {
+    let p = two_objects(false);
+    let x = start_of(&p, 0);
+    let s = GraspSettings::default();
+    let mut plain = GraspNlp::new(&p, &s, x.clone()).unwrap();
+    let terms: Vec<Box<dyn PlacementCost>> = vec![Box::new(CompactCost), Box::new(Stroke)];
+    let mut with = GraspNlp::with_cost_terms(&p, &s, x.clone(), terms).unwrap();
+    let layout = VariableLayout::new(&p);
+    let extra: f64 = (0..2).map(|k| x[layout.gamma(k)].powi(2)).sum();
+    let diff = with.objective(&x).unwrap() - plain.objective(&x).unwrap();
+    assert!((diff - extra).abs() < 1e-9, "{diff} vs {extra}");
+}
+
+#[test]
+fn two_object_problem_solves() {
+    let p = two_objects(false);
+    let settings = MultistartSettings::default();
+    let outcomes: Vec<RunOutcome> = (0..p.restarts)
+        .map(|r| multistart::run(&p, r, &settings))
+        .collect();
+    let sol = select(&outcomes, p.keep, settings.nlp.constraint_tolerance);
+    assert_eq!(sol.runs, p.restarts);
+    let best = &sol.solutions[0];
+    assert_eq!(best.status, Status::Solved, "{outcomes:#?}");
+    assert!(best.max_violation <= 1e-6);
+    // The QP is feasible at the solution, and the solution is better than its start.
+    assert!(best.grasps.iter().all(|g| g.quality.is_some()));
+    let run = outcomes
+        .iter()
+        .find(|o| o.cost == Some(best.cost))
+        .unwrap();
+    let x0 = start_of(&p, run.run);
+    let mut nlp = GraspNlp::new(&p, &settings.nlp, x0.clone()).unwrap();
+    assert!(best.cost < nlp.objective(&x0).unwrap());
+    // Sorted best first.
+    for w in sol.solutions.windows(2) {
+        assert!(w[0].cost <= w[1].cost);
+    }
+}
+
+#[test]
+fn runs_are_deterministic_and_shards_merge_to_the_single_result() {
+    let p = two_objects(true);
+    let settings = MultistartSettings::default();
+    let runs = 5;
+    let all: Vec<RunOutcome> = (0..runs)
+        .map(|r| multistart::run(&p, r, &settings))
+        .collect();
+    // Same run index, same result (apart from timings).
+    let again = multistart::run(&p, 3, &settings);
+    assert_eq!(again.grasps, all[3].grasps);
+    assert_eq!(again.cost, all[3].cost);
+    let tol = settings.nlp.constraint_tolerance;
+    let single = select(&all, 2, tol);
+    let mut shards = Vec::new();
+    for index in 0..3 {
+        let spec = ShardSpec { index, count: 3 };
+        let outs: Vec<RunOutcome> = spec.runs(runs).map(|r| all[r].clone()).collect();
+        let shard = ShardOutcomes::from_outcomes(outs, 2, tol);
+        // Through JSON, as worker processes ship it.
+        let text = serde_json::to_string(&shard).unwrap();
+        shards.push(serde_json::from_str(&text).unwrap());
+    }
+    let merged = multistart::select_merged(&ShardOutcomes::merge(shards, 2, tol));
+    assert_eq!(merged.runs, single.runs);
+    assert_eq!(merged.solutions, single.solutions);
+    let covered: Vec<usize> = (0..3)
+        .flat_map(|i| ShardSpec { index: i, count: 3 }.runs(runs))
+        .collect();
+    let mut sorted = covered.clone();
+    sorted.sort();
+    assert_eq!(sorted, (0..runs).collect::<Vec<_>>());
+}
