@@ -1,6 +1,8 @@
 //! Parallel-jaw gripper design for sets of objects, thesis Chapter 3.
 
 pub mod config;
+pub mod jaws;
 pub mod problem;
 pub mod qp;
 pub mod quality;
+pub mod verify;
