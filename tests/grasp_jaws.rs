@@ -116,9 +116,9 @@ fn square_and_hexagon(lift: f64) -> (GraspProblem, Vec<ObjectGrasp>) {
 fn intuitive_square_and_hexagon_jaws_touch_and_do_not_penetrate() {
     let (p, g) = square_and_hexagon(2.5);
     // The contacts sit on the jaw frames' y axes (x = 0).
-    for k in 0..2 {
-        for i in 0..p.objects[k].object.contacts.len() {
-            let c = contact_in_jaw(&p.objects[k], &g[k], i);
+    for (k, (o, gk)) in p.objects.iter().zip(&g).enumerate() {
+        for i in 0..o.object.contacts.len() {
+            let c = contact_in_jaw(o, gk, i);
             assert!(c.x.abs() < 1e-12, "object {k} contact {i}: {c}");
         }
     }
@@ -238,6 +238,25 @@ fn an_infeasible_grasp_fails_feasibility() {
     let f = v.grasp_feasibility.as_ref().unwrap();
     assert!(!f.passed && f.violation == 1.0, "{f:?}");
     assert_eq!(v.objects[0].quality, None);
+    assert!(!v.passed);
+}
+
+#[test]
+fn a_contact_facing_away_from_its_jaw_is_inside_its_own_sweep() {
+    // Jaw 0 on the square's right edge, jaw 1 on its left: each jaw would have to reach
+    // through the square; each contact lies 1 inside its own object's sweep (the sweep's
+    // top and bottom are 1 away).
+    let ps = Pose::identity();
+    let sq = object(
+        &[[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]],
+        &[(1, 0.5, Jaw::Zero), (3, 0.5, Jaw::One)],
+        ps,
+    );
+    let p = problem(vec![sq]);
+    let g = vec![grasp(ps, 0.0, 2.0, 0.0, 2)];
+    let v = verify_grasp(&p, &g, None, TOL);
+    let c = v.contact_clearance.as_ref().unwrap();
+    assert!((c.worst + 1.0).abs() < 1e-9, "{c:?}");
     assert!(!v.passed);
 }
 

@@ -363,3 +363,39 @@ pub fn check_jaw(
         passed,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(x: f64, y: f64, s: f64) -> Vec<Point2<f64>> {
+        vec![
+            Point2::new(x, y),
+            Point2::new(x + s, y),
+            Point2::new(x + s, y + s),
+            Point2::new(x, y + s),
+        ]
+    }
+
+    #[test]
+    fn segment_and_boundary_distances() {
+        let a = Point2::new(0.0, 0.0);
+        let b = Point2::new(2.0, 0.0);
+        assert_eq!(segment_distance(&Point2::new(1.0, 1.0), &a, &b), 1.0);
+        assert_eq!(segment_distance(&Point2::new(3.0, 0.0), &a, &b), 1.0);
+        assert_eq!(segment_distance(&Point2::new(-1.0, 0.0), &a, &a), 1.0);
+        let sq = square(0.0, 0.0, 2.0);
+        assert!((boundary_distance(&Point2::new(0.5, 1.0), &sq) - 0.5).abs() < 1e-15);
+        assert!((boundary_distance(&Point2::new(3.0, 3.0), &sq) - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn overlap_areas() {
+        let a = boolean::union(&[square(0.0, 0.0, 2.0)]);
+        let b = boolean::union(&[square(1.0, 1.0, 2.0)]);
+        let c = boolean::union(&[square(5.0, 5.0, 1.0)]);
+        assert!((overlap_area(&a, &b) - 1.0).abs() < 1e-9);
+        assert!(overlap_area(&a, &c).abs() < 1e-12);
+        assert_eq!(overlap_area(&a, &[]), 0.0);
+    }
+}
