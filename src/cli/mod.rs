@@ -8,6 +8,10 @@
 //! solution file is still written, with its status).
 
 mod check;
+mod observe;
+mod quality;
+mod solve;
+mod verify;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,6 +29,12 @@ pub struct Cli {
 enum Command {
     /// Reads and validates problem files without solving them.
     Check(check::Args),
+    /// Solves problem files and writes solution.json per problem.
+    Solve(solve::Args),
+    /// Recomputes every constraint of a solution and prints each family's worst violation.
+    Verify(verify::Args),
+    /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
+    GraspQuality(quality::Args),
 }
 
 /// How a command ended, mapped onto the process's exit status.
@@ -56,6 +66,9 @@ pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Check(args) => check::run(&args),
+        Command::GraspQuality(args) => quality::run(&args),
+        Command::Solve(args) => solve::run(&args),
+        Command::Verify(args) => verify::run(&args),
     };
     outcome.into()
 }
