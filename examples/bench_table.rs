@@ -15,7 +15,11 @@ fn row(name: &str, problem: &ContactProblem) {
         Ok(o) => {
             let wall = started.elapsed().as_secs_f64();
             let s = &o.solution;
-            let per_iter = if s.iterations > 0 { wall / s.iterations as f64 } else { f64::NAN };
+            let per_iter = if s.iterations > 0 {
+                wall / s.iterations as f64
+            } else {
+                f64::NAN
+            };
             let ours = 100.0 * o.callback_seconds / o.ipopt_seconds.max(1e-12);
             println!(
                 "| {name} | {} | {} | {} | {} | {} | {} | {:.3} | {:.2e} | {:.0}% | {:.0}% | {:.1e} |",
@@ -40,7 +44,14 @@ fn main() {
     println!("| problem | N_t | status | parameterization | variables | constraints | iterations | wall s | s / iteration | our callbacks | inside Ipopt | max violation |");
     println!("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     let examples = [
-        "cam", "square-slide", "pickup-1", "pickup-2", "pickup-3", "jar-1", "jar-2", "screwdriver",
+        "cam",
+        "square-slide",
+        "pickup-1",
+        "pickup-2",
+        "pickup-3",
+        "jar-1",
+        "jar-2",
+        "screwdriver",
     ];
     for name in examples {
         let path = Path::new("problems").join(format!("{name}.toml"));

@@ -198,10 +198,7 @@ fn two_object_problem_solves() {
     assert!(best.max_violation <= 1e-6);
     // The QP is feasible at the solution, and the solution is better than its start.
     assert!(best.grasps.iter().all(|g| g.quality.is_some()));
-    let run = outcomes
-        .iter()
-        .find(|o| o.cost == Some(best.cost))
-        .unwrap();
+    let run = outcomes.iter().find(|o| o.cost == Some(best.cost)).unwrap();
     let x0 = start_of(&p, run.run);
     let mut nlp = GraspNlp::new(&p, &settings.nlp, x0.clone()).unwrap();
     assert!(best.cost < nlp.objective(&x0).unwrap());

@@ -22,9 +22,15 @@ pub struct Args {
 
 /// Reads a solution file as `T`, or says why it cannot.
 fn read_solution<T: serde::de::DeserializeOwned>(path: &PathBuf) -> Result<T, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| {
-        format!("{}:{}:{}: not a solution of this problem's kind: {e}", path.display(), e.line(), e.column())
+        format!(
+            "{}:{}:{}: not a solution of this problem's kind: {e}",
+            path.display(),
+            e.line(),
+            e.column()
+        )
     })
 }
 
@@ -63,9 +69,16 @@ pub fn run(args: &Args) -> Outcome {
                 ("surfaces vs poses", v.surfaces),
             ];
             for (name, value) in rows {
-                println!("{name:<24} {value:>10.3e}  {}", if value <= tol { "ok" } else { "VIOLATED" });
+                println!(
+                    "{name:<24} {value:>10.3e}  {}",
+                    if value <= tol { "ok" } else { "VIOLATED" }
+                );
             }
-            println!("{:<24} {:>10.3e}  (tolerance {tol:.1e})", "max_violation", v.max_violation());
+            println!(
+                "{:<24} {:>10.3e}  (tolerance {tol:.1e})",
+                "max_violation",
+                v.max_violation()
+            );
             if v.passed(tol) {
                 Outcome::Success
             } else {
@@ -80,7 +93,10 @@ pub fn run(args: &Args) -> Outcome {
             Outcome::InvalidInput
         }
         Problem::Grasp(_) => {
-            eprintln!("error: {}: grasp solutions are verified once the grasp module lands", args.problem.display());
+            eprintln!(
+                "error: {}: grasp solutions are verified once the grasp module lands",
+                args.problem.display()
+            );
             Outcome::InvalidInput
         }
     }

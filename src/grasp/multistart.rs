@@ -332,7 +332,10 @@ pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSetti
         });
     }
     Start {
-        grasps: grasps.into_iter().map(|g| g.expect("every object placed")).collect(),
+        grasps: grasps
+            .into_iter()
+            .map(|g| g.expect("every object placed"))
+            .collect(),
         report: StartReport {
             feasible: infeasible.is_empty(),
             attempts,

@@ -210,7 +210,11 @@ impl<'p> GraspNlp<'p> {
             .sweep_length
             .unwrap_or(settings.sweep_factor * max_diameter(problem));
         let n = layout.len();
-        let m: usize = problem.objects.iter().map(|o| o.object.contacts.len()).sum();
+        let m: usize = problem
+            .objects
+            .iter()
+            .map(|o| o.object.contacts.len())
+            .sum();
         let k = problem.objects.len();
         let max_contacts = problem
             .objects
@@ -312,9 +316,7 @@ impl<'p> GraspNlp<'p> {
                 let grad = &mut self.qp_grad[..nc + 1];
                 let v = qp
                     .metric_and_gradient(theta, &x[t0..t0 + nc], grad)
-                    .map_err(|e| {
-                        EvalFailure::new(format!("grasp QP of object {k}: {e}"))
-                    })?;
+                    .map_err(|e| EvalFailure::new(format!("grasp QP of object {k}: {e}")))?;
                 total += v;
                 // d/dtheta_E = d/dtheta (theta = theta_E - theta_O), Eq. (3.4a).
                 self.cost_grad[self.layout.theta(k)] += grad[0];
@@ -372,7 +374,11 @@ impl<'p> GraspNlp<'p> {
 
     /// The gauge variables fixed at their start values (module docs).
     fn fixed(&self) -> [usize; 3] {
-        [self.layout.pose(0), self.layout.pose(0) + 1, self.layout.gamma(0)]
+        [
+            self.layout.pose(0),
+            self.layout.pose(0) + 1,
+            self.layout.gamma(0),
+        ]
     }
 }
 
