@@ -8,6 +8,7 @@
 //! solution file is still written, with its status).
 
 mod check;
+mod grasp;
 mod observe;
 mod quality;
 mod solve;
@@ -33,6 +34,14 @@ enum Command {
     Solve(solve::Args),
     /// Recomputes every constraint of a solution and prints each family's worst violation.
     Verify(verify::Args),
+    /// Merges the outputs of `effopt solve --shard I/N` into the single-machine result.
+    Merge(grasp::MergeArgs),
+    /// Runs grasp multi-start runs handed over on stdin (started by `effopt solve --jobs`).
+    #[command(hide = true)]
+    Worker {
+        /// The grasp problem file.
+        problem: std::path::PathBuf,
+    },
     /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
     GraspQuality(quality::Args),
 }
@@ -69,6 +78,8 @@ pub fn run() -> ExitCode {
         Command::GraspQuality(args) => quality::run(&args),
         Command::Solve(args) => solve::run(&args),
         Command::Verify(args) => verify::run(&args),
+        Command::Merge(args) => grasp::merge(&args),
+        Command::Worker { problem } => grasp::worker(&problem),
     };
     outcome.into()
 }

@@ -35,6 +35,13 @@ pub struct Args {
     /// No progress and no summary.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Grasp problems: worker processes for the multi-start (default: one per core).
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+    /// Grasp problems: run only shard I of N of the seeded runs (`I/N`, 0 <= I < N) and write
+    /// `shard.json` for `effopt merge`.
+    #[arg(long, value_name = "I/N", value_parser = super::grasp::parse_shard)]
+    pub shard: Option<effopt::grasp::multistart::ShardSpec>,
 }
 
 fn parse_seconds(s: &str) -> Result<Duration, String> {
@@ -100,13 +107,20 @@ pub fn run(args: &Args) -> Outcome {
     for job in &jobs {
         let result = match &job.problem {
             Problem::Contact(p) => solve_contact(args, job, p),
-            Problem::Grasp(_) | Problem::GraspQuality(_) => {
-                eprintln!(
-                    "error: {}: grasp design problems are not solved by this build",
-                    job.path.display()
-                );
-                Outcome::InvalidInput
-            }
+            Problem::Grasp(p) => match prepare_output(job) {
+                Ok(()) => {
+                    let jobs = args.jobs.unwrap_or_else(|| {
+                        std::thread::available_parallelism().map_or(1, |n| n.get())
+                    });
+                    super::grasp::solve(&job.path, p, &job.out, jobs, args.shard, args.quiet)
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    Outcome::Error
+                }
+            },
+            // Refused above, before anything was solved.
+            Problem::GraspQuality(_) => Outcome::InvalidInput,
         };
         outcome = worst(outcome, result);
         if super::observe::interrupted() {

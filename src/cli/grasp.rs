@@ -1,0 +1,546 @@
+//! Grasp design from the command line: the multi-start (thesis Sec. 3.1.2) across worker
+//! processes, shards and their merge.
+//!
+//! Ipopt 3.11 with MUMPS cannot run two solves in one process at once, so `--jobs N` spawns N
+//! copies of this binary as workers (`effopt worker PROBLEM`, hidden). The parent hands each
+//! worker one run index at a time on its stdin and reads one JSON `RunOutcome` per line from
+//! its stdout, so fast workers take more runs. Every run is deterministic in `(seed, run
+//! index)`, so the result does not depend on `--jobs` nor on how runs were spread. A worker
+//! that dies mid-run has that run counted as failed, and a fresh worker takes its place.
+//!
+//! `--shard I/N` runs the runs `I, I + N, ...` and writes, beside `solution.json`, the shard's
+//! kept outcomes to `shard.json`; `effopt merge DIR...` combines shard folders into exactly
+//! the result of one machine running everything.
+
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Instant;
+
+use effopt::geometry::Pose;
+use effopt::grasp::config::ObjectGrasp;
+use effopt::grasp::jaws::{build_jaws, JawSettings};
+use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
+use effopt::grasp::problem::GraspProblem;
+use effopt::grasp::solution::GraspSolution;
+use effopt::io::{load_problem, write_json_atomic, Problem};
+use effopt::nlp::Status;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+use super::observe::interrupted;
+use super::Outcome;
+
+/// `--shard I/N` parsed.
+pub fn parse_shard(s: &str) -> Result<ShardSpec, String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}` is not I/N (for example 0/4)"))?;
+    let index: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{i}` is not a shard index"))?;
+    let count: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{n}` is not a shard count"))?;
+    if count == 0 || index >= count {
+        return Err(format!("shard {index}/{count}: need 0 <= I < N"));
+    }
+    Ok(ShardSpec { index, count })
+}
+
+/// What a shard writes beside its `solution.json`, for `effopt merge`.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct ShardFile {
+    /// Which shard.
+    pub shard: ShardSpec,
+    /// The problem's restarts (all shards).
+    pub restarts: usize,
+    /// The problem's seed.
+    pub seed: u64,
+    /// FNV-1a hash of the problem file's bytes: shards of different problems are refused.
+    pub problem_hash: String,
+    /// The shard's kept outcomes.
+    pub outcomes: ShardOutcomes,
+}
+
+/// FNV-1a, 64 bits: a stable fingerprint of the problem file (not a security measure).
+pub fn fingerprint(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The constraint tolerance that decides which runs count as solved.
+fn tolerance(settings: &MultistartSettings) -> f64 {
+    settings.nlp.constraint_tolerance
+}
+
+/// Runs `runs` of `problem` on `jobs` worker processes (in this process when `jobs <= 1`),
+/// drawing progress when `progress`. Returns the outcomes in run order and the failed count.
+pub fn run_all(
+    problem_path: &Path,
+    problem: &GraspProblem,
+    runs: &[usize],
+    jobs: usize,
+    progress: bool,
+) -> Result<Vec<RunOutcome>, String> {
+    let settings = MultistartSettings::default();
+    let bar = progress.then(|| {
+        let bar = ProgressBar::new(runs.len() as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} runs  {per_sec}  {elapsed_precise}  {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut best = f64::INFINITY;
+    let mut outcomes = Vec::with_capacity(runs.len());
+    let mut record = |o: RunOutcome, outcomes: &mut Vec<RunOutcome>| {
+        if o.is_feasible(tolerance(&settings)) {
+            best = best.min(o.cost.unwrap_or(f64::INFINITY));
+        }
+        if let Some(bar) = &bar {
+            bar.inc(1);
+            if best.is_finite() {
+                bar.set_message(format!("best cost {best:.6e}"));
+            }
+        }
+        outcomes.push(o);
+    };
+    if jobs <= 1 || runs.len() <= 1 {
+        for &r in runs {
+            if interrupted() {
+                break;
+            }
+            let o = run_guarded(problem, r, &settings);
+            record(o, &mut outcomes);
+        }
+    } else {
+        let exe = std::env::current_exe()
+            .map_err(|e| format!("cannot find the effopt binary to start workers: {e}"))?;
+        let (tx, rx) = mpsc::channel::<(usize, Option<RunOutcome>)>();
+        let mut workers: Vec<Worker> = Vec::new();
+        let mut pending = runs.iter().copied();
+        let mut in_flight = 0usize;
+        for id in 0..jobs.min(runs.len()) {
+            let mut w = Worker::spawn(&exe, problem_path, id, tx.clone())?;
+            if let Some(r) = pending.next() {
+                w.assign(r)?;
+                in_flight += 1;
+            }
+            workers.push(w);
+        }
+        while in_flight > 0 {
+            let (id, result) = rx
+                .recv()
+                .map_err(|_| "the workers' channel closed".to_owned())?;
+            let run = workers[id].current.take();
+            in_flight -= 1;
+            match result {
+                Some(o) => record(o, &mut outcomes),
+                None => {
+                    // The worker died: its run counts as failed; a fresh worker replaces it.
+                    if let Some(r) = run {
+                        record(
+                            failed_run(problem, r, "the worker process died"),
+                            &mut outcomes,
+                        );
+                    }
+                    workers[id].reap();
+                    workers[id] = Worker::spawn(&exe, problem_path, id, tx.clone())?;
+                }
+            }
+            if !interrupted() {
+                if let Some(r) = pending.next() {
+                    workers[id].assign(r)?;
+                    in_flight += 1;
+                }
+            }
+        }
+        for w in &mut workers {
+            w.close();
+        }
+    }
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    outcomes.sort_by_key(|o| o.run);
+    Ok(outcomes)
+}
+
+/// One run with panics caught: a panicking run is counted as failed, the others carry on.
+fn run_guarded(problem: &GraspProblem, run: usize, settings: &MultistartSettings) -> RunOutcome {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        multistart::run(problem, run, settings)
+    })) {
+        Ok(o) => o,
+        Err(_) => failed_run(problem, run, "the run panicked"),
+    }
+}
+
+/// The outcome recorded for a run that produced none.
+fn failed_run(problem: &GraspProblem, run: usize, _why: &str) -> RunOutcome {
+    RunOutcome {
+        run,
+        status: Status::Failed,
+        cost: None,
+        max_violation: None,
+        grasps: Vec::new(),
+        iterations: 0,
+        seconds: 0.0,
+        qp_seconds: 0.0,
+        geometry_seconds: 0.0,
+        start: multistart::StartReport {
+            feasible: false,
+            attempts: vec![0; problem.objects.len()],
+            infeasible_objects: Vec::new(),
+        },
+    }
+}
+
+/// A worker process and the run it is doing.
+struct Worker {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    current: Option<usize>,
+}
+
+impl Worker {
+    fn spawn(
+        exe: &Path,
+        problem: &Path,
+        id: usize,
+        tx: mpsc::Sender<(usize, Option<RunOutcome>)>,
+    ) -> Result<Self, String> {
+        let mut child = Command::new(exe)
+            .arg("worker")
+            .arg(problem)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| format!("cannot start a worker process: {e}"))?;
+        let stdout = child.stdout.take().ok_or("a worker has no stdout")?;
+        let stdin = child.stdin.take();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let Ok(line) = line else { break };
+                let outcome = serde_json::from_str::<RunOutcome>(&line).ok();
+                let dead = outcome.is_none();
+                if tx.send((id, outcome)).is_err() || dead {
+                    return;
+                }
+            }
+            let _ = tx.send((id, None));
+        });
+        Ok(Self {
+            child,
+            stdin,
+            current: None,
+        })
+    }
+
+    fn assign(&mut self, run: usize) -> Result<(), String> {
+        self.current = Some(run);
+        let stdin = self.stdin.as_mut().ok_or("a worker's input is closed")?;
+        writeln!(stdin, "{run}")
+            .and_then(|_| stdin.flush())
+            .map_err(|e| format!("cannot reach a worker: {e}"))
+    }
+
+    fn close(&mut self) {
+        self.stdin = None;
+        let _ = self.child.wait();
+    }
+
+    fn reap(&mut self) {
+        self.stdin = None;
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// `effopt worker PROBLEM`: reads run indices on stdin, writes one JSON outcome per line.
+pub fn worker(problem: &Path) -> Outcome {
+    let problem = match load_problem(problem) {
+        Ok(Problem::Grasp(p)) => p,
+        Ok(_) => {
+            eprintln!(
+                "error: {}: a worker runs grasp design problems only",
+                problem.display()
+            );
+            return Outcome::InvalidInput;
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    // A worker ignores Ctrl-C: the parent stops handing out runs and lets the current ones end.
+    super::observe::interrupt_flag();
+    let settings = MultistartSettings::default();
+    let stdin = std::io::stdin();
+    let mut stdout = std::io::stdout().lock();
+    for line in stdin.lock().lines() {
+        let Ok(line) = line else { break };
+        let Ok(run) = line.trim().parse::<usize>() else {
+            continue;
+        };
+        let outcome = run_guarded(&problem, run, &settings);
+        let Ok(text) = serde_json::to_string(&outcome) else {
+            return Outcome::Error;
+        };
+        if writeln!(stdout, "{text}")
+            .and_then(|_| stdout.flush())
+            .is_err()
+        {
+            return Outcome::Error;
+        }
+    }
+    Outcome::Success
+}
+
+/// The grasps of a kept solution as configurations.
+fn configurations(solution: &effopt::grasp::solution::GripperSolution) -> Vec<ObjectGrasp> {
+    solution
+        .grasps
+        .iter()
+        .map(|g| ObjectGrasp {
+            effector: Pose::from_array(g.effector),
+            opening: g.opening,
+            t: g.t.clone(),
+        })
+        .collect()
+}
+
+/// Builds the jaw polygons of every kept solution (Sec. 3.1.2 steps 1-4); a solution whose
+/// jaws cannot be built keeps none, and the reason is returned for the summary.
+pub fn attach_jaws(problem: &GraspProblem, solution: &mut GraspSolution) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (i, s) in solution.solutions.iter_mut().enumerate() {
+        if s.jaws.is_some() {
+            continue;
+        }
+        match build_jaws(problem, &configurations(s), &JawSettings::default()) {
+            Ok([j0, j1]) => s.jaws = Some([j0.vertices, j1.vertices]),
+            Err(e) => notes.push(format!("solution {i}: no jaw polygons: {e}")),
+        }
+    }
+    notes
+}
+
+/// Solves a grasp design problem: the shard's runs, the selection, the jaws and the files.
+pub fn solve(
+    problem_path: &Path,
+    problem: &GraspProblem,
+    out: &Path,
+    jobs: usize,
+    shard: Option<ShardSpec>,
+    quiet: bool,
+) -> Outcome {
+    let started = Instant::now();
+    let spec = shard.unwrap_or_else(ShardSpec::whole);
+    let runs: Vec<usize> = spec.runs(problem.restarts).collect();
+    let progress = super::observe::show_progress(quiet);
+    let outcomes = match run_all(problem_path, problem, &runs, jobs, progress) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::Error;
+        }
+    };
+    let settings = MultistartSettings::default();
+    let tol = tolerance(&settings);
+    let failed = outcomes
+        .iter()
+        .filter(|o| o.status == Status::Failed)
+        .count();
+    let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
+    let done = outcomes.len();
+    let kept = ShardOutcomes::from_outcomes(outcomes, problem.keep, tol);
+    if spec.count > 1 {
+        let bytes = std::fs::read(problem_path).unwrap_or_default();
+        let file = ShardFile {
+            shard: spec,
+            restarts: problem.restarts,
+            seed: problem.seed,
+            problem_hash: fingerprint(&bytes),
+            outcomes: kept.clone(),
+        };
+        if let Err(e) = write_json_atomic(out.join("shard.json"), &file) {
+            eprintln!("error: {e}");
+            return Outcome::Error;
+        }
+    }
+    let mut solution = multistart::select_merged(&kept);
+    solution.seconds = started.elapsed().as_secs_f64();
+    let notes = attach_jaws(problem, &mut solution);
+    let path = out.join("solution.json");
+    if let Err(e) = write_json_atomic(&path, &solution) {
+        eprintln!("error: {e}");
+        return Outcome::Error;
+    }
+    let best = solution.solutions.first();
+    if !quiet {
+        let label = problem
+            .name
+            .clone()
+            .unwrap_or_else(|| problem_path.display().to_string());
+        eprintln!(
+            "{label}: {} of {} runs done{} | {} failed, {} starts not QP-feasible | best {} | cost {} | max violation {} | {:.2} s\n  wrote {}",
+            done,
+            runs.len(),
+            if spec.count > 1 { format!(" (shard {}/{})", spec.index, spec.count) } else { String::new() },
+            failed,
+            infeasible_starts,
+            best.map(|b| b.status.to_string()).unwrap_or_else(|| "none".into()),
+            best.map(|b| format!("{:.6e}", b.cost)).unwrap_or_else(|| "-".into()),
+            best.map(|b| format!("{:.2e}", b.max_violation)).unwrap_or_else(|| "-".into()),
+            solution.seconds,
+            path.display()
+        );
+        for n in notes {
+            eprintln!("  note: {n}");
+        }
+    }
+    if best.is_some_and(|b| b.status == Status::Solved) {
+        Outcome::Success
+    } else {
+        Outcome::NoSolution
+    }
+}
+
+/// Arguments of `effopt merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Shard output folders (each with `shard.json` and `problem.*` written by
+    /// `effopt solve --shard I/N`).
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// Output folder for the merged `solution.json`.
+    #[arg(long, short)]
+    out: PathBuf,
+    /// No summary.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn find_problem(dir: &Path) -> Option<PathBuf> {
+    ["problem.toml", "problem.json"]
+        .iter()
+        .map(|n| dir.join(n))
+        .find(|p| p.exists())
+}
+
+/// Merges shard folders into the single-machine result.
+pub fn merge(args: &MergeArgs) -> Outcome {
+    let mut files = Vec::new();
+    for dir in &args.shards {
+        let path = dir.join("shard.json");
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("error: {}: cannot read: {e}; pass folders written by `effopt solve --shard I/N`", path.display());
+                return Outcome::InvalidInput;
+            }
+        };
+        match serde_json::from_str::<ShardFile>(&text) {
+            Ok(f) => files.push(f),
+            Err(e) => {
+                eprintln!(
+                    "error: {}:{}:{}: not a shard file: {e}",
+                    path.display(),
+                    e.line(),
+                    e.column()
+                );
+                return Outcome::InvalidInput;
+            }
+        }
+    }
+    let first = &files[0];
+    let count = first.shard.count;
+    let mut seen = vec![false; count];
+    for (f, dir) in files.iter().zip(&args.shards) {
+        if f.problem_hash != first.problem_hash
+            || f.seed != first.seed
+            || f.restarts != first.restarts
+            || f.shard.count != count
+        {
+            eprintln!(
+                "error: {}: this shard belongs to another problem, seed or shard count than {}",
+                dir.display(),
+                args.shards[0].display()
+            );
+            return Outcome::InvalidInput;
+        }
+        if std::mem::replace(&mut seen[f.shard.index], true) {
+            eprintln!(
+                "error: {}: shard {}/{count} given twice",
+                dir.display(),
+                f.shard.index
+            );
+            return Outcome::InvalidInput;
+        }
+    }
+    if let Some(missing) = seen.iter().position(|s| !s) {
+        eprintln!("error: shard {missing}/{count} is missing; merge needs all {count} shards");
+        return Outcome::InvalidInput;
+    }
+    let Some(problem_path) = find_problem(&args.shards[0]) else {
+        eprintln!(
+            "error: {}: no problem.toml or problem.json beside shard.json",
+            args.shards[0].display()
+        );
+        return Outcome::InvalidInput;
+    };
+    let problem = match load_problem(&problem_path) {
+        Ok(Problem::Grasp(p)) => p,
+        Ok(_) => {
+            eprintln!(
+                "error: {}: not a grasp design problem",
+                problem_path.display()
+            );
+            return Outcome::InvalidInput;
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let tol = tolerance(&MultistartSettings::default());
+    let merged = ShardOutcomes::merge(
+        files.into_iter().map(|f| f.outcomes).collect(),
+        problem.keep,
+        tol,
+    );
+    let mut solution = multistart::select_merged(&merged);
+    let notes = attach_jaws(&problem, &mut solution);
+    if let Err(e) = std::fs::create_dir_all(&args.out) {
+        eprintln!("error: cannot create {}: {e}", args.out.display());
+        return Outcome::Error;
+    }
+    let path = args.out.join("solution.json");
+    if let Err(e) = write_json_atomic(&path, &solution) {
+        eprintln!("error: {e}");
+        return Outcome::Error;
+    }
+    if !args.quiet {
+        eprintln!(
+            "merged {count} shards ({} runs) into {}",
+            solution.runs,
+            path.display()
+        );
+        for n in notes {
+            eprintln!("  note: {n}");
+        }
+    }
+    Outcome::Success
+}
