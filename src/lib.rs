@@ -5,3 +5,4 @@ pub mod contact;
 pub mod geometry;
 pub mod grasp;
 pub mod nlp;
+pub mod render;

@@ -1,0 +1,227 @@
+//! Gripper design figures (thesis Figs. 3-4 to 3-18, 3-21, 3-22) and jaw profiles.
+//!
+//! Frames: the effector frame E of object `o`'s grasp has pose `grasps[o].effector` in the
+//! world; jaw 0's frame E0 is E moved by `-gamma/2` along E's x axis, jaw 1's frame E1 by
+//! `+gamma/2`, so a point `p_E` is `p_E + [gamma/2, 0]` in E0 and `p_E - [gamma/2, 0]` in E1.
+//! Jaw 0 closes along +x, so in E0 the object comes from +x: its sweep runs towards +x (and in
+//! E1 towards -x), as in Sec. 3.3.
+
+use nalgebra::{Point2, Vector2};
+
+use super::contact::size_of;
+use super::geom::{posed, sweep_pieces, union};
+use super::profile::Profile;
+use super::svg::{compose, palette, Figure, Item, Panel, Rgb, Swatch};
+use super::{title_of, FigureOptions, GraspDesign, RenderError};
+use crate::geometry::{Polygon, Pose};
+use crate::grasp::problem::{GraspProblem, Jaw};
+
+fn jaw_colour(jaw: usize) -> Rgb {
+    if jaw == 0 {
+        palette::RED
+    } else {
+        palette::ORANGE
+    }
+}
+
+/// Object colour in grasp figures: light blue to blue over the object index (never white, so
+/// the first object stays visible on the page).
+fn object_shade(o: usize, n: usize) -> Rgb {
+    let s = if n <= 1 { 1.0 } else { o as f64 / (n - 1) as f64 };
+    palette::OBJECT_START.lerp(palette::OBJECT_END, 0.3 + 0.7 * s)
+}
+
+/// Checks the design's counts against the problem.
+fn validate(problem: &GraspProblem, design: &GraspDesign) -> Result<(), RenderError> {
+    if design.grasps.len() != problem.objects.len() {
+        return Err(RenderError::Mismatch(format!(
+            "{} grasps for {} objects",
+            design.grasps.len(),
+            problem.objects.len()
+        )));
+    }
+    for (o, (g, obj)) in design.grasps.iter().zip(&problem.objects).enumerate() {
+        if g.t.len() != obj.object.contacts.len() {
+            return Err(RenderError::Mismatch(format!(
+                "object {o}: {} contact positions for {} contacts",
+                g.t.len(),
+                obj.object.contacts.len()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Object `o` and its contact points (with their jaw) in the effector frame E of its grasp.
+fn object_in_effector(
+    problem: &GraspProblem,
+    design: &GraspDesign,
+    o: usize,
+) -> (Vec<Point2<f64>>, Vec<(Point2<f64>, usize)>) {
+    let obj = &problem.objects[o];
+    let g = &design.grasps[o];
+    let pose = g.effector.inverse().compose(&obj.pose);
+    let poly = posed(&obj.object.polygon, &pose);
+    let contacts = obj
+        .object
+        .contacts
+        .iter()
+        .zip(&g.t)
+        .map(|(c, t)| {
+            let jaw = match c.jaw {
+                Jaw::Zero => 0,
+                Jaw::One => 1,
+            };
+            (pose.transform_point(&obj.object.contact_point(c.edge, *t)), jaw)
+        })
+        .collect();
+    (poly, contacts)
+}
+
+/// The figure of kept solution number `rank` (0 = best): one panel per object held by the two
+/// jaws (effector frame; jaw 0 red, jaw 1 orange, contact points coloured by jaw), then the
+/// swept objects and their composite in jaw 0's frame and in jaw 1's frame.
+///
+/// # Errors
+/// [`RenderError::Mismatch`] when the design does not match the problem.
+pub fn grasp_figure(
+    problem: &GraspProblem,
+    design: &GraspDesign,
+    rank: usize,
+    options: &FigureOptions,
+) -> Result<Figure, RenderError> {
+    validate(problem, design)?;
+    let n = problem.objects.len();
+    let placed: Vec<_> = (0..n).map(|o| object_in_effector(problem, design, o)).collect();
+    let objects: Vec<Vec<Point2<f64>>> = placed.iter().map(|(p, _)| p.clone()).collect();
+    let mut core = objects.clone();
+    core.extend(design.jaws.iter().cloned());
+    let size = size_of(&core);
+    let unit = 0.01 * size;
+    let jaw_offset = |jaw: usize, gamma: f64| -> Vector2<f64> {
+        // Jaw frame origin in E.
+        Vector2::new(if jaw == 0 { -0.5 * gamma } else { 0.5 * gamma }, 0.0)
+    };
+    let jaw_item = |jaw: usize, shift: Vector2<f64>| -> Option<Item> {
+        let pts = &design.jaws[jaw];
+        (pts.len() >= 3).then(|| {
+            Item::polygon(
+                pts.iter().map(|p| p + shift).collect(),
+                Some((jaw_colour(jaw), 0.85)),
+                Some(jaw_colour(jaw).lerp(palette::BLACK, 0.3)),
+                0.25,
+            )
+        })
+    };
+    let mut panels = Vec::new();
+    for (o, (poly, contacts)) in placed.iter().enumerate() {
+        let gamma = design.grasps[o].opening;
+        let mut items = vec![Item::polygon(
+            poly.clone(),
+            Some((object_shade(o, n), 1.0)),
+            Some(palette::OBJECT_STROKE),
+            0.25,
+        )];
+        for jaw in 0..2 {
+            items.extend(jaw_item(jaw, jaw_offset(jaw, gamma)));
+        }
+        for (p, jaw) in contacts {
+            items.push(Item::Dot {
+                center: *p,
+                r: 1.2 * unit,
+                fill: jaw_colour(*jaw).lerp(palette::BLACK, 0.15),
+            });
+        }
+        items.push(Item::Axes {
+            pose: Pose::identity(),
+            len: 0.1 * size,
+            width: 0.35,
+        });
+        panels.push(Panel {
+            title: format!("object {o}, gamma = {gamma:.3}"),
+            items,
+        });
+    }
+    let sweep = options.sweep_length * size_of(&objects);
+    for jaw in 0..2 {
+        let dir = Vector2::new(if jaw == 0 { 1.0 } else { -1.0 }, 0.0);
+        let mut items = Vec::new();
+        let mut all = Vec::new();
+        let mut dots = Vec::new();
+        for (o, (poly, contacts)) in placed.iter().enumerate() {
+            let shift = -jaw_offset(jaw, design.grasps[o].opening);
+            let local: Vec<_> = poly.iter().map(|p| p + shift).collect();
+            let pieces = sweep_pieces(&local, &dir, sweep);
+            for r in union(&pieces) {
+                items.push(Item::Shape {
+                    region: r,
+                    fill: Some((object_shade(o, n), 0.55)),
+                    stroke: None,
+                    width: 0.0,
+                });
+            }
+            all.extend(pieces);
+            dots.extend(
+                contacts
+                    .iter()
+                    .filter(|(_, j)| *j == jaw)
+                    .map(|(p, _)| p + shift),
+            );
+        }
+        for r in union(&all) {
+            items.push(Item::Shape {
+                region: r,
+                fill: None,
+                stroke: Some(palette::DARK_GREY),
+                width: 0.4,
+            });
+        }
+        items.extend(jaw_item(jaw, Vector2::zeros()));
+        for p in dots {
+            items.push(Item::Dot {
+                center: p,
+                r: 1.2 * unit,
+                fill: jaw_colour(jaw).lerp(palette::BLACK, 0.15),
+            });
+        }
+        items.push(Item::Axes {
+            pose: Pose::identity(),
+            len: 0.1 * size,
+            width: 0.35,
+        });
+        panels.push(Panel {
+            title: format!("jaw {jaw} frame: swept composite"),
+            items,
+        });
+    }
+    let mut title = format!(
+        "{}: solution {}",
+        title_of(&problem.name, "grasp problem"),
+        rank + 1
+    );
+    if let Some(c) = design.cost {
+        title.push_str(&format!(" (cost {c:.4})"));
+    }
+    let legend = vec![
+        (Swatch::Fill(object_shade(0, n)), "object 0".to_string()),
+        (Swatch::Fill(object_shade(n.max(1) - 1, n)), format!("object {}", n.max(1) - 1)),
+        (Swatch::Fill(palette::RED), "jaw 0 (left)".to_string()),
+        (Swatch::Fill(palette::ORANGE), "jaw 1 (right)".to_string()),
+        (Swatch::Line(palette::DARK_GREY), "swept composite".to_string()),
+        (Swatch::Line(palette::BLACK), "effector frame".to_string()),
+    ];
+    Ok(compose(&title, &panels, &legend, &|_, _, _| {}))
+}
+
+/// The two jaw polygons as profiles (jaw frames), ready for export.
+///
+/// # Errors
+/// [`RenderError::InvalidPolygon`] when a jaw is not a simple polygon.
+pub fn jaw_profiles(design: &GraspDesign) -> Result<[Profile; 2], RenderError> {
+    let one = |j: usize| {
+        Polygon::new(design.jaws[j].clone())
+            .map(|p| Profile::from_polygon(&p))
+            .map_err(|e| RenderError::InvalidPolygon(format!("jaw {j}: {e}")))
+    };
+    Ok([one(0)?, one(1)?])
+}

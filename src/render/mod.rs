@@ -1,0 +1,183 @@
+//! Outputs a designer can use: SVG figures in the world and effector frames (thesis Figs. 2-1,
+//! 2-6 to 2-9, 3-4 to 3-22), an animated SVG of the motion, and manufacturable exports of the
+//! effector (a closed profile with a backing, checked against the object; DXF, SVG outline, STL).
+//!
+//! Everything here is a pure function of plain data: a typed problem plus a small solution
+//! struct ([`ContactMotion`], [`GraspDesign`]); figures come back as [`Figure`] (SVG text) and
+//! exports as `String` / `Vec<u8>`, so the caller decides where to write them.
+//!
+//! Colour scheme (thesis Sec. 1.4): object snapshots are shaded white to blue over time (over
+//! the object index in grasp figures); contact points, tangents and effector contact surfaces
+//! are orange; obstacles grey; in grasp figures jaw 0 (left) is red and jaw 1 (right) orange.
+//! Drawing convention: y up (world and effector frames); SVG's y-down page is handled by the
+//! writer (see [`Figure::svg_point`]).
+
+pub mod contact;
+pub mod export;
+pub mod geom;
+pub mod grasp;
+pub mod motion;
+pub mod profile;
+pub mod svg;
+
+use nalgebra::Point2;
+use thiserror::Error;
+
+use crate::contact::ContactProblem;
+use crate::geometry::Pose;
+
+pub use contact::{contact_effector_figure, contact_world_figure};
+pub use export::{dxf, stl_binary, svg_outline};
+pub use geom::Region;
+pub use grasp::{grasp_figure, jaw_profiles};
+pub use motion::contact_motion_figure;
+pub use profile::{check_profile, effector_profile, Profile, ProfileOptions, ProfileReport};
+pub use svg::{Figure, PanelFrame};
+
+/// Why a figure or an export could not be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RenderError {
+    /// The solution does not match the problem (counts of steps, contacts or objects).
+    #[error("the solution does not match the problem: {0}")]
+    Mismatch(String),
+    /// A number that must be positive and finite is not (thickness, depth, tolerance).
+    #[error("{name} must be positive and finite, got {value}")]
+    BadParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The profile construction produced no material (degenerate surfaces).
+    #[error("the effector profile is empty: {0}")]
+    EmptyProfile(String),
+    /// A polygon (a jaw) is not simple.
+    #[error("invalid polygon: {0}")]
+    InvalidPolygon(String),
+    /// A polygon to export or triangulate is degenerate.
+    #[error("cannot triangulate the profile: {0}")]
+    Triangulation(String),
+}
+
+/// A contact-trajectory solution as rendering needs it (thesis Chapter 2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactMotion {
+    /// The effector poses `E[k]` in the world, `k = 0..=N_t`.
+    pub effector: Vec<Pose>,
+    /// Per contact `i`, the contact points in the effector frame `p_i^E[k]`, `k = 0..=N_t`:
+    /// the extracted contact surface (a polyline).
+    pub surfaces: Vec<Vec<Point2<f64>>>,
+}
+
+impl ContactMotion {
+    /// The motion with its surfaces computed from the problem: `p_i^E[k] = E[k]^-1 O[k] p_i^O[k]`.
+    ///
+    /// # Errors
+    /// [`RenderError::Mismatch`] when `effector` does not hold `N_t + 1` poses.
+    pub fn from_effector(problem: &ContactProblem, effector: Vec<Pose>) -> Result<Self, RenderError> {
+        if effector.len() != problem.steps.len() {
+            return Err(RenderError::Mismatch(format!(
+                "{} effector poses for {} steps",
+                effector.len(),
+                problem.steps.len()
+            )));
+        }
+        let surfaces = (0..problem.num_contacts())
+            .map(|i| {
+                problem
+                    .steps
+                    .iter()
+                    .zip(&effector)
+                    .map(|(step, e)| {
+                        e.inverse_transform_point(&step.pose.transform_point(&step.contacts[i].point_o))
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(Self { effector, surfaces })
+    }
+
+    /// Checks the counts against `problem`.
+    ///
+    /// # Errors
+    /// [`RenderError::Mismatch`] naming the first count that differs.
+    pub fn validate(&self, problem: &ContactProblem) -> Result<(), RenderError> {
+        let steps = problem.steps.len();
+        if self.effector.len() != steps {
+            return Err(RenderError::Mismatch(format!(
+                "{} effector poses for {steps} steps",
+                self.effector.len()
+            )));
+        }
+        if self.surfaces.len() != problem.num_contacts() {
+            return Err(RenderError::Mismatch(format!(
+                "{} surfaces for {} contacts",
+                self.surfaces.len(),
+                problem.num_contacts()
+            )));
+        }
+        if let Some((i, s)) = self.surfaces.iter().enumerate().find(|(_, s)| s.len() != steps) {
+            return Err(RenderError::Mismatch(format!(
+                "surface {i} has {} points for {steps} steps",
+                s.len()
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// How one object is grasped in a gripper design (thesis Chapter 3).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectGrasp {
+    /// The effector pose in the world when grasping this object.
+    pub effector: Pose,
+    /// The jaw opening `gamma`: jaw 0's frame is the effector frame moved by `-gamma/2` along
+    /// its x axis, jaw 1's by `+gamma/2`.
+    pub opening: f64,
+    /// The contacts' edge positions `t`, one per contact of the object (problem order).
+    pub t: Vec<f64>,
+}
+
+/// One kept gripper design: a grasp per object and the two jaw shapes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspDesign {
+    /// Its cost (shown in the figure's title), if known.
+    pub cost: Option<f64>,
+    /// One grasp per object, problem order.
+    pub grasps: Vec<ObjectGrasp>,
+    /// The jaw polygons, each in its own jaw frame: `[jaw 0, jaw 1]`.
+    pub jaws: [Vec<Point2<f64>>; 2],
+}
+
+/// Figure settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureOptions {
+    /// How many effector poses (evenly spaced, always the last) show the surfaces and frame
+    /// axes in the world-frame figure. Default 4.
+    pub world_poses: usize,
+    /// Tangent arrow length as a fraction of the scene size. Default 0.08.
+    pub tangent_length: f64,
+    /// Seconds each step is shown in `motion.svg`. Default 0.5.
+    pub seconds_per_step: f64,
+    /// Sweep length in grasp figures as a multiple of the objects' size. Default 1.0.
+    pub sweep_length: f64,
+}
+
+impl Default for FigureOptions {
+    fn default() -> Self {
+        Self {
+            world_poses: 4,
+            tangent_length: 0.08,
+            seconds_per_step: 0.5,
+            sweep_length: 1.0,
+        }
+    }
+}
+
+/// The figure title: the problem's name, or a fallback.
+pub(crate) fn title_of(name: &Option<String>, fallback: &str) -> String {
+    match name {
+        Some(n) if !n.trim().is_empty() => n.clone(),
+        _ => fallback.to_string(),
+    }
+}

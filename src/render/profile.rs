@@ -1,0 +1,322 @@
+//! The manufacturable effector profile of a contact solution: the contact surfaces joined into
+//! one body with a backing, and the checks that it neither penetrates the object at any step nor
+//! misses a contact point.
+//!
+//! Construction (all in the effector frame E):
+//! 1. At every contact point `p = p_i^E[k]` find the object's outward normal `n` there (the
+//!    tangent `d_i^E[k]` turned by +-90 degrees, the side that leaves snapshot `Psi^E[k]`).
+//! 2. Backing band of each surface: for consecutive steps the convex hull of
+//!    `p[k] - e n[k], p[k] + T n[k], p[k+1] - e n[k+1], p[k+1] + T n[k+1]`, plus a small
+//!    `T`-wide block at every contact point (so steps where the point does not move still get
+//!    material). `T` is the backing thickness, `e = T/4` reaches into the object so that step 4
+//!    carves the exact object boundary.
+//! 3. Bridge: with several contacts, the convex hull of all band points joins the surfaces.
+//! 4. Body = union of bands and bridge minus the union of all snapshots `Psi^E[k]` (and of the
+//!    obstacles mapped into E at every step, unless disabled): the thesis's Sec. 3.1.2 step 4
+//!    ("subtract the composite shape"). Subtraction makes non-penetration hold by construction
+//!    (up to the boolean engine's rounding), and because every contact point lies on its own
+//!    snapshot's boundary and outside the others (constraint (2.3c)), it lies on the body's
+//!    boundary.
+//! 5. The largest connected region is kept, and another only where it holds a contact point
+//!    the kept ones miss; [`ProfileReport::pieces`] says how many were kept (1 = one body).
+//!
+//! The checks ([`check_profile`]) do not trust the construction: they sample the profile's
+//! boundary and test it against every snapshot.
+
+use nalgebra::{Point2, Vector2};
+
+use super::contact::{contact_world, size_of, snapshot_effector};
+use super::geom::{boundary_distance, convex_hull, difference, posed, signed_distance, Region};
+use super::{ContactMotion, RenderError};
+use crate::contact::ContactProblem;
+use crate::geometry::{perp, Polygon};
+
+/// A closed planar profile: one or more regions (outer boundary and holes), effector frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    /// The regions, largest first.
+    pub regions: Vec<Region>,
+}
+
+impl Profile {
+    /// A profile of one simple polygon.
+    pub fn from_polygon(polygon: &Polygon) -> Profile {
+        Profile {
+            regions: vec![Region {
+                outer: polygon.vertices().to_vec(),
+                holes: Vec::new(),
+            }],
+        }
+    }
+
+    /// The total area.
+    pub fn area(&self) -> f64 {
+        self.regions.iter().map(Region::area).sum()
+    }
+
+    /// Every boundary loop of every region.
+    pub fn loops(&self) -> impl Iterator<Item = &Vec<Point2<f64>>> {
+        self.regions.iter().flat_map(|r| r.loops())
+    }
+
+    /// Whether `p` is inside the profile.
+    pub fn contains(&self, p: &Point2<f64>) -> bool {
+        self.regions.iter().any(|r| r.contains(p))
+    }
+
+    /// The distance from `p` to the profile's boundary.
+    pub fn boundary_distance(&self, p: &Point2<f64>) -> f64 {
+        self.loops()
+            .map(|l| boundary_distance(l, p))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Settings of the profile construction and checks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileOptions {
+    /// Backing thickness `T` (effector-frame units). Default `None`: 10% of the size (bounding
+    /// diagonal) of the surfaces and snapshots.
+    pub thickness: Option<f64>,
+    /// Check tolerance (units). Default `None`: `1e-6` times the scene size, which covers the
+    /// boolean engine's integer snapping.
+    pub tolerance: Option<f64>,
+    /// Points sampled inside every profile edge for the penetration check (besides its
+    /// vertices). Default 8.
+    pub edge_samples: usize,
+    /// Also subtract the obstacles mapped into E at every step. Default true.
+    pub subtract_obstacles: bool,
+}
+
+impl Default for ProfileOptions {
+    fn default() -> Self {
+        Self {
+            thickness: None,
+            tolerance: None,
+            edge_samples: 8,
+            subtract_obstacles: true,
+        }
+    }
+}
+
+/// What the checks found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileReport {
+    /// The tolerance used.
+    pub tolerance: f64,
+    /// The backing thickness used (0 when the profile was not built here).
+    pub thickness: f64,
+    /// The smallest signed distance from a sampled profile boundary point to an object
+    /// snapshot `Psi^E[k]` (negative: inside it), or minus the depth of a snapshot vertex
+    /// inside the profile; `+inf` when nothing is near.
+    pub min_signed_distance: f64,
+    /// The step `k` where `min_signed_distance` occurs.
+    pub worst_step: usize,
+    /// True when `min_signed_distance >= -tolerance`.
+    pub no_penetration: bool,
+    /// The largest distance from a contact point `p_i^E[k]` to the profile boundary.
+    pub max_contact_gap: f64,
+    /// The contact `(i, k)` where `max_contact_gap` occurs.
+    pub worst_contact: (usize, usize),
+    /// True when `max_contact_gap <= tolerance`.
+    pub touches_all_contacts: bool,
+    /// The number of connected regions of the profile (1 = one body).
+    pub pieces: usize,
+}
+
+impl ProfileReport {
+    /// Both checks passed and the profile is one body.
+    pub fn passed(&self) -> bool {
+        self.no_penetration && self.touches_all_contacts && self.pieces == 1
+    }
+}
+
+impl std::fmt::Display for ProfileReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "profile: {} piece(s); non-penetration {} (min signed distance {:.3e} at step {}); contacts {} (max gap {:.3e} at contact {} step {}); tolerance {:.1e}",
+            self.pieces,
+            if self.no_penetration { "ok" } else { "VIOLATED" },
+            self.min_signed_distance,
+            self.worst_step,
+            if self.touches_all_contacts { "all touched" } else { "MISSED" },
+            self.max_contact_gap,
+            self.worst_contact.0,
+            self.worst_contact.1,
+            self.tolerance
+        )
+    }
+}
+
+fn positive(name: &'static str, value: f64) -> Result<f64, RenderError> {
+    if value > 0.0 && value.is_finite() {
+        Ok(value)
+    } else {
+        Err(RenderError::BadParameter { name, value })
+    }
+}
+
+/// Builds the effector profile of a contact solution (construction in the module docs) and
+/// checks it.
+///
+/// # Errors
+/// [`RenderError::Mismatch`] when `motion` does not match `problem`;
+/// [`RenderError::BadParameter`] for a non-positive thickness or tolerance;
+/// [`RenderError::EmptyProfile`] when nothing is left after subtracting the object.
+pub fn effector_profile(
+    problem: &ContactProblem,
+    motion: &ContactMotion,
+    options: &ProfileOptions,
+) -> Result<(Profile, ProfileReport), RenderError> {
+    motion.validate(problem)?;
+    let n = problem.steps.len();
+    let snaps: Vec<_> = (0..n).map(|k| snapshot_effector(problem, motion, k)).collect();
+    let mut all = snaps.clone();
+    all.extend(motion.surfaces.iter().cloned());
+    let size = size_of(&all);
+    let t = positive("thickness", options.thickness.unwrap_or(0.1 * size))?;
+    let tol = positive("tolerance", options.tolerance.unwrap_or(1e-6 * size))?;
+    let e = 0.25 * t;
+    let probe = 1e-3 * t;
+
+    let mut pieces: Vec<Vec<Point2<f64>>> = Vec::new();
+    let mut band_points = Vec::new();
+    for (i, surface) in motion.surfaces.iter().enumerate() {
+        let normals: Vec<Vector2<f64>> = (0..n)
+            .map(|k| {
+                let (_, d_w) = contact_world(problem, k, i);
+                let d = motion.effector[k].inverse_transform_vector(&d_w);
+                let nrm = perp(&d).normalize();
+                let p = surface[k];
+                // Outward: the side of the tangent line that leaves snapshot k.
+                if signed_distance(&snaps[k], &(p + nrm * probe)) >= signed_distance(&snaps[k], &(p - nrm * probe)) {
+                    nrm
+                } else {
+                    -nrm
+                }
+            })
+            .collect();
+        for k in 0..n {
+            let (p, nr) = (surface[k], normals[k]);
+            let tan = perp(&nr) * (0.5 * t);
+            let block = [p - nr * e - tan, p - nr * e + tan, p + nr * t + tan, p + nr * t - tan];
+            pieces.push(convex_hull(&block));
+            band_points.extend_from_slice(&[p - nr * e, p + nr * t]);
+            if k + 1 < n {
+                let (q, nq) = (surface[k + 1], normals[k + 1]);
+                let quad = convex_hull(&[p - nr * e, p + nr * t, q - nq * e, q + nq * t]);
+                if quad.len() >= 3 {
+                    pieces.push(quad);
+                }
+            }
+        }
+    }
+    if motion.surfaces.len() > 1 {
+        let hull = convex_hull(&band_points);
+        if hull.len() >= 3 {
+            pieces.push(hull);
+        }
+    }
+    let mut remove = snaps.clone();
+    if options.subtract_obstacles {
+        for e_k in &motion.effector {
+            let inv = e_k.inverse();
+            remove.extend(problem.obstacles.iter().map(|o| posed(o, &inv)));
+        }
+    }
+    let regions = difference(&pieces, &remove);
+    if regions.is_empty() {
+        return Err(RenderError::EmptyProfile(
+            "the backing bands lie entirely inside the object snapshots".to_string(),
+        ));
+    }
+    // Keep the main body, and further pieces only where they hold a contact the others miss.
+    let mut kept: Vec<Region> = Vec::new();
+    for r in regions {
+        let needed = kept.is_empty()
+            || motion.surfaces.iter().flatten().any(|p| {
+                let here = boundary_distance(&r.outer, p) <= tol
+                    || r.holes.iter().any(|h| boundary_distance(h, p) <= tol);
+                let elsewhere = kept.iter().any(|q| q.loops().any(|l| boundary_distance(l, p) <= tol));
+                here && !elsewhere
+            });
+        if needed {
+            kept.push(r);
+        }
+    }
+    let profile = Profile { regions: kept };
+    let mut report = check_profile(problem, motion, &profile, tol, options.edge_samples)?;
+    report.thickness = t;
+    Ok((profile, report))
+}
+
+/// Checks a profile against a contact solution: every profile vertex and `edge_samples` points
+/// inside every edge against every snapshot `Psi^E[k]` (signed distance `>= -tolerance`), every
+/// snapshot vertex against the profile (not inside it deeper than the tolerance), and every
+/// contact point `p_i^E[k]` within `tolerance` of the profile boundary.
+///
+/// # Errors
+/// [`RenderError::Mismatch`] when `motion` does not match `problem`;
+/// [`RenderError::BadParameter`] for a non-positive tolerance.
+pub fn check_profile(
+    problem: &ContactProblem,
+    motion: &ContactMotion,
+    profile: &Profile,
+    tolerance: f64,
+    edge_samples: usize,
+) -> Result<ProfileReport, RenderError> {
+    motion.validate(problem)?;
+    let tol = positive("tolerance", tolerance)?;
+    let n = problem.steps.len();
+    let snaps: Vec<_> = (0..n).map(|k| snapshot_effector(problem, motion, k)).collect();
+    let mut samples = Vec::new();
+    for l in profile.loops() {
+        let m = l.len();
+        for j in 0..m {
+            let (a, b) = (l[j], l[(j + 1) % m]);
+            for s in 0..=edge_samples {
+                let u = s as f64 / (edge_samples + 1) as f64;
+                samples.push(a + (b - a) * u);
+            }
+        }
+    }
+    let (mut min_sd, mut worst_step) = (f64::INFINITY, 0);
+    for (k, snap) in snaps.iter().enumerate() {
+        for q in &samples {
+            let d = signed_distance(snap, q);
+            if d < min_sd {
+                (min_sd, worst_step) = (d, k);
+            }
+        }
+        // A snapshot vertex inside the profile is a penetration the edge samples may miss.
+        for v in snap {
+            if profile.contains(v) {
+                let d = -profile.boundary_distance(v);
+                if d < min_sd {
+                    (min_sd, worst_step) = (d, k);
+                }
+            }
+        }
+    }
+    let (mut max_gap, mut worst_contact) = (0.0_f64, (0, 0));
+    for (i, s) in motion.surfaces.iter().enumerate() {
+        for (k, p) in s.iter().enumerate() {
+            let g = profile.boundary_distance(p);
+            if g > max_gap {
+                (max_gap, worst_contact) = (g, (i, k));
+            }
+        }
+    }
+    Ok(ProfileReport {
+        tolerance: tol,
+        thickness: 0.0,
+        min_signed_distance: min_sd,
+        worst_step,
+        no_penetration: min_sd >= -tol,
+        max_contact_gap: max_gap,
+        worst_contact,
+        touches_all_contacts: max_gap <= tol,
+        pieces: profile.regions.len(),
+    })
+}
