@@ -17,14 +17,22 @@ pub(crate) fn snapshot_world(problem: &ContactProblem, k: usize) -> Vec<Point2<f
 }
 
 /// Object snapshot `k` in the effector frame `E[k]`: `Psi^E[k]`.
-pub(crate) fn snapshot_effector(problem: &ContactProblem, motion: &ContactMotion, k: usize) -> Vec<Point2<f64>> {
+pub(crate) fn snapshot_effector(
+    problem: &ContactProblem,
+    motion: &ContactMotion,
+    k: usize,
+) -> Vec<Point2<f64>> {
     let step = &problem.steps[k];
     let pose = motion.effector[k].inverse().compose(&step.pose);
     posed(&step.object, &pose)
 }
 
 /// Contact `i` at step `k` in the world: point and unit tangent.
-pub(crate) fn contact_world(problem: &ContactProblem, k: usize, i: usize) -> (Point2<f64>, Vector2<f64>) {
+pub(crate) fn contact_world(
+    problem: &ContactProblem,
+    k: usize,
+    i: usize,
+) -> (Point2<f64>, Vector2<f64>) {
     let step = &problem.steps[k];
     let c = &step.contacts[i];
     (
@@ -35,7 +43,11 @@ pub(crate) fn contact_world(problem: &ContactProblem, k: usize, i: usize) -> (Po
 
 /// Shade of object snapshot `k` of `n` (white to blue).
 pub(crate) fn shade(k: usize, n: usize) -> Rgb {
-    let s = if n <= 1 { 1.0 } else { k as f64 / (n - 1) as f64 };
+    let s = if n <= 1 {
+        1.0
+    } else {
+        k as f64 / (n - 1) as f64
+    };
     palette::OBJECT_START.lerp(palette::OBJECT_END, s)
 }
 
@@ -62,7 +74,11 @@ pub(crate) fn size_of(loops: &[Vec<Point2<f64>>]) -> f64 {
 
 /// Obstacles cut to the box of `core` grown by `grow` on each side (obstacles such as floors
 /// are large; the thesis crops them too).
-pub(crate) fn cropped_obstacles(obstacles: &[Vec<Point2<f64>>], core: &[Vec<Point2<f64>>], grow: f64) -> Vec<Region> {
+pub(crate) fn cropped_obstacles(
+    obstacles: &[Vec<Point2<f64>>],
+    core: &[Vec<Point2<f64>>],
+    grow: f64,
+) -> Vec<Region> {
     let Some((lo, hi)) = bounds_of(core.iter().flatten()) else {
         return Vec::new();
     };
@@ -176,9 +192,15 @@ pub fn contact_world_figure(
     contact_items(&mut items, &contacts, options.tangent_length * size, unit);
     let mut legend = vec![
         (Swatch::Fill(shade(0, n)), "object, first step".to_string()),
-        (Swatch::Fill(shade(n - 1, n)), "object, last step".to_string()),
+        (
+            Swatch::Fill(shade(n - 1, n)),
+            "object, last step".to_string(),
+        ),
         (Swatch::Dot(palette::ORANGE), "contact points".to_string()),
-        (Swatch::Line(palette::ORANGE), "tangents, effector surfaces".to_string()),
+        (
+            Swatch::Line(palette::ORANGE),
+            "tangents, effector surfaces".to_string(),
+        ),
         (Swatch::Line(palette::BLACK), "effector frame".to_string()),
     ];
     if !problem.obstacles.is_empty() {
@@ -211,7 +233,9 @@ pub fn contact_effector_figure(
 ) -> Result<Figure, RenderError> {
     motion.validate(problem)?;
     let n = problem.steps.len();
-    let snaps: Vec<_> = (0..n).map(|k| snapshot_effector(problem, motion, k)).collect();
+    let snaps: Vec<_> = (0..n)
+        .map(|k| snapshot_effector(problem, motion, k))
+        .collect();
     let mut core = snaps.clone();
     core.extend(motion.surfaces.iter().cloned());
     core.push(vec![Point2::origin()]);
@@ -256,7 +280,10 @@ pub fn contact_effector_figure(
         .flat_map(|k| (0..problem.num_contacts()).map(move |i| (k, i)))
         .map(|(k, i)| {
             let (_, d_w) = contact_world(problem, k, i);
-            (motion.surfaces[i][k], motion.effector[k].inverse_transform_vector(&d_w))
+            (
+                motion.surfaces[i][k],
+                motion.effector[k].inverse_transform_vector(&d_w),
+            )
         })
         .collect();
     contact_items(&mut items, &contacts, options.tangent_length * size, unit);
@@ -267,9 +294,15 @@ pub fn contact_effector_figure(
     });
     let mut legend = vec![
         (Swatch::Fill(palette::GREY), "object snapshots".to_string()),
-        (Swatch::Line(palette::BLACK), "composite shape, frame".to_string()),
+        (
+            Swatch::Line(palette::BLACK),
+            "composite shape, frame".to_string(),
+        ),
         (Swatch::Dot(palette::ORANGE), "contact points".to_string()),
-        (Swatch::Line(palette::ORANGE), "tangents, surfaces".to_string()),
+        (
+            Swatch::Line(palette::ORANGE),
+            "tangents, surfaces".to_string(),
+        ),
     ];
     if profile.is_some() {
         legend.push((

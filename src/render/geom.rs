@@ -142,7 +142,11 @@ pub fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
 
 /// The sweep of the loop `l` along `direction * distance` (the Minkowski sum with that segment),
 /// as contours whose union is the sweep: the loop, its translate, and one parallelogram per edge.
-pub fn sweep_pieces(l: &[Point2<f64>], direction: &Vector2<f64>, distance: f64) -> Vec<Vec<Point2<f64>>> {
+pub fn sweep_pieces(
+    l: &[Point2<f64>],
+    direction: &Vector2<f64>,
+    distance: f64,
+) -> Vec<Vec<Point2<f64>>> {
     let s = direction * distance;
     let n = l.len();
     let mut pieces = vec![l.to_vec(), l.iter().map(|p| p + s).collect::<Vec<_>>()];
@@ -176,9 +180,11 @@ fn to_regions(shapes: Vec<Vec<Vec<[f64; 2]>>>) -> Vec<Region> {
         .into_iter()
         .filter(|s| !s.is_empty())
         .map(|shape| {
-            let mut loops = shape
-                .into_iter()
-                .map(|c| c.into_iter().map(|p| Point2::new(p[0], p[1])).collect::<Vec<_>>());
+            let mut loops = shape.into_iter().map(|c| {
+                c.into_iter()
+                    .map(|p| Point2::new(p[0], p[1]))
+                    .collect::<Vec<_>>()
+            });
             let mut outer = loops.next().unwrap_or_default();
             if signed_area2(&outer) < 0.0 {
                 outer.reverse();

@@ -27,8 +27,12 @@ fn jaw_colour(jaw: usize) -> Rgb {
 /// Object colour in grasp figures: light blue to blue over the object index (never white, so
 /// the first object stays visible on the page).
 fn object_shade(o: usize, n: usize) -> Rgb {
-    let s = if n <= 1 { 1.0 } else { o as f64 / (n - 1) as f64 };
-    palette::OBJECT_START.lerp(palette::OBJECT_END, 0.3 + 0.7 * s)
+    let s = if n <= 1 {
+        1.0
+    } else {
+        o as f64 / (n - 1) as f64
+    };
+    palette::OBJECT_START.lerp(palette::OBJECT_END, 0.45 + 0.55 * s)
 }
 
 /// Checks the design's counts against the problem.
@@ -72,7 +76,10 @@ fn object_in_effector(
                 Jaw::Zero => 0,
                 Jaw::One => 1,
             };
-            (pose.transform_point(&obj.object.contact_point(c.edge, *t)), jaw)
+            (
+                pose.transform_point(&obj.object.contact_point(c.edge, *t)),
+                jaw,
+            )
         })
         .collect();
     (poly, contacts)
@@ -92,7 +99,9 @@ pub fn grasp_figure(
 ) -> Result<Figure, RenderError> {
     validate(problem, design)?;
     let n = problem.objects.len();
-    let placed: Vec<_> = (0..n).map(|o| object_in_effector(problem, design, o)).collect();
+    let placed: Vec<_> = (0..n)
+        .map(|o| object_in_effector(problem, design, o))
+        .collect();
     let objects: Vec<Vec<Point2<f64>>> = placed.iter().map(|(p, _)| p.clone()).collect();
     let mut core = objects.clone();
     core.extend(design.jaws.iter().cloned());
@@ -155,7 +164,7 @@ pub fn grasp_figure(
             for r in union(&pieces) {
                 items.push(Item::Shape {
                     region: r,
-                    fill: Some((object_shade(o, n), 0.55)),
+                    fill: Some((object_shade(o, n), 0.7)),
                     stroke: None,
                     width: 0.0,
                 });
@@ -204,10 +213,16 @@ pub fn grasp_figure(
     }
     let legend = vec![
         (Swatch::Fill(object_shade(0, n)), "object 0".to_string()),
-        (Swatch::Fill(object_shade(n.max(1) - 1, n)), format!("object {}", n.max(1) - 1)),
+        (
+            Swatch::Fill(object_shade(n.max(1) - 1, n)),
+            format!("object {}", n.max(1) - 1),
+        ),
         (Swatch::Fill(palette::RED), "jaw 0 (left)".to_string()),
         (Swatch::Fill(palette::ORANGE), "jaw 1 (right)".to_string()),
-        (Swatch::Line(palette::DARK_GREY), "swept composite".to_string()),
+        (
+            Swatch::Line(palette::DARK_GREY),
+            "swept composite".to_string(),
+        ),
         (Swatch::Line(palette::BLACK), "effector frame".to_string()),
     ];
     Ok(compose(&title, &panels, &legend, &|_, _, _| {}))

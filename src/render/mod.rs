@@ -74,7 +74,10 @@ impl ContactMotion {
     ///
     /// # Errors
     /// [`RenderError::Mismatch`] when `effector` does not hold `N_t + 1` poses.
-    pub fn from_effector(problem: &ContactProblem, effector: Vec<Pose>) -> Result<Self, RenderError> {
+    pub fn from_effector(
+        problem: &ContactProblem,
+        effector: Vec<Pose>,
+    ) -> Result<Self, RenderError> {
         if effector.len() != problem.steps.len() {
             return Err(RenderError::Mismatch(format!(
                 "{} effector poses for {} steps",
@@ -89,7 +92,9 @@ impl ContactMotion {
                     .iter()
                     .zip(&effector)
                     .map(|(step, e)| {
-                        e.inverse_transform_point(&step.pose.transform_point(&step.contacts[i].point_o))
+                        e.inverse_transform_point(
+                            &step.pose.transform_point(&step.contacts[i].point_o),
+                        )
                     })
                     .collect()
             })
@@ -116,7 +121,12 @@ impl ContactMotion {
                 problem.num_contacts()
             )));
         }
-        if let Some((i, s)) = self.surfaces.iter().enumerate().find(|(_, s)| s.len() != steps) {
+        if let Some((i, s)) = self
+            .surfaces
+            .iter()
+            .enumerate()
+            .find(|(_, s)| s.len() != steps)
+        {
             return Err(RenderError::Mismatch(format!(
                 "surface {i} has {} points for {steps} steps",
                 s.len()

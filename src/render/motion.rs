@@ -13,7 +13,9 @@ use std::fmt::Write as _;
 
 use super::contact::{contact_world, cropped_obstacles, size_of, snapshot_world};
 use super::profile::Profile;
-use super::svg::{compose, palette, write_item, Figure, Item, Metrics, Panel, PanelFrame, Rgb, Swatch};
+use super::svg::{
+    compose, palette, write_item, Figure, Item, Metrics, Panel, PanelFrame, Rgb, Swatch,
+};
 use super::{title_of, ContactMotion, FigureOptions, RenderError};
 use crate::contact::ContactProblem;
 use crate::geometry::Pose;
@@ -58,7 +60,11 @@ pub fn contact_motion_figure(
     let unit = 0.01 * size;
     let axes_len = 0.12 * size;
     let mut items = Vec::new();
-    let obstacles: Vec<_> = problem.obstacles.iter().map(|o| o.vertices().to_vec()).collect();
+    let obstacles: Vec<_> = problem
+        .obstacles
+        .iter()
+        .map(|o| o.vertices().to_vec())
+        .collect();
     for r in cropped_obstacles(&obstacles, &core, 0.15 * size) {
         items.push(Item::Shape {
             region: r,
@@ -69,7 +75,12 @@ pub fn contact_motion_figure(
     }
     // Faint outlines of the whole trajectory, for context.
     for s in &snaps {
-        items.push(Item::polygon(s.clone(), None, Some(palette::OBJECT_STROKE.lerp(Rgb(255, 255, 255), 0.8)), 0.15));
+        items.push(Item::polygon(
+            s.clone(),
+            None,
+            Some(palette::OBJECT_STROKE.lerp(Rgb(255, 255, 255), 0.8)),
+            0.15,
+        ));
     }
     let mut bound_pts: Vec<Point2<f64>> = core.iter().flatten().copied().collect();
     for e in &motion.effector {
@@ -88,7 +99,11 @@ pub fn contact_motion_figure(
         let num = m.num;
         let o = frames[0].offset;
         let map = move |p: &Point2<f64>| [p.x + o.x, -p.y + o.y];
-        let kt = key_times.iter().map(|t| num.f(*t)).collect::<Vec<_>>().join(";");
+        let kt = key_times
+            .iter()
+            .map(|t| num.f(*t))
+            .collect::<Vec<_>>()
+            .join(";");
         let timing = format!(
             r##"keyTimes="{kt}" calcMode="discrete" dur="{}s" repeatCount="indefinite""##,
             num.f(dur)
@@ -103,14 +118,38 @@ pub fn contact_motion_figure(
             );
             write_item(
                 s,
-                &Item::polygon(snaps[k].clone(), Some((palette::OBJECT_END, 0.8)), Some(palette::OBJECT_STROKE), 0.25),
+                &Item::polygon(
+                    snaps[k].clone(),
+                    Some((palette::OBJECT_END, 0.8)),
+                    Some(palette::OBJECT_STROKE),
+                    0.25,
+                ),
                 m,
                 &map,
             );
             for i in 0..problem.num_contacts() {
                 let (p, d) = contact_world(problem, k, i);
-                write_item(s, &Item::Arrow { from: p, vector: d * tangent, stroke: palette::ORANGE, width: 0.35 }, m, &map);
-                write_item(s, &Item::Dot { center: p, r: 0.9 * unit, fill: palette::ORANGE }, m, &map);
+                write_item(
+                    s,
+                    &Item::Arrow {
+                        from: p,
+                        vector: d * tangent,
+                        stroke: palette::ORANGE,
+                        width: 0.35,
+                    },
+                    m,
+                    &map,
+                );
+                write_item(
+                    s,
+                    &Item::Dot {
+                        center: p,
+                        r: 0.9 * unit,
+                        fill: palette::ORANGE,
+                    },
+                    m,
+                    &map,
+                );
             }
             let _ = writeln!(s, "</g>");
         }
@@ -128,7 +167,12 @@ pub fn contact_motion_figure(
             s,
             r##"<g transform="rotate({})"><animateTransform attributeName="transform" type="rotate" values="{}" {timing}/>"##,
             rot(&e0),
-            motion.effector.iter().map(rot).collect::<Vec<_>>().join(";")
+            motion
+                .effector
+                .iter()
+                .map(rot)
+                .collect::<Vec<_>>()
+                .join(";")
         );
         let flip = |p: &Point2<f64>| [p.x, -p.y];
         if let Some(p) = profile {
@@ -147,19 +191,47 @@ pub fn contact_motion_figure(
             }
         }
         for l in &motion.surfaces {
-            write_item(s, &Item::Line { points: l.clone(), stroke: palette::ORANGE, width: 0.9, dashed: false }, m, &flip);
+            write_item(
+                s,
+                &Item::Line {
+                    points: l.clone(),
+                    stroke: palette::ORANGE,
+                    width: 0.9,
+                    dashed: false,
+                },
+                m,
+                &flip,
+            );
         }
-        write_item(s, &Item::Axes { pose: Pose::identity(), len: axes_len, width: 0.5 }, m, &flip);
+        write_item(
+            s,
+            &Item::Axes {
+                pose: Pose::identity(),
+                len: axes_len,
+                width: 0.5,
+            },
+            m,
+            &flip,
+        );
         let _ = writeln!(s, "</g></g>");
     };
     let mut legend = vec![
-        (Swatch::Fill(palette::OBJECT_END), "object (current step)".to_string()),
-        (Swatch::Line(palette::ORANGE), "effector surfaces".to_string()),
+        (
+            Swatch::Fill(palette::OBJECT_END),
+            "object (current step)".to_string(),
+        ),
+        (
+            Swatch::Line(palette::ORANGE),
+            "effector surfaces".to_string(),
+        ),
         (Swatch::Dot(palette::ORANGE), "contact points".to_string()),
         (Swatch::Line(palette::BLACK), "effector frame".to_string()),
     ];
     if profile.is_some() {
-        legend.push((Swatch::Fill(palette::ORANGE.lerp(Rgb(255, 255, 255), 0.6)), "effector profile".to_string()));
+        legend.push((
+            Swatch::Fill(palette::ORANGE.lerp(Rgb(255, 255, 255), 0.6)),
+            "effector profile".to_string(),
+        ));
     }
     if !problem.obstacles.is_empty() {
         legend.push((Swatch::Fill(palette::OBSTACLE), "obstacles".to_string()));

@@ -171,7 +171,9 @@ pub fn effector_profile(
 ) -> Result<(Profile, ProfileReport), RenderError> {
     motion.validate(problem)?;
     let n = problem.steps.len();
-    let snaps: Vec<_> = (0..n).map(|k| snapshot_effector(problem, motion, k)).collect();
+    let snaps: Vec<_> = (0..n)
+        .map(|k| snapshot_effector(problem, motion, k))
+        .collect();
     let mut all = snaps.clone();
     all.extend(motion.surfaces.iter().cloned());
     let size = size_of(&all);
@@ -190,7 +192,9 @@ pub fn effector_profile(
                 let nrm = perp(&d).normalize();
                 let p = surface[k];
                 // Outward: the side of the tangent line that leaves snapshot k.
-                if signed_distance(&snaps[k], &(p + nrm * probe)) >= signed_distance(&snaps[k], &(p - nrm * probe)) {
+                if signed_distance(&snaps[k], &(p + nrm * probe))
+                    >= signed_distance(&snaps[k], &(p - nrm * probe))
+                {
                     nrm
                 } else {
                     -nrm
@@ -200,7 +204,12 @@ pub fn effector_profile(
         for k in 0..n {
             let (p, nr) = (surface[k], normals[k]);
             let tan = perp(&nr) * (0.5 * t);
-            let block = [p - nr * e - tan, p - nr * e + tan, p + nr * t + tan, p + nr * t - tan];
+            let block = [
+                p - nr * e - tan,
+                p - nr * e + tan,
+                p + nr * t + tan,
+                p + nr * t - tan,
+            ];
             pieces.push(convex_hull(&block));
             band_points.extend_from_slice(&[p - nr * e, p + nr * t]);
             if k + 1 < n {
@@ -238,7 +247,9 @@ pub fn effector_profile(
             || motion.surfaces.iter().flatten().any(|p| {
                 let here = boundary_distance(&r.outer, p) <= tol
                     || r.holes.iter().any(|h| boundary_distance(h, p) <= tol);
-                let elsewhere = kept.iter().any(|q| q.loops().any(|l| boundary_distance(l, p) <= tol));
+                let elsewhere = kept
+                    .iter()
+                    .any(|q| q.loops().any(|l| boundary_distance(l, p) <= tol));
                 here && !elsewhere
             });
         if needed {
@@ -269,7 +280,9 @@ pub fn check_profile(
     motion.validate(problem)?;
     let tol = positive("tolerance", tolerance)?;
     let n = problem.steps.len();
-    let snaps: Vec<_> = (0..n).map(|k| snapshot_effector(problem, motion, k)).collect();
+    let snaps: Vec<_> = (0..n)
+        .map(|k| snapshot_effector(problem, motion, k))
+        .collect();
     let mut samples = Vec::new();
     for l in profile.loops() {
         let m = l.len();

@@ -74,7 +74,11 @@ pub(crate) enum Item {
         dashed: bool,
     },
     /// A filled dot of radius `r` (panel units).
-    Dot { center: Point2<f64>, r: f64, fill: Rgb },
+    Dot {
+        center: Point2<f64>,
+        r: f64,
+        fill: Rgb,
+    },
     /// An arrow from `from` along `vector`.
     Arrow {
         from: Point2<f64>,
@@ -90,7 +94,12 @@ pub(crate) enum Item {
 
 impl Item {
     /// A plain polygon from its vertices.
-    pub fn polygon(points: Vec<Point2<f64>>, fill: Option<(Rgb, f64)>, stroke: Option<Rgb>, width: f64) -> Item {
+    pub fn polygon(
+        points: Vec<Point2<f64>>,
+        fill: Option<(Rgb, f64)>,
+        stroke: Option<Rgb>,
+        width: f64,
+    ) -> Item {
         Item::Shape {
             region: Region {
                 outer: points,
@@ -210,7 +219,13 @@ pub(crate) fn loops_path<'a>(
     for l in loops {
         for (i, p) in l.iter().enumerate() {
             let q = map(p);
-            let _ = write!(d, "{}{} {} ", if i == 0 { "M" } else { "L" }, num.f(q[0]), num.f(q[1]));
+            let _ = write!(
+                d,
+                "{}{} {} ",
+                if i == 0 { "M" } else { "L" },
+                num.f(q[0]),
+                num.f(q[1])
+            );
         }
         d.push_str("Z ");
     }
@@ -267,7 +282,11 @@ pub(crate) fn compose(
         cursor += (hi.x - lo.x) + 2.0 * pad + m.margin;
         height = height.max(hi.y - lo.y + 2.0 * pad);
     }
-    let label_chars = legend.iter().map(|(_, l)| l.chars().count()).max().unwrap_or(0);
+    let label_chars = legend
+        .iter()
+        .map(|(_, l)| l.chars().count())
+        .max()
+        .unwrap_or(0);
     let legend_w = if legend.is_empty() {
         0.0
     } else {
@@ -303,12 +322,15 @@ pub(crate) fn compose(
         let _ = writeln!(s, r##"<g class="panel">"##);
         let (lo, hi) = panel_bounds(panel);
         let x0 = lo.x + frame.offset.x;
+        // Shrink a long title to its panel's width (about 0.55 em per character).
+        let chars = panel.title.chars().count().max(1) as f64;
+        let title_font = (m.font * 0.8).min((hi.x - lo.x + m.margin * 0.8) / (0.55 * chars));
         let _ = writeln!(
             s,
             r##"<text x="{}" y="{}" font-size="{}" fill="#000000">{}</text>"##,
             n.f(x0),
             n.f(-hi.y + frame.offset.y - m.unit * 3.0),
-            n.f(m.font * 0.8),
+            n.f(title_font),
             escape(&panel.title)
         );
         let o = frame.offset;
@@ -381,7 +403,12 @@ pub(crate) fn compose(
 }
 
 /// Writes one item's SVG element(s).
-pub(crate) fn write_item(s: &mut String, it: &Item, m: &Metrics, map: &dyn Fn(&Point2<f64>) -> [f64; 2]) {
+pub(crate) fn write_item(
+    s: &mut String,
+    it: &Item,
+    m: &Metrics,
+    map: &dyn Fn(&Point2<f64>) -> [f64; 2],
+) {
     let n = m.num;
     match it {
         Item::Shape {
@@ -392,7 +419,9 @@ pub(crate) fn write_item(s: &mut String, it: &Item, m: &Metrics, map: &dyn Fn(&P
         } => {
             let d = loops_path(region.loops(), n, map);
             let fill_attr = match fill {
-                Some((c, op)) if *op < 1.0 => format!(r##"fill="{}" fill-opacity="{}""##, c.hex(), n.f(*op)),
+                Some((c, op)) if *op < 1.0 => {
+                    format!(r##"fill="{}" fill-opacity="{}""##, c.hex(), n.f(*op))
+                }
                 Some((c, _)) => format!(r##"fill="{}""##, c.hex()),
                 None => r##"fill="none""##.to_string(),
             };
@@ -404,7 +433,10 @@ pub(crate) fn write_item(s: &mut String, it: &Item, m: &Metrics, map: &dyn Fn(&P
                 ),
                 None => String::new(),
             };
-            let _ = writeln!(s, r##"<path d="{d}" fill-rule="evenodd" {fill_attr}{stroke_attr}/>"##);
+            let _ = writeln!(
+                s,
+                r##"<path d="{d}" fill-rule="evenodd" {fill_attr}{stroke_attr}/>"##
+            );
         }
         Item::Line {
             points,
@@ -423,7 +455,11 @@ pub(crate) fn write_item(s: &mut String, it: &Item, m: &Metrics, map: &dyn Fn(&P
                 })
                 .collect();
             let dash = if *dashed {
-                format!(r##" stroke-dasharray="{} {}""##, n.f(2.0 * m.unit), n.f(m.unit))
+                format!(
+                    r##" stroke-dasharray="{} {}""##,
+                    n.f(2.0 * m.unit),
+                    n.f(m.unit)
+                )
             } else {
                 String::new()
             };
@@ -533,7 +569,13 @@ mod tests {
 
     #[test]
     fn lerp_ends() {
-        assert_eq!(palette::OBJECT_START.lerp(palette::OBJECT_END, 0.0), palette::OBJECT_START);
-        assert_eq!(palette::OBJECT_START.lerp(palette::OBJECT_END, 1.0), palette::OBJECT_END);
+        assert_eq!(
+            palette::OBJECT_START.lerp(palette::OBJECT_END, 0.0),
+            palette::OBJECT_START
+        );
+        assert_eq!(
+            palette::OBJECT_START.lerp(palette::OBJECT_END, 1.0),
+            palette::OBJECT_END
+        );
     }
 }

@@ -14,8 +14,8 @@ use super::super::svg::{escape, loops_path, Num};
 /// The profile as an SVG outline document titled `title`.
 pub fn svg_outline(profile: &Profile, title: &str) -> String {
     let num = Num(6);
-    let (lo, hi) = bounds_of(profile.loops().flatten())
-        .unwrap_or((Point2::origin(), Point2::new(1.0, 1.0)));
+    let (lo, hi) =
+        bounds_of(profile.loops().flatten()).unwrap_or((Point2::origin(), Point2::new(1.0, 1.0)));
     let margin = 0.05 * (hi - lo).norm().max(1e-9);
     let (x0, y0) = (lo.x - margin, -hi.y - margin);
     let (w, h) = (hi.x - lo.x + 2.0 * margin, hi.y - lo.y + 2.0 * margin);

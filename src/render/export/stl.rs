@@ -29,7 +29,8 @@ pub type Triangle3 = [Point3<f64>; 3];
 pub fn triangulate(
     region: &Region,
 ) -> Result<(Vec<[Point2<f64>; 3]>, Vec<(Point2<f64>, Point2<f64>)>), RenderError> {
-    let mut cdt: ConstrainedDelaunayTriangulation<spade::Point2<f64>> = ConstrainedDelaunayTriangulation::new();
+    let mut cdt: ConstrainedDelaunayTriangulation<spade::Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
     for l in region.loops() {
         let handles: Vec<FixedVertexHandle> = l
             .iter()
@@ -60,13 +61,18 @@ pub fn triangulate(
         .collect();
     let mut tris = Vec::new();
     let mut boundary = Vec::new();
-    for f in cdt.inner_faces().filter(|f| kept.contains(&f.fix().index())) {
+    for f in cdt
+        .inner_faces()
+        .filter(|f| kept.contains(&f.fix().index()))
+    {
         let [a, b, c] = f.positions().map(to_na);
         let ccw = (b - a).perp(&(c - a)) > 0.0;
         tris.push(if ccw { [a, b, c] } else { [a, c, b] });
         for e in f.adjacent_edges() {
             let other = e.rev().face();
-            let inside = other.as_inner().is_some_and(|g| kept.contains(&g.fix().index()));
+            let inside = other
+                .as_inner()
+                .is_some_and(|g| kept.contains(&g.fix().index()));
             if !inside {
                 let (p, q) = (to_na(e.from().position()), to_na(e.to().position()));
                 boundary.push(if ccw { (p, q) } else { (q, p) });
@@ -104,7 +110,9 @@ pub fn extrude(profile: &Profile, depth: f64) -> Result<Vec<Triangle3>, RenderEr
         }
     }
     if out.is_empty() {
-        return Err(RenderError::Triangulation("the profile has no area".to_string()));
+        return Err(RenderError::Triangulation(
+            "the profile has no area".to_string(),
+        ));
     }
     Ok(out)
 }
@@ -123,14 +131,18 @@ pub fn stl_binary(profile: &Profile, depth: f64) -> Result<Vec<u8>, RenderError>
     bytes.extend_from_slice(&header);
     bytes.extend_from_slice(&(tris.len() as u32).to_le_bytes());
     for t in &tris {
-        let nrm: Vector3<f64> = (t[1] - t[0]).cross(&(t[2] - t[0]));
+        // The normal of the triangle as stored (f32 vertices), so that it agrees with the
+        // file's own winding even for slivers.
+        let v: [Vector3<f64>; 3] =
+            t.map(|p| Vector3::new(p.x as f32 as f64, p.y as f32 as f64, p.z as f32 as f64));
+        let nrm: Vector3<f64> = (v[1] - v[0]).cross(&(v[2] - v[0]));
         let nrm = nrm.try_normalize(0.0).unwrap_or_else(Vector3::zeros);
-        for v in [nrm.x, nrm.y, nrm.z] {
-            bytes.extend_from_slice(&(v as f32).to_le_bytes());
+        for c in [nrm.x, nrm.y, nrm.z] {
+            bytes.extend_from_slice(&(c as f32).to_le_bytes());
         }
-        for p in t {
-            for v in [p.x, p.y, p.z] {
-                bytes.extend_from_slice(&(v as f32).to_le_bytes());
+        for p in &v {
+            for c in [p.x, p.y, p.z] {
+                bytes.extend_from_slice(&(c as f32).to_le_bytes());
             }
         }
         bytes.extend_from_slice(&0u16.to_le_bytes());

@@ -1,0 +1,359 @@
+//! Figures rendered to PNG with resvg and checked pixel by pixel; the effector profile checked
+//! against the object on the test problems.
+
+#[path = "render_fixtures.rs"]
+mod fixtures;
+
+use effopt::render::{
+    check_profile, contact_effector_figure, contact_motion_figure, contact_world_figure,
+    effector_profile, grasp_figure, Figure, FigureOptions, Profile, ProfileOptions, Region,
+};
+use nalgebra::{Point2, Vector2};
+use resvg::tiny_skia::{Pixmap, Transform};
+use resvg::usvg;
+
+const WIDTH: u32 = 900;
+
+/// A parsed and rasterized figure.
+struct Raster {
+    pixmap: Pixmap,
+    view_box: [f64; 4],
+}
+
+fn rasterize(fig: &Figure, dir: &std::path::Path, name: &str) -> Raster {
+    // The SVG parses, and its viewBox is the one the figure reports.
+    let doc = roxmltree::Document::parse(&fig.svg).expect("well-formed XML");
+    let vb: Vec<f64> = doc
+        .root_element()
+        .attribute("viewBox")
+        .expect("viewBox")
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(vb.len(), 4);
+    for (a, b) in vb.iter().zip(fig.view_box) {
+        assert!(
+            (a - b).abs() < 1e-3 * vb[2].max(vb[3]),
+            "{vb:?} vs {:?}",
+            fig.view_box
+        );
+    }
+    assert!(
+        doc.root_element().attribute("width").is_none(),
+        "no fixed pixel size"
+    );
+    // Fonts, where the machine has them, so that the kept images show the legend text.
+    let mut options = usvg::Options::default();
+    options.fontdb_mut().load_system_fonts();
+    options.fontdb_mut().set_sans_serif_family("DejaVu Sans");
+    let tree = usvg::Tree::from_str(&fig.svg, &options).expect("usvg parses the figure");
+    let scale = WIDTH as f32 / vb[2] as f32;
+    let height = (vb[3] as f32 * scale).ceil() as u32;
+    let mut pixmap = Pixmap::new(WIDTH, height).unwrap();
+    resvg::render(
+        &tree,
+        Transform::from_scale(scale, scale),
+        &mut pixmap.as_mut(),
+    );
+    // EFFOPT_RENDER_OUT=DIR keeps the images for a person to look at.
+    let keep = std::env::var_os("EFFOPT_RENDER_OUT").map(std::path::PathBuf::from);
+    for d in std::iter::once(dir.to_path_buf()).chain(keep) {
+        pixmap.save_png(d.join(format!("{name}.png"))).unwrap();
+        std::fs::write(d.join(format!("{name}.svg")), &fig.svg).unwrap();
+    }
+    let r = Raster {
+        pixmap,
+        view_box: [vb[0], vb[1], vb[2], vb[3]],
+    };
+    assert_not_blank(&r, name);
+    r
+}
+
+fn assert_not_blank(r: &Raster, name: &str) {
+    let px = r.pixmap.pixels();
+    let inked = px
+        .iter()
+        .filter(|p| p.red() < 240 || p.green() < 240 || p.blue() < 240)
+        .count();
+    assert!(
+        inked * 50 > px.len(),
+        "{name}: only {inked} of {} pixels are drawn",
+        px.len()
+    );
+}
+
+/// The colour of the pixel at SVG user-space point `s`.
+fn rgb_at(r: &Raster, s: [f64; 2]) -> [u8; 3] {
+    let [vx, vy, vw, vh] = r.view_box;
+    let x = ((s[0] - vx) / vw * r.pixmap.width() as f64) as u32;
+    let y = ((s[1] - vy) / vh * r.pixmap.height() as f64) as u32;
+    let p = r.pixmap.pixel(x, y).expect("point inside the image");
+    [p.red(), p.green(), p.blue()]
+}
+
+fn at(r: &Raster, fig: &Figure, panel: usize, p: Point2<f64>) -> [u8; 3] {
+    rgb_at(r, fig.svg_point(panel, &p))
+}
+
+fn is_bluish(c: [u8; 3]) -> bool {
+    c[2] as i32 > c[0] as i32 + 40 && c[2] > 120
+}
+fn is_grey(c: [u8; 3]) -> bool {
+    let (r, g, b) = (c[0] as i32, c[1] as i32, c[2] as i32);
+    (r - g).abs() < 12 && (g - b).abs() < 12 && r < 235
+}
+fn is_orange(c: [u8; 3]) -> bool {
+    c[0] > 200 && c[1] > 90 && c[1] < 190 && c[2] < 90
+}
+fn is_red(c: [u8; 3]) -> bool {
+    c[0] > 170 && c[1] < 90 && c[2] < 90
+}
+
+#[test]
+fn cam_world_figure_shows_object_obstacle_and_contacts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (problem, motion) = fixtures::cam();
+    let fig = contact_world_figure(&problem, &motion, &FigureOptions::default()).unwrap();
+    assert!(
+        fig.svg.contains("cam-like rotating wall"),
+        "the problem's name is shown"
+    );
+    assert!(fig.svg.contains("class=\"legend\""));
+    let r = rasterize(&fig, dir.path(), "cam_world");
+    let last = problem.steps.last().unwrap();
+    // Inside the last (bluest) wall snapshot, away from contacts and arrows.
+    let inside = last.pose.transform_point(&Point2::new(0.2, 1.5));
+    assert!(
+        is_bluish(at(&r, &fig, 0, inside)),
+        "{:?}",
+        at(&r, &fig, 0, inside)
+    );
+    // Outside every snapshot: white background.
+    assert_eq!(at(&r, &fig, 0, Point2::new(1.2, -2.3)), [255, 255, 255]);
+    assert!(is_grey(at(&r, &fig, 0, Point2::new(2.4, 0.0))), "obstacle");
+    let k = problem.steps.len() - 1;
+    let contact = last.pose.transform_point(&last.contacts[0].point_o);
+    assert!(
+        is_orange(at(&r, &fig, 0, contact)),
+        "contact point of step {k}"
+    );
+}
+
+#[test]
+fn cam_effector_figure_shows_grey_snapshots_and_surface() {
+    let dir = tempfile::tempdir().unwrap();
+    let (problem, motion) = fixtures::cam();
+    let (profile, _) = effector_profile(&problem, &motion, &ProfileOptions::default()).unwrap();
+    let fig = contact_effector_figure(&problem, &motion, Some(&profile), &FigureOptions::default())
+        .unwrap();
+    let r = rasterize(&fig, dir.path(), "cam_effector");
+    let k = 3;
+    let step = &problem.steps[k];
+    let e_pose = motion.effector[k].inverse().compose(&step.pose);
+    let inside = e_pose.transform_point(&Point2::new(0.3, 1.6));
+    assert!(
+        is_grey(at(&r, &fig, 0, inside)),
+        "{:?}",
+        at(&r, &fig, 0, inside)
+    );
+    assert!(is_orange(at(&r, &fig, 0, motion.surfaces[0][k])));
+    // The profile (light orange) fills the disk side of the surface.
+    let backing =
+        motion.surfaces[0][k] + (Point2::new(0.5, 0.0) - motion.surfaces[0][k]).normalize() * 0.1;
+    let c = at(&r, &fig, 0, backing);
+    assert!(c[0] > 230 && c[2] < 200, "profile fill {c:?}");
+}
+
+#[test]
+fn square_slide_figures_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let (problem, motion) = fixtures::square_slide();
+    let opts = FigureOptions::default();
+    let world = contact_world_figure(&problem, &motion, &opts).unwrap();
+    let r = rasterize(&world, dir.path(), "square_world");
+    assert!(is_bluish(at(&r, &world, 0, Point2::new(0.6, 0.6))));
+    let (profile, _) = effector_profile(&problem, &motion, &ProfileOptions::default()).unwrap();
+    let eff = contact_effector_figure(&problem, &motion, Some(&profile), &opts).unwrap();
+    let r = rasterize(&eff, dir.path(), "square_effector");
+    let centre_e = motion.effector[0].inverse_transform_point(&Point2::new(0.6, 0.6));
+    assert!(is_grey(at(&r, &eff, 0, centre_e)));
+    // Same input, same bytes.
+    assert_eq!(
+        contact_world_figure(&problem, &motion, &opts).unwrap().svg,
+        world.svg
+    );
+}
+
+#[test]
+fn motion_figure_is_plain_smil_and_shows_step_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, (problem, motion)) in [
+        ("cam", fixtures::cam()),
+        ("square", fixtures::square_slide()),
+    ] {
+        let fig =
+            contact_motion_figure(&problem, &motion, None, &FigureOptions::default()).unwrap();
+        let n = problem.steps.len();
+        let doc = roxmltree::Document::parse(&fig.svg).unwrap();
+        assert!(!fig.svg.contains("<script"));
+        let anims: Vec<_> = doc
+            .descendants()
+            .filter(|e| e.has_tag_name("animate") || e.has_tag_name("animateTransform"))
+            .collect();
+        assert_eq!(
+            anims.len(),
+            n + 2,
+            "{name}: one opacity per step, translate and rotate"
+        );
+        for a in &anims {
+            let values = a.attribute("values").unwrap().split(';').count();
+            let times: Vec<f64> = a
+                .attribute("keyTimes")
+                .unwrap()
+                .split(';')
+                .map(|t| t.parse().unwrap())
+                .collect();
+            assert_eq!(values, n);
+            assert_eq!(times.len(), n);
+            assert_eq!(times[0], 0.0);
+            assert!(times.windows(2).all(|w| w[0] < w[1]) && times[n - 1] < 1.0);
+            assert_eq!(a.attribute("calcMode"), Some("discrete"));
+            assert_eq!(a.attribute("repeatCount"), Some("indefinite"));
+        }
+        // resvg draws the static state: step 0.
+        let r = rasterize(&fig, dir.path(), &format!("{name}_motion"));
+        let s0 = &problem.steps[0];
+        let c = s0.object.centroid();
+        let inside = s0.pose.transform_point(&Point2::new(c.x + 0.1, c.y + 0.13));
+        assert!(
+            is_bluish(at(&r, &fig, 0, inside)),
+            "{name}: object at step 0"
+        );
+        // The effector group is posed at E[0]: a surface vertex away from contacts is orange.
+        let i = motion.surfaces.len() - 1;
+        let p = motion.effector[0].transform_point(&motion.surfaces[i][n / 2]);
+        assert!(
+            is_orange(at(&r, &fig, 0, p)),
+            "{name}: surface at E[0], {:?}",
+            at(&r, &fig, 0, p)
+        );
+    }
+}
+
+#[test]
+fn grasp_figure_shows_objects_jaws_and_sweeps() {
+    let dir = tempfile::tempdir().unwrap();
+    let (problem, design) = fixtures::two_object_grasp();
+    let fig = grasp_figure(&problem, &design, 0, &FigureOptions::default()).unwrap();
+    assert_eq!(fig.panels.len(), 4, "two objects, two jaw frames");
+    assert!(fig.svg.contains("two-object grasp"));
+    let r = rasterize(&fig, dir.path(), "grasp");
+    for (o, g) in design.grasps.iter().enumerate() {
+        let half = 0.5 * g.opening;
+        assert!(
+            is_bluish(at(&r, &fig, o, Point2::new(0.1, 0.1))),
+            "object {o}"
+        );
+        assert!(
+            is_red(at(&r, &fig, o, Point2::new(-half - 0.15, 0.6))),
+            "jaw 0 beside object {o}"
+        );
+        assert!(
+            is_orange(at(&r, &fig, o, Point2::new(half + 0.15, 0.6))),
+            "jaw 1 beside object {o}"
+        );
+        // Jaw 0 frame (panel 2): the object sits at +gamma/2 and is swept towards +x.
+        assert!(is_bluish(at(&r, &fig, 2, Point2::new(half + 0.1, 0.1))));
+        assert!(
+            is_bluish(at(&r, &fig, 2, Point2::new(half + 2.0, 0.1))),
+            "sweep of {o} in E0"
+        );
+        assert!(
+            is_bluish(at(&r, &fig, 3, Point2::new(-half - 2.0, 0.1))),
+            "sweep of {o} in E1"
+        );
+    }
+    assert!(is_red(at(&r, &fig, 2, Point2::new(-0.15, -0.6))));
+    assert!(is_orange(at(&r, &fig, 3, Point2::new(0.15, -0.6))));
+    // Nothing swept beside the objects' band.
+    assert_eq!(at(&r, &fig, 2, Point2::new(1.0, -0.7)), [255, 255, 255]);
+}
+
+#[test]
+fn profiles_of_test_problems_touch_contacts_without_penetrating() {
+    for (problem, motion) in [fixtures::cam(), fixtures::square_slide()] {
+        let (profile, report) =
+            effector_profile(&problem, &motion, &ProfileOptions::default()).unwrap();
+        assert!(report.passed(), "{:?}: {report}", problem.name);
+        assert!(report.min_signed_distance > -report.tolerance);
+        assert!(profile.area() > 0.0);
+        // Independently of the report: no point deep inside any snapshot lies in the profile.
+        for k in 0..problem.steps.len() {
+            let step = &problem.steps[k];
+            let e = motion.effector[k].inverse().compose(&step.pose);
+            let (lo, hi) = step.object.bounds();
+            for a in 1..20 {
+                for b in 1..20 {
+                    let q = Point2::new(
+                        lo.x + (hi.x - lo.x) * a as f64 / 20.0,
+                        lo.y + (hi.y - lo.y) * b as f64 / 20.0,
+                    );
+                    assert!(!profile.contains(&e.transform_point(&q)), "step {k}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn profile_checks_can_fail() {
+    let (problem, motion) = fixtures::square_slide();
+    let (profile, report) =
+        effector_profile(&problem, &motion, &ProfileOptions::default()).unwrap();
+    let tol = report.tolerance;
+    // Shifted into the square (in the object's frame direction +x+y): penetrates.
+    let e = motion.effector[0];
+    let shift = e.inverse_transform_vector(&Vector2::new(0.05, 0.05));
+    let moved = Profile {
+        regions: profile
+            .regions
+            .iter()
+            .map(|r| Region {
+                outer: r.outer.iter().map(|p| p + shift).collect(),
+                holes: r
+                    .holes
+                    .iter()
+                    .map(|h| h.iter().map(|p| p + shift).collect())
+                    .collect(),
+            })
+            .collect(),
+    };
+    let bad = check_profile(&problem, &motion, &moved, tol, 8).unwrap();
+    assert!(!bad.no_penetration, "{bad}");
+    assert!(!bad.touches_all_contacts);
+    // Far away: no penetration, but misses the contacts.
+    let far = Profile {
+        regions: vec![Region {
+            outer: fixtures::rect(5.0, 5.0, 6.0, 6.0),
+            holes: Vec::new(),
+        }],
+    };
+    let rep = check_profile(&problem, &motion, &far, tol, 8).unwrap();
+    assert!(rep.no_penetration && !rep.touches_all_contacts, "{rep}");
+    // A thin plate that crosses the square with no vertex inside it penetrates.
+    let e_sq: Vec<_> = fixtures::rect(-1.0, 0.45, 2.0, 0.55)
+        .iter()
+        .map(|p| e.inverse_transform_point(p))
+        .collect();
+    let plate = Profile {
+        regions: vec![Region {
+            outer: e_sq,
+            holes: Vec::new(),
+        }],
+    };
+    assert!(
+        !check_profile(&problem, &motion, &plate, tol, 8)
+            .unwrap()
+            .no_penetration
+    );
+}
