@@ -1,0 +1,317 @@
+//! The boundary of the union of a composite's members, with ownership tags, built once per
+//! composite state and shared by every exclusion.
+//!
+//! Every member edge is split at its crossings with other members' edges. A piece between two
+//! consecutive cuts lies either outside every other member (then it is on the boundary of the
+//! union of any subset that contains its own member) or inside some others. The piece is on the
+//! boundary of the union of the members whose owner is not `k` exactly when its own owner is not
+//! `k` and every member covering it has owner `k`. So each piece keeps one tag: `Free` (covered
+//! by nobody) or `Single(o)` (covered only by members of owner `o`); pieces covered by two owners
+//! are never on the boundary of a one-owner-excluded union and are dropped. One build answers
+//! the composite at every time `k` (Eq. (2.2)'s `phi[k]`), with no union per `k`.
+//!
+//! Degenerate input (collinear overlapping edges of two members, three edges through one
+//! point) is a measure-zero case that this classification does not resolve exactly; random
+//! poses never produce it.
+
+use super::frame::{closest_on_segment, segment_crossing, Frame};
+use crate::geometry::bvh::{Aabb, Bvh};
+use crate::geometry::polygon::cross;
+use nalgebra::Point2;
+
+pub(crate) const NO_EDGE: u32 = u32::MAX;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Cover {
+    Free,
+    Single(usize),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Piece {
+    pub a: Point2<f64>,
+    pub b: Point2<f64>,
+    /// Global edge index (into `Frame::edges`) the piece lies on.
+    pub edge: u32,
+    /// Edge parameters of the piece's ends.
+    pub t0: f64,
+    pub t1: f64,
+    /// The edge (global index) crossing at the piece's start / end, or `NO_EDGE` when the end
+    /// is the edge's own vertex.
+    pub start_cross: u32,
+    pub end_cross: u32,
+    pub cover: Cover,
+    pub owner: usize,
+}
+
+impl Piece {
+    #[inline]
+    fn active(&self, exclude: Option<usize>) -> bool {
+        match exclude {
+            None => self.cover == Cover::Free,
+            Some(k) => {
+                self.owner != k && (self.cover == Cover::Free || self.cover == Cover::Single(k))
+            }
+        }
+    }
+}
+
+/// The tag of a stretch covered by `cover` (member indices) on an edge of owner `owner`, or
+/// `None` when the stretch can never be on a one-owner-excluded union's boundary (covered by
+/// two owners, or by another member of its own owner).
+fn tag_of(frame: &Frame, cover: &[u32], owner: usize) -> Option<Cover> {
+    let Some(&first) = cover.first() else {
+        return Some(Cover::Free);
+    };
+    let o = frame.owners[first as usize];
+    if o == owner || cover.iter().any(|&m| frame.owners[m as usize] != o) {
+        None
+    } else {
+        Some(Cover::Single(o))
+    }
+}
+
+pub(crate) struct Boundary {
+    pub pieces: Vec<Piece>,
+    bvh: Bvh,
+}
+
+impl Boundary {
+    pub fn build(frame: &Frame) -> Self {
+        let mut pieces = Vec::with_capacity(frame.edges.len() * 2);
+        let mut cuts: Vec<(f64, u32)> = Vec::with_capacity(32);
+        let mut cover: Vec<u32> = Vec::with_capacity(16);
+        let mut end_cover: Vec<u32> = Vec::with_capacity(16);
+        for m in 0..frame.owners.len() {
+            let edges = frame.offsets[m]..frame.offsets[m + 1];
+            let before = pieces.len();
+            // Walk the member's loop from vertex 0: the cover at each edge's end is the next
+            // edge's start, so one direct inside test per member (and one to check the walk).
+            cover.clear();
+            frame.covers(&frame.edges[edges.start].a, m, |j| cover.push(j as u32));
+            let mut consistent = true;
+            for g in edges.clone() {
+                Self::crossings(frame, g, &mut cuts);
+                if !Self::walk_edge(frame, g, &cuts, &mut cover, &mut pieces) {
+                    consistent = false;
+                    break;
+                }
+            }
+            if consistent {
+                end_cover.clear();
+                frame.covers(&frame.edges[edges.start].a, m, |j| end_cover.push(j as u32));
+                consistent =
+                    end_cover.len() == cover.len() && end_cover.iter().all(|j| cover.contains(j));
+            }
+            if !consistent {
+                // The enter/leave bookkeeping disagreed with the direct inside test (a crossing
+                // within rounding of a vertex): classify each piece directly.
+                pieces.truncate(before);
+                for g in edges {
+                    Self::crossings(frame, g, &mut cuts);
+                    Self::classify_edge(frame, g, &cuts, &mut pieces);
+                }
+            }
+        }
+        let boxes: Vec<Aabb> = pieces
+            .iter()
+            .map(|p| Aabb::of_segment(&p.a, &p.b))
+            .collect();
+        Self {
+            bvh: Bvh::build(&boxes),
+            pieces,
+        }
+    }
+
+    /// The crossings of edge `g` with other members' edges, sorted along `g`.
+    fn crossings(frame: &Frame, g: usize, cuts: &mut Vec<(f64, u32)>) {
+        let e = &frame.edges[g];
+        cuts.clear();
+        frame
+            .edge_bvh
+            .for_each_overlapping(&Aabb::of_segment(&e.a, &e.b), |h| {
+                let o = &frame.edges[h as usize];
+                if o.member != e.member {
+                    if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
+                        cuts.push((t, h));
+                    }
+                }
+            });
+        cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+    }
+
+    /// Walks edge `g` through its sorted crossings, starting with `cover` (the members covering
+    /// its start vertex) and leaving in it the members covering its end: crossing an edge of a
+    /// counter-clockwise member from its right to its left enters it, the other way leaves it.
+    /// Returns false when a crossing enters a member already entered or leaves one not entered.
+    fn walk_edge(
+        frame: &Frame,
+        g: usize,
+        cuts: &[(f64, u32)],
+        cover: &mut Vec<u32>,
+        pieces: &mut Vec<Piece>,
+    ) -> bool {
+        let e = &frame.edges[g];
+        let own = e.member as usize;
+        let owner = frame.owners[own];
+        let r = e.b - e.a;
+        let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
+        for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
+            if t > t_prev {
+                if let Some(tag) = tag_of(frame, cover, owner) {
+                    pieces.push(Piece {
+                        a: e.a + r * t_prev,
+                        b: e.a + r * t,
+                        edge: g as u32,
+                        t0: t_prev,
+                        t1: t,
+                        start_cross: c_prev,
+                        end_cross: h,
+                        cover: tag,
+                        owner,
+                    });
+                }
+            }
+            if h != NO_EDGE {
+                let o = &frame.edges[h as usize];
+                let entering = cross(&(o.b - o.a), &r) > 0.0;
+                let at = cover.iter().position(|&m| m == o.member);
+                match (entering, at) {
+                    (true, None) => cover.push(o.member),
+                    (false, Some(i)) => {
+                        cover.swap_remove(i);
+                    }
+                    _ => return false,
+                }
+            }
+            t_prev = t;
+            c_prev = h;
+        }
+        true
+    }
+
+    /// Classifies every piece of edge `g` by a direct inside test at its midpoint.
+    fn classify_edge(frame: &Frame, g: usize, cuts: &[(f64, u32)], pieces: &mut Vec<Piece>) {
+        let e = &frame.edges[g];
+        let own = e.member as usize;
+        let owner = frame.owners[own];
+        let r = e.b - e.a;
+        let mut cover = Vec::new();
+        let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
+        for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
+            if t > t_prev {
+                cover.clear();
+                frame.covers(&(e.a + r * (0.5 * (t_prev + t))), own, |j| {
+                    cover.push(j as u32)
+                });
+                if let Some(tag) = tag_of(frame, &cover, owner) {
+                    pieces.push(Piece {
+                        a: e.a + r * t_prev,
+                        b: e.a + r * t,
+                        edge: g as u32,
+                        t0: t_prev,
+                        t1: t,
+                        start_cross: c_prev,
+                        end_cross: h,
+                        cover: tag,
+                        owner,
+                    });
+                }
+            }
+            t_prev = t;
+            c_prev = h;
+        }
+    }
+
+    /// The nearest piece on the boundary of the union of members whose owner is not `exclude`:
+    /// `(squared distance, piece index, parameter along the piece)`.
+    pub fn nearest(&self, p: &Point2<f64>, exclude: Option<usize>) -> Option<(f64, usize, f64)> {
+        let mut found = None;
+        self.bvh.nearest(p, f64::INFINITY, |i, best| {
+            let pc = &self.pieces[i as usize];
+            if !pc.active(exclude) {
+                return best;
+            }
+            let (d2, s) = closest_on_segment(p, &pc.a, &pc.b);
+            if d2 < best {
+                found = Some((d2, i as usize, s));
+                d2
+            } else {
+                best
+            }
+        });
+        found
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::composite::Member;
+    use crate::geometry::{Polygon, Pose};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::sync::Arc;
+
+    #[test]
+    fn walking_an_edge_agrees_with_direct_classification() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let poly = Arc::new(
+            Polygon::new(
+                (0..14)
+                    .map(|i| {
+                        let a = i as f64 * std::f64::consts::TAU / 14.0;
+                        let r = if i % 2 == 0 { 1.0 } else { 0.5 };
+                        nalgebra::Point2::new(r * a.cos(), r * a.sin())
+                    })
+                    .collect(),
+            )
+            .unwrap(),
+        );
+        let members: Vec<Member> = (0..25)
+            .map(|i| Member {
+                polygon: poly.clone(),
+                pose: Pose::new(
+                    rng.random_range(0.0..3.0),
+                    rng.random_range(0.0..3.0),
+                    rng.random_range(-3.0..3.0),
+                ),
+                owner: i / 3,
+            })
+            .collect();
+        let frame = Frame::build(&members);
+        let (mut walked, mut cover, mut cuts) = (0, Vec::new(), Vec::new());
+        for g in 0..frame.edges.len() {
+            let e = &frame.edges[g];
+            // Brute-force crossings, independent of the hierarchy.
+            let mut brute = Vec::new();
+            for (h, o) in frame.edges.iter().enumerate() {
+                if o.member != e.member {
+                    if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
+                        brute.push((t, h as u32));
+                    }
+                }
+            }
+            brute.sort_by(|x, y| x.0.total_cmp(&y.0));
+            Boundary::crossings(&frame, g, &mut cuts);
+            assert_eq!(cuts, brute);
+            cover.clear();
+            frame.covers(&e.a, e.member as usize, |j| cover.push(j as u32));
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            if Boundary::walk_edge(&frame, g, &cuts, &mut cover, &mut a) {
+                walked += 1;
+                Boundary::classify_edge(&frame, g, &cuts, &mut b);
+                assert_eq!(a.len(), b.len());
+                for (x, y) in a.iter().zip(&b) {
+                    assert_eq!((x.t0, x.t1, x.cover), (y.t0, y.t1, y.cover));
+                }
+                let mut end = Vec::new();
+                frame.covers(&e.b, e.member as usize, |j| end.push(j as u32));
+                end.sort();
+                cover.sort();
+                assert_eq!(cover, end, "the walk ends with the end vertex's cover");
+            }
+        }
+        assert_eq!(walked, frame.edges.len(), "no edge needed the fallback");
+    }
+}
