@@ -185,7 +185,7 @@ fn assert_same_loop(name: &str, got: &[Point2<f64>], want: &[Point2<f64>], tol: 
 fn dxf_reads_back_as_the_profile() {
     for (name, profile) in profiles() {
         let read = read_dxf(&dxf(&profile));
-        let want: Vec<(&str, &Vec<Point2<f64>>)> = profile
+        let want: Vec<(&str, &[Point2<f64>])> = profile
             .regions
             .iter()
             .flat_map(|r| {
@@ -233,7 +233,7 @@ fn svg_outline_reads_back_as_the_profile() {
                 *p = Point2::new(vb[0] + p.x * sx, -(vb[1] + (-p.y) * sy));
             }
         }
-        let want: Vec<&Vec<Point2<f64>>> = profile.loops().collect();
+        let want: Vec<&[Point2<f64>]> = profile.loops().collect();
         assert_eq!(loops.len(), want.len(), "{name}: loop count");
         let scale = profile
             .loops()

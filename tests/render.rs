@@ -12,7 +12,7 @@ use nalgebra::{Point2, Vector2};
 use resvg::tiny_skia::{Pixmap, Transform};
 use resvg::usvg;
 
-const WIDTH: u32 = 900;
+const WIDTH: u32 = 640;
 
 /// A parsed and rasterized figure.
 struct Raster {
@@ -43,9 +43,20 @@ fn rasterize(fig: &Figure, dir: &std::path::Path, name: &str) -> Raster {
         "no fixed pixel size"
     );
     // Fonts, where the machine has them, so that the kept images show the legend text.
-    let mut options = usvg::Options::default();
-    options.fontdb_mut().load_system_fonts();
-    options.fontdb_mut().set_sans_serif_family("DejaVu Sans");
+    static FONTS: std::sync::OnceLock<std::sync::Arc<usvg::fontdb::Database>> =
+        std::sync::OnceLock::new();
+    let mut options = usvg::Options {
+        fontdb: FONTS
+            .get_or_init(|| {
+                let mut db = usvg::fontdb::Database::new();
+                db.load_system_fonts();
+                db.set_sans_serif_family("DejaVu Sans");
+                std::sync::Arc::new(db)
+            })
+            .clone(),
+        ..usvg::Options::default()
+    };
+    options.dpi = 96.0;
     let tree = usvg::Tree::from_str(&fig.svg, &options).expect("usvg parses the figure");
     let scale = WIDTH as f32 / vb[2] as f32;
     let height = (vb[3] as f32 * scale).ceil() as u32;

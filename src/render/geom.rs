@@ -1,44 +1,12 @@
 //! Small planar helpers the figures and exports need: posed polygons, signed distance to a
-//! polygon, convex hulls, sweeps and boolean unions/differences.
-//!
-//! Booleans use i_overlay directly (the crate's geometry module wraps the same library; this
-//! module keeps its own thin wrapper so that rendering does not depend on the NLP-facing
-//! composite API). Inputs are contours of `[x, y]`; outputs are [`Region`]s (an outer boundary,
-//! counter-clockwise, and its holes, clockwise).
+//! polygon, convex hulls, and booleans on loops built on `crate::geometry::boolean` (i_overlay).
 
-use i_overlay::core::fill_rule::FillRule;
-use i_overlay::core::overlay_rule::OverlayRule;
-use i_overlay::float::single::SingleFloatOverlay;
-use nalgebra::{Point2, Vector2};
+use nalgebra::Point2;
 
-use crate::geometry::polygon::{cross, signed_area2};
+use crate::geometry::boolean;
+pub use crate::geometry::boolean::Region;
+use crate::geometry::polygon::cross;
 use crate::geometry::{Polygon, Pose};
-
-/// A connected planar region: one outer boundary (counter-clockwise) and its holes (clockwise).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Region {
-    /// The outer boundary, counter-clockwise, first vertex not repeated.
-    pub outer: Vec<Point2<f64>>,
-    /// The holes, each clockwise.
-    pub holes: Vec<Vec<Point2<f64>>>,
-}
-
-impl Region {
-    /// The enclosed area: the outer boundary's minus the holes'.
-    pub fn area(&self) -> f64 {
-        0.5 * (signed_area2(&self.outer) + self.holes.iter().map(|h| signed_area2(h)).sum::<f64>())
-    }
-
-    /// Every boundary loop: the outer one first, then the holes.
-    pub fn loops(&self) -> impl Iterator<Item = &Vec<Point2<f64>>> {
-        std::iter::once(&self.outer).chain(self.holes.iter())
-    }
-
-    /// Whether `p` is inside (even-odd over all loops; boundary points may go either way).
-    pub fn contains(&self, p: &Point2<f64>) -> bool {
-        self.loops().filter(|l| winds_around(l, p)).count() % 2 == 1
-    }
-}
 
 /// The polygon's vertices mapped by `pose` (counter-clockwise order is kept: poses are rigid).
 pub fn posed(polygon: &Polygon, pose: &Pose) -> Vec<Point2<f64>> {
@@ -140,101 +108,51 @@ pub fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
     hull
 }
 
-/// The sweep of the loop `l` along `direction * distance` (the Minkowski sum with that segment),
-/// as contours whose union is the sweep: the loop, its translate, and one parallelogram per edge.
-pub fn sweep_pieces(
-    l: &[Point2<f64>],
-    direction: &Vector2<f64>,
-    distance: f64,
-) -> Vec<Vec<Point2<f64>>> {
-    let s = direction * distance;
-    let n = l.len();
-    let mut pieces = vec![l.to_vec(), l.iter().map(|p| p + s).collect::<Vec<_>>()];
-    for i in 0..n {
-        let (a, b) = (l[i], l[(i + 1) % n]);
-        let quad = convex_hull(&[a, b, b + s, a + s]);
-        if quad.len() >= 3 {
-            pieces.push(quad);
-        }
-    }
-    pieces
-}
-
-fn to_contours(loops: &[Vec<Point2<f64>>]) -> Vec<Vec<[f64; 2]>> {
-    loops
-        .iter()
-        .filter(|l| l.len() >= 3)
-        .map(|l| {
-            // Orient every input loop counter-clockwise so that the non-zero rule unions them.
-            let mut c: Vec<[f64; 2]> = l.iter().map(|p| [p.x, p.y]).collect();
-            if signed_area2(l) < 0.0 {
-                c.reverse();
-            }
-            c
-        })
-        .collect()
-}
-
-fn to_regions(shapes: Vec<Vec<Vec<[f64; 2]>>>) -> Vec<Region> {
-    let mut regions: Vec<Region> = shapes
-        .into_iter()
-        .filter(|s| !s.is_empty())
-        .map(|shape| {
-            let mut loops = shape.into_iter().map(|c| {
-                c.into_iter()
-                    .map(|p| Point2::new(p[0], p[1]))
-                    .collect::<Vec<_>>()
-            });
-            let mut outer = loops.next().unwrap_or_default();
-            if signed_area2(&outer) < 0.0 {
-                outer.reverse();
-            }
-            let holes = loops
-                .filter(|h| h.len() >= 3)
-                .map(|mut h| {
-                    if signed_area2(&h) > 0.0 {
-                        h.reverse();
-                    }
-                    h
-                })
-                .collect();
-            Region { outer, holes }
-        })
-        .filter(|r| r.outer.len() >= 3)
-        .collect();
-    // Largest first, so that callers (and figures) see a deterministic order.
-    regions.sort_by(|a, b| b.area().total_cmp(&a.area()));
-    regions
-}
-
 /// The union of simple loops (each of either orientation).
 pub fn union(loops: &[Vec<Point2<f64>>]) -> Vec<Region> {
-    let subj = to_contours(loops);
-    if subj.is_empty() {
-        return Vec::new();
-    }
-    let empty: Vec<Vec<[f64; 2]>> = Vec::new();
-    to_regions(subj.overlay(&empty, OverlayRule::Union, FillRule::NonZero))
+    boolean::union(loops)
 }
 
 /// The union of the `add` loops minus the union of the `remove` loops.
 pub fn difference(add: &[Vec<Point2<f64>>], remove: &[Vec<Point2<f64>>]) -> Vec<Region> {
-    let subj = to_contours(add);
-    if subj.is_empty() {
-        return Vec::new();
-    }
-    let clip = to_contours(remove);
-    to_regions(subj.overlay(&clip, OverlayRule::Difference, FillRule::NonZero))
+    boolean::difference(&boolean::union(add), &boolean::union(remove))
 }
 
-/// The union of the `a` loops intersected with the union of the `b` loops.
+/// The union of the `a` loops intersected with the union of the `b` loops
+/// (`A - (A - B)`).
 pub fn intersection(a: &[Vec<Point2<f64>>], b: &[Vec<Point2<f64>>]) -> Vec<Region> {
-    let subj = to_contours(a);
-    let clip = to_contours(b);
-    if subj.is_empty() || clip.is_empty() {
-        return Vec::new();
+    let ua = boolean::union(a);
+    boolean::difference(&ua, &boolean::difference(&ua, &boolean::union(b)))
+}
+
+/// The loop without vertices closer than `eps` to the previously kept one (the first vertex
+/// is also compared with the last kept). Loops that drop below 3 vertices come back short.
+pub fn clean_loop(l: &[Point2<f64>], eps: f64) -> Vec<Point2<f64>> {
+    let mut out: Vec<Point2<f64>> = Vec::with_capacity(l.len());
+    for p in l {
+        if out.last().is_none_or(|q| (p - q).norm() > eps) {
+            out.push(*p);
+        }
     }
-    to_regions(subj.overlay(&clip, OverlayRule::Intersect, FillRule::NonZero))
+    while out.len() > 1 && (out[0] - out[out.len() - 1]).norm() <= eps {
+        out.pop();
+    }
+    out
+}
+
+/// The region with every loop cleaned by [`clean_loop`]; holes left with fewer than 3
+/// vertices are dropped, and `None` when the outer loop is.
+pub fn clean_region(r: &Region, eps: f64) -> Option<Region> {
+    let outer = clean_loop(&r.outer, eps);
+    (outer.len() >= 3).then(|| Region {
+        outer,
+        holes: r
+            .holes
+            .iter()
+            .map(|h| clean_loop(h, eps))
+            .filter(|h| h.len() >= 3)
+            .collect(),
+    })
 }
 
 /// The rectangle `[lo, hi]` as a counter-clockwise loop.
@@ -250,6 +168,7 @@ pub fn rectangle(lo: &Point2<f64>, hi: &Point2<f64>) -> Vec<Point2<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::polygon::signed_area2;
 
     fn square(x: f64, y: f64, s: f64) -> Vec<Point2<f64>> {
         vec![
@@ -291,10 +210,9 @@ mod tests {
     }
 
     #[test]
-    fn sweep_area_is_area_plus_width_times_distance() {
-        let s = square(0.0, 0.0, 1.0);
-        let r = union(&sweep_pieces(&s, &Vector2::new(1.0, 0.0), 2.0));
+    fn intersection_of_overlapping_squares() {
+        let r = intersection(&[square(0.0, 0.0, 2.0)], &[square(1.0, 1.0, 2.0)]);
         assert_eq!(r.len(), 1);
-        assert!((r[0].area() - 3.0).abs() < 1e-6);
+        assert!((r[0].area() - 1.0).abs() < 1e-6);
     }
 }

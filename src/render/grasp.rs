@@ -9,10 +9,12 @@
 use nalgebra::{Point2, Vector2};
 
 use super::contact::size_of;
-use super::geom::{posed, sweep_pieces, union};
+use super::geom::posed;
 use super::profile::Profile;
 use super::svg::{compose, palette, Figure, Item, Panel, Rgb, Swatch};
 use super::{title_of, FigureOptions, GraspDesign, RenderError};
+use crate::geometry::boolean::union_regions;
+use crate::geometry::sweep::sweep_region;
 use crate::geometry::{Polygon, Pose};
 use crate::grasp::problem::{GraspProblem, Jaw};
 
@@ -56,12 +58,11 @@ fn validate(problem: &GraspProblem, design: &GraspDesign) -> Result<(), RenderEr
     Ok(())
 }
 
+/// An object polygon and its contact points with their jaw index, in one frame.
+type PlacedObject = (Vec<Point2<f64>>, Vec<(Point2<f64>, usize)>);
+
 /// Object `o` and its contact points (with their jaw) in the effector frame E of its grasp.
-fn object_in_effector(
-    problem: &GraspProblem,
-    design: &GraspDesign,
-    o: usize,
-) -> (Vec<Point2<f64>>, Vec<(Point2<f64>, usize)>) {
+fn object_in_effector(problem: &GraspProblem, design: &GraspDesign, o: usize) -> PlacedObject {
     let obj = &problem.objects[o];
     let g = &design.grasps[o];
     let pose = g.effector.inverse().compose(&obj.pose);
@@ -160,16 +161,20 @@ pub fn grasp_figure(
         for (o, (poly, contacts)) in placed.iter().enumerate() {
             let shift = -jaw_offset(jaw, design.grasps[o].opening);
             let local: Vec<_> = poly.iter().map(|p| p + shift).collect();
-            let pieces = sweep_pieces(&local, &dir, sweep);
-            for r in union(&pieces) {
+            // Object polygons are simple (validated), and so are their rigid images.
+            let swept = Polygon::new(local)
+                .ok()
+                .and_then(|p| sweep_region(&p, &dir, sweep).ok())
+                .unwrap_or_default();
+            for r in &swept {
                 items.push(Item::Shape {
-                    region: r,
+                    region: r.clone(),
                     fill: Some((object_shade(o, n), 0.7)),
                     stroke: None,
                     width: 0.0,
                 });
             }
-            all.extend(pieces);
+            all.extend(swept);
             dots.extend(
                 contacts
                     .iter()
@@ -177,7 +182,7 @@ pub fn grasp_figure(
                     .map(|(p, _)| p + shift),
             );
         }
-        for r in union(&all) {
+        for r in union_regions(&all) {
             items.push(Item::Shape {
                 region: r,
                 fill: None,

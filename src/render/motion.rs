@@ -45,7 +45,7 @@ pub fn contact_motion_figure(
     // Effector-frame content, posed at every step for the bounds.
     let mut e_lines: Vec<Vec<Point2<f64>>> = motion.surfaces.clone();
     if let Some(p) = profile {
-        e_lines.extend(p.loops().cloned());
+        e_lines.extend(p.loops().map(<[Point2<f64>]>::to_vec));
     }
     let mut core = snaps.clone();
     for e in &motion.effector {
@@ -108,7 +108,7 @@ pub fn contact_motion_figure(
             r##"keyTimes="{kt}" calcMode="discrete" dur="{}s" repeatCount="indefinite""##,
             num.f(dur)
         );
-        for k in 0..n {
+        for (k, snap) in snaps.iter().enumerate() {
             let values: Vec<&str> = (0..n).map(|j| if j == k { "1" } else { "0" }).collect();
             let _ = writeln!(
                 s,
@@ -119,7 +119,7 @@ pub fn contact_motion_figure(
             write_item(
                 s,
                 &Item::polygon(
-                    snaps[k].clone(),
+                    snap.clone(),
                     Some((palette::OBJECT_END, 0.8)),
                     Some(palette::OBJECT_STROKE),
                     0.25,

@@ -26,7 +26,9 @@
 use nalgebra::{Point2, Vector2};
 
 use super::contact::{contact_world, size_of, snapshot_effector};
-use super::geom::{boundary_distance, convex_hull, difference, posed, signed_distance, Region};
+use super::geom::{
+    boundary_distance, clean_region, convex_hull, difference, posed, signed_distance, Region,
+};
 use super::{ContactMotion, RenderError};
 use crate::contact::ContactProblem;
 use crate::geometry::{perp, Polygon};
@@ -55,7 +57,7 @@ impl Profile {
     }
 
     /// Every boundary loop of every region.
-    pub fn loops(&self) -> impl Iterator<Item = &Vec<Point2<f64>>> {
+    pub fn loops(&self) -> impl Iterator<Item = &[Point2<f64>]> {
         self.regions.iter().flat_map(|r| r.loops())
     }
 
@@ -234,7 +236,13 @@ pub fn effector_profile(
             remove.extend(problem.obstacles.iter().map(|o| posed(o, &inv)));
         }
     }
-    let regions = difference(&pieces, &remove);
+    // Booleans may leave vertices a hair apart (the engine's grid is ~1e-12 of the size);
+    // merge those so that exports (f32 STL, cutters) see clean loops.
+    let mut regions: Vec<Region> = difference(&pieces, &remove)
+        .iter()
+        .filter_map(|r| clean_region(r, 1e-9 * size))
+        .collect();
+    regions.sort_by(|a, b| b.area().total_cmp(&a.area()));
     if regions.is_empty() {
         return Err(RenderError::EmptyProfile(
             "the backing bands lie entirely inside the object snapshots".to_string(),

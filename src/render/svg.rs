@@ -211,7 +211,7 @@ pub(crate) fn escape(s: &str) -> String {
 
 /// The SVG path data of closed loops, mapped by `map`.
 pub(crate) fn loops_path<'a>(
-    loops: impl IntoIterator<Item = &'a Vec<Point2<f64>>>,
+    loops: impl IntoIterator<Item = &'a [Point2<f64>]>,
     num: Num,
     map: &dyn Fn(&Point2<f64>) -> [f64; 2],
 ) -> String {

@@ -12,7 +12,7 @@ use nalgebra::{Point2, Point3, Vector3};
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, Triangulation};
 
-use super::super::geom::Region;
+use super::super::geom::{clean_region, Region};
 use super::super::profile::Profile;
 use super::super::RenderError;
 
@@ -83,7 +83,8 @@ pub fn triangulate(
 }
 
 /// Extrudes the profile from `z = 0` to `z = depth`: caps from [`triangulate`], side walls from
-/// its boundary edges; all triangles wound counter-clockwise seen from outside.
+/// its boundary edges; all triangles wound counter-clockwise seen from outside. Vertices are
+/// first rounded to `f32` (the STL precision) and coincident ones merged.
 ///
 /// # Errors
 /// [`RenderError::BadParameter`] for a non-positive depth; [`RenderError::Triangulation`] from
@@ -98,7 +99,16 @@ pub fn extrude(profile: &Profile, depth: f64) -> Result<Vec<Triangle3>, RenderEr
     let at = |p: &Point2<f64>, z: f64| Point3::new(p.x, p.y, z);
     let mut out = Vec::new();
     for region in &profile.regions {
-        let (tris, boundary) = triangulate(region)?;
+        // Round to the f32 grid the file stores before triangulating, so that no triangle
+        // collapses when written; vertices that merge are dropped.
+        let rounded = Region {
+            outer: to_f32_grid(&region.outer),
+            holes: region.holes.iter().map(|h| to_f32_grid(h)).collect(),
+        };
+        let Some(rounded) = clean_region(&rounded, 0.0) else {
+            continue;
+        };
+        let (tris, boundary) = triangulate(&rounded)?;
         for [a, b, c] in &tris {
             out.push([at(a, depth), at(b, depth), at(c, depth)]);
             out.push([at(a, 0.0), at(c, 0.0), at(b, 0.0)]);
@@ -115,6 +125,12 @@ pub fn extrude(profile: &Profile, depth: f64) -> Result<Vec<Triangle3>, RenderEr
         ));
     }
     Ok(out)
+}
+
+fn to_f32_grid(l: &[Point2<f64>]) -> Vec<Point2<f64>> {
+    l.iter()
+        .map(|p| Point2::new(p.x as f32 as f64, p.y as f32 as f64))
+        .collect()
 }
 
 /// The profile extruded by `depth` as a binary STL (80-byte header, `u32` count, 50 bytes per
