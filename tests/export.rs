@@ -16,7 +16,11 @@ use resvg::usvg;
 /// Profiles to export: both contact test problems, the two jaws, and a square with a hole.
 fn profiles() -> Vec<(String, Profile)> {
     let mut out = Vec::new();
-    for (problem, motion) in [fixtures::cam(), fixtures::square_slide()] {
+    for (problem, motion) in [
+        fixtures::cam(),
+        fixtures::square_slide(),
+        fixtures::bar_pinch(),
+    ] {
         let (p, report) = effector_profile(&problem, &motion, &ProfileOptions::default()).unwrap();
         assert!(report.passed(), "{report}");
         out.push((problem.name.clone().unwrap(), p));

@@ -317,6 +317,23 @@ fn profiles_of_test_problems_touch_contacts_without_penetrating() {
 }
 
 #[test]
+fn separated_surfaces_are_joined_by_a_sleeve() {
+    let (problem, motion) = fixtures::bar_pinch();
+    let (profile, report) =
+        effector_profile(&problem, &motion, &ProfileOptions::default()).unwrap();
+    assert_eq!(report.pieces, 1, "{report}");
+    assert_eq!(
+        profile.regions[0].holes.len(),
+        1,
+        "the bar is a hole of the sleeve"
+    );
+    assert!(!profile.contains(&Point2::new(1.5, 0.1)));
+    assert!(
+        profile.contains(&Point2::new(0.0, -0.05)) && profile.contains(&Point2::new(0.0, 0.25))
+    );
+}
+
+#[test]
 fn profile_checks_can_fail() {
     let (problem, motion) = fixtures::square_slide();
     let (profile, report) =

@@ -185,3 +185,41 @@ pub fn two_object_grasp() -> (GraspProblem, GraspDesign) {
     };
     (problem, design)
 }
+
+/// A long bar pinched between two contacts, one on its top face and one on its bottom face,
+/// the effector still: the bar separates the two surfaces, so the profile needs the block
+/// fallback (a sleeve round the bar).
+pub fn bar_pinch() -> (ContactProblem, ContactMotion) {
+    let bar = Arc::new(Polygon::new(rect(-2.0, 0.0, 2.0, 0.2)).unwrap());
+    let n = 3;
+    let steps = (0..n)
+        .map(|k| {
+            let x = -0.2 + 0.2 * k as f64;
+            Step {
+                object: bar.clone(),
+                pose: Pose::identity(),
+                h: 1.0,
+                contacts: vec![
+                    Contact {
+                        point_o: Point2::new(x, 0.2),
+                        tangent_o: Vector2::new(1.0, 0.0),
+                    },
+                    Contact {
+                        point_o: Point2::new(-x, 0.0),
+                        tangent_o: Vector2::new(1.0, 0.0),
+                    },
+                ],
+            }
+        })
+        .collect();
+    let problem = ContactProblem {
+        name: Some("bar pinch".to_string()),
+        effector: spec(DofSet::ALL, Pose::identity()),
+        steps,
+        obstacles: Vec::new(),
+        cost: Vec::new(),
+        solver: SolverSpec::default(),
+    };
+    let motion = ContactMotion::from_effector(&problem, vec![Pose::identity(); n]).unwrap();
+    (problem, motion)
+}

@@ -19,6 +19,10 @@
 //!    boundary.
 //! 5. The largest connected region is kept, and another only where it holds a contact point
 //!    the kept ones miss; [`ProfileReport::pieces`] says how many were kept (1 = one body).
+//! 6. When that leaves several pieces (the object lies between the surfaces and reaches past
+//!    the bridge), a block is added, the hull of the bands and every snapshot grown by `T`, and
+//!    step 4 is redone: its rim runs round the object and joins the surfaces (the body may then
+//!    enclose the composite as a hole, a sleeve). The fewer pieces win.
 //!
 //! The checks ([`check_profile`]) do not trust the construction: they sample the profile's
 //! boundary and test it against every snapshot.
@@ -77,8 +81,8 @@ impl Profile {
 /// Settings of the profile construction and checks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProfileOptions {
-    /// Backing thickness `T` (effector-frame units). Default `None`: 10% of the size (bounding
-    /// diagonal) of the surfaces and snapshots.
+    /// Backing thickness `T` (effector-frame units). Default `None`: 20% of the surfaces' size
+    /// (bounding diagonal), at least 3% of the scene's (surfaces and snapshots).
     pub thickness: Option<f64>,
     /// Check tolerance (units). Default `None`: `1e-6` times the scene size, which covers the
     /// boolean engine's integer snapping.
@@ -179,7 +183,13 @@ pub fn effector_profile(
     let mut all = snaps.clone();
     all.extend(motion.surfaces.iter().cloned());
     let size = size_of(&all);
-    let t = positive("thickness", options.thickness.unwrap_or(0.1 * size))?;
+    let surfaces_size = size_of(&motion.surfaces);
+    let t = positive(
+        "thickness",
+        options
+            .thickness
+            .unwrap_or((0.2 * surfaces_size).max(0.03 * size)),
+    )?;
     let tol = positive("tolerance", options.tolerance.unwrap_or(1e-6 * size))?;
     let e = 0.25 * t;
     let probe = 1e-3 * t;
@@ -236,9 +246,45 @@ pub fn effector_profile(
             remove.extend(problem.obstacles.iter().map(|o| posed(o, &inv)));
         }
     }
+    let mut kept = carve(&pieces, &remove, &motion.surfaces, size, tol)?;
+    if kept.len() > 1 {
+        // The object separates the surfaces inside the bridge hull (e.g. it lies between
+        // them and reaches past the hull): fall back to a block, the hull of the bands and all
+        // snapshots grown by T, minus the object. Its rim goes round the object, joining the
+        // surfaces (the result may enclose the composite as a hole: a sleeve).
+        let mut pts = band_points.clone();
+        pts.extend(snaps.iter().flatten().copied());
+        let corners: Vec<Point2<f64>> = convex_hull(&pts)
+            .iter()
+            .flat_map(|p| {
+                [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                    .map(|(sx, sy)| p + Vector2::new(sx * t, sy * t))
+            })
+            .collect();
+        pieces.push(convex_hull(&corners));
+        let block = carve(&pieces, &remove, &motion.surfaces, size, tol)?;
+        if block.len() < kept.len() {
+            kept = block;
+        }
+    }
+    let profile = Profile { regions: kept };
+    let mut report = check_profile(problem, motion, &profile, tol, options.edge_samples)?;
+    report.thickness = t;
+    Ok((profile, report))
+}
+
+/// `pieces` minus `remove`, cleaned, largest first; the main body is kept, and further pieces
+/// only where they hold a contact the others miss.
+fn carve(
+    pieces: &[Vec<Point2<f64>>],
+    remove: &[Vec<Point2<f64>>],
+    surfaces: &[Vec<Point2<f64>>],
+    size: f64,
+    tol: f64,
+) -> Result<Vec<Region>, RenderError> {
     // Booleans may leave vertices a hair apart (the engine's grid is ~1e-12 of the size);
     // merge those so that exports (f32 STL, cutters) see clean loops.
-    let mut regions: Vec<Region> = difference(&pieces, &remove)
+    let mut regions: Vec<Region> = difference(pieces, remove)
         .iter()
         .filter_map(|r| clean_region(r, 1e-9 * size))
         .collect();
@@ -248,13 +294,11 @@ pub fn effector_profile(
             "the backing bands lie entirely inside the object snapshots".to_string(),
         ));
     }
-    // Keep the main body, and further pieces only where they hold a contact the others miss.
     let mut kept: Vec<Region> = Vec::new();
     for r in regions {
         let needed = kept.is_empty()
-            || motion.surfaces.iter().flatten().any(|p| {
-                let here = boundary_distance(&r.outer, p) <= tol
-                    || r.holes.iter().any(|h| boundary_distance(h, p) <= tol);
+            || surfaces.iter().flatten().any(|p| {
+                let here = r.loops().any(|l| boundary_distance(l, p) <= tol);
                 let elsewhere = kept
                     .iter()
                     .any(|q| q.loops().any(|l| boundary_distance(l, p) <= tol));
@@ -264,10 +308,7 @@ pub fn effector_profile(
             kept.push(r);
         }
     }
-    let profile = Profile { regions: kept };
-    let mut report = check_profile(problem, motion, &profile, tol, options.edge_samples)?;
-    report.thickness = t;
-    Ok((profile, report))
+    Ok(kept)
 }
 
 /// Checks a profile against a contact solution: every profile vertex and `edge_samples` points
