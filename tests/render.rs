@@ -5,8 +5,9 @@
 mod fixtures;
 
 use effopt::render::{
-    check_profile, contact_effector_figure, contact_motion_figure, contact_world_figure,
-    effector_profile, grasp_figure, Figure, FigureOptions, Profile, ProfileOptions, Region,
+    check_jaws, check_profile, contact_effector_figure, contact_motion_figure,
+    contact_world_figure, effector_profile, grasp_figure, Figure, FigureOptions, Profile,
+    ProfileOptions, Region,
 };
 use nalgebra::{Point2, Vector2};
 use resvg::tiny_skia::{Pixmap, Transform};
@@ -384,4 +385,46 @@ fn profile_checks_can_fail() {
             .unwrap()
             .no_penetration
     );
+}
+
+#[test]
+fn jaws_clear_the_swept_objects_and_touch_their_contacts() {
+    let (problem, design) = fixtures::two_object_grasp();
+    let [r0, r1] = check_jaws(&problem, &design, None, 8).unwrap();
+    assert!(r0.passed() && r1.passed(), "{r0}\n{r1}");
+    // Jaw 0 reaching past its face into the objects penetrates their sweeps.
+    let mut deep = design.clone();
+    deep.jaws[0] = fixtures::rect(-0.3, -0.8, 0.1, 0.8);
+    let [bad, _] = check_jaws(&problem, &deep, None, 8).unwrap();
+    assert!(!bad.no_penetration, "{bad}");
+    // Jaw 1 set back from its face misses its contacts but penetrates nothing.
+    let mut short = design.clone();
+    short.jaws[1] = fixtures::rect(0.05, -0.8, 0.3, 0.8);
+    let [_, gap] = check_jaws(&problem, &short, None, 8).unwrap();
+    assert!(gap.no_penetration && !gap.touches_all_contacts, "{gap}");
+    assert!((gap.max_contact_gap - 0.05).abs() < 1e-9);
+}
+
+#[test]
+fn figure_file_sets_are_named_and_complete() {
+    let (problem, motion) = fixtures::cam();
+    let files =
+        effopt::render::contact_figure_files(&problem, &motion, None, &FigureOptions::default())
+            .unwrap();
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["world.svg", "effector.svg", "motion.svg"]);
+    let (gp, design) = fixtures::two_object_grasp();
+    let files = effopt::render::grasp_figure_files(
+        &gp,
+        &[design.clone(), design],
+        &FigureOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(files.len(), 2);
+    assert_eq!(files[1].0, "grasp-2.svg");
+    assert!(files[1].1.contains("solution 2"));
+    // A design with the wrong number of grasps is refused.
+    let (gp, mut bad) = fixtures::two_object_grasp();
+    bad.grasps.pop();
+    assert!(grasp_figure(&gp, &bad, 0, &FigureOptions::default()).is_err());
 }

@@ -10,11 +10,11 @@ use nalgebra::{Point2, Vector2};
 
 use super::contact::size_of;
 use super::geom::posed;
-use super::profile::Profile;
+use super::profile::{check_against, Profile, ProfileReport};
 use super::svg::{compose, palette, Figure, Item, Panel, Rgb, Swatch};
 use super::{title_of, FigureOptions, GraspDesign, RenderError};
 use crate::geometry::boolean::union_regions;
-use crate::geometry::sweep::sweep_region;
+use crate::geometry::sweep::{sweep, sweep_region};
 use crate::geometry::{Polygon, Pose};
 use crate::grasp::problem::{GraspProblem, Jaw};
 
@@ -242,6 +242,70 @@ pub fn jaw_profiles(design: &GraspDesign) -> Result<[Profile; 2], RenderError> {
         Polygon::new(design.jaws[j].clone())
             .map(|p| Profile::from_polygon(&p))
             .map_err(|e| RenderError::InvalidPolygon(format!("jaw {j}: {e}")))
+    };
+    Ok([one(0)?, one(1)?])
+}
+
+/// Checks each jaw polygon against the objects swept along its closing direction in its own
+/// frame (thesis Sec. 3.3: the jaws approach on a straight line, so the jaw must clear every
+/// object's sweep, the filled outline of `geometry::sweep::sweep`) and that it touches each of
+/// its contact points. Sweeps run four scene sizes, past any jaw. In the reports,
+/// `worst_step` is the object index and `worst_contact` is `(contact, object)`. `tolerance`
+/// defaults (`None`) to `1e-6` of the scene size.
+///
+/// # Errors
+/// [`RenderError::Mismatch`] when the design does not match the problem;
+/// [`RenderError::InvalidPolygon`] when a jaw (or a swept object) is not a simple polygon;
+/// [`RenderError::BadParameter`] for a non-positive tolerance.
+pub fn check_jaws(
+    problem: &GraspProblem,
+    design: &GraspDesign,
+    tolerance: Option<f64>,
+    edge_samples: usize,
+) -> Result<[ProfileReport; 2], RenderError> {
+    validate(problem, design)?;
+    let jaws = jaw_profiles(design)?;
+    let n = problem.objects.len();
+    let placed: Vec<_> = (0..n)
+        .map(|o| object_in_effector(problem, design, o))
+        .collect();
+    let mut core: Vec<Vec<Point2<f64>>> = placed.iter().map(|(p, _)| p.clone()).collect();
+    core.extend(design.jaws.iter().cloned());
+    let size = size_of(&core);
+    let tol = tolerance.unwrap_or(1e-6 * size);
+    if !(tol > 0.0 && tol.is_finite()) {
+        return Err(RenderError::BadParameter {
+            name: "tolerance",
+            value: tol,
+        });
+    }
+    let one = |jaw: usize| -> Result<ProfileReport, RenderError> {
+        let dir = Vector2::new(if jaw == 0 { 1.0 } else { -1.0 }, 0.0);
+        let mut shapes = Vec::with_capacity(n);
+        let mut contacts = Vec::new();
+        for (o, (poly, cs)) in placed.iter().enumerate() {
+            let g = design.grasps[o].opening;
+            // A point p_E is p_E + [gamma/2, 0] in E0 and p_E - [gamma/2, 0] in E1.
+            let shift = Vector2::new(if jaw == 0 { 0.5 * g } else { -0.5 * g }, 0.0);
+            let local = Polygon::new(poly.iter().map(|p| p + shift).collect())
+                .map_err(|e| RenderError::InvalidPolygon(format!("object {o}: {e}")))?;
+            let swept = sweep(&local, &dir, 4.0 * size)
+                .map_err(|e| RenderError::InvalidPolygon(format!("sweep of object {o}: {e}")))?;
+            shapes.push(swept.vertices().to_vec());
+            contacts.extend(
+                cs.iter()
+                    .enumerate()
+                    .filter(|(_, (_, j))| *j == jaw)
+                    .map(|(i, (p, _))| (i, o, p + shift)),
+            );
+        }
+        Ok(check_against(
+            &jaws[jaw],
+            &shapes,
+            contacts.into_iter(),
+            tol,
+            edge_samples,
+        ))
     };
     Ok([one(0)?, one(1)?])
 }

@@ -29,7 +29,7 @@ use crate::geometry::Pose;
 pub use contact::{contact_effector_figure, contact_world_figure};
 pub use export::{dxf, stl_binary, svg_outline};
 pub use geom::Region;
-pub use grasp::{grasp_figure, jaw_profiles};
+pub use grasp::{check_jaws, grasp_figure, jaw_profiles};
 pub use motion::contact_motion_figure;
 pub use profile::{check_profile, effector_profile, Profile, ProfileOptions, ProfileReport};
 pub use svg::{Figure, PanelFrame};
@@ -182,6 +182,55 @@ impl Default for FigureOptions {
             sweep_length: 1.0,
         }
     }
+}
+
+/// Every figure of a contact solution, as `(file name, SVG text)`: `world.svg`,
+/// `effector.svg` and `motion.svg` (`profile`, when given, is drawn in the last two).
+///
+/// # Errors
+/// As [`contact_world_figure`], [`contact_effector_figure`] and [`contact_motion_figure`].
+pub fn contact_figure_files(
+    problem: &ContactProblem,
+    motion: &ContactMotion,
+    profile: Option<&Profile>,
+    options: &FigureOptions,
+) -> Result<Vec<(String, String)>, RenderError> {
+    Ok(vec![
+        (
+            "world.svg".to_string(),
+            contact_world_figure(problem, motion, options)?.svg,
+        ),
+        (
+            "effector.svg".to_string(),
+            contact_effector_figure(problem, motion, profile, options)?.svg,
+        ),
+        (
+            "motion.svg".to_string(),
+            contact_motion_figure(problem, motion, profile, options)?.svg,
+        ),
+    ])
+}
+
+/// Every figure of a grasp solution, as `(file name, SVG text)`: `grasp-1.svg` for the best
+/// kept design, `grasp-2.svg` for the next, and so on.
+///
+/// # Errors
+/// As [`grasp_figure`].
+pub fn grasp_figure_files(
+    problem: &crate::grasp::problem::GraspProblem,
+    designs: &[GraspDesign],
+    options: &FigureOptions,
+) -> Result<Vec<(String, String)>, RenderError> {
+    designs
+        .iter()
+        .enumerate()
+        .map(|(r, d)| {
+            Ok((
+                format!("grasp-{}.svg", r + 1),
+                grasp_figure(problem, d, r, options)?.svg,
+            ))
+        })
+        .collect()
 }
 
 /// The figure title: the problem's name, or a fallback.

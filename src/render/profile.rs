@@ -332,6 +332,23 @@ pub fn check_profile(
     let snaps: Vec<_> = (0..n)
         .map(|k| snapshot_effector(problem, motion, k))
         .collect();
+    let contacts = motion
+        .surfaces
+        .iter()
+        .enumerate()
+        .flat_map(|(i, s)| s.iter().enumerate().map(move |(k, p)| (i, k, *p)));
+    Ok(check_against(profile, &snaps, contacts, tol, edge_samples))
+}
+
+/// The checks of [`check_profile`] against arbitrary shapes: `shapes[k]` (simple loops, indexed
+/// like steps) and contact points `(i, k, p)`.
+pub(crate) fn check_against(
+    profile: &Profile,
+    shapes: &[Vec<Point2<f64>>],
+    contacts: impl Iterator<Item = (usize, usize, Point2<f64>)>,
+    tol: f64,
+    edge_samples: usize,
+) -> ProfileReport {
     let mut samples = Vec::new();
     for l in profile.loops() {
         let m = l.len();
@@ -344,15 +361,15 @@ pub fn check_profile(
         }
     }
     let (mut min_sd, mut worst_step) = (f64::INFINITY, 0);
-    for (k, snap) in snaps.iter().enumerate() {
+    for (k, shape) in shapes.iter().enumerate() {
         for q in &samples {
-            let d = signed_distance(snap, q);
+            let d = signed_distance(shape, q);
             if d < min_sd {
                 (min_sd, worst_step) = (d, k);
             }
         }
-        // A snapshot vertex inside the profile is a penetration the edge samples may miss.
-        for v in snap {
+        // A shape vertex inside the profile is a penetration the edge samples may miss.
+        for v in shape {
             if profile.contains(v) {
                 let d = -profile.boundary_distance(v);
                 if d < min_sd {
@@ -362,15 +379,13 @@ pub fn check_profile(
         }
     }
     let (mut max_gap, mut worst_contact) = (0.0_f64, (0, 0));
-    for (i, s) in motion.surfaces.iter().enumerate() {
-        for (k, p) in s.iter().enumerate() {
-            let g = profile.boundary_distance(p);
-            if g > max_gap {
-                (max_gap, worst_contact) = (g, (i, k));
-            }
+    for (i, k, p) in contacts {
+        let g = profile.boundary_distance(&p);
+        if g > max_gap {
+            (max_gap, worst_contact) = (g, (i, k));
         }
     }
-    Ok(ProfileReport {
+    ProfileReport {
         tolerance: tol,
         thickness: 0.0,
         min_signed_distance: min_sd,
@@ -380,5 +395,5 @@ pub fn check_profile(
         worst_contact,
         touches_all_contacts: max_gap <= tol,
         pieces: profile.regions.len(),
-    })
+    }
 }
