@@ -1,7 +1,7 @@
 //! Exports re-read and checked: STL watertight with outward normals and the right volume; DXF
 //! and SVG outlines parsed back and compared with the profile.
 
-#[path = "render_fixtures.rs"]
+#[path = "render_fixtures/mod.rs"]
 mod fixtures;
 
 use std::collections::HashMap;
@@ -79,45 +79,80 @@ fn read_stl(bytes: &[u8]) -> Mesh {
 fn stl_is_watertight_outward_and_has_area_times_depth_volume() {
     let depth = 0.7;
     for (name, profile) in profiles() {
-        let mesh = read_stl(&stl_binary(&profile, depth).unwrap());
-        // Every directed edge exactly once and its reverse exactly once: each undirected edge
-        // is in exactly two triangles, wound consistently.
-        let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
-        for (t, _) in &mesh.tris {
-            assert!(
-                t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
-                "{name}: degenerate triangle"
-            );
-            for j in 0..3 {
-                *directed.entry((t[j], t[(j + 1) % 3])).or_default() += 1;
-            }
-        }
-        for (&(a, b), &c) in &directed {
-            assert_eq!(c, 1, "{name}: edge {a}->{b} used {c} times");
-            assert_eq!(
-                directed.get(&(b, a)),
-                Some(&1),
-                "{name}: edge {a}-{b} is on the boundary"
-            );
-        }
-        // Stored normals agree with the winding; the signed volume is positive (outward).
-        let mut volume = 0.0;
-        for (t, n) in &mesh.tris {
-            let [a, b, c] = t.map(|i| mesh.verts[i]);
-            let w = (b - a).cross(&(c - a));
-            assert!(w.norm() > 0.0);
-            assert!(
-                n.dot(&w.normalize()) > 0.999,
-                "{name}: normal disagrees with winding"
-            );
-            volume += a.dot(&b.cross(&c)) / 6.0;
-        }
-        let expected = profile.area() * depth;
-        assert!(volume > 0.0, "{name}: inward normals");
+        assert_closed_outward_mesh(&name, &profile, depth);
+    }
+}
+
+/// STL of `profile` at `depth`: watertight, consistently wound, outward, volume area x depth.
+fn assert_closed_outward_mesh(name: &str, profile: &Profile, depth: f64) {
+    let mesh = read_stl(&stl_binary(&profile, depth).unwrap());
+    // Every directed edge exactly once and its reverse exactly once: each undirected edge
+    // is in exactly two triangles, wound consistently.
+    let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
+    for (t, _) in &mesh.tris {
         assert!(
-            (volume - expected).abs() <= 1e-5 * expected,
-            "{name}: volume {volume} vs area x depth {expected}"
+            t[0] != t[1] && t[1] != t[2] && t[0] != t[2],
+            "{name}: degenerate triangle"
         );
+        for j in 0..3 {
+            *directed.entry((t[j], t[(j + 1) % 3])).or_default() += 1;
+        }
+    }
+    for (&(a, b), &c) in &directed {
+        assert_eq!(c, 1, "{name}: edge {a}->{b} used {c} times");
+        assert_eq!(
+            directed.get(&(b, a)),
+            Some(&1),
+            "{name}: edge {a}-{b} is on the boundary"
+        );
+    }
+    // Stored normals agree with the winding; the signed volume is positive (outward).
+    let mut volume = 0.0;
+    for (t, n) in &mesh.tris {
+        let [a, b, c] = t.map(|i| mesh.verts[i]);
+        let w = (b - a).cross(&(c - a));
+        assert!(w.norm() > 0.0);
+        assert!(
+            n.dot(&w.normalize()) > 0.999,
+            "{name}: normal disagrees with winding"
+        );
+        volume += a.dot(&b.cross(&c)) / 6.0;
+    }
+    let expected = profile.area() * depth;
+    assert!(volume > 0.0, "{name}: inward normals");
+    assert!(
+        (volume - expected).abs() <= 1e-5 * expected,
+        "{name}: volume {volume} vs area x depth {expected}"
+    );
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    /// Star-shaped polygons (simple by construction) with a smaller concentric star hole.
+    #[test]
+    fn random_star_profiles_extrude_to_closed_meshes(
+        radii in proptest::collection::vec(0.5f64..2.0, 5..14),
+        hole in proptest::bool::ANY,
+        depth in 0.1f64..3.0,
+    ) {
+        let n = radii.len();
+        let star = |scale: f64| -> Vec<Point2<f64>> {
+            (0..n)
+                .map(|j| {
+                    let a = std::f64::consts::TAU * j as f64 / n as f64;
+                    Point2::new(scale * radii[j] * a.cos(), scale * radii[j] * a.sin())
+                })
+                .collect()
+        };
+        let holes = if hole {
+            let mut h = star(0.2);
+            h.reverse();
+            vec![h]
+        } else {
+            Vec::new()
+        };
+        let profile = Profile { regions: vec![Region { outer: star(1.0), holes }] };
+        assert_closed_outward_mesh("star", &profile, depth);
     }
 }
 

@@ -1,7 +1,7 @@
 //! Figures rendered to PNG with resvg and checked pixel by pixel; the effector profile checked
 //! against the object on the test problems.
 
-#[path = "render_fixtures.rs"]
+#[path = "render_fixtures/mod.rs"]
 mod fixtures;
 
 use effopt::render::{

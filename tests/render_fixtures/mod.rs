@@ -1,5 +1,5 @@
-//! Problems built in code for the render and export tests (shared with `#[path]`; as its own
-//! test target it holds no tests).
+//! Problems built in code for the render and export tests (a folder, so that cargo does not
+//! build it as a test target of its own).
 #![allow(dead_code)]
 
 use std::sync::Arc;
