@@ -85,7 +85,7 @@ fn stl_is_watertight_outward_and_has_area_times_depth_volume() {
 
 /// STL of `profile` at `depth`: watertight, consistently wound, outward, volume area x depth.
 fn assert_closed_outward_mesh(name: &str, profile: &Profile, depth: f64) {
-    let mesh = read_stl(&stl_binary(&profile, depth).unwrap());
+    let mesh = read_stl(&stl_binary(profile, depth).unwrap());
     // Every directed edge exactly once and its reverse exactly once: each undirected edge
     // is in exactly two triangles, wound consistently.
     let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
