@@ -428,3 +428,20 @@ fn figure_file_sets_are_named_and_complete() {
     bad.grasps.pop();
     assert!(grasp_figure(&gp, &bad, 0, &FigureOptions::default()).is_err());
 }
+
+#[test]
+fn motion_from_solution_arrays_matches_and_mismatches_are_refused() {
+    let (problem, motion) = fixtures::square_slide();
+    let effector: Vec<[f64; 3]> = motion.effector.iter().map(|p| p.to_array()).collect();
+    let surfaces: Vec<Vec<[f64; 2]>> = motion
+        .surfaces
+        .iter()
+        .map(|s| s.iter().map(|p| [p.x, p.y]).collect())
+        .collect();
+    let again = effopt::render::ContactMotion::from_arrays(&effector, &surfaces);
+    assert_eq!(again, motion);
+    let mut short = again.clone();
+    short.surfaces[1].pop();
+    assert!(contact_world_figure(&problem, &short, &FigureOptions::default()).is_err());
+    assert!(effector_profile(&problem, &short, &ProfileOptions::default()).is_err());
+}

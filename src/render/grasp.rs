@@ -216,12 +216,14 @@ pub fn grasp_figure(
     if let Some(c) = design.cost {
         title.push_str(&format!(" (cost {c:.4})"));
     }
-    let legend = vec![
-        (Swatch::Fill(object_shade(0, n)), "object 0".to_string()),
-        (
-            Swatch::Fill(object_shade(n.max(1) - 1, n)),
-            format!("object {}", n.max(1) - 1),
-        ),
+    let mut legend = vec![(Swatch::Fill(object_shade(0, n)), "object 0".to_string())];
+    if n > 1 {
+        legend.push((
+            Swatch::Fill(object_shade(n - 1, n)),
+            format!("object {}", n - 1),
+        ));
+    }
+    legend.extend([
         (Swatch::Fill(palette::RED), "jaw 0 (left)".to_string()),
         (Swatch::Fill(palette::ORANGE), "jaw 1 (right)".to_string()),
         (
@@ -229,7 +231,7 @@ pub fn grasp_figure(
             "swept composite".to_string(),
         ),
         (Swatch::Line(palette::BLACK), "effector frame".to_string()),
-    ];
+    ]);
     Ok(compose(&title, &panels, &legend, &|_, _, _| {}))
 }
 

@@ -102,6 +102,18 @@ impl ContactMotion {
         Ok(Self { effector, surfaces })
     }
 
+    /// The motion from the solution file's arrays: `effector` as `[x, y, theta]` poses and
+    /// `surfaces` as, per contact, `[x, y]` points (the contract's `effector` and `surfaces`).
+    pub fn from_arrays(effector: &[[f64; 3]], surfaces: &[Vec<[f64; 2]>]) -> Self {
+        Self {
+            effector: effector.iter().map(|p| Pose::from_array(*p)).collect(),
+            surfaces: surfaces
+                .iter()
+                .map(|s| s.iter().map(|p| Point2::new(p[0], p[1])).collect())
+                .collect(),
+        }
+    }
+
     /// Checks the counts against `problem`.
     ///
     /// # Errors
