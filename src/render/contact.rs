@@ -220,8 +220,8 @@ pub fn contact_world_figure(
 
 /// `effector.svg`: the effector-frame view: every snapshot `Psi^E[k]` in grey, the composite
 /// shape `U_k Psi^E[k]` (their union, outlined), contact points `p_i^E[k]` and tangents, the
-/// extracted surfaces (orange polylines), the effector frame axes, and optionally the exported
-/// profile (light orange).
+/// extracted surfaces (orange polylines) with grey dashed connectors from the frame origin to
+/// their ends, the effector frame axes, and optionally the exported profile (light orange).
 ///
 /// # Errors
 /// [`RenderError::Mismatch`] when `motion` does not match `problem`.
@@ -269,6 +269,16 @@ pub fn contact_effector_figure(
         });
     }
     for s in &motion.surfaces {
+        // Grey connectors from the frame origin to the surface's ends (Sec. 1.4: not optimized,
+        // for clarity only).
+        for end in [s.first(), s.last()].into_iter().flatten() {
+            items.push(Item::Line {
+                points: vec![Point2::origin(), *end],
+                stroke: palette::GREY,
+                width: 0.3,
+                dashed: true,
+            });
+        }
         items.push(Item::Line {
             points: s.clone(),
             stroke: palette::ORANGE,
@@ -303,6 +313,7 @@ pub fn contact_effector_figure(
             Swatch::Line(palette::ORANGE),
             "tangents, surfaces".to_string(),
         ),
+        (Swatch::Line(palette::GREY), "connectors".to_string()),
     ];
     if profile.is_some() {
         legend.push((
