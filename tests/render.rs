@@ -444,4 +444,7 @@ fn motion_from_solution_arrays_matches_and_mismatches_are_refused() {
     short.surfaces[1].pop();
     assert!(contact_world_figure(&problem, &short, &FigureOptions::default()).is_err());
     assert!(effector_profile(&problem, &short, &ProfileOptions::default()).is_err());
+    let mut nan = again.clone();
+    nan.effector[2].theta = f64::NAN;
+    assert!(contact_motion_figure(&problem, &nan, None, &FigureOptions::default()).is_err());
 }

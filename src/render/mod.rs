@@ -114,10 +114,10 @@ impl ContactMotion {
         }
     }
 
-    /// Checks the counts against `problem`.
+    /// Checks the counts against `problem`, and that every number is finite.
     ///
     /// # Errors
-    /// [`RenderError::Mismatch`] naming the first count that differs.
+    /// [`RenderError::Mismatch`] naming the first count that differs, or a non-finite value.
     pub fn validate(&self, problem: &ContactProblem) -> Result<(), RenderError> {
         let steps = problem.steps.len();
         if self.effector.len() != steps {
@@ -143,6 +143,20 @@ impl ContactMotion {
                 "surface {i} has {} points for {steps} steps",
                 s.len()
             )));
+        }
+        let finite_poses = self
+            .effector
+            .iter()
+            .all(|e| e.x.is_finite() && e.y.is_finite() && e.theta.is_finite());
+        let finite_points = self
+            .surfaces
+            .iter()
+            .flatten()
+            .all(|p| p.x.is_finite() && p.y.is_finite());
+        if !(finite_poses && finite_points) {
+            return Err(RenderError::Mismatch(
+                "a pose or surface point is not finite".to_string(),
+            ));
         }
         Ok(())
     }
