@@ -4,5 +4,6 @@
 pub mod contact;
 pub mod geometry;
 pub mod grasp;
+pub mod io;
 pub mod nlp;
 pub mod render;
