@@ -20,9 +20,10 @@
 //! 5. The largest connected region is kept, and another only where it holds a contact point
 //!    the kept ones miss; [`ProfileReport::pieces`] says how many were kept (1 = one body).
 //! 6. When that leaves several pieces (the object lies between the surfaces and reaches past
-//!    the bridge), a block is added, the hull of the bands and every snapshot grown by `T`, and
-//!    step 4 is redone: its rim runs round the object and joins the surfaces (the body may then
-//!    enclose the composite as a hole, a sleeve). The fewer pieces win.
+//!    the bridge), the bridge is grown (the bands' hull grown by `gT`, `g = 1, 2, 4, 8`) and
+//!    step 4 redone until one piece remains: the grown rim runs round the object's end and
+//!    joins the surfaces. Last resort: a block, the hull of the bands and every snapshot grown
+//!    by `T` (the body may then enclose the composite as a hole, a sleeve). Fewest pieces win.
 //!
 //! The checks ([`check_profile`]) do not trust the construction: they sample the profile's
 //! boundary and test it against every snapshot.
@@ -248,23 +249,37 @@ pub fn effector_profile(
     }
     let mut kept = carve(&pieces, &remove, &motion.surfaces, size, tol)?;
     if kept.len() > 1 {
-        // The object separates the surfaces inside the bridge hull (e.g. it lies between
-        // them and reaches past the hull): fall back to a block, the hull of the bands and all
-        // snapshots grown by T, minus the object. Its rim goes round the object, joining the
-        // surfaces (the result may enclose the composite as a hole: a sleeve).
-        let mut pts = band_points.clone();
-        pts.extend(snaps.iter().flatten().copied());
-        let corners: Vec<Point2<f64>> = convex_hull(&pts)
-            .iter()
-            .flat_map(|p| {
-                [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-                    .map(|(sx, sy)| p + Vector2::new(sx * t, sy * t))
-            })
-            .collect();
-        pieces.push(convex_hull(&corners));
-        let block = carve(&pieces, &remove, &motion.surfaces, size, tol)?;
-        if block.len() < kept.len() {
-            kept = block;
+        // The object separates the surfaces inside the bridge hull (it lies between them and
+        // reaches past the hull). Grow the bridge, the hull of the bands grown by g T for
+        // g = 1, 2, 4, 8, until its rim reaches round the object; last, a block: the hull of the
+        // bands and every snapshot grown by T. The body may then enclose part of the composite
+        // as a hole (a sleeve).
+        let grown = |pts: &[Point2<f64>], by: f64| -> Vec<Point2<f64>> {
+            let corners: Vec<Point2<f64>> = convex_hull(pts)
+                .iter()
+                .flat_map(|p| {
+                    [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                        .map(|(sx, sy)| p + Vector2::new(sx * by, sy * by))
+                })
+                .collect();
+            convex_hull(&corners)
+        };
+        let mut all_pts = band_points.clone();
+        all_pts.extend(snaps.iter().flatten().copied());
+        let bridges = [1.0, 2.0, 4.0, 8.0]
+            .map(|g| grown(&band_points, g * t))
+            .into_iter()
+            .chain(std::iter::once(grown(&all_pts, t)));
+        for bridge in bridges {
+            let mut with = pieces.clone();
+            with.push(bridge);
+            let candidate = carve(&with, &remove, &motion.surfaces, size, tol)?;
+            if candidate.len() < kept.len() {
+                kept = candidate;
+            }
+            if kept.len() == 1 {
+                break;
+            }
         }
     }
     let profile = Profile { regions: kept };

@@ -2,6 +2,8 @@
 //! build it as a test target of its own).
 #![allow(dead_code)]
 
+pub mod raster;
+
 use std::sync::Arc;
 
 use effopt::contact::{Contact, ContactProblem, DofSet, EffectorSpec, SolverSpec, Step};
