@@ -6,3 +6,4 @@ pub mod geometry;
 pub mod grasp;
 pub mod io;
 pub mod nlp;
+pub mod render;
