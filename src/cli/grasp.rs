@@ -345,6 +345,7 @@ pub fn solve(
     jobs: usize,
     shard: Option<ShardSpec>,
     quiet: bool,
+    figures: bool,
 ) -> Outcome {
     let started = Instant::now();
     let spec = shard.unwrap_or_else(ShardSpec::whole);
@@ -388,6 +389,14 @@ pub fn solve(
         eprintln!("error: {e}");
         return Outcome::Error;
     }
+    let written = if figures {
+        super::figures::write_grasp_figures(problem, &solution, out).unwrap_or_else(|e| {
+            eprintln!("warning: {}: no figures: {e}", problem_path.display());
+            Vec::new()
+        })
+    } else {
+        Vec::new()
+    };
     let best = solution.solutions.first();
     if !quiet {
         let label = problem
@@ -407,6 +416,9 @@ pub fn solve(
             solution.seconds,
             path.display()
         );
+        for f in &written {
+            eprintln!("  wrote {}", f.display());
+        }
         for n in notes {
             eprintln!("  note: {n}");
         }

@@ -8,6 +8,7 @@
 //! solution file is still written, with its status).
 
 mod check;
+mod figures;
 mod grasp;
 mod observe;
 mod quality;
@@ -34,6 +35,10 @@ enum Command {
     Solve(solve::Args),
     /// Recomputes every constraint of a solution and prints each family's worst violation.
     Verify(verify::Args),
+    /// Renders the SVG figures of an existing solution.
+    Render(figures::RenderArgs),
+    /// Exports a manufacturable effector profile (STL, DXF or SVG), checked against the object.
+    Export(figures::ExportArgs),
     /// Merges the outputs of `effopt solve --shard I/N` into the single-machine result.
     Merge(grasp::MergeArgs),
     /// Runs grasp multi-start runs handed over on stdin (started by `effopt solve --jobs`).
@@ -79,6 +84,8 @@ pub fn run() -> ExitCode {
         Command::Solve(args) => solve::run(&args),
         Command::Verify(args) => verify::run(&args),
         Command::Merge(args) => grasp::merge(&args),
+        Command::Render(args) => figures::render_command(&args),
+        Command::Export(args) => figures::export_command(&args),
         Command::Worker { problem } => grasp::worker(&problem),
     };
     outcome.into()

@@ -42,6 +42,9 @@ pub struct Args {
     /// `shard.json` for `effopt merge`.
     #[arg(long, value_name = "I/N", value_parser = super::grasp::parse_shard)]
     pub shard: Option<effopt::grasp::multistart::ShardSpec>,
+    /// Write solution.json only, no figures.
+    #[arg(long)]
+    pub no_figures: bool,
 }
 
 fn parse_seconds(s: &str) -> Result<Duration, String> {
@@ -112,7 +115,7 @@ pub fn run(args: &Args) -> Outcome {
                     let jobs = args.jobs.unwrap_or_else(|| {
                         std::thread::available_parallelism().map_or(1, |n| n.get())
                     });
-                    super::grasp::solve(&job.path, p, &job.out, jobs, args.shard, args.quiet)
+                    super::grasp::solve(&job.path, p, &job.out, jobs, args.shard, args.quiet, !args.no_figures)
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -214,6 +217,17 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
         eprintln!("error: {e}");
         return Outcome::Error;
     }
+    let figures = if args.no_figures {
+        Vec::new()
+    } else {
+        match super::figures::write_contact_figures(problem, &solution, &job.out) {
+            Ok(f) => f,
+            Err(e) => {
+                eprintln!("warning: {}: no figures: {e}", job.path.display());
+                Vec::new()
+            }
+        }
+    };
     if !args.quiet {
         eprintln!(
             "{label}: {} | objective {:.6e} | {} iterations | {:.3} s | max violation {:.2e}\n  wrote {}",
@@ -224,6 +238,9 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
             solution.max_violation,
             path.display()
         );
+        for f in &figures {
+            eprintln!("  wrote {}", f.display());
+        }
     }
     if solution.status == Status::Solved {
         Outcome::Success

@@ -162,17 +162,8 @@ impl ContactMotion {
     }
 }
 
-/// How one object is grasped in a gripper design (thesis Chapter 3).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObjectGrasp {
-    /// The effector pose in the world when grasping this object.
-    pub effector: Pose,
-    /// The jaw opening `gamma`: jaw 0's frame is the effector frame moved by `-gamma/2` along
-    /// its x axis, jaw 1's by `+gamma/2`.
-    pub opening: f64,
-    /// The contacts' edge positions `t`, one per contact of the object (problem order).
-    pub t: Vec<f64>,
-}
+/// How one object is grasped in a gripper design: the grasp module's own configuration type.
+pub use crate::grasp::config::ObjectGrasp;
 
 /// One kept gripper design: a grasp per object and the two jaw shapes.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,0 +1,274 @@
+//! Figures and exports from the command line: `effopt render PROBLEM SOLUTION --out DIR`,
+//! `effopt export SOLUTION --format stl|dxf|svg`, and the figures `effopt solve` writes.
+
+use std::path::{Path, PathBuf};
+
+use effopt::contact::solution::ContactSolution;
+use effopt::contact::ContactProblem;
+use effopt::geometry::Pose;
+use effopt::grasp::config::ObjectGrasp;
+use effopt::grasp::problem::GraspProblem;
+use effopt::grasp::solution::GraspSolution;
+use effopt::io::{load_problem, Problem};
+use effopt::render::{
+    self, check_jaws, effector_profile, jaw_profiles, ContactMotion, FigureOptions, GraspDesign,
+    Profile, ProfileOptions,
+};
+use nalgebra::Point2;
+
+use super::solve::write_bytes_atomic;
+use super::Outcome;
+
+/// The effector profile of a contact solution and its check line.
+fn contact_profile(
+    problem: &ContactProblem,
+    solution: &ContactSolution,
+    thickness: Option<f64>,
+) -> Result<(ContactMotion, Profile, String, bool), String> {
+    let motion = ContactMotion::from_arrays(&solution.effector, &solution.surfaces);
+    motion.validate(problem).map_err(|e| e.to_string())?;
+    let options = ProfileOptions { thickness, ..ProfileOptions::default() };
+    let (profile, report) = effector_profile(problem, &motion, &options).map_err(|e| e.to_string())?;
+    Ok((motion, profile, report.to_string(), report.passed()))
+}
+
+/// Writes `world.svg`, `effector.svg` and `motion.svg` of a contact solution into `out`.
+pub fn write_contact_figures(
+    problem: &ContactProblem,
+    solution: &ContactSolution,
+    out: &Path,
+) -> Result<Vec<PathBuf>, String> {
+    let (motion, profile, _, _) = contact_profile(problem, solution, None)?;
+    let files = render::contact_figure_files(problem, &motion, Some(&profile), &FigureOptions::default())
+        .map_err(|e| e.to_string())?;
+    write_files(out, files)
+}
+
+/// The kept designs of a grasp solution as the renderer's input (designs without jaw polygons
+/// are left out).
+fn designs(solution: &GraspSolution) -> Vec<GraspDesign> {
+    solution
+        .solutions
+        .iter()
+        .filter_map(|s| {
+            let jaws = s.jaws.as_ref()?;
+            let poly = |v: &Vec<[f64; 2]>| v.iter().map(|p| Point2::new(p[0], p[1])).collect();
+            Some(GraspDesign {
+                cost: Some(s.cost),
+                grasps: s
+                    .grasps
+                    .iter()
+                    .map(|g| ObjectGrasp { effector: Pose::from_array(g.effector), opening: g.opening, t: g.t.clone() })
+                    .collect(),
+                jaws: [poly(&jaws[0]), poly(&jaws[1])],
+            })
+        })
+        .collect()
+}
+
+/// Writes `grasp-1.svg`, `grasp-2.svg`, ... (one per kept solution) into `out`.
+pub fn write_grasp_figures(
+    problem: &GraspProblem,
+    solution: &GraspSolution,
+    out: &Path,
+) -> Result<Vec<PathBuf>, String> {
+    let files = render::grasp_figure_files(problem, &designs(solution), &FigureOptions::default())
+        .map_err(|e| e.to_string())?;
+    write_files(out, files)
+}
+
+fn write_files(out: &Path, files: Vec<(String, String)>) -> Result<Vec<PathBuf>, String> {
+    let mut written = Vec::with_capacity(files.len());
+    for (name, text) in files {
+        let path = out.join(name);
+        write_bytes_atomic(&path, text.as_bytes())?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    serde_json::from_str(&text)
+        .map_err(|e| format!("{}:{}:{}: not a solution of this problem's kind: {e}", path.display(), e.line(), e.column()))
+}
+
+/// Arguments of `effopt render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// The problem file.
+    problem: PathBuf,
+    /// Its solution (`solution.json`).
+    solution: PathBuf,
+    /// Output folder for the SVG figures.
+    #[arg(long, short)]
+    out: PathBuf,
+}
+
+/// Renders the figures of an existing solution.
+pub fn render_command(args: &RenderArgs) -> Outcome {
+    let problem = match load_problem(&args.problem) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(&args.out) {
+        eprintln!("error: cannot create {}: {e}", args.out.display());
+        return Outcome::Error;
+    }
+    let written = match &problem {
+        Problem::Contact(p) => read_json(&args.solution).and_then(|s| write_contact_figures(p, &s, &args.out)),
+        Problem::Grasp(p) => read_json(&args.solution).and_then(|s| write_grasp_figures(p, &s, &args.out)),
+        Problem::GraspQuality(_) => Err(format!(
+            "{}: kind: grasp-quality files have no solution to render",
+            args.problem.display()
+        )),
+    };
+    match written {
+        Ok(paths) => {
+            for p in paths {
+                eprintln!("wrote {}", p.display());
+            }
+            Outcome::Success
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Outcome::InvalidInput
+        }
+    }
+}
+
+/// Export formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Binary STL, the profile extruded by `--depth` (3D printing).
+    Stl,
+    /// DXF R12 outline (laser or water-jet cutting).
+    Dxf,
+    /// SVG outline, 1 unit = 1 mm.
+    Svg,
+}
+
+/// Arguments of `effopt export`.
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// The solution file (`solution.json`).
+    solution: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum)]
+    format: Format,
+    /// Backing thickness behind the contact surfaces (contact solutions; default: 20% of the
+    /// surfaces' size).
+    #[arg(long)]
+    thickness: Option<f64>,
+    /// Extrusion depth of the STL.
+    #[arg(long, default_value_t = 1.0)]
+    depth: f64,
+    /// The problem file (default: `problem.toml` or `problem.json` beside the solution).
+    #[arg(long)]
+    problem: Option<PathBuf>,
+    /// Output file or folder (default: beside the solution, `effector.<ext>` or
+    /// `jaw-0.<ext>` and `jaw-1.<ext>`).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+fn encode(format: Format, profile: &Profile, depth: f64, title: &str) -> Result<Vec<u8>, String> {
+    match format {
+        Format::Stl => render::stl_binary(profile, depth).map_err(|e| e.to_string()),
+        Format::Dxf => Ok(render::dxf(profile).into_bytes()),
+        Format::Svg => Ok(render::svg_outline(profile, title).into_bytes()),
+    }
+}
+
+fn extension(format: Format) -> &'static str {
+    match format {
+        Format::Stl => "stl",
+        Format::Dxf => "dxf",
+        Format::Svg => "svg",
+    }
+}
+
+/// Exports a manufacturable profile of a solution, after checking it against the object at
+/// every step; exit 3 (the files still written) when the check fails.
+pub fn export_command(args: &ExportArgs) -> Outcome {
+    if let Some(t) = args.thickness {
+        if !(t.is_finite() && t > 0.0) {
+            eprintln!("error: --thickness must be a positive number, got {t}");
+            return Outcome::InvalidInput;
+        }
+    }
+    if !(args.depth.is_finite() && args.depth > 0.0) {
+        eprintln!("error: --depth must be a positive number, got {}", args.depth);
+        return Outcome::InvalidInput;
+    }
+    let dir = args.solution.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let problem_path = args.problem.clone().or_else(|| {
+        ["problem.toml", "problem.json"].iter().map(|n| dir.join(n)).find(|p| p.exists())
+    });
+    let Some(problem_path) = problem_path else {
+        eprintln!(
+            "error: {}: no problem.toml or problem.json beside the solution; pass --problem FILE",
+            args.solution.display()
+        );
+        return Outcome::InvalidInput;
+    };
+    let problem = match load_problem(&problem_path) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let ext = extension(args.format);
+    let result: Result<Vec<(PathBuf, Vec<u8>, String, bool)>, String> = match &problem {
+        Problem::Contact(p) => read_json::<ContactSolution>(&args.solution).and_then(|s| {
+            let (_, profile, report, passed) = contact_profile(p, &s, args.thickness)?;
+            let title = p.name.clone().unwrap_or_else(|| "effector".into());
+            let path = args.out.clone().unwrap_or_else(|| dir.join(format!("effector.{ext}")));
+            Ok(vec![(path, encode(args.format, &profile, args.depth, &title)?, report, passed)])
+        }),
+        Problem::Grasp(p) => read_json::<GraspSolution>(&args.solution).and_then(|s| {
+            let design = designs(&s).into_iter().next().ok_or_else(|| {
+                format!("{}: the solution has no gripper with jaw polygons", args.solution.display())
+            })?;
+            let profiles = jaw_profiles(&design).map_err(|e| e.to_string())?;
+            let reports = check_jaws(p, &design, None, 8).map_err(|e| e.to_string())?;
+            let base = args.out.clone().unwrap_or_else(|| dir.to_path_buf());
+            let mut files = Vec::new();
+            for (j, (profile, report)) in profiles.iter().zip(reports.iter()).enumerate() {
+                let path = base.join(format!("jaw-{j}.{ext}"));
+                files.push((path, encode(args.format, profile, args.depth, &format!("jaw {j}"))?, report.to_string(), report.passed()));
+            }
+            Ok(files)
+        }),
+        Problem::GraspQuality(_) => Err(format!("{}: kind: grasp-quality files have nothing to export", problem_path.display())),
+    };
+    let files = match result {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let mut outcome = Outcome::Success;
+    for (path, bytes, report, passed) in files {
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            if let Err(e) = std::fs::create_dir_all(parent) {
+                eprintln!("error: cannot create {}: {e}", parent.display());
+                return Outcome::Error;
+            }
+        }
+        if let Err(e) = write_bytes_atomic(&path, &bytes) {
+            eprintln!("error: {e}");
+            return Outcome::Error;
+        }
+        println!("{}: {report}", path.display());
+        if !passed {
+            outcome = Outcome::NoSolution;
+        }
+    }
+    outcome
+}
