@@ -20,10 +20,16 @@ fn solve_cam(n_t: usize, options: &SolveOptions) -> (f64, usize) {
 #[test]
 fn cam_error_is_second_order() {
     let opts = SolveOptions::default();
-    let errors: Vec<f64> = [10, 20, 40, 80].iter().map(|&n| solve_cam(n, &opts).0).collect();
+    let errors: Vec<f64> = [10, 20, 40, 80]
+        .iter()
+        .map(|&n| solve_cam(n, &opts).0)
+        .collect();
     for w in errors.windows(2) {
         let ratio = w[0] / w[1];
-        assert!((3.5..4.6).contains(&ratio), "errors {errors:?}: ratio {ratio}");
+        assert!(
+            (3.5..4.6).contains(&ratio),
+            "errors {errors:?}: ratio {ratio}"
+        );
     }
     assert!(errors[3] < 1e-3, "errors {errors:?}");
 }

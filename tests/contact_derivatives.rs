@@ -12,10 +12,14 @@ use nalgebra::Vector2;
 
 /// A deterministic perturbation in [-amp, amp].
 fn perturb(x: &[f64], amp: f64, seed: u64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     x.iter()
         .map(|v| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let u = (s >> 11) as f64 / (1u64 << 53) as f64;
             v + amp * (2.0 * u - 1.0)
         })
@@ -26,7 +30,11 @@ fn perturb(x: &[f64], amp: f64, seed: u64) -> Vec<f64> {
 struct UserTerm;
 impl CostFunction for UserTerm {
     fn value(&self, ctx: &CostContext<'_>) -> f64 {
-        let mut v: f64 = ctx.poses().iter().map(|p| p.theta * p.theta + 0.1 * p.x * p.y).sum();
+        let mut v: f64 = ctx
+            .poses()
+            .iter()
+            .map(|p| p.theta * p.theta + 0.1 * p.x * p.y)
+            .sum();
         v += 0.3 * ctx.phi(0, 1);
         v
     }
@@ -55,7 +63,8 @@ fn check(problem: &ContactProblem, param: Parameterization, amp: f64, seeds: &[u
     for &seed in seeds {
         let x = perturb(&x0, amp, seed);
         let mut g = vec![0.0; nlp.num_constraints()];
-        nlp.constraints(&x, &mut g).expect("evaluates at the perturbed point");
+        nlp.constraints(&x, &mut g)
+            .expect("evaluates at the perturbed point");
         let rep = check_problem(&mut nlp, &x, &CheckOptions::default());
         assert!(
             rep.passed(),
@@ -67,18 +76,42 @@ fn check(problem: &ContactProblem, param: Parameterization, amp: f64, seeds: &[u
 
 fn with_all_costs(mut p: ContactProblem) -> ContactProblem {
     p.cost = vec![
-        CostTerm { weight: 0.5, kind: CostKind::Proximity },
-        CostTerm { weight: 2.0, kind: CostKind::Motion { direction: Vector2::new(0.6, 0.8) } },
-        CostTerm { weight: 1.5, kind: CostKind::PathLength { contacts: None } },
-        CostTerm { weight: 0.2, kind: CostKind::PathLength { contacts: Some(vec![0]) } },
-        CostTerm { weight: 1.0, kind: CostKind::Constant },
+        CostTerm {
+            weight: 0.5,
+            kind: CostKind::Proximity,
+        },
+        CostTerm {
+            weight: 2.0,
+            kind: CostKind::Motion {
+                direction: Vector2::new(0.6, 0.8),
+            },
+        },
+        CostTerm {
+            weight: 1.5,
+            kind: CostKind::PathLength { contacts: None },
+        },
+        CostTerm {
+            weight: 0.2,
+            kind: CostKind::PathLength {
+                contacts: Some(vec![0]),
+            },
+        },
+        CostTerm {
+            weight: 1.0,
+            kind: CostKind::Constant,
+        },
     ];
     p
 }
 
 #[test]
 fn cam_full() {
-    check(&with_all_costs(samples::cam(6)), Parameterization::Full, 0.05, &[1, 2, 3]);
+    check(
+        &with_all_costs(samples::cam(6)),
+        Parameterization::Full,
+        0.05,
+        &[1, 2, 3],
+    );
 }
 
 #[test]
@@ -122,14 +155,23 @@ fn scoop_slide_reduced_smooth_rows() {
         let mut g = vec![0.0; m];
         nlp.constraints(&x, &mut g).unwrap();
         let keep: Vec<usize> = (0..m).filter(|&r| g[r].abs() > 1e-6).collect();
-        assert!(keep.len() > m / 2, "most rows are smooth: {} of {m}", keep.len());
+        assert!(
+            keep.len() > m / 2,
+            "most rows are smooth: {} of {m}",
+            keep.len()
+        );
         let full = nlp.jacobian_structure();
         let mut row_of = vec![usize::MAX; m];
         for (q, &r) in keep.iter().enumerate() {
             row_of[r] = q;
         }
-        let picked: Vec<usize> = (0..full.len()).filter(|&e| row_of[full[e].0] != usize::MAX).collect();
-        let structure: Vec<(usize, usize)> = picked.iter().map(|&e| (row_of[full[e].0], full[e].1)).collect();
+        let picked: Vec<usize> = (0..full.len())
+            .filter(|&e| row_of[full[e].0] != usize::MAX)
+            .collect();
+        let structure: Vec<(usize, usize)> = picked
+            .iter()
+            .map(|&e| (row_of[full[e].0], full[e].1))
+            .collect();
         let cell = std::cell::RefCell::new(&mut nlp);
         let mut gbuf = vec![0.0; m];
         let mut vbuf = vec![0.0; full.len()];
@@ -187,6 +229,10 @@ fn reduced_switches_free_variable_where_tangents_are_parallel() {
     }
     // Afterwards both tangents are parallel at k - 1 and k: theta is determined, s_0 is free.
     for k in n_t / 2 + 1..=n_t {
-        assert_eq!(l.free_variables(k), vec![FreeVariable::PathLength(0)], "step {k}");
+        assert_eq!(
+            l.free_variables(k),
+            vec![FreeVariable::PathLength(0)],
+            "step {k}"
+        );
     }
 }

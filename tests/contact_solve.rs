@@ -3,8 +3,8 @@
 
 use effopt::contact::layout::LayoutError;
 use effopt::contact::{
-    self, samples, solution::ContactSolution, verify, ContactError, ContactOutcome, Parameterization,
-    SolveOptions,
+    self, samples, solution::ContactSolution, verify, ContactError, ContactOutcome,
+    Parameterization, SolveOptions,
 };
 use effopt::geometry::Pose;
 use effopt::nlp::{IterationInfo, ObserverAction, Status};
@@ -22,10 +22,20 @@ fn solve(problem: &contact::ContactProblem, param: Parameterization) -> ContactO
 /// Solved, and the verifier (fresh composites, no NLP code) agrees with the NLP's violations.
 fn assert_solved_and_verified(problem: &contact::ContactProblem, out: &ContactOutcome) {
     let s = &out.solution;
-    assert_eq!(s.status, Status::Solved, "{:?}: {:?}", problem.name, out.ipopt_status);
+    assert_eq!(
+        s.status,
+        Status::Solved,
+        "{:?}: {:?}",
+        problem.name,
+        out.ipopt_status
+    );
     let v = verify::verify(problem, s).unwrap();
     assert!(v.passed(problem.solver.tolerance), "{v:?}");
-    assert!((v.max_violation() - s.max_violation).abs() < 1e-12, "{v:?} vs {}", s.max_violation);
+    assert!(
+        (v.max_violation() - s.max_violation).abs() < 1e-12,
+        "{v:?} vs {}",
+        s.max_violation
+    );
     assert!((v.continuity - out.violations.continuity).abs() < 1e-12);
     assert!((v.non_penetration - out.violations.non_penetration).abs() < 1e-12);
     assert!((v.obstacles - out.violations.obstacles).abs() < 1e-12);
@@ -44,7 +54,8 @@ fn pickup_same_optimum_in_both_parameterizations() {
     // The finger must move vertically to follow a disk that rises by 0.6 while it pivots, but
     // J_y keeps that motion small compared with the lift.
     let ys: Vec<f64> = red.solution.effector.iter().map(|e| e[1]).collect();
-    let travel = ys.iter().cloned().fold(f64::MIN, f64::max) - ys.iter().cloned().fold(f64::MAX, f64::min);
+    let travel =
+        ys.iter().cloned().fold(f64::MIN, f64::max) - ys.iter().cloned().fold(f64::MAX, f64::min);
     assert!(travel < 0.6, "vertical travel {travel}");
 }
 
@@ -74,7 +85,17 @@ fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
     keys.sort_unstable();
     assert_eq!(
         keys,
-        ["effector", "iterations", "kind", "max_violation", "objective", "path_length", "seconds", "status", "surfaces"]
+        [
+            "effector",
+            "iterations",
+            "kind",
+            "max_violation",
+            "objective",
+            "path_length",
+            "seconds",
+            "status",
+            "surfaces"
+        ]
     );
     assert_eq!(obj["kind"], "contact");
     assert_eq!(obj["status"], "solved");
@@ -99,7 +120,10 @@ fn verify_catches_a_tampered_solution() {
     let v = verify::verify(&p, &s).unwrap();
     assert!(v.continuity > 1e-4, "{v:?}");
     s.effector.pop();
-    assert!(matches!(verify::verify(&p, &s), Err(ContactError::SolutionShape { .. })));
+    assert!(matches!(
+        verify::verify(&p, &s),
+        Err(ContactError::SolutionShape { .. })
+    ));
 }
 
 #[test]
@@ -111,12 +135,18 @@ fn typed_errors() {
     };
     assert!(matches!(
         contact::solve(&p, &reduced, None),
-        Err(ContactError::Layout(LayoutError::NoFreeVariables { n_d: 1, n_c: 1 }))
+        Err(ContactError::Layout(LayoutError::NoFreeVariables {
+            n_d: 1,
+            n_c: 1
+        }))
     ));
     p.solver.initial_guess = Some(vec![Pose::identity(); 3]);
     assert!(matches!(
         contact::solve(&p, &SolveOptions::default(), None),
-        Err(ContactError::InitialGuessLength { expected: 5, got: 3 })
+        Err(ContactError::InitialGuessLength {
+            expected: 5,
+            got: 3
+        })
     ));
     p.solver.initial_guess = None;
     let c = p.steps[2].contacts[0];

@@ -134,7 +134,11 @@ impl Constraints {
             .collect();
         let n_obs = problem.obstacles.len();
         let obstacles = (n_obs > 0).then(|| {
-            let polys: Vec<_> = problem.obstacles.iter().map(|p| Arc::new(p.clone())).collect();
+            let polys: Vec<_> = problem
+                .obstacles
+                .iter()
+                .map(|p| Arc::new(p.clone()))
+                .collect();
             let mut members = Vec::with_capacity(n_obs * (n_t + 1));
             for j in 0..=n_t {
                 for p in &polys {
@@ -244,13 +248,23 @@ impl Constraints {
         if self.with_continuity {
             for k in 1..=n_t {
                 for i in 0..n_c {
-                    let ev = continuity(kin, &state.poses[k - 1], &state.poses[k], state.s(i, k), i, k);
+                    let ev = continuity(
+                        kin,
+                        &state.poses[k - 1],
+                        &state.poses[k],
+                        state.s(i, k),
+                        i,
+                        k,
+                    );
                     for r in 0..2 {
                         let row = o.continuity + 2 * (n_c * (k - 1) + i) + r;
                         self.values[row] = ev.residual[r];
                         let p = &mut self.partials[row];
                         p.clear();
-                        p.push_pose(k - 1, [ev.d_prev[(r, 0)], ev.d_prev[(r, 1)], ev.d_prev[(r, 2)]]);
+                        p.push_pose(
+                            k - 1,
+                            [ev.d_prev[(r, 0)], ev.d_prev[(r, 1)], ev.d_prev[(r, 2)]],
+                        );
                         p.push_pose(k, [ev.d_cur[(r, 0)], ev.d_cur[(r, 1)], ev.d_cur[(r, 2)]]);
                         p.s = Some((s_z(n_t, i, k), ev.d_s[r]));
                     }
@@ -337,7 +351,14 @@ impl Constraints {
         let mut v = Violations::default();
         for k in 1..=self.n_t {
             for i in 0..self.n_c {
-                let ev = continuity(&self.kin, &state.poses[k - 1], &state.poses[k], state.s(i, k), i, k);
+                let ev = continuity(
+                    &self.kin,
+                    &state.poses[k - 1],
+                    &state.poses[k],
+                    state.s(i, k),
+                    i,
+                    k,
+                );
                 v.continuity = v.continuity.max(ev.residual.norm());
             }
         }
@@ -353,7 +374,9 @@ impl Constraints {
                 v.rates = v.rates.max(d - self.h[k] * s);
             }
             if let Some(w) = self.max_turn {
-                v.rates = v.rates.max(self.values[o.turn + k - 1].abs() - self.h[k] * w);
+                v.rates = v
+                    .rates
+                    .max(self.values[o.turn + k - 1].abs() - self.h[k] * w);
             }
         }
         v
@@ -374,7 +397,14 @@ impl Constraints {
 
 /// `d phi / d E[k]` through the query point `p_i^E[k]`.
 #[inline]
-fn push_query_point(p: &mut Partials, kin: &Kinematics, e: &Pose, i: usize, k: usize, sdf: &SdfQuery) {
+fn push_query_point(
+    p: &mut Partials,
+    kin: &Kinematics,
+    e: &Pose,
+    i: usize,
+    k: usize,
+    sdf: &SdfQuery,
+) {
     let g = sdf.gradient_point();
     let j = kin.point_e_jacobian(e, i, k);
     p.push_pose(

@@ -37,7 +37,11 @@ pub struct CostContext<'a> {
 }
 
 impl<'a> CostContext<'a> {
-    pub(crate) fn new(problem: &'a ContactProblem, state: &'a State, constraints: &'a Constraints) -> Self {
+    pub(crate) fn new(
+        problem: &'a ContactProblem,
+        state: &'a State,
+        constraints: &'a Constraints,
+    ) -> Self {
         Self {
             problem,
             state,
@@ -158,7 +162,11 @@ impl CostFunction for Motion {
     fn value(&self, ctx: &CostContext<'_>) -> f64 {
         ctx.poses()
             .windows(2)
-            .map(|w| (w[1].translation() - w[0].translation()).dot(&self.direction).powi(2))
+            .map(|w| {
+                (w[1].translation() - w[0].translation())
+                    .dot(&self.direction)
+                    .powi(2)
+            })
             .sum()
     }
 

@@ -24,7 +24,9 @@ use crate::geometry::Pose;
 
 /// The allowed pose coordinates, ascending (0 = x, 1 = y, 2 = theta).
 pub(crate) fn dof_list(problem: &ContactProblem) -> Vec<usize> {
-    (0..3).filter(|&c| problem.effector.dofs.allows(c)).collect()
+    (0..3)
+        .filter(|&c| problem.effector.dofs.allows(c))
+        .collect()
 }
 
 /// The guessed poses (see the module docs); `None` when the problem's `initial_guess` has the

@@ -193,7 +193,8 @@ pub struct ContactOutcome {
     pub solution: ContactSolution,
     /// The worst violation of each family at the final iterate.
     pub violations: Violations,
-    /// The parameterization used (`Full` or `Reduced`).
+    /// The parameterization of the reported solution (`Full` or `Reduced`; an `Auto` solve
+    /// may have tried the other one first, see [`nlp::resolve_parameterization`]).
     pub parameterization: Parameterization,
     /// Ipopt's own return code.
     pub ipopt_status: IpoptStatus,
@@ -225,7 +226,10 @@ pub fn solve(
 fn validate(problem: &ContactProblem) -> Result<(), ContactError> {
     let bad = |reason: String| Err(ContactError::InvalidProblem { reason });
     if problem.steps.len() < 2 {
-        return bad(format!("{} steps given, at least 2 needed", problem.steps.len()));
+        return bad(format!(
+            "{} steps given, at least 2 needed",
+            problem.steps.len()
+        ));
     }
     let n_c = problem.num_contacts();
     if n_c == 0 {
@@ -236,12 +240,15 @@ fn validate(problem: &ContactProblem) -> Result<(), ContactError> {
     }
     for (k, s) in problem.steps.iter().enumerate() {
         if s.contacts.len() != n_c {
-            return bad(format!("step {k} has {} contacts, step 0 has {n_c}", s.contacts.len()));
+            return bad(format!(
+                "step {k} has {} contacts, step 0 has {n_c}",
+                s.contacts.len()
+            ));
         }
         if k > 0 && !(s.h > 0.0 && s.h.is_finite()) {
             return bad(format!("step {k} has h = {}, must be > 0", s.h));
         }
-        if s.contacts.iter().any(|c| !(c.tangent_o.norm() > 0.0)) {
+        if s.contacts.iter().any(|c| c.tangent_o.norm().is_nan() || c.tangent_o.norm() <= 0.0) {
             return bad(format!("step {k} has a zero contact tangent"));
         }
     }
@@ -257,18 +264,76 @@ pub fn solve_with_costs(
     problem: &ContactProblem,
     options: &SolveOptions,
     extra: Vec<(f64, &dyn CostFunction)>,
-    observer: Option<&mut dyn Observer>,
+    mut observer: Option<&mut dyn Observer>,
 ) -> Result<ContactOutcome, ContactError> {
     let started = Instant::now();
     validate(problem)?;
+    let requested = options
+        .parameterization
+        .unwrap_or(problem.solver.parameterization);
+    let first_param = nlp::resolve_parameterization(problem, requested);
+    let first = solve_once(
+        problem,
+        options,
+        first_param,
+        extra.clone(),
+        observer.as_deref_mut(),
+    )?;
+    let n_d = problem.effector.dofs.count();
+    let n_c = problem.num_contacts();
+    let other = match first_param {
+        Parameterization::Reduced => Some(Parameterization::Full),
+        _ if n_d > n_c || (n_d == n_c && !problem.effector.fix_start) => {
+            Some(Parameterization::Reduced)
+        }
+        _ => None,
+    };
+    let retry = requested == Parameterization::Auto
+        && !matches!(
+            first.solution.status,
+            Status::Solved | Status::Interrupted | Status::TimeLimit
+        );
+    let mut best = first;
+    if let (true, Some(second_param)) = (retry, other) {
+        // Warm start: the first attempt's motion as the initial guess.
+        let mut warm = problem.clone();
+        warm.solver.initial_guess = Some(
+            best.solution
+                .effector
+                .iter()
+                .map(|a| crate::geometry::Pose::from_array(*a))
+                .collect(),
+        );
+        if let Ok(second) = solve_once(&warm, options, second_param, extra, observer) {
+            let iterations = best.solution.iterations + second.solution.iterations;
+            let better = second.solution.status == Status::Solved
+                || (best.solution.status != Status::Solved
+                    && second.solution.max_violation < best.solution.max_violation);
+            if better {
+                best = second;
+            }
+            best.solution.iterations = iterations;
+        }
+    }
+    best.solution.seconds = started.elapsed().as_secs_f64();
+    Ok(best)
+}
+
+/// One Ipopt solve of `problem` in `parameterization` (a retry passes a copy of the problem
+/// whose `initial_guess` is the first attempt's motion).
+fn solve_once<'o>(
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    parameterization: Parameterization,
+    extra: Vec<(f64, &dyn CostFunction)>,
+    observer: Option<&mut (dyn Observer + 'o)>,
+) -> Result<ContactOutcome, ContactError> {
+    let extra_is_empty = extra.is_empty();
     let settings = NlpSettings {
-        parameterization: options
-            .parameterization
-            .unwrap_or(problem.solver.parameterization),
+        parameterization,
         reduced: options.reduced.clone(),
         project_initial_guess: options.project_initial_guess,
     };
-    let parameterization = nlp::resolve_parameterization(problem, settings.parameterization);
     let mut nlp = ContactNlp::new(problem, &settings, extra)?;
     use crate::nlp::NlpProblem;
     let (variables, constraints) = (nlp.num_variables(), nlp.num_constraints());
@@ -284,14 +349,29 @@ pub fn solve_with_costs(
         .number("bound_relax_factor", 0.0)
         .string("mu_strategy", "adaptive")
         .verbose(options.verbose);
+    // With a constant cost every feasible point is optimal: complementarity is irrelevant and
+    // the solve may stop at the first feasible iterate.
+    let feasibility_only = extra_is_empty
+        && problem
+            .cost
+            .iter()
+            .all(|t| t.weight == 0.0 || matches!(t.kind, CostKind::Constant));
     if let Some(a) = options.acceptance {
+        let compl = if feasibility_only {
+            1e20
+        } else {
+            a.complementarity
+        };
         opts = opts
             .number("acceptable_tol", 1e20)
             .number("acceptable_dual_inf_tol", 1e20)
             .number("acceptable_constr_viol_tol", tol)
-            .number("acceptable_compl_inf_tol", a.complementarity)
+            .number("acceptable_compl_inf_tol", compl)
             .number("acceptable_obj_change_tol", a.objective_change)
-            .integer("acceptable_iter", i32::try_from(a.iterations).unwrap_or(i32::MAX));
+            .integer(
+                "acceptable_iter",
+                i32::try_from(a.iterations).unwrap_or(i32::MAX),
+            );
     }
     for (name, value) in &options.ipopt {
         opts = match value {
@@ -300,12 +380,17 @@ pub fn solve_with_costs(
             OptionValue::Int(v) => opts.integer(name, *v),
         };
     }
+    let observer = observer.map(|o| o as &mut dyn Observer);
     let result = crate::nlp::Solver::new(opts).solve(&mut nlp, observer)?;
     if nlp.evaluate(&result.x).is_err() {
         // The final iterate cannot be evaluated (a failed solve): report the start instead.
         let x0 = nlp.initial_x().to_vec();
-        nlp.evaluate(&x0)
-            .map_err(|e| ContactError::Layout(LayoutError::Propagation { step: 0, reason: e.reason }))?;
+        nlp.evaluate(&x0).map_err(|e| {
+            ContactError::Layout(LayoutError::Propagation {
+                step: 0,
+                reason: e.reason,
+            })
+        })?;
     }
     let violations = nlp.violations();
     let kin = kinematics::Kinematics::new(problem);
@@ -317,7 +402,6 @@ pub fn solve_with_costs(
         Status::Solved if solution.max_violation > tol => Status::NotConverged,
         s => s,
     };
-    solution.seconds = started.elapsed().as_secs_f64();
     Ok(ContactOutcome {
         solution,
         violations,

@@ -41,14 +41,26 @@ impl Default for NlpSettings {
     }
 }
 
-/// The parameterization `Auto` means for a problem: reduced when `N_d > N_c` (the thesis's
-/// choice for `N_d = 3, N_c = 2`: continuity holds exactly at every iterate, so Ipopt only
-/// handles the inequalities and the cost), full otherwise (`N_d = N_c` leaves the reduced
-/// problem without free variables, `N_d < N_c` cannot be reduced).
+/// The parameterization `Auto` means for a problem (measured on the seven examples of
+/// Sec. 2.5, see the report in `tests/contact_solve.rs`):
+///
+/// - reduced when `N_d > N_c >= 2` (the thesis's choice for `N_d = 3, N_c = 2`): two or more
+///   contacts make a continuity-feasible motion hard to find, and the reduced parameterization
+///   satisfies continuity exactly at every iterate (the jar openers solve in ~65 iterations
+///   reduced and fail to converge in 1000 full);
+/// - full otherwise: with one contact continuity is easy to meet, and the full
+///   parameterization keeps the Jacobian sparse and the steps decoupled (direct collocation),
+///   where the reduced one couples every step to all earlier ones (single shooting) — the
+///   pickups solve in fewer iterations, or only, in full. `N_d = N_c` leaves the reduced
+///   problem without free variables, and `N_d < N_c` cannot be reduced at all.
+///
+/// [`crate::contact::solve`] additionally retries an `Auto` solve that did not end `solved`
+/// in the other parameterization, warm-started from the first attempt's motion.
 pub fn resolve_parameterization(problem: &ContactProblem, p: Parameterization) -> Parameterization {
     match p {
         Parameterization::Auto => {
-            if problem.effector.dofs.count() > problem.num_contacts() {
+            let n_c = problem.num_contacts();
+            if problem.effector.dofs.count() > n_c && n_c >= 2 {
                 Parameterization::Reduced
             } else {
                 Parameterization::Full
@@ -105,16 +117,27 @@ impl<'p> ContactNlp<'p> {
                         n_c,
                     }));
                 }
-                let (l, x) =
-                    ReducedLayout::new(kin.clone(), &dofs, start, fix_start, &guess, &settings.reduced)?;
+                let (l, x) = ReducedLayout::new(
+                    kin.clone(),
+                    &dofs,
+                    start,
+                    fix_start,
+                    &guess,
+                    &settings.reduced,
+                )?;
                 (Layout::Reduced(l), x)
             }
             _ => {
                 let mut state: State = with_path_lengths(&kin, guess.clone());
                 if settings.project_initial_guess && dofs.len() >= n_c {
-                    if let Ok((l, _)) =
-                        ReducedLayout::new(kin.clone(), &dofs, start, fix_start, &guess, &settings.reduced)
-                    {
+                    if let Ok((l, _)) = ReducedLayout::new(
+                        kin.clone(),
+                        &dofs,
+                        start,
+                        fix_start,
+                        &guess,
+                        &settings.reduced,
+                    ) {
                         state = l.state().clone();
                     }
                 }

@@ -53,20 +53,34 @@ impl Verification {
 ///
 /// # Errors
 /// [`ContactError::SolutionShape`] when the solution's lists do not have the problem's sizes.
-pub fn verify(problem: &ContactProblem, solution: &ContactSolution) -> Result<Verification, ContactError> {
+pub fn verify(
+    problem: &ContactProblem,
+    solution: &ContactSolution,
+) -> Result<Verification, ContactError> {
     let n_t = problem.num_intervals();
     let n_c = problem.num_contacts();
     let shape = |reason: String| Err(ContactError::SolutionShape { reason });
     if solution.effector.len() != n_t + 1 {
-        return shape(format!("effector has {} poses, expected {}", solution.effector.len(), n_t + 1));
+        return shape(format!(
+            "effector has {} poses, expected {}",
+            solution.effector.len(),
+            n_t + 1
+        ));
     }
     if solution.path_length.len() != n_c || solution.path_length.iter().any(|s| s.len() != n_t) {
         return shape(format!("path_length must be {n_c} lists of {n_t} values"));
     }
     if solution.surfaces.len() != n_c || solution.surfaces.iter().any(|s| s.len() != n_t + 1) {
-        return shape(format!("surfaces must be {n_c} lists of {} points", n_t + 1));
+        return shape(format!(
+            "surfaces must be {n_c} lists of {} points",
+            n_t + 1
+        ));
     }
-    let e: Vec<Pose> = solution.effector.iter().map(|a| Pose::from_array(*a)).collect();
+    let e: Vec<Pose> = solution
+        .effector
+        .iter()
+        .map(|a| Pose::from_array(*a))
+        .collect();
     // Contact points and tangents in the effector frame, straight from the definitions.
     let p_e = |i: usize, k: usize| -> Point2<f64> {
         let step = &problem.steps[k];
@@ -101,7 +115,11 @@ pub fn verify(problem: &ContactProblem, solution: &ContactSolution) -> Result<Ve
         }
     }
     if !problem.obstacles.is_empty() {
-        let polys: Vec<_> = problem.obstacles.iter().map(|p| Arc::new(p.clone())).collect();
+        let polys: Vec<_> = problem
+            .obstacles
+            .iter()
+            .map(|p| Arc::new(p.clone()))
+            .collect();
         let mut members = Vec::new();
         for (j, ej) in e.iter().enumerate() {
             for p in &polys {

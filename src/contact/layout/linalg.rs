@@ -46,7 +46,14 @@ pub(crate) fn lu_factor(a: &mut [f64], n: usize, piv: &mut [usize]) -> f64 {
 
 /// Solves `A X = B` in place for the `n x m` row-major right-hand side `b`, with the factors of
 /// [`lu_factor`]; `tmp` is scratch of length `n`.
-pub(crate) fn lu_solve(a: &[f64], n: usize, piv: &[usize], b: &mut [f64], m: usize, tmp: &mut [f64]) {
+pub(crate) fn lu_solve(
+    a: &[f64],
+    n: usize,
+    piv: &[usize],
+    b: &mut [f64],
+    m: usize,
+    tmp: &mut [f64],
+) {
     for c in 0..m {
         for r in 0..n {
             tmp[r] = b[piv[r] * m + c];

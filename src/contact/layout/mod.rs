@@ -151,6 +151,7 @@ pub(crate) fn coord(p: &Pose, c: usize) -> f64 {
 
 /// A parameterization: the map `x -> z` and its derivative.
 #[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // one per NLP, never moved in a loop
 pub enum Layout {
     /// Sec. 2.4's Problem (2.3) as written.
     Full(FullLayout),

@@ -210,7 +210,10 @@ fn newton(
         }
         std::mem::swap(&mut sc.u, &mut sc.u_trial);
     }
-    Err(format!("Newton did not converge in {} iterations", opts.max_newton))
+    Err(format!(
+        "Newton did not converge in {} iterations",
+        opts.max_newton
+    ))
 }
 
 /// The reduced parameterization (see the module docs).
@@ -301,8 +304,8 @@ impl ReducedLayout {
         };
         let order = layout.preference_order();
         let combos = combinations(&order, n_p);
-        for k in 1..=n_t {
-            let chosen = layout.choose_step(k, &guess[k], &combos)?;
+        for (k, g) in guess.iter().enumerate().take(n_t + 1).skip(1) {
+            let chosen = layout.choose_step(k, g, &combos)?;
             let (free, dep) = chosen;
             for &f in &free {
                 x.push(layout.sc.u[f]);
@@ -326,7 +329,12 @@ impl ReducedLayout {
         let mut default = Vec::new();
         default.extend(dofs.iter().position(|&d| d == 2));
         default.extend((0..self.model.n_c).map(|i| n_d + i));
-        default.extend(dofs.iter().enumerate().filter(|(_, &d)| d != 2).map(|(t, _)| t));
+        default.extend(
+            dofs.iter()
+                .enumerate()
+                .filter(|(_, &d)| d != 2)
+                .map(|(t, _)| t),
+        );
         let mut order: Vec<usize> = Vec::new();
         if let Some(pref) = &self.opts.preference {
             for v in pref {
@@ -382,13 +390,22 @@ impl ReducedLayout {
             let dep: Vec<usize> = (0..n_u).filter(|u| !free.contains(u)).collect();
             let mut a = DMatrix::<f64>::zeros(n_dep, n_dep);
             for (q, &d) in dep.iter().enumerate() {
-                let norm = (0..n_dep).map(|r| ju[r * n_u + d].powi(2)).sum::<f64>().sqrt();
+                let norm = (0..n_dep)
+                    .map(|r| ju[r * n_u + d].powi(2))
+                    .sum::<f64>()
+                    .sqrt();
                 for r in 0..n_dep {
-                    a[(r, q)] = if norm > 0.0 { ju[r * n_u + d] / norm } else { 0.0 };
+                    a[(r, q)] = if norm > 0.0 {
+                        ju[r * n_u + d] / norm
+                    } else {
+                        0.0
+                    };
                 }
             }
             let sv = a.singular_values();
-            let (lo, hi) = sv.iter().fold((f64::INFINITY, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
+            let (lo, hi) = sv
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
             let ratio = if hi > 0.0 { lo / hi } else { 0.0 };
             ranked.push((ratio >= self.opts.degenerate_tol, ratio, ci));
         }
@@ -573,7 +590,13 @@ impl ReducedLayout {
 
 /// All `r`-subsets of `order`, in lexicographic order of positions (preferred first).
 fn combinations(order: &[usize], r: usize) -> Vec<Vec<usize>> {
-    fn rec(order: &[usize], r: usize, start: usize, cur: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+    fn rec(
+        order: &[usize],
+        r: usize,
+        start: usize,
+        cur: &mut Vec<usize>,
+        out: &mut Vec<Vec<usize>>,
+    ) {
         if cur.len() == r {
             out.push(cur.clone());
             return;
