@@ -157,7 +157,9 @@ pub struct SolveOptions {
 pub struct Acceptance {
     /// Consecutive acceptable iterations required (`acceptable_iter`). Default 10.
     pub iterations: usize,
-    /// Relative objective change per iteration (`acceptable_obj_change_tol`). Default 1e-9.
+    /// Relative objective change per iteration (`acceptable_obj_change_tol`). Default 1e-6
+    /// (on the square slide, whose J_d objective is itself a sum of signed distances, 1e-9
+    /// needs over 6000 iterations and ends at a worse objective than 1e-6 at ~1300).
     pub objective_change: f64,
     /// Complementarity (`acceptable_compl_inf_tol`). Default 1e-6.
     pub complementarity: f64,
@@ -167,7 +169,7 @@ impl Default for Acceptance {
     fn default() -> Self {
         Self {
             iterations: 10,
-            objective_change: 1e-9,
+            objective_change: 1e-6,
             complementarity: 1e-6,
         }
     }
