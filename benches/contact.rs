@@ -35,8 +35,14 @@ fn evaluation(c: &mut Criterion, name: &str, make: fn(usize) -> ContactProblem) 
         let x0 = nlp.initial_x().to_vec();
         // Two nearby points, alternated so that every iteration re-evaluates (no cache hit).
         let xs = [
-            x0.iter().enumerate().map(|(j, v)| v + 1e-3 * ((j % 7) as f64 - 3.0)).collect::<Vec<_>>(),
-            x0.iter().enumerate().map(|(j, v)| v - 1e-3 * ((j % 5) as f64 - 2.0)).collect::<Vec<_>>(),
+            x0.iter()
+                .enumerate()
+                .map(|(j, v)| v + 1e-3 * ((j % 7) as f64 - 3.0))
+                .collect::<Vec<_>>(),
+            x0.iter()
+                .enumerate()
+                .map(|(j, v)| v - 1e-3 * ((j % 5) as f64 - 2.0))
+                .collect::<Vec<_>>(),
         ];
         let mut g = vec![0.0; nlp.num_constraints()];
         let mut grad = vec![0.0; nlp.num_variables()];

@@ -250,7 +250,10 @@ fn validate(problem: &ContactProblem) -> Result<(), ContactError> {
         if k > 0 && !(s.h > 0.0 && s.h.is_finite()) {
             return bad(format!("step {k} has h = {}, must be > 0", s.h));
         }
-        if s.contacts.iter().any(|c| c.tangent_o.norm().is_nan() || c.tangent_o.norm() <= 0.0) {
+        if s.contacts
+            .iter()
+            .any(|c| c.tangent_o.norm().is_nan() || c.tangent_o.norm() <= 0.0)
+        {
             return bad(format!("step {k} has a zero contact tangent"));
         }
     }

@@ -41,17 +41,18 @@ impl Default for NlpSettings {
     }
 }
 
-/// The parameterization `Auto` means for a problem (measured on the seven examples of
-/// Sec. 2.5, see the report in `tests/contact_solve.rs`):
+/// The parameterization `Auto` means for a problem (chosen from solves of the nine example
+/// runs in `problems/`, N_t = 20, default settings):
 ///
 /// - reduced when `N_d > N_c >= 2` (the thesis's choice for `N_d = 3, N_c = 2`): two or more
 ///   contacts make a continuity-feasible motion hard to find, and the reduced parameterization
 ///   satisfies continuity exactly at every iterate (the jar openers solve in ~65 iterations
-///   reduced and fail to converge in 1000 full);
+///   reduced and do not converge in 1000 full; the screwdriver solves either way);
 /// - full otherwise: with one contact continuity is easy to meet, and the full
 ///   parameterization keeps the Jacobian sparse and the steps decoupled (direct collocation),
-///   where the reduced one couples every step to all earlier ones (single shooting) — the
-///   pickups solve in fewer iterations, or only, in full. `N_d = N_c` leaves the reduced
+///   where the reduced one couples every step to all earlier ones (single shooting): pickup 1
+///   solves in 554 iterations full and not in 3000 reduced, pickup 2 in 539 full against
+///   2196 reduced. `N_d = N_c` leaves the reduced
 ///   problem without free variables, and `N_d < N_c` cannot be reduced at all.
 ///
 /// [`crate::contact::solve`] additionally retries an `Auto` solve that did not end `solved`
