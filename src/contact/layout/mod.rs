@@ -17,6 +17,7 @@
 mod full;
 mod linalg;
 mod reduced;
+mod step;
 
 pub use full::FullLayout;
 pub use reduced::{FreeVariable, ReducedLayout, ReducedOptions};
