@@ -27,8 +27,12 @@ fn contact_profile(
 ) -> Result<(ContactMotion, Profile, String, bool), String> {
     let motion = ContactMotion::from_arrays(&solution.effector, &solution.surfaces);
     motion.validate(problem).map_err(|e| e.to_string())?;
-    let options = ProfileOptions { thickness, ..ProfileOptions::default() };
-    let (profile, report) = effector_profile(problem, &motion, &options).map_err(|e| e.to_string())?;
+    let options = ProfileOptions {
+        thickness,
+        ..ProfileOptions::default()
+    };
+    let (profile, report) =
+        effector_profile(problem, &motion, &options).map_err(|e| e.to_string())?;
     Ok((motion, profile, report.to_string(), report.passed()))
 }
 
@@ -39,8 +43,9 @@ pub fn write_contact_figures(
     out: &Path,
 ) -> Result<Vec<PathBuf>, String> {
     let (motion, profile, _, _) = contact_profile(problem, solution, None)?;
-    let files = render::contact_figure_files(problem, &motion, Some(&profile), &FigureOptions::default())
-        .map_err(|e| e.to_string())?;
+    let files =
+        render::contact_figure_files(problem, &motion, Some(&profile), &FigureOptions::default())
+            .map_err(|e| e.to_string())?;
     write_files(out, files)
 }
 
@@ -58,7 +63,11 @@ fn designs(solution: &GraspSolution) -> Vec<GraspDesign> {
                 grasps: s
                     .grasps
                     .iter()
-                    .map(|g| ObjectGrasp { effector: Pose::from_array(g.effector), opening: g.opening, t: g.t.clone() })
+                    .map(|g| ObjectGrasp {
+                        effector: Pose::from_array(g.effector),
+                        opening: g.opening,
+                        t: g.t.clone(),
+                    })
                     .collect(),
                 jaws: [poly(&jaws[0]), poly(&jaws[1])],
             })
@@ -88,9 +97,16 @@ fn write_files(out: &Path, files: Vec<(String, String)>) -> Result<Vec<PathBuf>,
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    serde_json::from_str(&text)
-        .map_err(|e| format!("{}:{}:{}: not a solution of this problem's kind: {e}", path.display(), e.line(), e.column()))
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| {
+        format!(
+            "{}:{}:{}: not a solution of this problem's kind: {e}",
+            path.display(),
+            e.line(),
+            e.column()
+        )
+    })
 }
 
 /// Arguments of `effopt render`.
@@ -119,8 +135,12 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
         return Outcome::Error;
     }
     let written = match &problem {
-        Problem::Contact(p) => read_json(&args.solution).and_then(|s| write_contact_figures(p, &s, &args.out)),
-        Problem::Grasp(p) => read_json(&args.solution).and_then(|s| write_grasp_figures(p, &s, &args.out)),
+        Problem::Contact(p) => {
+            read_json(&args.solution).and_then(|s| write_contact_figures(p, &s, &args.out))
+        }
+        Problem::Grasp(p) => {
+            read_json(&args.solution).and_then(|s| write_grasp_figures(p, &s, &args.out))
+        }
         Problem::GraspQuality(_) => Err(format!(
             "{}: kind: grasp-quality files have no solution to render",
             args.problem.display()
@@ -139,6 +159,9 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
         }
     }
 }
+
+/// One file to export: its path, bytes, the check's report line and whether the check passed.
+type ExportFile = (PathBuf, Vec<u8>, String, bool);
 
 /// Export formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -201,12 +224,22 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
         }
     }
     if !(args.depth.is_finite() && args.depth > 0.0) {
-        eprintln!("error: --depth must be a positive number, got {}", args.depth);
+        eprintln!(
+            "error: --depth must be a positive number, got {}",
+            args.depth
+        );
         return Outcome::InvalidInput;
     }
-    let dir = args.solution.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = args
+        .solution
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let problem_path = args.problem.clone().or_else(|| {
-        ["problem.toml", "problem.json"].iter().map(|n| dir.join(n)).find(|p| p.exists())
+        ["problem.toml", "problem.json"]
+            .iter()
+            .map(|n| dir.join(n))
+            .find(|p| p.exists())
     });
     let Some(problem_path) = problem_path else {
         eprintln!(
@@ -223,16 +256,27 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
         }
     };
     let ext = extension(args.format);
-    let result: Result<Vec<(PathBuf, Vec<u8>, String, bool)>, String> = match &problem {
+    let result: Result<Vec<ExportFile>, String> = match &problem {
         Problem::Contact(p) => read_json::<ContactSolution>(&args.solution).and_then(|s| {
             let (_, profile, report, passed) = contact_profile(p, &s, args.thickness)?;
             let title = p.name.clone().unwrap_or_else(|| "effector".into());
-            let path = args.out.clone().unwrap_or_else(|| dir.join(format!("effector.{ext}")));
-            Ok(vec![(path, encode(args.format, &profile, args.depth, &title)?, report, passed)])
+            let path = args
+                .out
+                .clone()
+                .unwrap_or_else(|| dir.join(format!("effector.{ext}")));
+            Ok(vec![(
+                path,
+                encode(args.format, &profile, args.depth, &title)?,
+                report,
+                passed,
+            )])
         }),
         Problem::Grasp(p) => read_json::<GraspSolution>(&args.solution).and_then(|s| {
             let design = designs(&s).into_iter().next().ok_or_else(|| {
-                format!("{}: the solution has no gripper with jaw polygons", args.solution.display())
+                format!(
+                    "{}: the solution has no gripper with jaw polygons",
+                    args.solution.display()
+                )
             })?;
             let profiles = jaw_profiles(&design).map_err(|e| e.to_string())?;
             let reports = check_jaws(p, &design, None, 8).map_err(|e| e.to_string())?;
@@ -240,11 +284,19 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
             let mut files = Vec::new();
             for (j, (profile, report)) in profiles.iter().zip(reports.iter()).enumerate() {
                 let path = base.join(format!("jaw-{j}.{ext}"));
-                files.push((path, encode(args.format, profile, args.depth, &format!("jaw {j}"))?, report.to_string(), report.passed()));
+                files.push((
+                    path,
+                    encode(args.format, profile, args.depth, &format!("jaw {j}"))?,
+                    report.to_string(),
+                    report.passed(),
+                ));
             }
             Ok(files)
         }),
-        Problem::GraspQuality(_) => Err(format!("{}: kind: grasp-quality files have nothing to export", problem_path.display())),
+        Problem::GraspQuality(_) => Err(format!(
+            "{}: kind: grasp-quality files have nothing to export",
+            problem_path.display()
+        )),
     };
     let files = match result {
         Ok(f) => f,

@@ -115,7 +115,15 @@ pub fn run(args: &Args) -> Outcome {
                     let jobs = args.jobs.unwrap_or_else(|| {
                         std::thread::available_parallelism().map_or(1, |n| n.get())
                     });
-                    super::grasp::solve(&job.path, p, &job.out, jobs, args.shard, args.quiet, !args.no_figures)
+                    super::grasp::solve(
+                        &job.path,
+                        p,
+                        &job.out,
+                        jobs,
+                        args.shard,
+                        args.quiet,
+                        !args.no_figures,
+                    )
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
