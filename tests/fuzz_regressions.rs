@@ -42,3 +42,72 @@ fn polygon_seed_corpus_passes_the_check() {
         polygon::run(&std::fs::read(&f).unwrap());
     }
 }
+
+// Findings of the fuzz runs of 2026-12-14 (docs/fuzzing.md, "Findings"). Each replays its
+// input through the strict check (no known finding tolerated); each is ignored until the owner
+// of the code at fault lands the fix, and then must pass with the `#[ignore]` removed.
+
+/// Finding 1: `Polygon::new` accepts features far below the numerical resolution (here a vertex
+/// 7e-304 from a non-incident edge); `i_overlay` snaps it onto the edge, the union pinches, and
+/// `sweep` keeps only the largest piece: a sweep by distance 0 loses area 1 of 7.86.
+#[test]
+#[ignore = "reason: fix pending in src/geometry/polygon.rs (relative tolerance) / src/geometry/sweep.rs (largest region only)"]
+fn polygon_sweep_drops_pinched_part() {
+    polygon::run_strict(&input("polygon", "sweep-drops-pinched-part.bin"));
+}
+
+/// Finding 1 again: an edge 1.7e-313 long (distinct vertices by a subnormal) gives an infinite
+/// edge normal, so the composite's gradient at a boundary point is `[-inf, -inf]`.
+#[test]
+#[ignore = "reason: fix pending in src/geometry/polygon.rs (near-coincident vertices) / src/geometry/composite/mod.rs (edge_normal)"]
+fn polygon_subnormal_edge_gives_infinite_gradient() {
+    polygon::run_strict(&input("polygon", "infinite-gradient-denormal-edge.bin"));
+}
+
+/// Finding 1 again: a polygon 1.4e-76 across swept by 1.24 vanishes in the grid of the sweep's
+/// bounds, and `sweep` fails with "at least 3 vertices, got 0".
+#[test]
+#[ignore = "reason: fix pending in src/geometry/sweep.rs (degenerate sweep of a sub-resolution polygon)"]
+fn polygon_sweep_of_tiny_polygon_fails() {
+    polygon::run_strict(&input("polygon", "sweep-of-tiny-polygon-fails.bin"));
+}
+
+/// Finding 2: at a point within rounding of an edge the composite's point gradient is
+/// `(p - closest) / distance` with both at rounding level: `[2, 0]`, neither unit nor normal to
+/// the edge (whose outward normal is `[0, -1]`).
+#[test]
+#[ignore = "reason: fix pending in src/geometry/composite/mod.rs (Composite::finish gradient)"]
+fn composite_gradient_unit_at_boundary() {
+    polygon::run_strict(&input("polygon", "gradient-not-unit-on-boundary.bin"));
+}
+
+/// Finding 3: coordinates near 1e197 are accepted; the shoelace products overflow and the
+/// accepted polygon's area is NaN.
+#[test]
+#[ignore = "reason: fix pending in src/geometry/polygon.rs (reject non-finite area / out-of-range coordinates)"]
+fn polygon_huge_coordinates_area_nan() {
+    polygon::run_strict(&input("polygon", "area-nan-huge-coordinates.bin"));
+}
+
+/// Finding 3 again: coordinates near 4e117 give a finite area but an infinite centroid.
+#[test]
+#[ignore = "reason: fix pending in src/geometry/polygon.rs (reject out-of-range coordinates)"]
+fn polygon_huge_coordinates_centroid_inf() {
+    polygon::run_strict(&input("polygon", "centroid-overflow-huge-coordinates.bin"));
+}
+
+/// Finding 4: a well-resolved four-vertex polygon swept by 0.0039 along (-1, -1): the union's
+/// outer loop touches itself and `sweep` fails with "edges 6 and 7 intersect".
+#[test]
+#[ignore = "reason: fix pending in src/geometry/sweep.rs (outer loop of the union not simple)"]
+fn polygon_sweep_outline_not_simple() {
+    polygon::run_strict(&input("polygon", "sweep-outline-not-simple.bin"));
+}
+
+/// Finding 5: an empty JSON file reports `fuzz.json:1:0`: serde_json's column 0 is passed
+/// through, though columns count from 1.
+#[test]
+#[ignore = "reason: fix pending in src/io/source.rs (clamp serde_json's column to >= 1)"]
+fn parse_empty_json_location_column_from_one() {
+    parse_problem::run_strict(&input("parse_problem", "empty-json-column-zero.json"));
+}

@@ -13,8 +13,19 @@
 use effopt::io::{parse_str_with, Format, LoadOptions, Problem};
 use std::path::Path;
 
-/// Runs the check on one input; panics when an invariant fails.
+/// Runs the check on one input; panics when an invariant fails. Known findings still open
+/// (docs/fuzzing.md) are tolerated so that the fuzzer looks for others; [`run_strict`] does not.
 pub fn run(data: &[u8]) {
+    run_with(data, false);
+}
+
+/// [`run`] without tolerating the known findings (the regression tests use it).
+#[allow(dead_code)] // used by tests/fuzz_regressions.rs, not by the fuzz target
+pub fn run_strict(data: &[u8]) {
+    run_with(data, true);
+}
+
+fn run_with(data: &[u8], strict: bool) {
     let text = String::from_utf8_lossy(data);
     let options = LoadOptions::default();
     for (format, name) in [(Format::Toml, "fuzz.toml"), (Format::Json, "fuzz.json")] {
@@ -24,11 +35,17 @@ pub fn run(data: &[u8]) {
             Err(err) => {
                 assert_eq!(err.file(), path, "error names another file: {err}");
                 let shown = err.to_string();
-                assert!(shown.starts_with(name), "message does not start with the file: {shown}");
+                assert!(
+                    shown.starts_with(name),
+                    "message does not start with the file: {shown}"
+                );
                 if let Some(loc) = err.location() {
                     let lines = text.lines().count().max(1);
+                    // Known finding (docs/fuzzing.md, finding 5): serde_json's column 0 (an
+                    // error before the line's first character) is passed through.
+                    let column_ok = loc.column >= 1 || (!strict && format == Format::Json);
                     assert!(
-                        loc.line >= 1 && loc.line <= lines + 1 && loc.column >= 1,
+                        loc.line >= 1 && loc.line <= lines + 1 && column_ok,
                         "location {}:{} outside a text of {lines} lines: {shown}",
                         loc.line,
                         loc.column
@@ -68,7 +85,10 @@ fn check_problem(problem: &Problem) {
     }
     let objects: Vec<&effopt::grasp::problem::GraspObject> = match problem {
         Problem::Contact(p) => {
-            assert!(!p.steps.is_empty(), "an accepted contact problem without steps");
+            assert!(
+                !p.steps.is_empty(),
+                "an accepted contact problem without steps"
+            );
             let n = p.steps[0].contacts.len();
             assert!(p.steps.iter().all(|s| s.contacts.len() == n));
             assert!(p.steps.iter().all(|s| s.h.is_finite() && s.h > 0.0));
@@ -79,7 +99,12 @@ fn check_problem(problem: &Problem) {
     };
     for o in objects {
         for c in &o.contacts {
-            assert!(c.edge < o.polygon.len(), "edge {} of {}", c.edge, o.polygon.len());
+            assert!(
+                c.edge < o.polygon.len(),
+                "edge {} of {}",
+                c.edge,
+                o.polygon.len()
+            );
             assert!((0.0..=1.0).contains(&c.t), "t = {}", c.t);
         }
     }

@@ -23,7 +23,7 @@
 
 use effopt::geometry::boolean::{regions_contain, total_area, union_posed};
 use effopt::geometry::composite::{Composite, Feature, Member};
-use effopt::geometry::sweep::sweep;
+use effopt::geometry::sweep::{sweep, SweepError};
 use effopt::geometry::{Polygon, Pose};
 use nalgebra::{Point2, Vector2};
 use std::sync::Arc;
@@ -62,8 +62,41 @@ impl Cursor<'_> {
     }
 }
 
-/// Runs the check on one input; panics when an invariant fails.
+/// Runs the check on one input; panics when an invariant fails. The union and sweep checks
+/// are skipped for polygons with features closer than `i_overlay`'s snapping resolution (see
+/// [`resolvable`]); [`run_strict`] checks them too.
 pub fn run(data: &[u8]) {
+    run_with(data, false);
+}
+
+/// [`run`] with the union and sweep checks also for polygons whose features are closer than
+/// the snapping resolution (the regression test of such a finding uses it).
+#[allow(dead_code)] // used by tests/fuzz_regressions.rs, not by the fuzz target
+pub fn run_strict(data: &[u8]) {
+    run_with(data, true);
+}
+
+/// Relative size of the smallest feature `i_overlay`'s integer grid keeps apart (it snaps to
+/// about 1e-12 of the bounding size; a margin of 1000 on top).
+const RESOLUTION: f64 = 1e-9;
+
+/// True when every edge is at least `RESOLUTION` times the polygon's size long and every
+/// vertex that far from every edge not incident to it: features the boolean engine's grid
+/// keeps apart and whose normals are well defined in `f64`.
+fn resolvable(poly: &Polygon) -> bool {
+    let v = poly.vertices();
+    let n = v.len();
+    let (lo, hi) = poly.bounds();
+    let tol = RESOLUTION * (hi - lo).norm();
+    (0..n).all(|i| {
+        (v[(i + 1) % n] - v[i]).norm() >= tol
+            && (0..n)
+                .filter(|&e| e != i && (e + 1) % n != i)
+                .all(|e| segment_distance(&v[i], &v[e], &v[(e + 1) % n]) >= tol)
+    })
+}
+
+fn run_with(data: &[u8], strict: bool) {
     let mut cur = Cursor { data, at: 0 };
     let n = 3 + usize::from(cur.byte() % 30);
     let verts: Vec<Point2<f64>> = (0..n)
@@ -72,11 +105,11 @@ pub fn run(data: &[u8]) {
     let Ok(poly) = Polygon::new(verts.clone()) else {
         return;
     };
-    check_polygon(&poly, &verts);
-    if verts
+    let in_range = verts
         .iter()
-        .any(|v| v.x.abs() > WORKING_RANGE || v.y.abs() > WORKING_RANGE)
-    {
+        .all(|v| v.x.abs() <= WORKING_RANGE && v.y.abs() <= WORKING_RANGE);
+    check_polygon(&poly, &verts, strict || in_range);
+    if !in_range {
         return;
     }
     let poly = Arc::new(poly);
@@ -93,24 +126,42 @@ pub fn run(data: &[u8]) {
         })
         .collect();
     let m = usize::from(cur.byte() % 9);
-    let mut points: Vec<Point2<f64>> = (0..m).map(|_| Point2::new(cur.grid(), cur.grid())).collect();
+    let mut points: Vec<Point2<f64>> = (0..m)
+        .map(|_| Point2::new(cur.grid(), cur.grid()))
+        .collect();
     // Always probe the first member's centroid and a vertex: inside and on-boundary cases.
     points.push(members[0].pose.transform_point(&poly.centroid()));
     points.push(members[0].pose.transform_point(&poly.vertices()[0]));
     let composite = Composite::new(members.clone());
     let scale = scale_of(&members, &points);
-    for p in &points {
-        for exclude in std::iter::once(None).chain((0..k).map(Some)) {
-            check_query(&composite, &members, p, exclude, scale);
-        }
-    }
-    check_union(&members, &points, scale);
     let dir = Vector2::new(cur.grid(), cur.grid());
     let dist = cur.grid().abs();
-    check_sweep(&poly, &dir, dist);
+    if strict || resolvable(&poly) {
+        for p in &points {
+            for exclude in std::iter::once(None).chain((0..k).map(Some)) {
+                check_query(&composite, &members, p, exclude, scale, strict);
+            }
+        }
+        check_union(&members, &points, scale);
+        check_sweep(&poly, &dir, dist, strict);
+    } else {
+        // Known finding (docs/fuzzing.md, finding 1): `Polygon::new` accepts features far below
+        // the numerical resolution, and the kernel's results then break the invariants. The
+        // fuzz run only asks "no panic" of such polygons, to look for other failures.
+        for p in &points {
+            for exclude in std::iter::once(None).chain((0..k).map(Some)) {
+                let q = composite.signed_distance(p, exclude);
+                let _ = q.pose_gradients(&composite);
+            }
+        }
+        let _ = union_posed(members.iter().map(|m| (&*m.polygon, m.pose)));
+        if dir.norm() > 0.0 {
+            let _ = sweep(&poly, &dir, dist);
+        }
+    }
 }
 
-fn check_polygon(poly: &Polygon, input: &[Point2<f64>]) {
+fn check_polygon(poly: &Polygon, input: &[Point2<f64>], check_ranged: bool) {
     let v = poly.vertices();
     assert_eq!(v.len(), input.len());
     assert!(v.len() >= 3);
@@ -119,16 +170,28 @@ fn check_polygon(poly: &Polygon, input: &[Point2<f64>]) {
     if poly.was_reversed() {
         expect.reverse();
     }
-    assert_eq!(v, &expect[..], "stored vertices are not the input (or its reverse)");
+    assert_eq!(
+        v,
+        &expect[..],
+        "stored vertices are not the input (or its reverse)"
+    );
     for i in 0..v.len() {
         for j in i + 1..v.len() {
             assert_ne!(v[i], v[j], "accepted with vertices {i} and {j} coinciding");
         }
     }
+    // Known finding (docs/fuzzing.md, finding 3): beyond about 1e100 the area's products
+    // overflow (NaN or inf area accepted); the fuzz run asserts it only in the working range.
     let a = poly.area();
-    assert!(a.is_finite() && a > 0.0, "accepted polygon with area {a}: {v:?}");
+    assert!(
+        !check_ranged || a.is_finite() && a > 0.0,
+        "accepted polygon with area {a}: {v:?}"
+    );
     let c = poly.centroid();
-    assert!(c.x.is_finite() && c.y.is_finite(), "centroid {c:?} of {v:?}");
+    assert!(
+        !check_ranged || c.x.is_finite() && c.y.is_finite(),
+        "centroid {c:?} of {v:?}"
+    );
 }
 
 fn scale_of(members: &[Member], points: &[Point2<f64>]) -> f64 {
@@ -188,9 +251,13 @@ fn check_query(
     p: &Point2<f64>,
     exclude: Option<usize>,
     scale: f64,
+    strict: bool,
 ) {
     let tol = 1e-9 * scale;
-    let active: Vec<&Member> = members.iter().filter(|m| Some(m.owner) != exclude).collect();
+    let active: Vec<&Member> = members
+        .iter()
+        .filter(|m| Some(m.owner) != exclude)
+        .collect();
     let q = composite.signed_distance(p, exclude);
     if active.is_empty() {
         assert_eq!(q.distance, f64::INFINITY, "every member excluded");
@@ -207,28 +274,59 @@ fn check_query(
         .map(|m| boundary_distance(m.polygon.vertices(), &local(m, p)))
         .fold(f64::INFINITY, f64::min);
     if brute > tol {
-        assert_eq!(q.distance < 0.0, inside, "sign disagrees with the inside test: {}", ctx());
+        assert_eq!(
+            q.distance < 0.0,
+            inside,
+            "sign disagrees with the inside test: {}",
+            ctx()
+        );
         if !inside {
-            assert!((q.distance - brute).abs() <= tol, "outside distance {} != brute {brute}: {}", q.distance, ctx());
+            assert!(
+                (q.distance - brute).abs() <= tol,
+                "outside distance {} != brute {brute}: {}",
+                q.distance,
+                ctx()
+            );
         }
-    } else {
-        assert!(q.distance.abs() <= tol + brute, "boundary point at distance {}: {}", q.distance, ctx());
     }
-    assert!(q.distance.abs() >= brute - tol, "|distance| below the nearest edge {brute}: {}", ctx());
+    // Near a member's edge nothing more is asserted: such a point may be deep inside another
+    // member, so neither the sign nor the size of the distance follows from `brute` alone.
+    assert!(
+        q.distance.abs() >= brute - tol,
+        "|distance| below the nearest edge {brute}: {}",
+        ctx()
+    );
     // The reported closest point: at |distance| from p, on an active member's edge, and inside
     // no active member by more than the tolerance (so on the union's boundary).
-    assert!(((p - q.closest).norm() - q.distance.abs()).abs() <= tol, "closest point not at |distance|: {}", ctx());
+    assert!(
+        ((p - q.closest).norm() - q.distance.abs()).abs() <= tol,
+        "closest point not at |distance|: {}",
+        ctx()
+    );
     assert!(q.member < members.len(), "{}", ctx());
     let owner_m = &members[q.member];
     assert_eq!(q.owner, owner_m.owner, "{}", ctx());
-    assert_ne!(Some(q.owner), exclude, "closest feature on an excluded member: {}", ctx());
+    assert_ne!(
+        Some(q.owner),
+        exclude,
+        "closest feature on an excluded member: {}",
+        ctx()
+    );
     let on_member = boundary_distance(owner_m.polygon.vertices(), &local(owner_m, &q.closest));
-    assert!(on_member <= tol, "closest point {on_member} off its member's boundary: {}", ctx());
+    assert!(
+        on_member <= tol,
+        "closest point {on_member} off its member's boundary: {}",
+        ctx()
+    );
     for m in &active {
         let l = local(m, &q.closest);
         if inside_polygon(m.polygon.vertices(), &l) {
             let depth = boundary_distance(m.polygon.vertices(), &l);
-            assert!(depth <= tol, "closest point {depth} deep inside a member: {}", ctx());
+            assert!(
+                depth <= tol,
+                "closest point {depth} deep inside a member: {}",
+                ctx()
+            );
         }
     }
     let nv = owner_m.polygon.len();
@@ -237,10 +335,24 @@ fn check_query(
     }
     let g = q.gradient_point();
     assert!(g.x.is_finite() && g.y.is_finite(), "{}", ctx());
-    assert!((g.norm() - 1.0).abs() <= 1e-6, "gradient not unit: {}", ctx());
+    // Known finding (docs/fuzzing.md, finding 2): within rounding of the boundary the gradient
+    // is (p - closest) / distance with both at rounding level, neither unit nor normal. The
+    // fuzz run skips that case so that it can look for others; strict mode (the regression
+    // test) asserts it.
+    if strict || q.distance.abs() > tol {
+        assert!(
+            (g.norm() - 1.0).abs() <= 1e-6,
+            "gradient not unit: {}",
+            ctx()
+        );
+    }
     for (i, pg) in q.pose_gradients(composite).into_iter().flatten() {
         assert!(i < members.len());
-        assert!(pg.iter().all(|x| x.is_finite()), "pose gradient {pg:?}: {}", ctx());
+        assert!(
+            pg.iter().all(|x| x.is_finite()),
+            "pose gradient {pg:?}: {}",
+            ctx()
+        );
     }
 }
 
@@ -250,7 +362,10 @@ fn check_union(members: &[Member], points: &[Point2<f64>], scale: f64) {
     let one = members[0].polygon.area();
     let tol_area = 1e-9 * scale * scale;
     assert!(area.is_finite(), "union area {area}");
-    assert!(area >= one - tol_area, "union area {area} below a member's {one}");
+    assert!(
+        area >= one - tol_area,
+        "union area {area} below a member's {one}"
+    );
     assert!(
         area <= one * members.len() as f64 + tol_area,
         "union area {area} above the sum"
@@ -265,7 +380,11 @@ fn check_union(members: &[Member], points: &[Point2<f64>], scale: f64) {
             let inside = members
                 .iter()
                 .any(|m| inside_polygon(m.polygon.vertices(), &to_local(m, p)));
-            assert_eq!(regions_contain(&regions, p), inside, "union membership of {p:?}");
+            assert_eq!(
+                regions_contain(&regions, p),
+                inside,
+                "union membership of {p:?}"
+            );
         }
     }
 }
@@ -285,7 +404,9 @@ fn hull_area(v: &[Point2<f64>]) -> f64 {
             Box::new(pts.iter().rev())
         };
         for p in iter {
-            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(*p);
@@ -301,13 +422,27 @@ fn hull_area(v: &[Point2<f64>]) -> f64 {
         .sum::<f64>()
 }
 
-fn check_sweep(poly: &Polygon, dir: &Vector2<f64>, dist: f64) {
+fn check_sweep(poly: &Polygon, dir: &Vector2<f64>, dist: f64, strict: bool) {
     if dir.norm() == 0.0 {
+        return;
+    }
+    let (blo, bhi) = poly.bounds();
+    let size = (bhi - blo).norm();
+    if !strict && size < RESOLUTION * (size + dist) {
+        // Known finding (docs/fuzzing.md, finding 1): a polygon below the grid resolution of
+        // its own sweep vanishes in the union; only "no panic" is asked here.
+        let _ = sweep(poly, dir, dist);
         return;
     }
     let swept = match sweep(poly, dir, dist) {
         Ok(s) => s,
-        Err(e) => panic!("sweep of a valid polygon failed: {e}; polygon {:?}, dir {dir:?}, dist {dist}", poly.vertices()),
+        // Known finding (docs/fuzzing.md, finding 4): the union's outer loop can touch itself,
+        // and `sweep` then fails to make a polygon of it; skipped by the fuzz run.
+        Err(SweepError::Outline(_)) if !strict => return,
+        Err(e) => panic!(
+            "sweep of a valid polygon failed: {e}; polygon {:?}, dir {dir:?}, dist {dist}",
+            poly.vertices()
+        ),
     };
     let u = dir.normalize();
     let across = Vector2::new(-u.y, u.x);
@@ -315,10 +450,11 @@ fn check_sweep(poly: &Polygon, dir: &Vector2<f64>, dist: f64) {
         .vertices()
         .iter()
         .map(|v| v.coords.dot(&across))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        });
     let width = hi - lo;
-    let (blo, bhi) = poly.bounds();
-    let s = (bhi - blo).norm().max(1.0) + dist;
+    let s = size.max(1.0) + dist;
     let tol = 1e-9 * s * s;
     let area = swept.area();
     let lower = poly.area().max(dist * width);
