@@ -54,7 +54,7 @@ impl Cursor<'_> {
         f64::from(i16::from_le_bytes(self.bytes())) / 256.0
     }
     fn coord(&mut self) -> f64 {
-        if self.byte() % 8 == 0 {
+        if self.byte().is_multiple_of(8) {
             f64::from_le_bytes(self.bytes())
         } else {
             self.grid()
