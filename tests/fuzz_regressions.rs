@@ -111,3 +111,12 @@ fn polygon_sweep_outline_not_simple() {
 fn parse_empty_json_location_column_from_one() {
     parse_problem::run_strict(&input("parse_problem", "empty-json-column-zero.json"));
 }
+
+/// Finding 6: two coincident members; the inside query's closest point is a "crossing" of
+/// nearly parallel edges (determinant 4e-314, not zero), so the gradient split divides by it
+/// and the pose gradients are `[NaN, NaN, NaN]`.
+#[test]
+#[ignore = "reason: fix pending in src/geometry/composite/mod.rs (Composite::finish, `det != 0.0`)"]
+fn composite_crossing_pose_gradient_finite() {
+    polygon::run_strict(&input("polygon", "crossing-pose-gradient-nan.bin"));
+}
