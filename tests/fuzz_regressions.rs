@@ -107,7 +107,6 @@ fn polygon_sweep_outline_not_simple() {
 /// Finding 5: an empty JSON file reports `fuzz.json:1:0`: serde_json's column 0 is passed
 /// through, though columns count from 1.
 #[test]
-#[ignore = "reason: fix pending in src/io/source.rs (clamp serde_json's column to >= 1)"]
 fn parse_empty_json_location_column_from_one() {
     parse_problem::run_strict(&input("parse_problem", "empty-json-column-zero.json"));
 }

@@ -78,7 +78,7 @@ impl<'a> Source<'a> {
                             file: self.file.to_owned(),
                             location: (e.line() > 0).then_some(Location {
                                 line: e.line(),
-                                column: e.column(),
+                                column: e.column().max(1),
                             }),
                             message: strip_json_position(&e.to_string()),
                         });
@@ -96,7 +96,7 @@ impl<'a> Source<'a> {
                 let probe: KindProbe = serde_json::from_str(self.text).map_err(|e| {
                     let location = (e.line() > 0).then_some(Location {
                         line: e.line(),
-                        column: e.column(),
+                        column: e.column().max(1),
                     });
                     if e.is_data() {
                         self.invalid(
@@ -176,7 +176,7 @@ impl<'a> Source<'a> {
                     let inner = e.inner();
                     let pos = (inner.line() > 0).then_some(Location {
                         line: inner.line(),
-                        column: inner.column(),
+                        column: inner.column().max(1),
                     });
                     let path = convert_path(e.path());
                     let message = strip_json_position(&inner.to_string());
