@@ -14,6 +14,7 @@
 //! point) is a measure-zero case that this classification does not resolve exactly; random
 //! poses never produce it.
 
+use super::smooth::Window;
 use super::frame::{closest_on_segment, segment_crossing, Frame};
 use crate::geometry::bvh::{Aabb, Bvh};
 use crate::geometry::polygon::cross;
@@ -241,6 +242,21 @@ impl Boundary {
             }
         });
         found
+    }
+}
+
+impl Boundary {
+    /// Offers every piece on the boundary of the union of members whose owner is not `exclude`
+    /// within the window to `win` (squared distance, piece index, parameter along the piece).
+    pub fn pieces_within(&self, p: &Point2<f64>, exclude: Option<usize>, win: &mut Window) {
+        self.bvh.nearest(p, win.bound(), |i, best| {
+            let pc = &self.pieces[i as usize];
+            if !pc.active(exclude) {
+                return best;
+            }
+            let (d2, s) = closest_on_segment(p, &pc.a, &pc.b);
+            win.offer(d2, i, s)
+        });
     }
 }
 

@@ -2,6 +2,7 @@
 //! frame, their edges, and the two hierarchies (over member boxes, over edges) that the queries
 //! and the boundary build share. Built once per composite state (poses), reused by every query.
 
+use super::smooth::Window;
 use super::Member;
 use crate::geometry::bvh::{Aabb, Bvh};
 use crate::geometry::polygon::cross;
@@ -177,5 +178,18 @@ impl Frame {
             }
         });
         found
+    }
+
+    /// Offers every edge of a member whose owner is not `exclude` within the window to `win`
+    /// (squared distance, edge index, parameter).
+    pub fn edges_within(&self, p: &Point2<f64>, exclude: Option<usize>, win: &mut Window) {
+        self.edge_bvh.nearest(p, win.bound(), |g, best| {
+            let e = &self.edges[g as usize];
+            if Some(self.owners[e.member as usize]) == exclude {
+                return best;
+            }
+            let (d2, t) = closest_on_segment(p, &e.a, &e.b);
+            win.offer(d2, g, t)
+        });
     }
 }

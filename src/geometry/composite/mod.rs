@@ -17,14 +17,22 @@
 //!
 //! Sign convention: negative inside the union, positive outside, zero on the boundary.
 //! Derivatives: see [`SdfQuery`].
+//!
+//! Optional smoothing ([`SdfSettings`], [`Composite::with_settings`]; off by default): a
+//! compact-support soft minimum over the boundary features near the query point, C1 across the
+//! ridges of Appendix A with the sign and zero set kept exact, or a rounding offset. The math,
+//! its bounds and limits are in the `smooth` module's docs (and docs/geometry.md).
 
 mod boundary;
 mod frame;
+mod smooth;
 
 use crate::geometry::{Polygon, Pose};
 use boundary::{Boundary, NO_EDGE};
 use frame::Frame;
 use nalgebra::{Point2, Vector2};
+pub use smooth::{SdfSettings, Smoothing, MAX_BLEND_FEATURES};
+use smooth::Blend;
 use std::sync::{Arc, OnceLock};
 
 /// One posed polygon of a composite.
@@ -81,6 +89,14 @@ pub struct Crossing {
 /// On ridges the returned derivatives are those of one of the closest features (a one-sided
 /// derivative); on the boundary itself (distance exactly 0) the gradient is taken as the
 /// outward normal of the closest edge (of the closest vertex's preceding edge).
+///
+/// Smoothed queries ([`Smoothing::SoftMin`]): `distance` is the smoothed value, the gradients are
+/// exact for it, and it can depend on the poses of several members (up to
+/// [`MAX_BLEND_FEATURES`] features, two members each): use [`SdfQuery::pose_gradients_all`] or
+/// [`SdfQuery::for_each_pose_gradient`]. `member`, `feature`, `closest_local`, `closest` and
+/// `crossing` still describe the single nearest feature; [`SdfQuery::exact_distance`] is the
+/// exact SDF. With [`Smoothing::Rounded`], `distance` is the exact value minus the radius and
+/// every derivative is the exact one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SdfQuery {
     /// Signed distance: `< 0` inside the union, `> 0` outside, `|distance|` the distance to the
@@ -103,6 +119,11 @@ pub struct SdfQuery {
     /// `w_A n_A`: the covector whose pairing with the member point's velocity gives the
     /// distance's change (equal to the point gradient except at crossings).
     coef: Vector2<f64>,
+    /// The exact signed distance (equal to `distance` without smoothing).
+    exact: f64,
+    /// Smoothed queries blending several features: every member's share of the pose
+    /// derivative (empty otherwise; then `coef` and `crossing` give it).
+    blend: Blend,
 }
 
 impl SdfQuery {
@@ -117,6 +138,25 @@ impl SdfQuery {
             crossing: None,
             gradient: Vector2::zeros(),
             coef: Vector2::zeros(),
+            exact: f64::INFINITY,
+            blend: Blend::EMPTY,
+        }
+    }
+
+    /// The exact signed distance (equals [`SdfQuery::distance`] without smoothing).
+    pub fn exact_distance(&self) -> f64 {
+        self.exact
+    }
+
+    /// How many boundary features the value blends: 1 for exact queries and wherever the
+    /// smoothed value equals the exact one, 0 when every member is excluded.
+    pub fn blended_features(&self) -> usize {
+        if !self.is_finite() {
+            0
+        } else if self.blend.len == 0 {
+            1
+        } else {
+            self.blend.features as usize
         }
     }
 
@@ -134,11 +174,60 @@ impl SdfQuery {
     /// `d distance / d (x, y, theta)` of the pose of [`SdfQuery::member`], from
     /// `-c^T (d closest / d pose)` with the closest point held fixed in the member's frame and
     /// `c` the point gradient (at a crossing, its component along this member's edge normal).
+    /// For a smoothed query blending several features, the sum of this member's shares (other
+    /// members' poses matter too: see [`SdfQuery::pose_gradients_all`]).
     pub fn gradient_member_pose(&self, composite: &Composite) -> [f64; 3] {
         if !self.is_finite() {
             return [0.0; 3];
         }
+        if self.blend.len > 0 {
+            return self.blend_gradient(composite, self.member as u32, 0);
+        }
         pose_gradient(composite, self.member, &self.closest_local, &self.coef)
+    }
+
+    /// The sum of member `m`'s contributions from index `from` on.
+    fn blend_gradient(&self, composite: &Composite, m: u32, from: usize) -> [f64; 3] {
+        let mut g = [0.0; 3];
+        for c in &self.blend.as_slice()[from..] {
+            if c.member == m {
+                let gi = pose_gradient(composite, m as usize, &c.local, &c.coef);
+                for k in 0..3 {
+                    g[k] += gi[k];
+                }
+            }
+        }
+        g
+    }
+
+    /// Calls `f(member index, d distance / d (x, y, theta))` once for every member whose pose
+    /// the distance depends on locally (exact queries: one or two, see
+    /// [`SdfQuery::pose_gradients`]; smoothed queries: every member owning a blended feature).
+    /// No allocation.
+    pub fn for_each_pose_gradient(&self, composite: &Composite, mut f: impl FnMut(usize, [f64; 3])) {
+        if !self.is_finite() {
+            return;
+        }
+        if self.blend.len == 0 {
+            for (m, g) in self.pose_gradients(composite).into_iter().flatten() {
+                f(m, g);
+            }
+            return;
+        }
+        let items = self.blend.as_slice();
+        for (i, c) in items.iter().enumerate() {
+            if items[..i].iter().all(|o| o.member != c.member) {
+                f(c.member as usize, self.blend_gradient(composite, c.member, i));
+            }
+        }
+    }
+
+    /// Every `(member index, d distance / d (x, y, theta))` the distance depends on locally,
+    /// into `out` (cleared first; no allocation once `out` has capacity for
+    /// `2 * MAX_BLEND_FEATURES` entries). Complete for exact and smoothed queries alike.
+    pub fn pose_gradients_all(&self, composite: &Composite, out: &mut Vec<(usize, [f64; 3])>) {
+        out.clear();
+        self.for_each_pose_gradient(composite, |m, g| out.push((m, g)));
     }
 
     /// Every pose that the distance depends on locally, as `(member index, d distance /
@@ -147,9 +236,24 @@ impl SdfQuery {
     /// At a crossing `x` of edge lines `n_A . x = a`, `n_B . x = b`, write the point gradient
     /// `g = w_A n_A + w_B n_B`; moving member `A`'s pose moves its line by `n_A . v_A` (the
     /// velocity of the material point at `x`), so `d distance = -w_A n_A . v_A - w_B n_B . v_B`.
+    ///
+    /// For a smoothed query blending several features this lists only the first two members
+    /// involved and is incomplete when more are: smoothed callers use
+    /// [`SdfQuery::pose_gradients_all`] or [`SdfQuery::for_each_pose_gradient`].
     pub fn pose_gradients(&self, composite: &Composite) -> [Option<(usize, [f64; 3])>; 2] {
         if !self.is_finite() {
             return [None, None];
+        }
+        if self.blend.len > 0 {
+            let mut out = [None, None];
+            let mut n = 0;
+            self.for_each_pose_gradient(composite, |m, g| {
+                if n < 2 {
+                    out[n] = Some((m, g));
+                    n += 1;
+                }
+            });
+            return out;
         }
         let first = Some((self.member, self.gradient_member_pose(composite)));
         let second = self.crossing.map(|c| {
@@ -180,13 +284,14 @@ fn pose_gradient(
 /// kept until a pose changes (the type is `Send + Sync`; builds are race-free via `OnceLock`).
 pub struct Composite {
     members: Vec<Member>,
+    settings: SdfSettings,
     frame: OnceLock<Frame>,
     boundary: OnceLock<Boundary>,
 }
 
 impl Clone for Composite {
     fn clone(&self) -> Self {
-        Self::new(self.members.clone())
+        Self::with_settings(self.members.clone(), self.settings)
     }
 }
 
@@ -194,6 +299,7 @@ impl std::fmt::Debug for Composite {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Composite")
             .field("members", &self.members.len())
+            .field("settings", &self.settings)
             .field("frame", &self.frame.get())
             .field("boundary", &self.boundary.get())
             .finish()
@@ -213,13 +319,30 @@ impl std::fmt::Debug for Boundary {
 }
 
 impl Composite {
-    /// A composite of `members` (no data is built until the first query).
+    /// A composite of `members` with the default settings: the exact signed distance (no data
+    /// is built until the first query).
     pub fn new(members: Vec<Member>) -> Self {
+        Self::with_settings(members, SdfSettings::default())
+    }
+
+    /// A composite of `members` whose queries use `settings` (e.g. smoothing).
+    pub fn with_settings(members: Vec<Member>, settings: SdfSettings) -> Self {
         Self {
             members,
+            settings,
             frame: OnceLock::new(),
             boundary: OnceLock::new(),
         }
+    }
+
+    /// The query settings.
+    pub fn settings(&self) -> SdfSettings {
+        self.settings
+    }
+
+    /// Changes the query settings (cheap: the cached geometry does not depend on them).
+    pub fn set_settings(&mut self, settings: SdfSettings) {
+        self.settings = settings;
     }
 
     /// The members, in index order.
@@ -306,12 +429,21 @@ impl Composite {
     /// // closest point (3, 1) left, away from p.
     /// assert_eq!(q.gradient_member_pose(&c), [-1.0, 0.0, 1.0]);
     /// ```
+    ///
+    /// With [`SdfSettings::smoothing`] set, the smoothed value and its derivatives (see
+    /// [`SdfQuery`]); the default gives the exact SDF.
     pub fn signed_distance(&self, p: &Point2<f64>, exclude: Option<usize>) -> SdfQuery {
         let frame = self.frame();
-        if frame.contains(p, exclude) {
+        let inside = frame.contains(p, exclude);
+        let q = if inside {
             self.inside_query(frame, p, exclude)
         } else {
             self.outside_query(frame, p, exclude)
+        };
+        match self.settings.smoothing {
+            Smoothing::None => q,
+            Smoothing::Rounded { radius } => smooth::rounded(q, radius),
+            Smoothing::SoftMin { radius } => self.soft_min_query(frame, p, exclude, inside, q, radius),
         }
     }
 
@@ -319,6 +451,12 @@ impl Composite {
         let Some((d2, g, t)) = frame.nearest_edge(p, exclude) else {
             return SdfQuery::empty();
         };
+        self.edge_feature(frame, p, d2, g, t)
+    }
+
+    /// The exact query data of member edge `g` (global index) at squared distance `d2` and
+    /// parameter `t`, for an outside point.
+    fn edge_feature(&self, frame: &Frame, p: &Point2<f64>, d2: f64, g: usize, t: f64) -> SdfQuery {
         let e = &frame.edges[g];
         self.finish(
             p,
@@ -338,8 +476,23 @@ impl Composite {
             // input; report the deepest value we can justify, the member-edge distance.
             let mut q = self.outside_query(frame, p, exclude);
             q.distance = -q.distance;
+            q.exact = q.distance;
             return q;
         };
+        self.piece_feature(frame, boundary, p, d2, i, s)
+    }
+
+    /// The exact query data of union boundary piece `i` at squared distance `d2` and parameter
+    /// `s` along it, for an inside point.
+    fn piece_feature(
+        &self,
+        frame: &Frame,
+        boundary: &Boundary,
+        p: &Point2<f64>,
+        d2: f64,
+        i: usize,
+        s: f64,
+    ) -> SdfQuery {
         let pc = &boundary.pieces[i];
         let e = &frame.edges[pc.edge as usize];
         let t = pc.t0 + s * (pc.t1 - pc.t0);
@@ -427,6 +580,8 @@ impl Composite {
             crossing,
             gradient,
             coef,
+            exact: sign * dist,
+            blend: Blend::EMPTY,
         }
     }
 }
