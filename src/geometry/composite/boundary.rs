@@ -14,8 +14,8 @@
 //! point) is a measure-zero case that this classification does not resolve exactly; random
 //! poses never produce it.
 
-use super::smooth::Window;
 use super::frame::{closest_on_segment, segment_crossing, Frame};
+use super::smooth::Window;
 use crate::geometry::bvh::{Aabb, Bvh};
 use crate::geometry::polygon::cross;
 use nalgebra::Point2;

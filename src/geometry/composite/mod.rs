@@ -31,8 +31,8 @@ use crate::geometry::{Polygon, Pose};
 use boundary::{Boundary, NO_EDGE};
 use frame::Frame;
 use nalgebra::{Point2, Vector2};
-pub use smooth::{SdfSettings, Smoothing, MAX_BLEND_FEATURES};
 use smooth::Blend;
+pub use smooth::{SdfSettings, Smoothing, MAX_BLEND_FEATURES};
 use std::sync::{Arc, OnceLock};
 
 /// One posed polygon of a composite.
@@ -204,7 +204,11 @@ impl SdfQuery {
     /// the distance depends on locally (exact queries: one or two, see
     /// [`SdfQuery::pose_gradients`]; smoothed queries: every member owning a blended feature).
     /// No allocation.
-    pub fn for_each_pose_gradient(&self, composite: &Composite, mut f: impl FnMut(usize, [f64; 3])) {
+    pub fn for_each_pose_gradient(
+        &self,
+        composite: &Composite,
+        mut f: impl FnMut(usize, [f64; 3]),
+    ) {
         if !self.is_finite() {
             return;
         }
@@ -217,7 +221,10 @@ impl SdfQuery {
         let items = self.blend.as_slice();
         for (i, c) in items.iter().enumerate() {
             if items[..i].iter().all(|o| o.member != c.member) {
-                f(c.member as usize, self.blend_gradient(composite, c.member, i));
+                f(
+                    c.member as usize,
+                    self.blend_gradient(composite, c.member, i),
+                );
             }
         }
     }
@@ -443,7 +450,9 @@ impl Composite {
         match self.settings.smoothing {
             Smoothing::None => q,
             Smoothing::Rounded { radius } => smooth::rounded(q, radius),
-            Smoothing::SoftMin { radius } => self.soft_min_query(frame, p, exclude, inside, q, radius),
+            Smoothing::SoftMin { radius } => {
+                self.soft_min_query(frame, p, exclude, inside, q, radius)
+            }
         }
     }
 

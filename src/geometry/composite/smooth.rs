@@ -59,8 +59,8 @@
 //! active constraints sit at the boundary from outside near those concave corners, use
 //! `SoftMin`.
 
-use super::{Composite, SdfQuery};
 use super::frame::Frame;
+use super::{Composite, SdfQuery};
 use nalgebra::{Point2, Vector2};
 
 /// Settings of a composite's signed-distance queries.
