@@ -1,0 +1,261 @@
+//! Interrupting `effopt solve` (issue 7): SIGINT stops cleanly with status `interrupted` and the
+//! best iterate, a second SIGINT exits at once with 130, `--time-limit` gives `time_limit`, and
+//! SIGKILL never leaves a partial solution.json.
+//!
+//! The long solve is problems/square-slide.toml (N_t = 20): it does not converge within its
+//! 3000 iterations (about 30 s in release, minutes in debug), so it is still running when the
+//! signal comes. Signals are sent with `kill(1)`, so no extra crate is needed.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+fn effopt_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_effopt"))
+}
+
+/// Starts `effopt solve PROBLEM --out OUT --quiet ARGS...`.
+fn start(problem: &Path, out: &Path, args: &[&str]) -> Child {
+    Command::new(effopt_path())
+        .arg("solve")
+        .arg(problem)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn signal(child: &Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([sig, &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill {sig} failed");
+}
+
+/// Waits until `path` exists (the solve has started: the problem copy is written just before
+/// it), at most 60 s.
+fn wait_for(path: &Path, child: &mut Child) {
+    let t = Instant::now();
+    while !path.exists() {
+        if let Some(s) = child.try_wait().unwrap() {
+            panic!("effopt ended before {} appeared: {s}", path.display());
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Waits for the child at most 60 s (then kills it and fails).
+fn wait(child: &mut Child) -> ExitStatus {
+    let t = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if t.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("effopt did not stop within 60 s");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn stderr_of(child: &mut Child) -> String {
+    let mut s = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut s).unwrap();
+    s
+}
+
+fn read_solution(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap();
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}\n{text}", path.display()))
+}
+
+/// Checks the contract's shape of a contact solution with N_t = 20, N_c = 2.
+fn check_square_slide_solution(v: &serde_json::Value, status: &str) {
+    assert_eq!(v["kind"], "contact", "{v}");
+    assert_eq!(v["status"], status, "{v}");
+    let effector = v["effector"].as_array().unwrap();
+    assert_eq!(effector.len(), 21, "{v}");
+    for pose in effector {
+        let pose = pose.as_array().unwrap();
+        assert_eq!(pose.len(), 3);
+        assert!(pose.iter().all(|x| x.as_f64().unwrap().is_finite()));
+    }
+    let s = v["path_length"].as_array().unwrap();
+    assert_eq!(s.len(), 2);
+    assert!(s.iter().all(|c| c.as_array().unwrap().len() == 20));
+    let surfaces = v["surfaces"].as_array().unwrap();
+    assert_eq!(surfaces.len(), 2);
+    assert!(surfaces.iter().all(|c| c.as_array().unwrap().len() == 21));
+    assert!(v["max_violation"].as_f64().unwrap().is_finite(), "{v}");
+    assert!(v["iterations"].as_u64().is_some(), "{v}");
+    assert!(v["objective"].as_f64().unwrap().is_finite(), "{v}");
+}
+
+const SLOW: &str = "problems/square-slide.toml";
+
+#[test]
+fn sigint_stops_the_solve_with_status_interrupted() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut child = start(Path::new(SLOW), &out, &[]);
+    wait_for(&out.join("problem.toml"), &mut child);
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the solve ended too soon"
+    );
+    signal(&child, "-INT");
+    let status = wait(&mut child);
+    let err = stderr_of(&mut child);
+    assert_eq!(status.code(), Some(3), "{err}");
+    check_square_slide_solution(&read_solution(&out.join("solution.json")), "interrupted");
+}
+
+#[test]
+fn time_limit_stops_the_solve_with_status_time_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut child = start(Path::new(SLOW), &out, &["--time-limit", "0.5"]);
+    let status = wait(&mut child);
+    let err = stderr_of(&mut child);
+    assert_eq!(status.code(), Some(3), "{err}");
+    check_square_slide_solution(&read_solution(&out.join("solution.json")), "time_limit");
+}
+
+#[test]
+fn a_second_sigint_exits_at_once_with_130() {
+    // The first SIGINT is seen at the next Ipopt iteration; a second one sent shortly after
+    // exits at once. If the solve happens to finish its iteration (and exit 3) between the
+    // two signals, the attempt is repeated; at least one attempt must exit 130, and no attempt
+    // may leave a partial solution.json.
+    let mut got_130 = false;
+    for _ in 0..5 {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let mut child = start(Path::new(SLOW), &out, &[]);
+        wait_for(&out.join("problem.toml"), &mut child);
+        std::thread::sleep(Duration::from_millis(300));
+        signal(&child, "-INT");
+        std::thread::sleep(Duration::from_millis(2));
+        let _ = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status();
+        let status = wait(&mut child);
+        let err = stderr_of(&mut child);
+        let solution = out.join("solution.json");
+        match status.code() {
+            Some(130) => {
+                if solution.exists() {
+                    read_solution(&solution);
+                }
+                got_130 = true;
+                break;
+            }
+            Some(3) => check_square_slide_solution(&read_solution(&solution), "interrupted"),
+            other => panic!("exit {other:?}: {err}"),
+        }
+    }
+    assert!(got_130, "no attempt exited with 130");
+}
+
+/// Every entry of `dir` but `keep`, as names.
+fn others(dir: &Path, keep: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !keep.contains(&n.as_str()))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn sigkill_mid_solve_keeps_the_previous_solution_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    // A complete previous result.
+    let sentinel = "{\"kind\": \"contact\", \"status\": \"solved\", \"sentinel\": true}\n";
+    std::fs::write(out.join("solution.json"), sentinel).unwrap();
+    let mut child = start(Path::new(SLOW), &out, &[]);
+    wait_for(&out.join("problem.toml"), &mut child);
+    std::thread::sleep(Duration::from_millis(500));
+    signal(&child, "-KILL");
+    let status = wait(&mut child);
+    assert_eq!(status.code(), None, "killed by a signal");
+    assert_eq!(
+        std::fs::read_to_string(out.join("solution.json")).unwrap(),
+        sentinel
+    );
+    // Mid-solve nothing is being written, so no temporary file is left either.
+    assert_eq!(
+        others(&out, &["solution.json", "problem.toml"]),
+        Vec::<String>::new()
+    );
+}
+
+/// A small contact problem that solves in well under a second.
+const QUICK: &str = r#"kind = "contact"
+[effector]
+dofs = ["x", "y", "theta"]
+max_speed = 1.0
+max_turn_rate = 0.5
+[[steps]]
+object = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+pose = [0.0, 0.0, 0.0]
+contacts = [ { point = [0.0, 0.5], tangent = [0.0, 1.0] } ]
+[[steps]]
+pose = [0.0, 0.1, 0.0]
+h = 0.5
+contacts = [ { point = [0.0, 0.6], tangent = [0.0, 1.0] } ]
+[[cost]]
+term = "proximity"
+"#;
+
+#[test]
+fn sigkill_at_any_moment_leaves_the_old_or_a_complete_new_solution() {
+    // Kills a short solve at increasing delays, from before the solve to after the write: the
+    // solution.json seen afterwards is always the sentinel or a complete solution. A kill
+    // inside the write may leave a temporary file (`.effopt-*.tmp` or `.tmp*`), never a
+    // partial solution.json.
+    let dir = tempfile::tempdir().unwrap();
+    let problem = dir.path().join("quick.toml");
+    std::fs::write(&problem, QUICK).unwrap();
+    let sentinel = "{\"kind\": \"contact\", \"status\": \"solved\", \"sentinel\": true}\n";
+    let mut replaced = 0;
+    for i in 0..12 {
+        let out = dir.path().join(format!("out{i}"));
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("solution.json"), sentinel).unwrap();
+        let mut child = start(&problem, &out, &[]);
+        std::thread::sleep(Duration::from_millis(40 * i));
+        let _ = child.kill();
+        let _ = wait(&mut child);
+        let text = std::fs::read_to_string(out.join("solution.json")).unwrap();
+        if text != sentinel {
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .unwrap_or_else(|e| panic!("partial solution.json after a kill: {e}\n{text}"));
+            assert_eq!(v["effector"].as_array().unwrap().len(), 2, "{v}");
+            replaced += 1;
+        }
+        for name in others(&out, &["solution.json", "problem.toml"]) {
+            assert!(
+                name.starts_with(".effopt-") || name.starts_with(".tmp"),
+                "stray {name}"
+            );
+        }
+    }
+    eprintln!("{replaced} of 12 kills came after the new solution.json was complete");
+}
