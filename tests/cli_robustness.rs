@@ -304,9 +304,93 @@ proptest! {
                 serde_json::from_str(&std::fs::read_to_string(&solution).unwrap()).unwrap();
             prop_assert!(v["status"].is_string(), "{}", v);
             eprintln!("solved a mutated {}: {}", EXAMPLES[file], v["status"]);
+            // `solved` only for a point that the independent check accepts.
+            if v["status"] == "solved" {
+                let o = effopt().arg("verify").arg(&path).arg(&solution).output().unwrap();
+                prop_assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
+            }
         } else {
             prop_assert!(!stderr.is_empty());
         }
+    }
+}
+
+#[test]
+fn solved_examples_pass_verify() {
+    // `solved` is never written for a point whose violation is above the tolerance: the
+    // independent recomputation of `effopt verify` agrees.
+    let dir = tempfile::tempdir().unwrap();
+    let quick = dir.path().join("quick.toml");
+    std::fs::write(&quick, QUICK).unwrap();
+    for problem in [quick.as_path(), Path::new("problems/cam.toml")] {
+        let out = dir.path().join(problem.file_stem().unwrap());
+        let v = solve_without_seconds(problem, &out);
+        assert_eq!(v["status"], "solved", "{v}");
+        effopt()
+            .arg("verify")
+            .arg(problem)
+            .arg(out.join("solution.json"))
+            .assert()
+            .success();
+    }
+}
+
+#[test]
+fn an_output_folder_that_is_a_file_is_exit_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::write(&out, "not a folder").unwrap();
+    let o = effopt()
+        .args(["solve", "problems/cam.toml", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("out") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "not a folder");
+}
+
+#[test]
+fn usage_errors_are_exit_2() {
+    for args in [
+        &["solve", "problems/cam.toml"][..],
+        &[
+            "solve",
+            "problems/cam.toml",
+            "--out",
+            "x",
+            "--time-limit",
+            "0",
+        ],
+        &[
+            "solve",
+            "problems/cam.toml",
+            "--out",
+            "x",
+            "--time-limit",
+            "nan",
+        ],
+        &[
+            "solve",
+            "problems/cam.toml",
+            "--out",
+            "x",
+            "--time-limit",
+            "soon",
+        ],
+        &["solve", "--out", "x"],
+        &["frobnicate"],
+    ] {
+        let o = effopt()
+            .args(args)
+            .current_dir(std::env::temp_dir())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
 }
 

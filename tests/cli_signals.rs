@@ -124,6 +124,31 @@ fn sigint_stops_the_solve_with_status_interrupted() {
 }
 
 #[test]
+fn sigint_in_a_batch_stops_the_batch() {
+    // After the first problem is interrupted the remaining ones are not started.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut child = Command::new(effopt_path())
+        .args(["solve", SLOW, "problems/cam.toml", "--quiet", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for(&out.join("square-slide").join("problem.toml"), &mut child);
+    std::thread::sleep(Duration::from_millis(500));
+    signal(&child, "-INT");
+    let status = wait(&mut child);
+    let err = stderr_of(&mut child);
+    assert_eq!(status.code(), Some(3), "{err}");
+    check_square_slide_solution(
+        &read_solution(&out.join("square-slide").join("solution.json")),
+        "interrupted",
+    );
+    assert!(!out.join("cam").join("solution.json").exists());
+}
+
+#[test]
 fn time_limit_stops_the_solve_with_status_time_limit() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
