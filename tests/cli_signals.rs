@@ -166,7 +166,7 @@ fn a_second_sigint_exits_at_once_with_130() {
     // two signals, the attempt is repeated; at least one attempt must exit 130, and no attempt
     // may leave a partial solution.json.
     let mut got_130 = false;
-    for _ in 0..5 {
+    for attempt in 0..5 {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");
         let mut child = start(Path::new(SLOW), &out, &[]);
@@ -185,6 +185,7 @@ fn a_second_sigint_exits_at_once_with_130() {
                 if solution.exists() {
                     read_solution(&solution);
                 }
+                eprintln!("exit 130 at attempt {}", attempt + 1);
                 got_130 = true;
                 break;
             }
