@@ -89,8 +89,6 @@ fn a_batch_solves_each_problem_as_alone() {
 }
 
 #[test]
-#[ignore = "bug: two batch files with the same stem write to the same DIR/<stem>/, the second \
-            silently replaces the first's solution.json (reported)"]
 fn a_batch_never_overwrites_one_result_with_another() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::create_dir_all(dir.path().join("a")).unwrap();

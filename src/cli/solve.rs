@@ -95,6 +95,18 @@ pub fn run(args: &Args) -> Outcome {
     if invalid {
         return Outcome::InvalidInput;
     }
+    // Folders are named by file stem: two files with one stem would overwrite each other.
+    for (i, a) in jobs.iter().enumerate() {
+        if let Some(b) = jobs[..i].iter().find(|b| b.out == a.out) {
+            eprintln!(
+                "error: {} and {} would both write to {}; rename one of them or solve them separately",
+                b.path.display(),
+                a.path.display(),
+                a.out.display()
+            );
+            return Outcome::InvalidInput;
+        }
+    }
     if let Some(job) = jobs
         .iter()
         .find(|j| matches!(j.problem, Problem::GraspQuality(_)))
