@@ -8,7 +8,7 @@ use effopt::grasp::jaws::{build_jaws, JawError, JawSettings};
 use effopt::grasp::problem::{
     DesignObject, EdgeContact, GraspObject, GraspProblem, GripperCost, Jaw,
 };
-use effopt::grasp::verify::verify_grasp;
+use effopt::grasp::verify::{verify_grasp, verify_grasp_with, VerifySettings};
 use nalgebra::Point2;
 use proptest::prelude::*;
 
@@ -186,6 +186,38 @@ fn a_contact_inside_another_objects_sweep_fails() {
     assert_eq!(untouched, vec![(0, 0), (0, 1)]);
     assert!(!jaws[1].check.passed);
     // It still penetrates nothing: the sweeps were subtracted.
+    assert!(jaws[0].check.max_sweep_overlap <= jaws[0].check.area_tolerance);
+}
+
+#[test]
+fn a_finite_sweep_length_checks_a_gripper_that_opens_less() {
+    // The hexagon at the square's height but 5 behind it in both jaw frames: with the default
+    // (conservative) sweep each object's sweep covers the other's contacts; a gripper opening
+    // only 1 beyond each grasp never brings them together.
+    let (p, mut g) = square_and_hexagon(0.0);
+    let th = g[1].effector.theta;
+    g[1].effector.x += 5.0 * th.cos();
+    g[1].effector.y += 5.0 * th.sin();
+    assert!(!verify_grasp(&p, &g, None, TOL).passed);
+    let short = VerifySettings {
+        sweep_length: Some(1.0),
+        ..VerifySettings::default()
+    };
+    let v = verify_grasp_with(&p, &g, None, &short);
+    assert!(v.passed, "{v:#?}");
+    // Jaws cannot be built for it by steps 1-4, though: the short sweep of the hexagon lies
+    // between the square's jaw-0 contacts and the jaw's back, and a front chain that is a
+    // function of height cannot go around it; the check says so instead of hiding it.
+    let jaws = build_jaws(
+        &p,
+        &g,
+        &JawSettings {
+            sweep_length: Some(1.0),
+            ..JawSettings::default()
+        },
+    )
+    .unwrap();
+    assert!(!jaws[0].check.passed);
     assert!(jaws[0].check.max_sweep_overlap <= jaws[0].check.area_tolerance);
 }
 

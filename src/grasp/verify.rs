@@ -131,14 +131,55 @@ pub struct GraspVerification {
     pub jaw_checks: Vec<JawCheck>,
 }
 
+/// Settings of [`verify_grasp_with`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VerifySettings {
+    /// Length tolerance (areas: times the objects' size). Default `1e-6`.
+    pub tolerance: f64,
+    /// Sweep length of Eq. (3.3) and of the jaw checks. Default `None`: long enough to reach
+    /// past every contact and jaw vertex (most conservative; see [`crate::grasp::jaws::check`]).
+    /// `Some(L_s)` checks exactly what an NLP with sweep length `L_s` enforced.
+    pub sweep_length: Option<f64>,
+}
+
+impl Default for VerifySettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-6,
+            sweep_length: None,
+        }
+    }
+}
+
 /// Verifies `grasps` (one per object) for `problem`, and the jaw polygons (each in its own jaw
-/// frame, as in `solution.json`) when given, to the length `tolerance`.
+/// frame, as in `solution.json`) when given, to the length `tolerance`, with the conservative
+/// default sweep length ([`VerifySettings`]).
 pub fn verify_grasp(
     problem: &GraspProblem,
     grasps: &[ObjectGrasp],
     jaws: Option<&[Vec<[f64; 2]>; 2]>,
     tolerance: f64,
 ) -> GraspVerification {
+    verify_grasp_with(
+        problem,
+        grasps,
+        jaws,
+        &VerifySettings {
+            tolerance,
+            sweep_length: None,
+        },
+    )
+}
+
+/// [`verify_grasp`] with explicit settings.
+pub fn verify_grasp_with(
+    problem: &GraspProblem,
+    grasps: &[ObjectGrasp],
+    jaws: Option<&[Vec<[f64; 2]>; 2]>,
+    settings: &VerifySettings,
+) -> GraspVerification {
+    let tolerance = settings.tolerance;
+    let sweep_length = settings.sweep_length;
     let mut v = GraspVerification {
         passed: false,
         max_violation: 0.0,
@@ -160,13 +201,19 @@ pub fn verify_grasp(
         ));
         return v;
     }
+    if sweep_length.is_some_and(|l| !(l.is_finite() && l >= 0.0)) {
+        v.errors.push(format!(
+            "sweep length must be finite and >= 0, got {sweep_length:?}"
+        ));
+        return v;
+    }
     if let Err(e) = validate_grasps(problem, grasps) {
         v.errors.push(e.to_string());
         return v;
     }
 
     v.edge_positions = Some(edge_positions(grasps, tolerance));
-    let clearances = match contact_clearance(problem, grasps) {
+    let clearances = match contact_clearance(problem, grasps, sweep_length) {
         Ok(c) => c,
         Err(e) => {
             v.errors.push(e);
@@ -193,7 +240,7 @@ pub fn verify_grasp(
 
     qp_families(problem, grasps, &clearances, &mut v);
     if let Some(jaws) = jaws {
-        jaw_families(problem, grasps, jaws, tolerance, &mut v);
+        jaw_families(problem, grasps, jaws, settings, &mut v);
     }
 
     let counted: Vec<&FamilyCheck> = [
@@ -233,6 +280,7 @@ fn edge_positions(grasps: &[ObjectGrasp], tolerance: f64) -> FamilyCheck {
 fn contact_clearance(
     problem: &GraspProblem,
     grasps: &[ObjectGrasp],
+    sweep_length: Option<f64>,
 ) -> Result<Vec<Vec<(usize, f64)>>, String> {
     let mut out = vec![Vec::new(); problem.objects.len()];
     for jaw in [Jaw::Zero, Jaw::One] {
@@ -245,7 +293,8 @@ fn contact_clearance(
             .iter()
             .map(|c| s * c.p_e.x)
             .fold(f64::NEG_INFINITY, f64::max);
-        let sweeps = swept_objects(problem, grasps, jaw, reach).map_err(|e| e.to_string())?;
+        let sweeps =
+            swept_objects(problem, grasps, jaw, reach, sweep_length).map_err(|e| e.to_string())?;
         let composite = Composite::new(
             sweeps
                 .into_iter()
@@ -337,9 +386,10 @@ fn jaw_families(
     problem: &GraspProblem,
     grasps: &[ObjectGrasp],
     jaws: &[Vec<[f64; 2]>; 2],
-    tolerance: f64,
+    settings: &VerifySettings,
     v: &mut GraspVerification,
 ) {
+    let tolerance = settings.tolerance;
     let mut polygons = Vec::with_capacity(2);
     for (j, verts) in jaws.iter().enumerate() {
         match Polygon::new(verts.iter().map(|p| Point2::new(p[0], p[1])).collect()) {
@@ -354,7 +404,14 @@ fn jaw_families(
     let mut gap = (0.0_f64, None);
     let mut pen = (0.0_f64, None);
     for (jaw, polygon) in [Jaw::Zero, Jaw::One].into_iter().zip(&polygons) {
-        let check = match check_jaw(problem, grasps, jaw, polygon, tolerance) {
+        let check = match check_jaw(
+            problem,
+            grasps,
+            jaw,
+            polygon,
+            tolerance,
+            settings.sweep_length,
+        ) {
             Ok(c) => c,
             Err(e) => {
                 v.errors.push(format!("jaw {}: {e}", jaw.index()));

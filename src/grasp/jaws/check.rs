@@ -6,10 +6,13 @@
 //! Sweeps. In jaw `j`'s frame `E_j` the object `k` sits at `object_pose_in_jaw` when grasped;
 //! before the jaw closed it was further along the jaw's closing direction `u_j = s_j x`
 //! (`s_0 = +1`, `s_1 = -1`), so the region it covers while the jaw closes is the object swept
-//! along `u_j` (jaw 0: toward `+x`, jaw 1: toward `-x`). The sweep length is chosen so the
-//! swept shape reaches past every point of interest (the jaw's contacts and, when checking a
-//! given jaw, its vertices) by one object size: the fully open jaw is then beyond anything
-//! the jaw material could touch, and any longer sweep gives the same answer.
+//! along `u_j` (jaw 0: toward `+x`, jaw 1: toward `-x`). By default (`sweep_length: None`)
+//! the sweep length is chosen so the swept shape reaches past every point of interest (the
+//! jaw's contacts and, when checking a given jaw, its vertices) by one object size: the fully
+//! open jaw is then beyond anything the jaw material could touch, any longer sweep gives the
+//! same answer, and the check is the most conservative one. `Some(L)` sweeps every object by
+//! exactly `L` (a gripper whose jaws open by `L` more than at the grasp; pass the NLP's sweep
+//! length `L_s` to check against exactly what it enforced).
 
 use std::sync::Arc;
 
@@ -189,9 +192,9 @@ pub fn object_in_jaw(
 }
 
 /// Every object swept along `jaw`'s closing direction in its frame, `~Psi^{E_j}[k]` for all
-/// `k` (Sec. 3.3), each long enough to reach `reach + size` along the closing coordinate
-/// `u = s_j x`, where `size` is [`object_size`]. Pass as `reach` the largest `u` of anything to
-/// be tested against the sweeps.
+/// `k` (Sec. 3.3): by `sweep_length` when given, else each long enough to reach
+/// `reach + size` along the closing coordinate `u = s_j x`, where `size` is [`object_size`].
+/// Pass as `reach` the largest `u` of anything to be tested against the sweeps.
 ///
 /// # Errors
 /// [`JawError::Sweep`] if a sweep fails (non-finite input), [`JawError::Polygon`].
@@ -200,6 +203,7 @@ pub fn swept_objects(
     grasps: &[ObjectGrasp],
     jaw: Jaw,
     reach: f64,
+    sweep_length: Option<f64>,
 ) -> Result<Vec<Polygon>, JawError> {
     let s = jaw.closing_sign();
     let size = object_size(problem);
@@ -212,7 +216,7 @@ pub fn swept_objects(
                 .iter()
                 .map(|v| s * v.x)
                 .fold(f64::INFINITY, f64::min);
-            let length = (reach - u_min).max(0.0) + size;
+            let length = sweep_length.unwrap_or((reach - u_min).max(0.0) + size);
             sweep(&placed, &direction, length).map_err(|source| JawError::Sweep {
                 jaw: jaw.index(),
                 object: k,
@@ -270,7 +274,7 @@ fn single(polygon: &Polygon) -> Composite {
 
 /// Checks `polygon` (jaw `jaw`'s frame) as that jaw against every grasp: each contact of the
 /// jaw lies within `tolerance` of its boundary, and no object, at its grasp or swept along the
-/// closing motion, shares more than `tolerance * size` area with it or reaches deeper than
+/// closing motion (`sweep_length` as in [`swept_objects`]), shares more than `tolerance * size` area with it or reaches deeper than
 /// `tolerance` into it (vertex depths both ways).
 ///
 /// # Errors
@@ -281,6 +285,7 @@ pub fn check_jaw(
     jaw: Jaw,
     polygon: &Polygon,
     tolerance: f64,
+    sweep_length: Option<f64>,
 ) -> Result<JawCheck, JawError> {
     validate_grasps(problem, grasps)?;
     let s = jaw.closing_sign();
@@ -292,7 +297,7 @@ pub fn check_jaw(
         .chain(contacts.iter().map(|c| &c.p_e))
         .map(|v| s * v.x)
         .fold(f64::NEG_INFINITY, f64::max);
-    let sweeps = swept_objects(problem, grasps, jaw, reach)?;
+    let sweeps = swept_objects(problem, grasps, jaw, reach, sweep_length)?;
     let jaw_region = boolean::union(&[polygon.vertices().to_vec()]);
 
     let touches: Vec<ContactTouch> = contacts

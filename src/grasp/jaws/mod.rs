@@ -23,7 +23,10 @@
 //! back. Hence if the first difference has more than one component of non-negligible area,
 //! the back is moved behind every object whose vertical extent meets the jaw's (plus
 //! `thickness`) and the difference is taken again: then the back strip is free and the jaw is
-//! connected. Of the components left (slivers below the area tolerance aside), the one
+//! connected. (This guarantee needs sweeps reaching past the jaw, the default; with a short
+//! `sweep_length` an object's sweep can end between a contact and the back, and a front that
+//! is a function of height cannot go around it: the check then reports untouched contacts.)
+//! Of the components left (slivers below the area tolerance aside), the one
 //! touching the most contacts is kept, ties going to the larger area; the discarded area is
 //! reported. A jaw with a single contact is a `thickness` by `2 margin` block behind it (minus
 //! the sweeps), no special case needed.
@@ -135,6 +138,9 @@ pub struct JawSettings {
     /// this times the objects' size). Default `Relative(1e-6)`: well above `i_overlay`'s
     /// snapping (about `1e-12` of the bounds) and an NLP's constraint tolerance.
     pub tolerance: Extent,
+    /// The sweep length of step 4 and of the check (see [`check`]). Default `None`: long
+    /// enough to reach past the whole jaw (the most conservative choice).
+    pub sweep_length: Option<f64>,
 }
 
 impl Default for JawSettings {
@@ -143,6 +149,7 @@ impl Default for JawSettings {
             thickness: Extent::Relative(0.25),
             margin: Extent::Relative(0.05),
             tolerance: Extent::Relative(1e-6),
+            sweep_length: None,
         }
     }
 }
@@ -203,11 +210,18 @@ pub fn build_jaws(
     if !(tolerance.is_finite() && tolerance > 0.0) {
         return Err(JawError::BadSetting("tolerance"));
     }
+    if settings
+        .sweep_length
+        .is_some_and(|l| !(l.is_finite() && l >= 0.0))
+    {
+        return Err(JawError::BadSetting("sweep_length"));
+    }
     let lengths = Lengths {
         size,
         thickness,
         margin,
         tolerance,
+        sweep_length: settings.sweep_length,
     };
     Ok([
         build_jaw(problem, grasps, Jaw::Zero, &lengths)?,
@@ -221,6 +235,7 @@ struct Lengths {
     thickness: f64,
     margin: f64,
     tolerance: f64,
+    sweep_length: Option<f64>,
 }
 
 fn build_jaw(
@@ -247,7 +262,7 @@ fn build_jaw(
     let u_front_min = front.iter().map(|p| s * p.x).fold(f64::INFINITY, f64::min);
 
     // Step 4's subtrahend, reaching past the whole front (any jaw point has u <= u_front_max).
-    let sweeps = swept_objects(problem, grasps, jaw, u_front_max)?;
+    let sweeps = swept_objects(problem, grasps, jaw, u_front_max, len.sweep_length)?;
     let clip = boolean::union(
         &sweeps
             .iter()
@@ -295,7 +310,14 @@ fn build_jaw(
     let polygon =
         Polygon::new(best.outer.clone()).map_err(|source| JawError::Polygon { jaw: j, source })?;
     let vertices = polygon.vertices().iter().map(|v| [v.x, v.y]).collect();
-    let check = check_jaw(problem, grasps, jaw, &polygon, len.tolerance)?;
+    let check = check_jaw(
+        problem,
+        grasps,
+        jaw,
+        &polygon,
+        len.tolerance,
+        len.sweep_length,
+    )?;
     Ok(JawShape {
         jaw,
         polygon,
