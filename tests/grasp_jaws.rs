@@ -439,3 +439,46 @@ proptest! {
         prop_assert!(v.passed, "{:#?}", v);
     }
 }
+
+/// The example problems' objects, each grasped at its file orientation across its bounding
+/// box and stacked 3.5 apart along the jaws: every jaw passes its check and the whole
+/// solution verifies (the T and M shapes of the non-convex set included).
+#[test]
+fn example_problems_stacked_grasps_give_valid_jaws() {
+    for name in ["grasp-compact", "grasp-torque", "grasp-nonconvex"] {
+        let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let effopt::io::Problem::Grasp(p) = effopt::io::load_problem(&path).unwrap() else {
+            panic!("{name} is not a grasp problem");
+        };
+        let grasps: Vec<ObjectGrasp> = p
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(k, o)| {
+                let (lo, hi) = o.object.polygon.bounds();
+                let centre = o
+                    .pose
+                    .transform_point(&Point2::new(0.5 * (hi.x + lo.x), 0.0));
+                let lift = 3.5 * k as f64;
+                let th = o.pose.theta;
+                ObjectGrasp {
+                    effector: Pose::new(centre.x + lift * th.sin(), centre.y - lift * th.cos(), th),
+                    opening: hi.x - lo.x,
+                    t: o.object.contacts.iter().map(|c| c.t).collect(),
+                }
+            })
+            .collect();
+        let jaws = build_jaws(&p, &grasps, &JawSettings::default()).unwrap();
+        for shape in &jaws {
+            assert!(
+                shape.check.passed,
+                "{name} jaw {}: {:?}",
+                shape.jaw.index(),
+                shape.check
+            );
+        }
+        let plain = [jaws[0].vertices.clone(), jaws[1].vertices.clone()];
+        let v = verify_grasp(&p, &grasps, Some(&plain), TOL);
+        assert!(v.passed, "{name}: {v:#?}");
+    }
+}
