@@ -276,7 +276,17 @@ fn sigkill_at_any_moment_leaves_the_old_or_a_complete_new_solution() {
             assert_eq!(v["effector"].as_array().unwrap().len(), 2, "{v}");
             replaced += 1;
         }
-        for name in others(&out, &["solution.json", "problem.toml"]) {
+        // The figures are written (atomically, each complete) after solution.json.
+        for name in others(
+            &out,
+            &[
+                "solution.json",
+                "problem.toml",
+                "world.svg",
+                "effector.svg",
+                "motion.svg",
+            ],
+        ) {
             assert!(
                 name.starts_with(".effopt-") || name.starts_with(".tmp"),
                 "stray {name}"

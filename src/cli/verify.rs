@@ -7,6 +7,12 @@ use std::path::PathBuf;
 
 use effopt::contact::solution::ContactSolution;
 use effopt::contact::verify::verify;
+use effopt::geometry::Pose;
+use effopt::grasp::config::ObjectGrasp;
+use effopt::grasp::nlp::{max_diameter, GraspSettings};
+use effopt::grasp::problem::GraspProblem;
+use effopt::grasp::solution::GraspSolution;
+use effopt::grasp::verify::{verify_grasp_with, VerifySettings};
 use effopt::io::{load_problem, Problem};
 
 use super::Outcome;
@@ -92,12 +98,78 @@ pub fn run(args: &Args) -> Outcome {
             );
             Outcome::InvalidInput
         }
-        Problem::Grasp(_) => {
-            eprintln!(
-                "error: {}: grasp solutions are verified once the grasp module lands",
-                args.problem.display()
-            );
-            Outcome::InvalidInput
+        Problem::Grasp(problem) => verify_grasp_solution(&problem, &args.solution),
+    }
+}
+
+/// Verifies every kept gripper of a grasp solution: contact clearance against the swept
+/// composites (with the NLP's sweep length), edge positions, the grasp QPs re-solved, and the
+/// jaw polygons against every object. Exit 0 when the best gripper passes.
+fn verify_grasp_solution(problem: &GraspProblem, path: &PathBuf) -> Outcome {
+    let solution: GraspSolution = match read_solution(path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
         }
+    };
+    let nlp = GraspSettings::default();
+    let settings = VerifySettings {
+        tolerance: nlp.constraint_tolerance,
+        sweep_length: Some(nlp.sweep_length.unwrap_or(nlp.sweep_factor * max_diameter(problem))),
+    };
+    if solution.solutions.is_empty() {
+        println!("no gripper to verify: every run failed");
+        return Outcome::NoSolution;
+    }
+    let mut best_passed = false;
+    for (rank, s) in solution.solutions.iter().enumerate() {
+        let grasps: Vec<ObjectGrasp> = s
+            .grasps
+            .iter()
+            .map(|g| ObjectGrasp {
+                effector: Pose::from_array(g.effector),
+                opening: g.opening,
+                t: g.t.clone(),
+            })
+            .collect();
+        let v = verify_grasp_with(problem, &grasps, s.jaws.as_ref(), &settings);
+        println!(
+            "gripper {}: {} (max violation {:.3e}, tolerance {:.1e})",
+            rank + 1,
+            if v.passed { "ok" } else { "VIOLATED" },
+            v.max_violation,
+            v.tolerance
+        );
+        let families = [
+            ("contact clearance (3.3)", &v.contact_clearance),
+            ("edge positions", &v.edge_positions),
+            ("grasp feasibility (3.1)", &v.grasp_feasibility),
+            ("torque robustness (3.5)", &v.torque_robustness),
+            ("jaw contacts", &v.jaw_contacts),
+            ("jaw penetration", &v.jaw_penetration),
+            ("jaw interpenetration", &v.jaw_interpenetration),
+        ];
+        for (name, family) in families {
+            if let Some(f) = family {
+                println!(
+                    "  {name:<26} {:>10.3e}  {}{}",
+                    f.violation,
+                    if f.passed { "ok" } else { "VIOLATED" },
+                    if f.counted { "" } else { " (reported, not counted)" }
+                );
+            }
+        }
+        for e in &v.errors {
+            println!("  error: {e}");
+        }
+        if rank == 0 {
+            best_passed = v.passed;
+        }
+    }
+    if best_passed {
+        Outcome::Success
+    } else {
+        Outcome::NoSolution
     }
 }
