@@ -307,7 +307,7 @@ pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSetti
         let j = rng.random_range(0..=i);
         order.swap(i, j);
     }
-    let mut grasps = vec![None; n];
+    let mut grasps: Vec<Option<ObjectGrasp>> = vec![None; n];
     let mut y = 0.0;
     for &k in &order {
         let o = &problem.objects[k];
@@ -331,8 +331,16 @@ pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSetti
             t: ts[k].clone(),
         });
     }
+    // Centre the stack on the jaw frames' origins (where J_PC pulls the contacts).
+    let mut grasps: Vec<ObjectGrasp> =
+        grasps.into_iter().map(|g| g.expect("every object placed")).collect();
+    for g in &mut grasps {
+        let shift = rotation(g.effector.theta) * nalgebra::Vector2::new(0.0, 0.5 * y);
+        g.effector.x += shift.x;
+        g.effector.y += shift.y;
+    }
     Start {
-        grasps: grasps.into_iter().map(|g| g.expect("every object placed")).collect(),
+        grasps,
         report: StartReport {
             feasible: infeasible.is_empty(),
             attempts,

@@ -12,14 +12,17 @@
 //! theta_E`, the opening `gamma`, and the contacts' `t_i`.
 //!
 //! # Gauge freedoms
-//! The problem is invariant under (a) a common shift `s` of every jaw-frame point (move every
-//! `p_E[k]` by `-R(theta_E[k]) s`: the contact points, the swept objects and `J_PC` all shift or
-//! stay), and (b) a common change of every opening by `2 delta` (jaw 0's points move by
-//! `+delta e_x`, jaw 1's by `-delta e_x`, each jaw's composite with them). Flat directions slow
-//! a quasi-Newton method down, so by default ([`GraspSettings::fix_gauge`]) `x_E[0]`, `y_E[0]`
-//! and `gamma[0]` are fixed at their starting values (equal bounds; Ipopt removes them). This
-//! loses no solution: any solution can be shifted to match. `gamma >= 0` is kept as a bound on
-//! every object (a physical opening); with the gauge fixed it is rarely active.
+//! Without `J_P` the problem is invariant under (a) a common shift `s` of every jaw-frame point
+//! (move every `p_E[k]` by `-R(theta_E[k]) s`: the contact points and the swept objects shift
+//! together), and (b) a common change of every opening by `2 delta` (jaw 0's points move by
+//! `+delta e_x`, jaw 1's by `-delta e_x`, each jaw's composite with them). `J_PC` as the thesis
+//! writes it is *not* invariant: its centroid divides by the number of objects `N_t + 1`, not
+//! by the number of points, so with two contacts per jaw per object it equals
+//! `sum |p_i^{E_j}[k]|^2` and pulls the contacts towards the jaw frames' origins. So the gauge
+//! is fixed ([`GraspSettings::fix_gauge`], default automatic) only when there is no `J_P`
+//! term: then `x_E[0]`, `y_E[0]` and `gamma[0]` are held at their starting values (equal
+//! bounds; Ipopt removes them), which loses no solution. `gamma >= 0` is a bound on every
+//! object (a physical opening).
 //!
 //! # Failed evaluations
 //! Where a grasp QP is infeasible the objective evaluation fails ([`EvalFailure`]), so Ipopt
@@ -51,8 +54,13 @@ pub struct GraspSettings {
     /// most about one object diameter when the gripper closes on an object, plus the object's
     /// own extent, plus a margin of one diameter.
     pub sweep_factor: f64,
-    /// Fix the gauge freedoms (module docs). Default `true`.
-    pub fix_gauge: bool,
+    /// Fix the gauge freedoms (module docs): `Some(true)` always, `Some(false)` never.
+    /// Default `None`: only when there is no `J_P` term (then they are true symmetries).
+    pub fix_gauge: Option<bool>,
+    /// A grasp metric above this counts as a failed evaluation (Ipopt backtracks), Sec. 3.4:
+    /// `J_G*` grows without bound towards infeasible grasps and its gradient with it, which
+    /// ruins the quasi-Newton model; good grasps have metrics of order 1. Default `1e3`.
+    pub max_grasp_metric: f64,
     /// Ipopt's iteration limit per run. Default `300`.
     pub max_iterations: usize,
     /// Ipopt's `tol`. Default `1e-6`.
@@ -70,7 +78,8 @@ impl Default for GraspSettings {
             qp: QpSettings::default(),
             sweep_length: None,
             sweep_factor: 3.0,
-            fix_gauge: true,
+            fix_gauge: None,
+            max_grasp_metric: 1e3,
             max_iterations: 300,
             tolerance: 1e-6,
             acceptable_tolerance: 1e-4,
@@ -143,6 +152,7 @@ pub struct GraspNlp<'p> {
     terms: Vec<Box<dyn PlacementCost>>,
     start: Vec<f64>,
     fix_gauge: bool,
+    max_metric: f64,
     sweep_length: f64,
     points: Vec<ContactPoint>,
     qp_grad: Vec<f64>,
@@ -206,6 +216,7 @@ impl<'p> GraspNlp<'p> {
             });
         }
         let qps = build_qps(problem, &settings.qp)?;
+        let fix_gauge = settings.fix_gauge.unwrap_or(terms.is_empty());
         let sweep_length = settings
             .sweep_length
             .unwrap_or(settings.sweep_factor * max_diameter(problem));
@@ -224,7 +235,8 @@ impl<'p> GraspNlp<'p> {
             qps,
             terms,
             start,
-            fix_gauge: settings.fix_gauge,
+            fix_gauge,
+            max_metric: settings.max_grasp_metric,
             sweep_length,
             points: Vec::with_capacity(m),
             qp_grad: vec![0.0; max_contacts + 1],
@@ -274,13 +286,32 @@ impl<'p> GraspNlp<'p> {
         out
     }
 
-    /// The largest violation `max(0, -phi)` of (3.4b) at `x` (`+inf` when the swept shapes
-    /// cannot be formed).
+    /// The largest violation at `x` of Eq. (3.3) exactly as the thesis writes it: `max(0,
+    /// -phi_j(p))` with `phi_j` the signed distance to the union of *all* swept objects, the
+    /// contact's own included (`+inf` when the swept shapes cannot be formed).
     pub fn max_violation(&mut self, x: &[f64]) -> f64 {
-        if self.eval_constraints(x).is_err() {
+        let Ok(scene) = SweptScene::build(self.problem, &self.layout, x, self.sweep_length) else {
             return f64::INFINITY;
-        }
-        self.con_g.iter().fold(0.0, |m, &g| m.max(-g))
+        };
+        contact_points(self.problem, &self.layout, x, &mut self.points);
+        self.points
+            .iter()
+            .map(|c| scene.exact_distance(c))
+            .fold(0.0, |m, d| m.max(-d))
+    }
+
+    /// Own-edge visibility rows: `s_j (R(theta_O - theta_E) n_i)_x` and its derivative with
+    /// respect to `theta_E`, `s_j (R(theta_O - theta_E) n_i)_y`.
+    fn visibility<'a>(&'a self, x: &'a [f64]) -> impl Iterator<Item = (f64, f64)> + 'a {
+        self.problem.objects.iter().enumerate().flat_map(move |(k, o)| {
+            let phi = o.pose.theta - x[self.layout.theta(k)];
+            let r = crate::geometry::rotation(phi);
+            o.object.contacts.iter().map(move |c| {
+                let n = r * o.object.inward_normal(c.edge);
+                let s = c.jaw.closing_sign();
+                (s * n.x, s * n.y)
+            })
+        })
     }
 
     /// The contact points in their jaw frames at `x`.
@@ -315,6 +346,11 @@ impl<'p> GraspNlp<'p> {
                     .map_err(|e| {
                         EvalFailure::new(format!("grasp QP of object {k}: {e}"))
                     })?;
+                if v > self.max_metric {
+                    return Err(EvalFailure::new(format!(
+                        "grasp metric of object {k} is {v:e}, above the cap"
+                    )));
+                }
                 total += v;
                 // d/dtheta_E = d/dtheta (theta = theta_E - theta_O), Eq. (3.4a).
                 self.cost_grad[self.layout.theta(k)] += grad[0];
@@ -407,8 +443,10 @@ impl NlpProblem for GraspNlp<'_> {
         self.layout.len()
     }
 
+    /// `m` non-penetration rows (one per contact), then `m` own-edge visibility rows
+    /// (see [`nonpen`]).
     fn num_constraints(&self) -> usize {
-        self.con_g.len()
+        2 * self.con_g.len()
     }
 
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
@@ -430,6 +468,7 @@ impl NlpProblem for GraspNlp<'_> {
     }
 
     fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        // phi >= 0 and visibility >= 0.
         lower.fill(0.0);
         upper.fill(f64::INFINITY);
     }
@@ -450,7 +489,11 @@ impl NlpProblem for GraspNlp<'_> {
 
     fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
         self.eval_constraints(x)?;
-        g.copy_from_slice(&self.con_g);
+        let m = self.con_g.len();
+        g[..m].copy_from_slice(&self.con_g);
+        for (r, (vis, _)) in self.visibility(x).enumerate() {
+            g[m + r] = vis;
+        }
         Ok(())
     }
 
@@ -470,12 +513,22 @@ impl NlpProblem for GraspNlp<'_> {
                 r += 1;
             }
         }
+        for k in 0..self.layout.objects() {
+            for _ in 0..self.layout.contacts(k) {
+                s.push((r, self.layout.theta(k)));
+                r += 1;
+            }
+        }
         s
     }
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> EvalResult<()> {
         self.eval_constraints(x)?;
-        values.copy_from_slice(&self.con_rows);
+        let n = self.con_rows.len();
+        values[..n].copy_from_slice(&self.con_rows);
+        for (r, (_, d)) in self.visibility(x).enumerate() {
+            values[n + r] = d;
+        }
         Ok(())
     }
 }

@@ -1,7 +1,23 @@
-//! The non-penetration constraints (3.3)/(3.4b): `phi_j(p_i^{E_j}[k]) >= 0` for every contact,
-//! with `phi_j` the exact signed distance to the union of *all* swept objects in jaw `j`'s
-//! frame (the contact's own object included: Sec. 3.3 explains that leaving it out, as in
-//! Chap. 2, can make the union disjoint).
+//! The non-penetration constraints (3.3)/(3.4b) for every contact `p_i^{E_j}[k]`.
+//!
+//! Eq. (3.3) measures against the union of *all* swept objects, the contact's own included.
+//! But a contact always lies on its own object's boundary, so with its own object in the union
+//! the constraint is identically zero, with a zero gradient, wherever the contact is visible
+//! from the jaw: every constraint is active and degenerate at every iterate. Measured with
+//! Ipopt, this pins the slacks at the bound, the barrier multipliers grow like `mu / 1e-8`,
+//! and as soon as another object's sweep touches a contact the dual infeasibility jumps to
+//! `1e11` and the runs do not converge. So the constraint is split into two non-degenerate
+//! parts that together say the same for convex objects:
+//! - `phi_j^{(k)}(p) >= 0`, the exact signed distance to the union of the *other* objects'
+//!   sweeps (the composite's owner exclusion, as Eq. (2.3c) does in Chapter 2; the composite
+//!   handles disjoint unions exactly, the complication Sec. 3.3 warns of);
+//! - visibility of the contact's own edge from its jaw: the inward normal in the jaw frame has
+//!   a non-negative component along the closing direction, `s_j (R(theta_O - theta_E) n_i)_x
+//!   >= 0` (a back-facing edge lies inside its own sweep).
+//!
+//! For a non-convex object an edge can face the jaw and still be hidden by another part of the
+//! same object; that case is not constrained here (the jaw verification re-checks the exact
+//! Eq. (3.3) at the solution, and `max_violation` reports it).
 //!
 //! Each swept object is one composite member with the identity pose whose vertices are the
 //! exact outline of [`super::swept`]; the composite is rebuilt per evaluation (the outline is
@@ -82,7 +98,13 @@ impl SweptScene {
     pub fn distance(&self, c: &ContactPoint, row: &mut [f64]) -> f64 {
         row.fill(0.0);
         let comp = &self.composites[c.jaw];
-        let q = comp.signed_distance(&c.p, None);
+        // The union over the other objects (the contact's own object excluded, as in Eq.
+        // (2.3c)); see the module docs for why, and for the own-edge visibility constraint.
+        let q = comp.signed_distance(&c.p, Some(c.object));
+        if !q.is_finite() {
+            // A single object: nothing else to penetrate; a constant, positive value.
+            return 1.0;
+        }
         let outline = &self.outlines[c.jaw][q.member];
         // At distances at the rounding level (a contact on its own object's edge, the usual
         // active case) the direction (p - closest) / distance is noise: use the closest edge's
@@ -135,6 +157,19 @@ impl SweptScene {
             }
         }
         q.distance
+    }
+}
+
+impl SweptScene {
+    /// The signed distance of `c` to the union of *all* swept objects in its jaw frame, Eq.
+    /// (3.3) exactly (for reporting; values within rounding of zero count as zero).
+    pub fn exact_distance(&self, c: &ContactPoint) -> f64 {
+        let d = self.composites[c.jaw].signed_distance(&c.p, None).distance;
+        if d.abs() <= 1e-10 * (1.0 + c.p.coords.norm()) {
+            0.0
+        } else {
+            d
+        }
     }
 }
 
