@@ -61,7 +61,9 @@ pub struct GraspSettings {
     /// `J_G*` grows without bound towards infeasible grasps and its gradient with it, which
     /// ruins the quasi-Newton model; good grasps have metrics of order 1. Default `1e3`.
     pub max_grasp_metric: f64,
-    /// Ipopt's iteration limit per run. Default `300`.
+    /// Ipopt's iteration limit per run. Default `200` (the SDF ridges and the QP's active-set
+    /// changes make the problem non-smooth: runs rarely meet `tol` and mostly stop here, at
+    /// feasible points whose cost no longer improves much).
     pub max_iterations: usize,
     /// Ipopt's `tol`. Default `1e-6`.
     pub tolerance: f64,
@@ -80,7 +82,7 @@ impl Default for GraspSettings {
             sweep_factor: 3.0,
             fix_gauge: None,
             max_grasp_metric: 1e3,
-            max_iterations: 300,
+            max_iterations: 200,
             tolerance: 1e-6,
             acceptable_tolerance: 1e-4,
             constraint_tolerance: 1e-6,

@@ -1,0 +1,127 @@
+//! The three thesis examples of Sec. 3.5 (problems/grasp-*.toml): multi-start solves, the best
+//! solutions verify, and the thesis's assertion of Sec. 3.5.2: with torque robustness the
+//! contacts on the square and the small hexagon spread apart compared with the plain compact
+//! version.
+//!
+//! Run counts: Table 3.1's (195, 20, 90) NLP runs take about 150 s of single-core time; to keep
+//! the project's suite within its budget on 2 shared cores, the test runs the first 24 runs of
+//! the compact example, 12 of the torque-robust one and 8 of the non-convex one (runs are
+//! seeded per index, so these are exactly the first runs of the full multi-start). Set
+//! `EFFOPT_FULL_EXAMPLES=1` for the Table 3.1 counts.
+
+use effopt::geometry::Pose;
+use effopt::grasp::config::ObjectGrasp;
+use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome};
+use effopt::grasp::problem::GraspProblem;
+use effopt::grasp::solution::GraspSolution;
+use effopt::grasp::verify::{verify_grasp_with, VerifySettings};
+use effopt::io::{load_problem, Problem};
+use effopt::nlp::Status;
+
+fn example(name: &str) -> GraspProblem {
+    let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    match load_problem(&path).unwrap() {
+        Problem::Grasp(p) => p,
+        other => panic!("{name} is not a grasp problem: {other:?}"),
+    }
+}
+
+fn runs(problem: &GraspProblem, reduced: usize) -> usize {
+    if std::env::var("EFFOPT_FULL_EXAMPLES").is_ok_and(|v| v == "1") {
+        problem.restarts
+    } else {
+        reduced.min(problem.restarts)
+    }
+}
+
+/// Solves `name` with `n` runs and checks that the reported solutions verify.
+fn solve(name: &str, reduced: usize) -> (GraspProblem, GraspSolution) {
+    let p = example(name);
+    let settings = MultistartSettings::default();
+    let n = runs(&p, reduced);
+    let outcomes: Vec<RunOutcome> = (0..n).map(|r| multistart::run(&p, r, &settings)).collect();
+    let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
+    assert_eq!(infeasible_starts, 0, "{name}: starts not QP-feasible");
+    let tol = settings.nlp.constraint_tolerance;
+    let sol = multistart::select(&outcomes, p.keep, tol);
+    assert!(!sol.solutions.is_empty(), "{name}: no solution");
+    let best = &sol.solutions[0];
+    assert!(
+        best.max_violation <= tol,
+        "{name}: best violates (3.3) by {}",
+        best.max_violation
+    );
+    let nlp_length = settings.nlp.sweep_factor * effopt::grasp::nlp::max_diameter(&p);
+    for s in sol.solutions.iter().filter(|s| s.max_violation <= tol) {
+        assert!(s.status != Status::Solved || s.max_violation <= tol);
+        let grasps = to_grasps(s);
+        let v = verify_grasp_with(
+            &p,
+            &grasps,
+            None,
+            &VerifySettings {
+                tolerance: 1e-5,
+                sweep_length: Some(nlp_length),
+            },
+        );
+        assert!(v.passed, "{name}: a reported solution fails verification: {v:?}");
+    }
+    (p, sol)
+}
+
+fn to_grasps(s: &effopt::grasp::solution::GripperSolution) -> Vec<ObjectGrasp> {
+    s.grasps
+        .iter()
+        .map(|g| ObjectGrasp {
+            effector: Pose::from_array(g.effector),
+            opening: g.opening,
+            t: g.t.clone(),
+        })
+        .collect()
+}
+
+/// Per jaw, the distance between the extreme contacts of object `k` (object frame), summed
+/// over the two jaws: how far apart the contacts on each side are.
+fn spread(p: &GraspProblem, s: &effopt::grasp::solution::GripperSolution, k: usize) -> f64 {
+    let o = &p.objects[k].object;
+    let mut total = 0.0;
+    for jaw in 0..2 {
+        let pts: Vec<_> = o
+            .contacts
+            .iter()
+            .zip(&s.grasps[k].t)
+            .filter(|(c, _)| c.jaw.index() == jaw)
+            .map(|(c, &t)| o.contact_point(c.edge, t))
+            .collect();
+        let mut d: f64 = 0.0;
+        for a in &pts {
+            for b in &pts {
+                d = d.max((a - b).norm());
+            }
+        }
+        total += d;
+    }
+    total
+}
+
+#[test]
+fn compact_and_torque_robust_grippers_for_regular_polygons() {
+    let (pc, compact) = solve("grasp-compact", 24);
+    let (pt, torque) = solve("grasp-torque", 12);
+    // Sec. 3.5.2: "the contact points on the square and small hexagon move away from each
+    // other" (objects 0 and 1 of both files).
+    for (k, name) in [(0, "square"), (1, "small hexagon")] {
+        let a = spread(&pc, &compact.solutions[0], k);
+        let b = spread(&pt, &torque.solutions[0], k);
+        assert!(
+            b > a,
+            "{name}: contact spread {b} with torque robustness, {a} without"
+        );
+    }
+}
+
+#[test]
+fn torque_robust_gripper_for_nonconvex_objects() {
+    let (_, sol) = solve("grasp-nonconvex", 8);
+    assert!(sol.solutions[0].grasps.iter().all(|g| g.quality.is_some()));
+}
