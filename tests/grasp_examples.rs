@@ -11,6 +11,7 @@
 
 use effopt::geometry::Pose;
 use effopt::grasp::config::ObjectGrasp;
+use effopt::grasp::jaws::JawSettings;
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome};
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
@@ -43,7 +44,16 @@ fn solve(name: &str, reduced: usize) -> (GraspProblem, GraspSolution) {
     let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
     assert_eq!(infeasible_starts, 0, "{name}: starts not QP-feasible");
     let tol = settings.nlp.constraint_tolerance;
-    let sol = multistart::select(&outcomes, p.keep, tol);
+    let nlp_length = settings.nlp.sweep_factor * effopt::grasp::nlp::max_diameter(&p);
+    let mut sol = multistart::select(&outcomes, p.keep, tol);
+    let jaw_errors = multistart::attach_jaws(
+        &p,
+        &mut sol,
+        &JawSettings {
+            sweep_length: Some(nlp_length),
+            ..JawSettings::default()
+        },
+    );
     assert!(!sol.solutions.is_empty(), "{name}: no solution");
     let best = &sol.solutions[0];
     assert!(
@@ -51,20 +61,26 @@ fn solve(name: &str, reduced: usize) -> (GraspProblem, GraspSolution) {
         "{name}: best violates (3.3) by {}",
         best.max_violation
     );
-    let nlp_length = settings.nlp.sweep_factor * effopt::grasp::nlp::max_diameter(&p);
-    for s in sol.solutions.iter().filter(|s| s.max_violation <= tol) {
+    for (s, err) in sol.solutions.iter().zip(&jaw_errors) {
         assert!(s.status != Status::Solved || s.max_violation <= tol);
+        if s.max_violation > tol {
+            continue;
+        }
+        assert!(err.is_none(), "{name}: jaws not built: {err:?}");
         let grasps = to_grasps(s);
         let v = verify_grasp_with(
             &p,
             &grasps,
-            None,
+            s.jaws.as_ref(),
             &VerifySettings {
                 tolerance: 1e-5,
                 sweep_length: Some(nlp_length),
             },
         );
-        assert!(v.passed, "{name}: a reported solution fails verification: {v:?}");
+        assert!(
+            v.passed,
+            "{name}: a reported solution fails verification: {v:?}"
+        );
     }
     (p, sol)
 }

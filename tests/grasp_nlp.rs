@@ -7,6 +7,7 @@ use effopt::grasp::cost::{CompactCost, CostContext, PlacementCost};
 use effopt::grasp::multistart::{
     self, make_start, select, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec,
 };
+use effopt::grasp::nlp::keepout::KeepoutSettings;
 use effopt::grasp::nlp::points::VariableLayout;
 use effopt::grasp::nlp::{GraspNlp, GraspSettings};
 use effopt::grasp::problem::{
@@ -215,10 +216,7 @@ fn two_object_problem_solves() {
     }
     // The QP is feasible at the solution, and the solution is better than its start.
     assert!(best.grasps.iter().all(|g| g.quality.is_some()));
-    let run = outcomes
-        .iter()
-        .find(|o| o.cost == Some(best.cost))
-        .unwrap();
+    let run = outcomes.iter().find(|o| o.cost == Some(best.cost)).unwrap();
     let x0 = start_of(&p, run.run);
     let mut nlp = GraspNlp::new(&p, &settings.nlp, x0.clone()).unwrap();
     assert!(best.cost < nlp.objective(&x0).unwrap());
@@ -260,4 +258,111 @@ fn runs_are_deterministic_and_shards_merge_to_the_single_result() {
     let mut sorted = covered.clone();
     sorted.sort();
     assert_eq!(sorted, (0..runs).collect::<Vec<_>>());
+}
+
+fn keepout_settings() -> GraspSettings {
+    GraspSettings {
+        jaw_keepout: Some(KeepoutSettings::default()),
+        ..GraspSettings::default()
+    }
+}
+
+/// Objective gradient and constraint Jacobian with the jaw keep-outs of Sec. 3.5.3 on.
+fn check_keepouts(problem: &GraspProblem, x: &[f64]) {
+    let settings = keepout_settings();
+    let mut a = GraspNlp::new(problem, &settings, x.to_vec()).unwrap();
+    let mut b = GraspNlp::new(problem, &settings, x.to_vec()).unwrap();
+    let structure = b.jacobian_structure();
+    let m = b.num_constraints();
+    let rep = check_jacobian(
+        x,
+        m,
+        |x, g: &mut [f64]| a.constraints(x, g).unwrap(),
+        &structure,
+        |x, v: &mut [f64]| b.jacobian_values(x, v).unwrap(),
+        &CheckOptions::default(),
+    );
+    assert!(rep.passed(), "keep-out constraints: {rep}");
+}
+
+#[test]
+fn keepout_derivatives() {
+    let p = two_objects(false);
+    for run in 0..3 {
+        let mut x = start_of(&p, run);
+        check_keepouts(&p, &x);
+        // Pull the objects together so that keep-outs come close to contacts.
+        let layout = VariableLayout::new(&p);
+        x[layout.gamma(1)] *= 0.5;
+        check_keepouts(&p, &x);
+    }
+    let c = example("grasp-compact");
+    check_keepouts(&c, &start_of(&c, 0));
+}
+
+/// With keep-outs on, at the best solution no contact of one jaw lies inside the other jaw's
+/// material trapezoids while closing on any object: the trapezoids (built here independently
+/// of the NLP) mapped into the opposing jaw's frame at every grasp's opening and swept along
+/// the closing motion contain no contact point.
+#[test]
+fn keepouts_keep_contacts_out_of_the_other_jaw() {
+    let p = two_objects(false);
+    let settings = MultistartSettings {
+        nlp: keepout_settings(),
+        ..MultistartSettings::default()
+    };
+    let outcomes: Vec<RunOutcome> = (0..p.restarts)
+        .map(|r| multistart::run(&p, r, &settings))
+        .collect();
+    let sol = select(&outcomes, 1, 1e-6);
+    let best = &sol.solutions[0];
+    assert!(best.max_violation <= 1e-6, "{outcomes:#?}");
+    let layout = VariableLayout::new(&p);
+    let mut x = vec![0.0; layout.len()];
+    let grasps: Vec<_> = best
+        .grasps
+        .iter()
+        .map(|g| effopt::grasp::config::ObjectGrasp {
+            effector: Pose::from_array(g.effector),
+            opening: g.opening,
+            t: g.t.clone(),
+        })
+        .collect();
+    layout.write(&grasps, &mut x);
+    let mut nlp = GraspNlp::new(&p, &settings.nlp, x.clone()).unwrap();
+    let points = nlp.contact_points(&x).to_vec();
+    let ks = KeepoutSettings::default();
+    let d = effopt::grasp::nlp::max_diameter(&p);
+    let length = settings.nlp.sweep_factor * d;
+    for (k, g) in grasps.iter().enumerate() {
+        for src in &points {
+            // Jaw j' material behind its contact (against its closing direction s_j').
+            let s_src = if src.jaw == 0 { 1.0 } else { -1.0 };
+            let back = -s_src * ks.depth * d;
+            let trap = vec![
+                Point2::new(src.p.x, src.p.y - ks.front_half_width * d),
+                Point2::new(src.p.x + back, src.p.y - ks.back_half_width * d),
+                Point2::new(src.p.x + back, src.p.y + ks.back_half_width * d),
+                Point2::new(src.p.x, src.p.y + ks.front_half_width * d),
+            ];
+            // Into the other jaw's frame at grasp k: + s_j gamma[k] e_x, s_j = -s_j'.
+            let shift = nalgebra::Vector2::new(-s_src * g.opening, 0.0);
+            let moved = Polygon::new(trap.iter().map(|q| q + shift).collect()).unwrap();
+            let swept = effopt::geometry::sweep::sweep(
+                &moved,
+                &nalgebra::Vector2::new(-s_src, 0.0),
+                length,
+            )
+            .unwrap();
+            let region = effopt::geometry::boolean::union(&[swept.vertices().to_vec()]);
+            for c in points.iter().filter(|c| c.jaw != src.jaw) {
+                assert!(
+                    !effopt::geometry::boolean::regions_contain(&region, &c.p),
+                    "contact {}/{} inside the other jaw's keep-out at grasp {k}",
+                    c.object,
+                    c.contact
+                );
+            }
+        }
+    }
 }

@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::{rotation, Pose};
 use crate::grasp::config::ObjectGrasp;
+use crate::grasp::jaws::{build_jaws, JawError, JawSettings};
 use crate::grasp::nlp::{max_diameter, GraspNlp, GraspSettings};
 use crate::grasp::problem::GraspProblem;
 use crate::grasp::qp::{GraspQp, Preload};
@@ -197,7 +198,7 @@ pub fn best(mut outcomes: Vec<RunOutcome>, keep: usize, tolerance: f64) -> Vec<R
 
 /// The result file of `outcomes` (all runs, or shards' merged `kept` with `runs` set by
 /// [`select_merged`]): the best `keep` outcomes with a finite cost, sorted best first.
-/// Jaw polygons are not built here (the `jaws` field stays `None`).
+/// Jaw polygons are not built here (the `jaws` field stays `None`; see [`attach_jaws`]).
 pub fn select(outcomes: &[RunOutcome], keep: usize, tolerance: f64) -> GraspSolution {
     let shard = ShardOutcomes::from_outcomes(outcomes.to_vec(), keep, tolerance);
     select_merged(&shard)
@@ -220,6 +221,38 @@ pub fn select_merged(shard: &ShardOutcomes) -> GraspSolution {
         })
         .collect();
     GraspSolution::new(shard.runs, shard.seconds, solutions)
+}
+
+/// Builds each solution's two jaw polygons (Sec. 3.1.2, steps 1-4, [`crate::grasp::jaws`])
+/// and stores them in its `jaws` field (each in its own jaw frame); returns, per solution, the
+/// jaw error where they could not be built (then `jaws` stays `None`).
+pub fn attach_jaws(
+    problem: &GraspProblem,
+    solution: &mut GraspSolution,
+    settings: &JawSettings,
+) -> Vec<Option<JawError>> {
+    solution
+        .solutions
+        .iter_mut()
+        .map(|s| {
+            let grasps: Vec<ObjectGrasp> = s
+                .grasps
+                .iter()
+                .map(|g| ObjectGrasp {
+                    effector: Pose::from_array(g.effector),
+                    opening: g.opening,
+                    t: g.t.clone(),
+                })
+                .collect();
+            match build_jaws(problem, &grasps, settings) {
+                Ok([a, b]) => {
+                    s.jaws = Some([a.vertices, b.vertices]);
+                    None
+                }
+                Err(e) => Some(e),
+            }
+        })
+        .collect()
 }
 
 /// The random generator of run `run` of a problem with seed `seed`.
@@ -332,8 +365,10 @@ pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSetti
         });
     }
     // Centre the stack on the jaw frames' origins (where J_PC pulls the contacts).
-    let mut grasps: Vec<ObjectGrasp> =
-        grasps.into_iter().map(|g| g.expect("every object placed")).collect();
+    let mut grasps: Vec<ObjectGrasp> = grasps
+        .into_iter()
+        .map(|g| g.expect("every object placed"))
+        .collect();
     for g in &mut grasps {
         let shift = rotation(g.effector.theta) * nalgebra::Vector2::new(0.0, 0.5 * y);
         g.effector.x += shift.x;

@@ -28,6 +28,7 @@
 //! Where a grasp QP is infeasible the objective evaluation fails ([`EvalFailure`]), so Ipopt
 //! backtracks (Sec. 3.4); starts must be QP-feasible (see [`crate::grasp::multistart`]).
 
+pub mod keepout;
 pub mod nonpen;
 pub mod points;
 pub mod swept;
@@ -39,7 +40,8 @@ use crate::grasp::problem::{GraspProblem, GripperCost};
 use crate::grasp::qp::{GraspQp, Preload, QpError, QpSettings};
 use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
 
-use self::nonpen::SweptScene;
+use self::keepout::{keepout_polygon, KeepoutSettings};
+use self::nonpen::{KeepoutShapes, SweptScene};
 use self::points::{contact_points, ContactPoint, VariableLayout, POSE_VARS};
 
 /// Settings of the gripper design NLP.
@@ -61,6 +63,12 @@ pub struct GraspSettings {
     /// `J_G*` grows without bound towards infeasible grasps and its gradient with it, which
     /// ruins the quasi-Newton model; good grasps have metrics of order 1. Default `1e3`.
     pub max_grasp_metric: f64,
+    /// Jaw-jaw interpenetration keep-outs (Sec. 3.5.3, [`keepout`]). Default `None` (off, as
+    /// in the thesis's main examples).
+    pub jaw_keepout: Option<KeepoutSettings>,
+    /// Offset behind each contact, in units of the largest object diameter, at which the
+    /// own-object occlusion row measures (see [`nonpen`]). Default `1e-3`.
+    pub occlusion_offset: f64,
     /// Ipopt's iteration limit per run. Default `200` (the SDF ridges and the QP's active-set
     /// changes make the problem non-smooth: runs rarely meet `tol` and mostly stop here, at
     /// feasible points whose cost no longer improves much).
@@ -82,6 +90,8 @@ impl Default for GraspSettings {
             sweep_factor: 3.0,
             fix_gauge: None,
             max_grasp_metric: 1e3,
+            jaw_keepout: None,
+            occlusion_offset: 1e-3,
             max_iterations: 200,
             tolerance: 1e-6,
             acceptable_tolerance: 1e-4,
@@ -156,6 +166,17 @@ pub struct GraspNlp<'p> {
     fix_gauge: bool,
     max_metric: f64,
     sweep_length: f64,
+    keepouts: Option<KeepoutShapes>,
+    /// Per contact (global order): the other jaw's contacts (global indices), the extra
+    /// Jacobian columns of its row when keep-outs are on.
+    opposite: Vec<Vec<usize>>,
+    /// The variable index of each contact's `t` (global contact order).
+    t_of_global: Vec<usize>,
+    own_g: Vec<f64>,
+    own_rows: Vec<f64>,
+    occlusion_offset: f64,
+    /// Dense row scratch, `4 K + 1 + M` entries.
+    row: Vec<f64>,
     points: Vec<ContactPoint>,
     qp_grad: Vec<f64>,
     cost_x: Vec<f64>,
@@ -223,8 +244,39 @@ impl<'p> GraspNlp<'p> {
             .sweep_length
             .unwrap_or(settings.sweep_factor * max_diameter(problem));
         let n = layout.len();
-        let m: usize = problem.objects.iter().map(|o| o.object.contacts.len()).sum();
+        let m: usize = problem
+            .objects
+            .iter()
+            .map(|o| o.object.contacts.len())
+            .sum();
         let k = problem.objects.len();
+        let jaws: Vec<usize> = problem
+            .objects
+            .iter()
+            .flat_map(|o| o.object.contacts.iter().map(|c| c.jaw.index()))
+            .collect();
+        let keepouts = settings.jaw_keepout.map(|ks| {
+            let d = max_diameter(problem);
+            [
+                std::sync::Arc::new(keepout_polygon(&ks, 1.0, d, sweep_length)),
+                std::sync::Arc::new(keepout_polygon(&ks, -1.0, d, sweep_length)),
+            ]
+        });
+        let opposite: Vec<Vec<usize>> = jaws
+            .iter()
+            .map(|&j| {
+                if keepouts.is_some() {
+                    (0..m).filter(|&g| jaws[g] != j).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        let t_of_global: Vec<usize> = (0..problem.objects.len())
+            .flat_map(|k| (0..layout.contacts(k)).map(move |i| (k, i)))
+            .map(|(k, i)| layout.t(k, i))
+            .collect();
+        let extra: usize = opposite.iter().map(Vec::len).sum();
         let max_contacts = problem
             .objects
             .iter()
@@ -239,6 +291,13 @@ impl<'p> GraspNlp<'p> {
             start,
             fix_gauge,
             max_metric: settings.max_grasp_metric,
+            keepouts,
+            opposite,
+            t_of_global,
+            own_g: vec![0.0; m],
+            own_rows: vec![0.0; 5 * m],
+            occlusion_offset: settings.occlusion_offset * max_diameter(problem),
+            row: vec![0.0; POSE_VARS * k + 1 + m],
             sweep_length,
             points: Vec::with_capacity(m),
             qp_grad: vec![0.0; max_contacts + 1],
@@ -248,7 +307,7 @@ impl<'p> GraspNlp<'p> {
             con_x: Vec::new(),
             con_value: Err(EvalFailure::new("not evaluated")),
             con_g: vec![0.0; m],
-            con_rows: vec![0.0; m * (POSE_VARS * k + 1)],
+            con_rows: vec![0.0; m * (POSE_VARS * k + 1) + extra],
             stats: EvalStats::default(),
         })
     }
@@ -292,10 +351,12 @@ impl<'p> GraspNlp<'p> {
     /// -phi_j(p))` with `phi_j` the signed distance to the union of *all* swept objects, the
     /// contact's own included (`+inf` when the swept shapes cannot be formed).
     pub fn max_violation(&mut self, x: &[f64]) -> f64 {
-        let Ok(scene) = SweptScene::build(self.problem, &self.layout, x, self.sweep_length) else {
+        contact_points(self.problem, &self.layout, x, &mut self.points);
+        let keep = self.keepouts.as_ref().map(|k| (k, self.points.as_slice()));
+        let Ok(scene) = SweptScene::build(self.problem, &self.layout, x, self.sweep_length, keep)
+        else {
             return f64::INFINITY;
         };
-        contact_points(self.problem, &self.layout, x, &mut self.points);
         self.points
             .iter()
             .map(|c| scene.exact_distance(c))
@@ -305,15 +366,19 @@ impl<'p> GraspNlp<'p> {
     /// Own-edge visibility rows: `s_j (R(theta_O - theta_E) n_i)_x` and its derivative with
     /// respect to `theta_E`, `s_j (R(theta_O - theta_E) n_i)_y`.
     fn visibility<'a>(&'a self, x: &'a [f64]) -> impl Iterator<Item = (f64, f64)> + 'a {
-        self.problem.objects.iter().enumerate().flat_map(move |(k, o)| {
-            let phi = o.pose.theta - x[self.layout.theta(k)];
-            let r = crate::geometry::rotation(phi);
-            o.object.contacts.iter().map(move |c| {
-                let n = r * o.object.inward_normal(c.edge);
-                let s = c.jaw.closing_sign();
-                (s * n.x, s * n.y)
+        self.problem
+            .objects
+            .iter()
+            .enumerate()
+            .flat_map(move |(k, o)| {
+                let phi = o.pose.theta - x[self.layout.theta(k)];
+                let r = crate::geometry::rotation(phi);
+                o.object.contacts.iter().map(move |c| {
+                    let n = r * o.object.inward_normal(c.edge);
+                    let s = c.jaw.closing_sign();
+                    (s * n.x, s * n.y)
+                })
             })
-        })
     }
 
     /// The contact points in their jaw frames at `x`.
@@ -345,9 +410,7 @@ impl<'p> GraspNlp<'p> {
                 let grad = &mut self.qp_grad[..nc + 1];
                 let v = qp
                     .metric_and_gradient(theta, &x[t0..t0 + nc], grad)
-                    .map_err(|e| {
-                        EvalFailure::new(format!("grasp QP of object {k}: {e}"))
-                    })?;
+                    .map_err(|e| EvalFailure::new(format!("grasp QP of object {k}: {e}")))?;
                 if v > self.max_metric {
                     return Err(EvalFailure::new(format!(
                         "grasp metric of object {k} is {v:e}, above the cap"
@@ -396,13 +459,23 @@ impl<'p> GraspNlp<'p> {
     fn compute_constraints(&mut self, x: &[f64]) -> EvalResult<()> {
         self.stats.constraint_evaluations += 1;
         let clock = Instant::now();
-        let scene = SweptScene::build(self.problem, &self.layout, x, self.sweep_length)
-            .map_err(|e| EvalFailure::new(format!("swept objects: {e}")))?;
         contact_points(self.problem, &self.layout, x, &mut self.points);
+        let keep = self.keepouts.as_ref().map(|k| (k, self.points.as_slice()));
+        let scene = SweptScene::build(self.problem, &self.layout, x, self.sweep_length, keep)
+            .map_err(|e| EvalFailure::new(format!("swept objects: {e}")))?;
         let width = POSE_VARS * self.problem.objects.len() + 1;
+        let mut at = 0;
         for (r, c) in self.points.iter().enumerate() {
-            let row = &mut self.con_rows[r * width..(r + 1) * width];
-            self.con_g[r] = scene.distance(c, row);
+            self.con_g[r] = scene.distance(c, &self.points, &mut self.row);
+            self.con_rows[at..at + width].copy_from_slice(&self.row[..width]);
+            at += width;
+            for &g in &self.opposite[r] {
+                self.con_rows[at] = self.row[width + g];
+                at += 1;
+            }
+            let mut own = [0.0; 5];
+            self.own_g[r] = scene.own_distance(c, self.occlusion_offset, &mut own);
+            self.own_rows[5 * r..5 * r + 5].copy_from_slice(&own);
         }
         self.stats.geometry_seconds += clock.elapsed().as_secs_f64();
         Ok(())
@@ -410,7 +483,11 @@ impl<'p> GraspNlp<'p> {
 
     /// The gauge variables fixed at their start values (module docs).
     fn fixed(&self) -> [usize; 3] {
-        [self.layout.pose(0), self.layout.pose(0) + 1, self.layout.gamma(0)]
+        [
+            self.layout.pose(0),
+            self.layout.pose(0) + 1,
+            self.layout.gamma(0),
+        ]
     }
 }
 
@@ -445,10 +522,10 @@ impl NlpProblem for GraspNlp<'_> {
         self.layout.len()
     }
 
-    /// `m` non-penetration rows (one per contact), then `m` own-edge visibility rows
-    /// (see [`nonpen`]).
+    /// `m` non-penetration rows (one per contact), `m` own-edge visibility rows, then `m`
+    /// own-object occlusion rows (see [`nonpen`]).
     fn num_constraints(&self) -> usize {
-        2 * self.con_g.len()
+        3 * self.con_g.len()
     }
 
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
@@ -496,6 +573,7 @@ impl NlpProblem for GraspNlp<'_> {
         for (r, (vis, _)) in self.visibility(x).enumerate() {
             g[m + r] = vis;
         }
+        g[2 * m..].copy_from_slice(&self.own_g);
         Ok(())
     }
 
@@ -512,12 +590,24 @@ impl NlpProblem for GraspNlp<'_> {
                     }
                 }
                 s.push((r, self.layout.t(k, i)));
+                for &g in &self.opposite[r] {
+                    s.push((r, self.t_of_global[g]));
+                }
                 r += 1;
             }
         }
         for k in 0..self.layout.objects() {
             for _ in 0..self.layout.contacts(k) {
                 s.push((r, self.layout.theta(k)));
+                r += 1;
+            }
+        }
+        for k in 0..self.layout.objects() {
+            for i in 0..self.layout.contacts(k) {
+                for c in 0..POSE_VARS {
+                    s.push((r, self.layout.pose(k) + c));
+                }
+                s.push((r, self.layout.t(k, i)));
                 r += 1;
             }
         }
@@ -528,9 +618,11 @@ impl NlpProblem for GraspNlp<'_> {
         self.eval_constraints(x)?;
         let n = self.con_rows.len();
         values[..n].copy_from_slice(&self.con_rows);
+        let m = self.con_g.len();
         for (r, (_, d)) in self.visibility(x).enumerate() {
             values[n + r] = d;
         }
+        values[n + m..].copy_from_slice(&self.own_rows);
         Ok(())
     }
 }

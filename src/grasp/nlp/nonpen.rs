@@ -15,9 +15,13 @@
 //!   a non-negative component along the closing direction, `s_j (R(theta_O - theta_E) n_i)_x
 //!   >= 0` (a back-facing edge lies inside its own sweep).
 //!
-//! For a non-convex object an edge can face the jaw and still be hidden by another part of the
-//! same object; that case is not constrained here (the jaw verification re-checks the exact
-//! Eq. (3.3) at the solution, and `max_violation` reports it).
+//! - own-object occlusion, for non-convex objects whose edge can face the jaw and still be
+//!   hidden by another part of the same object: the signed distance to the object's *own*
+//!   sweep at a point a small offset `delta` behind the contact (towards its jaw) is `>= 0`
+//!   ([`SweptScene::own_distance`]); at the contact itself it would be the degenerate zero.
+//!
+//! `max_violation` reports Eq. (3.3) exactly as the thesis writes it (all objects, at the
+//! contact itself).
 //!
 //! Each swept object is one composite member with the identity pose whose vertices are the
 //! exact outline of [`super::swept`]; the composite is rebuilt per evaluation (the outline is
@@ -41,9 +45,18 @@ use crate::grasp::problem::GraspProblem;
 pub struct SweptScene {
     /// `outlines[j][k]`: object `k` swept in jaw `j`'s frame.
     pub outlines: [Vec<SweptOutline>; 2],
-    /// The composites `U_k Psi~^{E_j}[k]`, one per jaw (member `k` is object `k`).
+    /// The composites `U_k Psi~^{E_j}[k]`, one per jaw (member `k` is object `k`; keep-outs,
+    /// when on, follow as members `K..`, see [`super::keepout`]).
     pub composites: [Composite; 2],
+    /// `keepouts[j]`: for each keep-out member of jaw `j`'s composite (member `K + index`),
+    /// the global index of its source contact (of the other jaw) and the grasp `k` whose
+    /// opening places it.
+    pub keepouts: [Vec<(usize, usize)>; 2],
+    objects: usize,
 }
+
+/// The keep-out hexagons of both destination jaws (see [`super::keepout::keepout_polygon`]).
+pub type KeepoutShapes = [Arc<Polygon>; 2];
 
 impl SweptScene {
     /// Builds the swept objects of every object in both jaw frames.
@@ -55,6 +68,7 @@ impl SweptScene {
         layout: &VariableLayout,
         x: &[f64],
         sweep_length: f64,
+        keepout: Option<(&KeepoutShapes, &[ContactPoint])>,
     ) -> Result<Self, SweptError> {
         let mut outlines: [Vec<SweptOutline>; 2] = [Vec::new(), Vec::new()];
         let mut verts = Vec::new();
@@ -73,29 +87,50 @@ impl SweptScene {
                 outlines[j].push(swept_outline(&verts, &vels, sign, sweep_length)?);
             }
         }
-        let composite = |list: &[SweptOutline]| {
-            Composite::new(
-                list.iter()
-                    .enumerate()
-                    .map(|(k, s)| Member {
-                        polygon: Arc::new(s.polygon.clone()),
-                        pose: Pose::identity(),
-                        owner: k,
-                    })
-                    .collect(),
-            )
+        let n_obj = problem.objects.len();
+        let mut keepouts: [Vec<(usize, usize)>; 2] = [Vec::new(), Vec::new()];
+        let mut composite = |j: usize, list: &[SweptOutline]| {
+            let mut members: Vec<Member> = list
+                .iter()
+                .enumerate()
+                .map(|(k, s)| Member {
+                    polygon: Arc::new(s.polygon.clone()),
+                    pose: Pose::identity(),
+                    owner: k,
+                })
+                .collect();
+            if let Some((shapes, points)) = keepout {
+                let sign = if j == 0 { 1.0 } else { -1.0 };
+                for (src, c) in points.iter().enumerate().filter(|(_, c)| c.jaw != j) {
+                    for k in 0..n_obj {
+                        let shift = sign * x[layout.gamma(k)];
+                        keepouts[j].push((src, k));
+                        members.push(Member {
+                            polygon: shapes[j].clone(),
+                            pose: Pose::new(c.p.x + shift, c.p.y, 0.0),
+                            owner: n_obj + members.len(),
+                        });
+                    }
+                }
+            }
+            Composite::new(members)
         };
-        let composites = [composite(&outlines[0]), composite(&outlines[1])];
+        let composites = [composite(0, &outlines[0]), composite(1, &outlines[1])];
         Ok(Self {
             outlines,
             composites,
+            keepouts,
+            objects: n_obj,
         })
     }
 
     /// The signed distance of contact `c` to its jaw's composite, and its gradient: `row` gets
     /// `d phi / d (x_E, y_E, theta_E, gamma)` of every object (4 per object, object order) and
     /// then `d phi / d t_i` (length `4 K + 1`).
-    pub fn distance(&self, c: &ContactPoint, row: &mut [f64]) -> f64 {
+    ///
+    /// With keep-outs, `row` has `M` more entries, `d phi / d t` of every contact (global
+    /// contact order), and `points` must be the contact points the scene was built with.
+    pub fn distance(&self, c: &ContactPoint, points: &[ContactPoint], row: &mut [f64]) -> f64 {
         row.fill(0.0);
         let comp = &self.composites[c.jaw];
         // The union over the other objects (the contact's own object excluded, as in Eq.
@@ -105,12 +140,12 @@ impl SweptScene {
             // A single object: nothing else to penetrate; a constant, positive value.
             return 1.0;
         }
-        let outline = &self.outlines[c.jaw][q.member];
         // At distances at the rounding level (a contact on its own object's edge, the usual
         // active case) the direction (p - closest) / distance is noise: use the closest edge's
         // outward normal, the gradient of the distance to that edge's line.
         let near = q.distance.abs() <= 1e-10 * (1.0 + c.p.coords.norm());
-        let g = if near {
+        let g = if near && q.member < self.objects {
+            let outline = &self.outlines[c.jaw][q.member];
             let e = match q.feature {
                 Feature::Edge(e) => e,
                 Feature::Vertex(v) => (v + outline.polygon.len() - 1) % outline.polygon.len(),
@@ -124,15 +159,30 @@ impl SweptScene {
         for col in 0..POSE_VARS {
             row[own + col] += g.x * c.d_pose[(0, col)] + g.y * c.d_pose[(1, col)];
         }
-        let last = row.len() - 1;
-        row[last] = g.dot(&c.d_t);
-        let feature_velocity = |member: usize, edge: Option<usize>, local: &Point2<f64>| {
-            let outline = &self.outlines[c.jaw][member];
-            match edge {
-                None => outline.velocity[vertex_of(&q.feature)],
-                Some(e) => edge_velocity(&outline.polygon, &outline.velocity, e, local),
-            }
-        };
+        let own_t = POSE_VARS * self.objects;
+        row[own_t] = g.dot(&c.d_t);
+        // Adds (d phi / d translation of member m) . (velocity of its closest point).
+        let add =
+            |row: &mut [f64], m: usize, pg: [f64; 3], edge: Option<usize>, local: &Point2<f64>| {
+                if m < self.objects {
+                    let outline = &self.outlines[c.jaw][m];
+                    let v = match edge {
+                        None => outline.velocity[vertex_of(&q.feature)],
+                        Some(e) => edge_velocity(&outline.polygon, &outline.velocity, e, local),
+                    };
+                    add_member(row, m, pg, &v);
+                } else {
+                    // A keep-out: translated with its source contact and by s_j gamma[k].
+                    let (src, k) = self.keepouts[c.jaw][m - self.objects];
+                    let s = &points[src];
+                    add_member(row, s.object, pg, &s.d_pose);
+                    // add_member added (s_src/2) * pg_x at gamma of the source object through
+                    // d_pose; the shift adds s_j at gamma[k].
+                    let sign = if c.jaw == 0 { 1.0 } else { -1.0 };
+                    row[POSE_VARS * k + 3] += pg[0] * sign;
+                    row[own_t + 1 + src] += pg[0] * s.d_t.x + pg[1] * s.d_t.y;
+                }
+            };
         let edge = match q.feature {
             Feature::Edge(e) => Some(e),
             Feature::Vertex(_) => None,
@@ -140,19 +190,16 @@ impl SweptScene {
         match q.crossing {
             None => {
                 // d phi = g . (dp - dc), c the member's closest material point.
-                let v = feature_velocity(q.member, edge, &q.closest_local);
-                add_member(row, q.member, [-g.x, -g.y, 0.0], &v);
+                add(row, q.member, [-g.x, -g.y, 0.0], edge, &q.closest_local);
             }
             Some(cr) => {
                 // A corner of the union where two members' edges cross: both move it.
                 let [first, second] = q.pose_gradients(comp);
                 if let Some((m, pg)) = first {
-                    let v = feature_velocity(m, edge, &q.closest_local);
-                    add_member(row, m, pg, &v);
+                    add(row, m, pg, edge, &q.closest_local);
                 }
                 if let Some((m, pg)) = second {
-                    let v = feature_velocity(m, Some(cr.edge), &cr.closest_local);
-                    add_member(row, m, pg, &v);
+                    add(row, m, pg, Some(cr.edge), &cr.closest_local);
                 }
             }
         }
@@ -161,10 +208,43 @@ impl SweptScene {
 }
 
 impl SweptScene {
+    /// Own-object occlusion (non-convex objects): the signed distance of the point `delta`
+    /// behind contact `c` (towards its jaw, `p - s_j delta e_x`) to its *own* swept object,
+    /// and its derivative into `row` (`d/d (x_E, y_E, theta_E, gamma)` of the contact's
+    /// object, then `d/dt_i`; length 5). Positive when the contact's edge is visible from the
+    /// jaw and not hidden by another part of the same object; the offset keeps the value away
+    /// from the degenerate zero of Eq. (3.3) at the contact itself.
+    pub fn own_distance(&self, c: &ContactPoint, delta: f64, row: &mut [f64; 5]) -> f64 {
+        row.fill(0.0);
+        let sign = if c.jaw == 0 { 1.0 } else { -1.0 };
+        let outline = &self.outlines[c.jaw][c.object];
+        let p = Point2::new(c.p.x - sign * delta, c.p.y);
+        let comp = Composite::new(vec![Member {
+            polygon: Arc::new(outline.polygon.clone()),
+            pose: Pose::identity(),
+            owner: 0,
+        }]);
+        let q = comp.signed_distance(&p, None);
+        let g = q.gradient_point();
+        let v = match q.feature {
+            Feature::Vertex(i) => outline.velocity[i],
+            Feature::Edge(e) => {
+                edge_velocity(&outline.polygon, &outline.velocity, e, &q.closest_local)
+            }
+        };
+        for col in 0..POSE_VARS {
+            row[col] =
+                g.x * (c.d_pose[(0, col)] - v[(0, col)]) + g.y * (c.d_pose[(1, col)] - v[(1, col)]);
+        }
+        row[4] = g.dot(&c.d_t);
+        q.distance
+    }
+
     /// The signed distance of `c` to the union of *all* swept objects in its jaw frame, Eq.
     /// (3.3) exactly (for reporting; values within rounding of zero count as zero).
     pub fn exact_distance(&self, c: &ContactPoint) -> f64 {
         let d = self.composites[c.jaw].signed_distance(&c.p, None).distance;
+        // (keep-outs are members too: with them on, this includes jaw-jaw clearance)
         if d.abs() <= 1e-10 * (1.0 + c.p.coords.norm()) {
             0.0
         } else {
