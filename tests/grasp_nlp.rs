@@ -339,7 +339,7 @@ fn keepouts_keep_contacts_out_of_the_other_jaw() {
             // Jaw j' material behind its contact (against its closing direction s_j').
             let s_src = if src.jaw == 0 { 1.0 } else { -1.0 };
             let back = -s_src * ks.depth * d;
-            let trap = vec![
+            let trap = [
                 Point2::new(src.p.x, src.p.y - ks.front_half_width * d),
                 Point2::new(src.p.x + back, src.p.y - ks.back_half_width * d),
                 Point2::new(src.p.x + back, src.p.y + ks.back_half_width * d),
