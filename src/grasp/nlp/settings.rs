@@ -1,0 +1,97 @@
+//! Settings, errors and evaluation statistics of the gripper design NLP.
+
+use super::keepout::KeepoutSettings;
+use crate::grasp::qp::{QpError, QpSettings};
+
+/// Settings of the gripper design NLP.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspSettings {
+    /// The grasp QP solver's settings. Default: [`QpSettings::default`].
+    pub qp: QpSettings,
+    /// Sweep length `L_s` of Eq. (3.3) in the jaw frames. Default `None`: `sweep_factor` times
+    /// the largest object diameter.
+    pub sweep_length: Option<f64>,
+    /// Default `3.0`: the swept object must reach past the fully open jaw; the opening is at
+    /// most about one object diameter when the gripper closes on an object, plus the object's
+    /// own extent, plus a margin of one diameter.
+    pub sweep_factor: f64,
+    /// Fix the gauge freedoms (module docs): `Some(true)` always, `Some(false)` never.
+    /// Default `None`: only when there is no `J_P` term (then they are true symmetries).
+    pub fix_gauge: Option<bool>,
+    /// A grasp metric above this counts as a failed evaluation (Ipopt backtracks), Sec. 3.4:
+    /// `J_G*` grows without bound towards infeasible grasps and its gradient with it, which
+    /// ruins the quasi-Newton model; good grasps have metrics of order 1. Default `1e3`.
+    pub max_grasp_metric: f64,
+    /// Jaw-jaw interpenetration keep-outs (Sec. 3.5.3, [`super::keepout`]). Default `None` (off, as
+    /// in the thesis's main examples).
+    pub jaw_keepout: Option<KeepoutSettings>,
+    /// Offset behind each contact, in units of the largest object diameter, at which the
+    /// own-object occlusion row measures (see [`super::nonpen`]). Default `1e-3`.
+    pub occlusion_offset: f64,
+    /// Ipopt's iteration limit per run. Default `200` (the SDF ridges and the QP's active-set
+    /// changes make the problem non-smooth: runs rarely meet `tol` and mostly stop here, at
+    /// feasible points whose cost no longer improves much).
+    pub max_iterations: usize,
+    /// Ipopt's `tol`. Default `1e-6`.
+    pub tolerance: f64,
+    /// Ipopt's `acceptable_tol`. Default `1e-4`.
+    pub acceptable_tolerance: f64,
+    /// Largest constraint violation (`max(0, -phi)`) for a run to count as solved. Default
+    /// `1e-6`.
+    pub constraint_tolerance: f64,
+}
+
+impl Default for GraspSettings {
+    fn default() -> Self {
+        Self {
+            qp: QpSettings::default(),
+            sweep_length: None,
+            sweep_factor: 3.0,
+            fix_gauge: None,
+            max_grasp_metric: 1e3,
+            jaw_keepout: None,
+            occlusion_offset: 1e-3,
+            max_iterations: 200,
+            tolerance: 1e-6,
+            acceptable_tolerance: 1e-4,
+            constraint_tolerance: 1e-6,
+        }
+    }
+}
+
+/// Errors while setting up the NLP.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GraspNlpError {
+    /// A grasp QP workspace could not be built.
+    #[error("object {object}: {source}")]
+    Qp {
+        /// The object index.
+        object: usize,
+        /// The QP error.
+        source: QpError,
+    },
+    /// The problem has no objects.
+    #[error("the problem has no objects")]
+    NoObjects,
+    /// The starting point has the wrong length.
+    #[error("starting point has {got} entries, expected {expected}")]
+    StartLength {
+        /// Expected length.
+        expected: usize,
+        /// Given length.
+        got: usize,
+    },
+}
+
+/// Time spent in the evaluations (for the QP's share of the run time).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EvalStats {
+    /// Seconds in the grasp QPs.
+    pub qp_seconds: f64,
+    /// Seconds in the swept shapes and signed distances.
+    pub geometry_seconds: f64,
+    /// Number of cost evaluations (each solves every QP once).
+    pub cost_evaluations: usize,
+    /// Number of constraint evaluations.
+    pub constraint_evaluations: usize,
+}
