@@ -36,8 +36,8 @@ fn bench(c: &mut Criterion) {
         let (mut g, mut grad, mut jac) = (vec![0.0; m], vec![0.0; x.len()], vec![0.0; nnz]);
         c.bench_function(&format!("{name}/evaluation"), |b| {
             b.iter(|| {
-                // A fresh point each time (the NLP caches per x).
-                x[0] += 1e-9;
+                // A fresh point each time (the NLP and the QPs cache per x): move theta_E[0].
+                x[2] += 1e-9;
                 nlp.gradient(&x, &mut grad).unwrap();
                 nlp.constraints(&x, &mut g).unwrap();
                 nlp.jacobian_values(&x, &mut jac).unwrap();
