@@ -11,6 +11,6 @@ pub mod quality;
 pub mod solution;
 pub mod verify;
 
-pub use multistart::{RunOutcome, ShardSpec, StartSettings};
+pub use multistart::{RunOutcome, ShardOutcomes, ShardSpec, StartSettings};
 pub use nlp::{GraspNlp, GraspSettings};
 pub use solution::GraspSolution;

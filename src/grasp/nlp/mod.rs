@@ -12,109 +12,39 @@
 //! theta_E`, the opening `gamma`, and the contacts' `t_i`.
 //!
 //! # Gauge freedoms
-//! The problem is invariant under (a) a common shift `s` of every jaw-frame point (move every
-//! `p_E[k]` by `-R(theta_E[k]) s`: the contact points, the swept objects and `J_PC` all shift or
-//! stay), and (b) a common change of every opening by `2 delta` (jaw 0's points move by
-//! `+delta e_x`, jaw 1's by `-delta e_x`, each jaw's composite with them). Flat directions slow
-//! a quasi-Newton method down, so by default ([`GraspSettings::fix_gauge`]) `x_E[0]`, `y_E[0]`
-//! and `gamma[0]` are fixed at their starting values (equal bounds; Ipopt removes them). This
-//! loses no solution: any solution can be shifted to match. `gamma >= 0` is kept as a bound on
-//! every object (a physical opening); with the gauge fixed it is rarely active.
+//! Without `J_P` the problem is invariant under (a) a common shift `s` of every jaw-frame point
+//! (move every `p_E[k]` by `-R(theta_E[k]) s`: the contact points and the swept objects shift
+//! together), and (b) a common change of every opening by `2 delta` (jaw 0's points move by
+//! `+delta e_x`, jaw 1's by `-delta e_x`, each jaw's composite with them). `J_PC` as the thesis
+//! writes it is *not* invariant: its centroid divides by the number of objects `N_t + 1`, not
+//! by the number of points, so with two contacts per jaw per object it equals
+//! `sum |p_i^{E_j}[k]|^2` and pulls the contacts towards the jaw frames' origins. So the gauge
+//! is fixed ([`GraspSettings::fix_gauge`], default automatic) only when there is no `J_P`
+//! term: then `x_E[0]`, `y_E[0]` and `gamma[0]` are held at their starting values (equal
+//! bounds; Ipopt removes them), which loses no solution. `gamma >= 0` is a bound on every
+//! object (a physical opening).
 //!
 //! # Failed evaluations
 //! Where a grasp QP is infeasible the objective evaluation fails ([`EvalFailure`]), so Ipopt
 //! backtracks (Sec. 3.4); starts must be QP-feasible (see [`crate::grasp::multistart`]).
 
+pub mod keepout;
 pub mod nonpen;
 pub mod points;
+pub mod settings;
 pub mod swept;
 
 use std::time::Instant;
 
 use crate::grasp::cost::{CompactCost, CostContext, PlacementCost};
 use crate::grasp::problem::{GraspProblem, GripperCost};
-use crate::grasp::qp::{GraspQp, Preload, QpError, QpSettings};
+use crate::grasp::qp::{GraspQp, Preload, QpSettings};
 use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
 
-use self::nonpen::SweptScene;
+use self::keepout::keepout_polygon;
+use self::nonpen::{KeepoutShapes, SweptScene};
 use self::points::{contact_points, ContactPoint, VariableLayout, POSE_VARS};
-
-/// Settings of the gripper design NLP.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GraspSettings {
-    /// The grasp QP solver's settings. Default: [`QpSettings::default`].
-    pub qp: QpSettings,
-    /// Sweep length `L_s` of Eq. (3.3) in the jaw frames. Default `None`: `sweep_factor` times
-    /// the largest object diameter.
-    pub sweep_length: Option<f64>,
-    /// Default `3.0`: the swept object must reach past the fully open jaw; the opening is at
-    /// most about one object diameter when the gripper closes on an object, plus the object's
-    /// own extent, plus a margin of one diameter.
-    pub sweep_factor: f64,
-    /// Fix the gauge freedoms (module docs). Default `true`.
-    pub fix_gauge: bool,
-    /// Ipopt's iteration limit per run. Default `300`.
-    pub max_iterations: usize,
-    /// Ipopt's `tol`. Default `1e-6`.
-    pub tolerance: f64,
-    /// Ipopt's `acceptable_tol`. Default `1e-4`.
-    pub acceptable_tolerance: f64,
-    /// Largest constraint violation (`max(0, -phi)`) for a run to count as solved. Default
-    /// `1e-6`.
-    pub constraint_tolerance: f64,
-}
-
-impl Default for GraspSettings {
-    fn default() -> Self {
-        Self {
-            qp: QpSettings::default(),
-            sweep_length: None,
-            sweep_factor: 3.0,
-            fix_gauge: true,
-            max_iterations: 300,
-            tolerance: 1e-6,
-            acceptable_tolerance: 1e-4,
-            constraint_tolerance: 1e-6,
-        }
-    }
-}
-
-/// Errors while setting up the NLP.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum GraspNlpError {
-    /// A grasp QP workspace could not be built.
-    #[error("object {object}: {source}")]
-    Qp {
-        /// The object index.
-        object: usize,
-        /// The QP error.
-        source: QpError,
-    },
-    /// The problem has no objects.
-    #[error("the problem has no objects")]
-    NoObjects,
-    /// The starting point has the wrong length.
-    #[error("starting point has {got} entries, expected {expected}")]
-    StartLength {
-        /// Expected length.
-        expected: usize,
-        /// Given length.
-        got: usize,
-    },
-}
-
-/// Time spent in the evaluations (for the QP's share of the run time).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct EvalStats {
-    /// Seconds in the grasp QPs.
-    pub qp_seconds: f64,
-    /// Seconds in the swept shapes and signed distances.
-    pub geometry_seconds: f64,
-    /// Number of cost evaluations (each solves every QP once).
-    pub cost_evaluations: usize,
-    /// Number of constraint evaluations.
-    pub constraint_evaluations: usize,
-}
+pub use self::settings::{EvalStats, GraspNlpError, GraspSettings};
 
 /// The largest object diameter (the sweep length's scale).
 pub fn max_diameter(problem: &GraspProblem) -> f64 {
@@ -143,7 +73,19 @@ pub struct GraspNlp<'p> {
     terms: Vec<Box<dyn PlacementCost>>,
     start: Vec<f64>,
     fix_gauge: bool,
+    max_metric: f64,
     sweep_length: f64,
+    keepouts: Option<KeepoutShapes>,
+    /// Per contact (global order): the other jaw's contacts (global indices), the extra
+    /// Jacobian columns of its row when keep-outs are on.
+    opposite: Vec<Vec<usize>>,
+    /// The variable index of each contact's `t` (global contact order).
+    t_of_global: Vec<usize>,
+    own_g: Vec<f64>,
+    own_rows: Vec<f64>,
+    occlusion_offset: f64,
+    /// Dense row scratch, `4 K + 1 + M` entries.
+    row: Vec<f64>,
     points: Vec<ContactPoint>,
     qp_grad: Vec<f64>,
     cost_x: Vec<f64>,
@@ -206,6 +148,7 @@ impl<'p> GraspNlp<'p> {
             });
         }
         let qps = build_qps(problem, &settings.qp)?;
+        let fix_gauge = settings.fix_gauge.unwrap_or(terms.is_empty());
         let sweep_length = settings
             .sweep_length
             .unwrap_or(settings.sweep_factor * max_diameter(problem));
@@ -216,6 +159,33 @@ impl<'p> GraspNlp<'p> {
             .map(|o| o.object.contacts.len())
             .sum();
         let k = problem.objects.len();
+        let jaws: Vec<usize> = problem
+            .objects
+            .iter()
+            .flat_map(|o| o.object.contacts.iter().map(|c| c.jaw.index()))
+            .collect();
+        let keepouts = settings.jaw_keepout.map(|ks| {
+            let d = max_diameter(problem);
+            [
+                std::sync::Arc::new(keepout_polygon(&ks, 1.0, d, sweep_length)),
+                std::sync::Arc::new(keepout_polygon(&ks, -1.0, d, sweep_length)),
+            ]
+        });
+        let opposite: Vec<Vec<usize>> = jaws
+            .iter()
+            .map(|&j| {
+                if keepouts.is_some() {
+                    (0..m).filter(|&g| jaws[g] != j).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        let t_of_global: Vec<usize> = (0..problem.objects.len())
+            .flat_map(|k| (0..layout.contacts(k)).map(move |i| (k, i)))
+            .map(|(k, i)| layout.t(k, i))
+            .collect();
+        let extra: usize = opposite.iter().map(Vec::len).sum();
         let max_contacts = problem
             .objects
             .iter()
@@ -228,7 +198,15 @@ impl<'p> GraspNlp<'p> {
             qps,
             terms,
             start,
-            fix_gauge: settings.fix_gauge,
+            fix_gauge,
+            max_metric: settings.max_grasp_metric,
+            keepouts,
+            opposite,
+            t_of_global,
+            own_g: vec![0.0; m],
+            own_rows: vec![0.0; 5 * m],
+            occlusion_offset: settings.occlusion_offset * max_diameter(problem),
+            row: vec![0.0; POSE_VARS * k + 1 + m],
             sweep_length,
             points: Vec::with_capacity(m),
             qp_grad: vec![0.0; max_contacts + 1],
@@ -238,7 +216,7 @@ impl<'p> GraspNlp<'p> {
             con_x: Vec::new(),
             con_value: Err(EvalFailure::new("not evaluated")),
             con_g: vec![0.0; m],
-            con_rows: vec![0.0; m * (POSE_VARS * k + 1)],
+            con_rows: vec![0.0; m * (POSE_VARS * k + 1) + extra],
             stats: EvalStats::default(),
         })
     }
@@ -278,13 +256,38 @@ impl<'p> GraspNlp<'p> {
         out
     }
 
-    /// The largest violation `max(0, -phi)` of (3.4b) at `x` (`+inf` when the swept shapes
-    /// cannot be formed).
+    /// The largest violation at `x` of Eq. (3.3) exactly as the thesis writes it: `max(0,
+    /// -phi_j(p))` with `phi_j` the signed distance to the union of *all* swept objects, the
+    /// contact's own included (`+inf` when the swept shapes cannot be formed).
     pub fn max_violation(&mut self, x: &[f64]) -> f64 {
-        if self.eval_constraints(x).is_err() {
+        contact_points(self.problem, &self.layout, x, &mut self.points);
+        let keep = self.keepouts.as_ref().map(|k| (k, self.points.as_slice()));
+        let Ok(scene) = SweptScene::build(self.problem, &self.layout, x, self.sweep_length, keep)
+        else {
             return f64::INFINITY;
-        }
-        self.con_g.iter().fold(0.0, |m, &g| m.max(-g))
+        };
+        self.points
+            .iter()
+            .map(|c| scene.exact_distance(c))
+            .fold(0.0, |m, d| m.max(-d))
+    }
+
+    /// Own-edge visibility rows: `s_j (R(theta_O - theta_E) n_i)_x` and its derivative with
+    /// respect to `theta_E`, `s_j (R(theta_O - theta_E) n_i)_y`.
+    fn visibility<'a>(&'a self, x: &'a [f64]) -> impl Iterator<Item = (f64, f64)> + 'a {
+        self.problem
+            .objects
+            .iter()
+            .enumerate()
+            .flat_map(move |(k, o)| {
+                let phi = o.pose.theta - x[self.layout.theta(k)];
+                let r = crate::geometry::rotation(phi);
+                o.object.contacts.iter().map(move |c| {
+                    let n = r * o.object.inward_normal(c.edge);
+                    let s = c.jaw.closing_sign();
+                    (s * n.x, s * n.y)
+                })
+            })
     }
 
     /// The contact points in their jaw frames at `x`.
@@ -317,6 +320,11 @@ impl<'p> GraspNlp<'p> {
                 let v = qp
                     .metric_and_gradient(theta, &x[t0..t0 + nc], grad)
                     .map_err(|e| EvalFailure::new(format!("grasp QP of object {k}: {e}")))?;
+                if v > self.max_metric {
+                    return Err(EvalFailure::new(format!(
+                        "grasp metric of object {k} is {v:e}, above the cap"
+                    )));
+                }
                 total += v;
                 // d/dtheta_E = d/dtheta (theta = theta_E - theta_O), Eq. (3.4a).
                 self.cost_grad[self.layout.theta(k)] += grad[0];
@@ -360,13 +368,23 @@ impl<'p> GraspNlp<'p> {
     fn compute_constraints(&mut self, x: &[f64]) -> EvalResult<()> {
         self.stats.constraint_evaluations += 1;
         let clock = Instant::now();
-        let scene = SweptScene::build(self.problem, &self.layout, x, self.sweep_length)
-            .map_err(|e| EvalFailure::new(format!("swept objects: {e}")))?;
         contact_points(self.problem, &self.layout, x, &mut self.points);
+        let keep = self.keepouts.as_ref().map(|k| (k, self.points.as_slice()));
+        let scene = SweptScene::build(self.problem, &self.layout, x, self.sweep_length, keep)
+            .map_err(|e| EvalFailure::new(format!("swept objects: {e}")))?;
         let width = POSE_VARS * self.problem.objects.len() + 1;
+        let mut at = 0;
         for (r, c) in self.points.iter().enumerate() {
-            let row = &mut self.con_rows[r * width..(r + 1) * width];
-            self.con_g[r] = scene.distance(c, row);
+            self.con_g[r] = scene.distance(c, &self.points, &mut self.row);
+            self.con_rows[at..at + width].copy_from_slice(&self.row[..width]);
+            at += width;
+            for &g in &self.opposite[r] {
+                self.con_rows[at] = self.row[width + g];
+                at += 1;
+            }
+            let mut own = [0.0; 5];
+            self.own_g[r] = scene.own_distance(c, self.occlusion_offset, &mut own);
+            self.own_rows[5 * r..5 * r + 5].copy_from_slice(&own);
         }
         self.stats.geometry_seconds += clock.elapsed().as_secs_f64();
         Ok(())
@@ -413,8 +431,10 @@ impl NlpProblem for GraspNlp<'_> {
         self.layout.len()
     }
 
+    /// `m` non-penetration rows (one per contact), `m` own-edge visibility rows, then `m`
+    /// own-object occlusion rows (see [`nonpen`]).
     fn num_constraints(&self) -> usize {
-        self.con_g.len()
+        3 * self.con_g.len()
     }
 
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
@@ -436,6 +456,7 @@ impl NlpProblem for GraspNlp<'_> {
     }
 
     fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        // phi >= 0 and visibility >= 0.
         lower.fill(0.0);
         upper.fill(f64::INFINITY);
     }
@@ -456,7 +477,12 @@ impl NlpProblem for GraspNlp<'_> {
 
     fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
         self.eval_constraints(x)?;
-        g.copy_from_slice(&self.con_g);
+        let m = self.con_g.len();
+        g[..m].copy_from_slice(&self.con_g);
+        for (r, (vis, _)) in self.visibility(x).enumerate() {
+            g[m + r] = vis;
+        }
+        g[2 * m..].copy_from_slice(&self.own_g);
         Ok(())
     }
 
@@ -473,6 +499,24 @@ impl NlpProblem for GraspNlp<'_> {
                     }
                 }
                 s.push((r, self.layout.t(k, i)));
+                for &g in &self.opposite[r] {
+                    s.push((r, self.t_of_global[g]));
+                }
+                r += 1;
+            }
+        }
+        for k in 0..self.layout.objects() {
+            for _ in 0..self.layout.contacts(k) {
+                s.push((r, self.layout.theta(k)));
+                r += 1;
+            }
+        }
+        for k in 0..self.layout.objects() {
+            for i in 0..self.layout.contacts(k) {
+                for c in 0..POSE_VARS {
+                    s.push((r, self.layout.pose(k) + c));
+                }
+                s.push((r, self.layout.t(k, i)));
                 r += 1;
             }
         }
@@ -481,7 +525,13 @@ impl NlpProblem for GraspNlp<'_> {
 
     fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> EvalResult<()> {
         self.eval_constraints(x)?;
-        values.copy_from_slice(&self.con_rows);
+        let n = self.con_rows.len();
+        values[..n].copy_from_slice(&self.con_rows);
+        let m = self.con_g.len();
+        for (r, (_, d)) in self.visibility(x).enumerate() {
+            values[n + r] = d;
+        }
+        values[n + m..].copy_from_slice(&self.own_rows);
         Ok(())
     }
 }
