@@ -1160,7 +1160,6 @@ fn too_many_grasp_objects() {
         &GRASP[..GRASP.find("[[objects]]").unwrap()],
         obj.repeat(101)
     );
-    let text = text.replace("restarts = 4", "restarts = 4");
     let stderr = solve_refused(&[("g.toml", &text)]).0;
     assert!(
         stderr.contains(": objects: ")

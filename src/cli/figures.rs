@@ -5,8 +5,6 @@ use std::path::{Path, PathBuf};
 
 use effopt::contact::solution::ContactSolution;
 use effopt::contact::ContactProblem;
-use effopt::geometry::Pose;
-use effopt::grasp::config::ObjectGrasp;
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
 use effopt::io::{load_problem, Problem};
@@ -60,15 +58,7 @@ fn designs(solution: &GraspSolution) -> Vec<GraspDesign> {
             let poly = |v: &Vec<[f64; 2]>| v.iter().map(|p| Point2::new(p[0], p[1])).collect();
             Some(GraspDesign {
                 cost: Some(s.cost),
-                grasps: s
-                    .grasps
-                    .iter()
-                    .map(|g| ObjectGrasp {
-                        effector: Pose::from_array(g.effector),
-                        opening: g.opening,
-                        t: g.t.clone(),
-                    })
-                    .collect(),
+                grasps: s.configurations(),
                 jaws: [poly(&jaws[0]), poly(&jaws[1])],
             })
         })

@@ -18,10 +18,9 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc;
 use std::time::Instant;
 
-use effopt::geometry::Pose;
-use effopt::grasp::config::ObjectGrasp;
-use effopt::grasp::jaws::{build_jaws, JawSettings};
+use effopt::grasp::jaws::JawSettings;
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
+use effopt::grasp::nlp::{max_diameter, GraspSettings};
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
 use effopt::io::{load_problem, write_json_atomic, Problem};
@@ -308,33 +307,22 @@ pub fn worker(problem: &Path) -> Outcome {
     Outcome::Success
 }
 
-/// The grasps of a kept solution as configurations.
-fn configurations(solution: &effopt::grasp::solution::GripperSolution) -> Vec<ObjectGrasp> {
-    solution
-        .grasps
-        .iter()
-        .map(|g| ObjectGrasp {
-            effector: Pose::from_array(g.effector),
-            opening: g.opening,
-            t: g.t.clone(),
-        })
+/// Builds the jaw polygons of every kept solution (Sec. 3.1.2 steps 1-4) with the NLP's sweep
+/// length; returns the reasons for the solutions whose jaws could not be built.
+fn attach_jaws(problem: &GraspProblem, solution: &mut GraspSolution) -> Vec<String> {
+    let nlp = GraspSettings::default();
+    let settings = JawSettings {
+        sweep_length: Some(
+            nlp.sweep_length
+                .unwrap_or(nlp.sweep_factor * max_diameter(problem)),
+        ),
+        ..JawSettings::default()
+    };
+    multistart::attach_jaws(problem, solution, &settings)
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, e)| e.map(|e| format!("solution {}: no jaw polygons: {e}", i + 1)))
         .collect()
-}
-
-/// Builds the jaw polygons of every kept solution (Sec. 3.1.2 steps 1-4); a solution whose
-/// jaws cannot be built keeps none, and the reason is returned for the summary.
-pub fn attach_jaws(problem: &GraspProblem, solution: &mut GraspSolution) -> Vec<String> {
-    let mut notes = Vec::new();
-    for (i, s) in solution.solutions.iter_mut().enumerate() {
-        if s.jaws.is_some() {
-            continue;
-        }
-        match build_jaws(problem, &configurations(s), &JawSettings::default()) {
-            Ok([j0, j1]) => s.jaws = Some([j0.vertices, j1.vertices]),
-            Err(e) => notes.push(format!("solution {i}: no jaw polygons: {e}")),
-        }
-    }
-    notes
 }
 
 /// Solves a grasp design problem: the shard's runs, the selection, the jaws and the files.

@@ -7,8 +7,6 @@ use std::path::PathBuf;
 
 use effopt::contact::solution::ContactSolution;
 use effopt::contact::verify::verify;
-use effopt::geometry::Pose;
-use effopt::grasp::config::ObjectGrasp;
 use effopt::grasp::nlp::{max_diameter, GraspSettings};
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
@@ -116,7 +114,10 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &PathBuf) -> Outcome {
     let nlp = GraspSettings::default();
     let settings = VerifySettings {
         tolerance: nlp.constraint_tolerance,
-        sweep_length: Some(nlp.sweep_length.unwrap_or(nlp.sweep_factor * max_diameter(problem))),
+        sweep_length: Some(
+            nlp.sweep_length
+                .unwrap_or(nlp.sweep_factor * max_diameter(problem)),
+        ),
     };
     if solution.solutions.is_empty() {
         println!("no gripper to verify: every run failed");
@@ -124,15 +125,7 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &PathBuf) -> Outcome {
     }
     let mut best_passed = false;
     for (rank, s) in solution.solutions.iter().enumerate() {
-        let grasps: Vec<ObjectGrasp> = s
-            .grasps
-            .iter()
-            .map(|g| ObjectGrasp {
-                effector: Pose::from_array(g.effector),
-                opening: g.opening,
-                t: g.t.clone(),
-            })
-            .collect();
+        let grasps = s.configurations();
         let v = verify_grasp_with(problem, &grasps, s.jaws.as_ref(), &settings);
         println!(
             "gripper {}: {} (max violation {:.3e}, tolerance {:.1e})",
@@ -156,7 +149,11 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &PathBuf) -> Outcome {
                     "  {name:<26} {:>10.3e}  {}{}",
                     f.violation,
                     if f.passed { "ok" } else { "VIOLATED" },
-                    if f.counted { "" } else { " (reported, not counted)" }
+                    if f.counted {
+                        ""
+                    } else {
+                        " (reported, not counted)"
+                    }
                 );
             }
         }

@@ -235,15 +235,7 @@ pub fn attach_jaws(
         .solutions
         .iter_mut()
         .map(|s| {
-            let grasps: Vec<ObjectGrasp> = s
-                .grasps
-                .iter()
-                .map(|g| ObjectGrasp {
-                    effector: Pose::from_array(g.effector),
-                    opening: g.opening,
-                    t: g.t.clone(),
-                })
-                .collect();
+            let grasps = s.configurations();
             match build_jaws(problem, &grasps, settings) {
                 Ok([a, b]) => {
                     s.jaws = Some([a.vertices, b.vertices]);

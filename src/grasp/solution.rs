@@ -48,6 +48,20 @@ pub struct GraspRecord {
     pub quality: Option<f64>,
 }
 
+impl GripperSolution {
+    /// The per-object configurations of this gripper (effector pose, opening, `t`).
+    pub fn configurations(&self) -> Vec<crate::grasp::config::ObjectGrasp> {
+        self.grasps
+            .iter()
+            .map(|g| crate::grasp::config::ObjectGrasp {
+                effector: crate::geometry::Pose::from_array(g.effector),
+                opening: g.opening,
+                t: g.t.clone(),
+            })
+            .collect()
+    }
+}
+
 impl GraspSolution {
     /// An empty result shell.
     pub fn new(runs: usize, seconds: f64, solutions: Vec<GripperSolution>) -> Self {
