@@ -20,6 +20,7 @@ use std::time::Instant;
 
 use effopt::grasp::jaws::JawSettings;
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
+use effopt::grasp::nlp::keepout::KeepoutSettings;
 use effopt::grasp::nlp::{max_diameter, GraspSettings};
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
@@ -75,6 +76,16 @@ pub fn fingerprint(bytes: &[u8]) -> String {
     format!("{h:016x}")
 }
 
+/// The multi-start settings: the library's defaults, with the jaw-jaw keep-outs of Sec. 3.5.3
+/// when asked for.
+pub fn settings(jaw_keepout: bool) -> MultistartSettings {
+    let mut s = MultistartSettings::default();
+    if jaw_keepout {
+        s.nlp.jaw_keepout = Some(KeepoutSettings::default());
+    }
+    s
+}
+
 /// The constraint tolerance that decides which runs count as solved.
 fn tolerance(settings: &MultistartSettings) -> f64 {
     settings.nlp.constraint_tolerance
@@ -88,8 +99,9 @@ pub fn run_all(
     runs: &[usize],
     jobs: usize,
     progress: bool,
+    jaw_keepout: bool,
 ) -> Result<Vec<RunOutcome>, String> {
-    let settings = MultistartSettings::default();
+    let settings = settings(jaw_keepout);
     let bar = progress.then(|| {
         let bar = ProgressBar::new(runs.len() as u64);
         bar.set_style(
@@ -130,7 +142,7 @@ pub fn run_all(
         let mut pending = runs.iter().copied();
         let mut in_flight = 0usize;
         for id in 0..jobs.min(runs.len()) {
-            let mut w = Worker::spawn(&exe, problem_path, id, tx.clone())?;
+            let mut w = Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone())?;
             if let Some(r) = pending.next() {
                 w.assign(r)?;
                 in_flight += 1;
@@ -154,7 +166,7 @@ pub fn run_all(
                         );
                     }
                     workers[id].reap();
-                    workers[id] = Worker::spawn(&exe, problem_path, id, tx.clone())?;
+                    workers[id] = Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone())?;
                 }
             }
             if !interrupted() {
@@ -216,12 +228,14 @@ impl Worker {
     fn spawn(
         exe: &Path,
         problem: &Path,
+        jaw_keepout: bool,
         id: usize,
         tx: mpsc::Sender<(usize, Option<RunOutcome>)>,
     ) -> Result<Self, String> {
         let mut child = Command::new(exe)
             .arg("worker")
             .arg(problem)
+            .args(jaw_keepout.then_some("--jaw-keepout"))
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -268,7 +282,7 @@ impl Worker {
 }
 
 /// `effopt worker PROBLEM`: reads run indices on stdin, writes one JSON outcome per line.
-pub fn worker(problem: &Path) -> Outcome {
+pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
     let problem = match load_problem(problem) {
         Ok(Problem::Grasp(p)) => p,
         Ok(_) => {
@@ -285,7 +299,7 @@ pub fn worker(problem: &Path) -> Outcome {
     };
     // A worker ignores Ctrl-C: the parent stops handing out runs and lets the current ones end.
     super::observe::interrupt_flag();
-    let settings = MultistartSettings::default();
+    let settings = settings(jaw_keepout);
     let stdin = std::io::stdin();
     let mut stdout = std::io::stdout().lock();
     for line in stdin.lock().lines() {
@@ -325,29 +339,47 @@ fn attach_jaws(problem: &GraspProblem, solution: &mut GraspSolution) -> Vec<Stri
         .collect()
 }
 
+/// How `effopt solve` runs a grasp design problem.
+#[derive(Debug, Clone, Copy)]
+pub struct RunOptions {
+    /// Worker processes (1: in this process).
+    pub jobs: usize,
+    /// The shard to run, if not all.
+    pub shard: Option<ShardSpec>,
+    /// No progress and no summary.
+    pub quiet: bool,
+    /// Write the figures.
+    pub figures: bool,
+    /// The jaw-jaw keep-outs of Sec. 3.5.3.
+    pub jaw_keepout: bool,
+}
+
 /// Solves a grasp design problem: the shard's runs, the selection, the jaws and the files.
 pub fn solve(
     problem_path: &Path,
     problem: &GraspProblem,
     out: &Path,
-    jobs: usize,
-    shard: Option<ShardSpec>,
-    quiet: bool,
-    figures: bool,
+    options: &RunOptions,
 ) -> Outcome {
+    let RunOptions {
+        jobs,
+        shard,
+        quiet,
+        figures,
+        jaw_keepout,
+    } = *options;
     let started = Instant::now();
     let spec = shard.unwrap_or_else(ShardSpec::whole);
     let runs: Vec<usize> = spec.runs(problem.restarts).collect();
     let progress = super::observe::show_progress(quiet);
-    let outcomes = match run_all(problem_path, problem, &runs, jobs, progress) {
+    let outcomes = match run_all(problem_path, problem, &runs, jobs, progress, jaw_keepout) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("error: {e}");
             return Outcome::Error;
         }
     };
-    let settings = MultistartSettings::default();
-    let tol = tolerance(&settings);
+    let tol = tolerance(&settings(jaw_keepout));
     let failed = outcomes
         .iter()
         .filter(|o| o.status == Status::Failed)

@@ -46,6 +46,9 @@ enum Command {
     Worker {
         /// The grasp problem file.
         problem: std::path::PathBuf,
+        /// Jaw-jaw keep-outs (Sec. 3.5.3), as `effopt solve --jaw-keepout`.
+        #[arg(long)]
+        jaw_keepout: bool,
     },
     /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
     GraspQuality(quality::Args),
@@ -86,7 +89,10 @@ pub fn run() -> ExitCode {
         Command::Merge(args) => grasp::merge(&args),
         Command::Render(args) => figures::render_command(&args),
         Command::Export(args) => figures::export_command(&args),
-        Command::Worker { problem } => grasp::worker(&problem),
+        Command::Worker {
+            problem,
+            jaw_keepout,
+        } => grasp::worker(&problem, jaw_keepout),
     };
     outcome.into()
 }

@@ -42,6 +42,10 @@ pub struct Args {
     /// `shard.json` for `effopt merge`.
     #[arg(long, value_name = "I/N", value_parser = super::grasp::parse_shard)]
     pub shard: Option<effopt::grasp::multistart::ShardSpec>,
+    /// Grasp problems: keep the jaws from interpenetrating (the trapezoid keep-outs of thesis
+    /// Sec. 3.5.3).
+    #[arg(long)]
+    pub jaw_keepout: bool,
     /// Write solution.json only, no figures.
     #[arg(long)]
     pub no_figures: bool,
@@ -127,15 +131,14 @@ pub fn run(args: &Args) -> Outcome {
                     let jobs = args.jobs.unwrap_or_else(|| {
                         std::thread::available_parallelism().map_or(1, |n| n.get())
                     });
-                    super::grasp::solve(
-                        &job.path,
-                        p,
-                        &job.out,
+                    let options = super::grasp::RunOptions {
                         jobs,
-                        args.shard,
-                        args.quiet,
-                        !args.no_figures,
-                    )
+                        shard: args.shard,
+                        quiet: args.quiet,
+                        figures: !args.no_figures,
+                        jaw_keepout: args.jaw_keepout,
+                    };
+                    super::grasp::solve(&job.path, p, &job.out, &options)
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
