@@ -187,22 +187,9 @@ fn prepare_output(job: &Job) -> Result<(), String> {
     write_bytes_atomic(&copy, &text)
 }
 
-/// Writes bytes through a temporary file and a rename.
+/// Writes bytes atomically (see [`effopt::io::write_bytes_atomic`]), the error as text.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    std::io::Write::write_all(&mut tmp, bytes)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    tmp.as_file()
-        .sync_all()
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    tmp.persist(path)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    Ok(())
+    effopt::io::write_bytes_atomic(path, bytes).map_err(|e| e.to_string())
 }
 
 fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {

@@ -35,7 +35,7 @@ mod validate;
 mod write;
 
 pub use error::{FieldPath, LoadError, Location, Segment};
-pub use write::{write_json_atomic, IoError};
+pub use write::{write_bytes_atomic, write_json_atomic, IoError};
 
 use std::io::Read;
 use std::path::Path;

@@ -61,6 +61,25 @@ pub fn write_json_atomic<T: Serialize + ?Sized>(
     value: &T,
 ) -> Result<(), IoError> {
     let target = path.as_ref();
+    // Serialize first: a value that cannot be serialized never touches the disk.
+    let mut bytes = serde_json::to_vec_pretty(value).map_err(|source| IoError::Serialize {
+        target: target.to_owned(),
+        source,
+    })?;
+    bytes.push(b'\n');
+    write_bytes_atomic(target, &bytes)
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed and
+/// synced, then renamed over the target (so a crash leaves the old file or the new one,
+/// never a part), then the folder synced. The file is made readable by all (`0644`), as a
+/// plain write would make it under the usual umask (temporary files start private).
+///
+/// # Errors
+/// [`IoError::Create`] when the folder does not take a temporary file, [`IoError::Write`]
+/// when writing or renaming fails.
+pub fn write_bytes_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
+    let target = path.as_ref();
     let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
         _ => PathBuf::from("."),
@@ -69,12 +88,6 @@ pub fn write_json_atomic<T: Serialize + ?Sized>(
         target: target.to_owned(),
         source,
     };
-    // Serialize first: a value that cannot be serialized never touches the disk.
-    let mut bytes = serde_json::to_vec_pretty(value).map_err(|source| IoError::Serialize {
-        target: target.to_owned(),
-        source,
-    })?;
-    bytes.push(b'\n');
     let mut tmp = tempfile::Builder::new()
         .prefix(".effopt-")
         .suffix(".tmp")
@@ -84,8 +97,15 @@ pub fn write_json_atomic<T: Serialize + ?Sized>(
             dir: dir.clone(),
             source,
         })?;
-    tmp.write_all(&bytes).map_err(write_err)?;
+    tmp.write_all(bytes).map_err(write_err)?;
     tmp.flush().map_err(write_err)?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(write_err)?;
+    }
     tmp.as_file().sync_all().map_err(write_err)?;
     tmp.persist(target).map_err(|e| write_err(e.error))?;
     // Make the rename durable; a directory that cannot be opened or synced (some file
@@ -99,6 +119,17 @@ pub fn write_json_atomic<T: Serialize + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(unix)]
+    #[test]
+    fn written_files_are_readable_by_all() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("figure.svg");
+        write_bytes_atomic(&path, b"<svg/>").unwrap();
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode();
+        assert_eq!(mode & 0o644, 0o644, "mode {mode:o}");
+    }
 
     #[test]
     fn replaces_an_existing_file_and_leaves_no_temporary() {
