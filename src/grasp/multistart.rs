@@ -395,9 +395,11 @@ pub fn solver_options(settings: &GraspSettings) -> SolverOptions {
     SolverOptions::default()
         .max_iterations(settings.max_iterations)
         .tolerance(settings.tolerance)
-        .number("acceptable_tol", settings.acceptable_tolerance)
         .number("constr_viol_tol", settings.constraint_tolerance)
         .string("mu_strategy", "adaptive")
+        // The metric and the swept signed distances are not smooth everywhere (Secs. 3.3-3.4):
+        // end at a feasible point where the cost has stopped changing.
+        .stall_acceptance(settings.constraint_tolerance, 1e-6, 1e-6, 10)
 }
 
 /// Runs NLP run `run` of `problem`: builds its start, solves Problem (3.4), and reports.

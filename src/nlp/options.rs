@@ -63,6 +63,29 @@ impl SolverOptions {
         self.number("tol", tol)
     }
 
+    /// Stops at a *stalled feasible point*: Ipopt's acceptable-point test set so that it ends
+    /// (status `Solved_To_Acceptable_Level`) once, for `iterations` consecutive iterations, the
+    /// constraint violation is within `constraint_tolerance`, complementarity within
+    /// `complementarity` and the relative objective change below `objective_change`, whatever
+    /// the dual infeasibility. For NLPs whose functions are not differentiable everywhere
+    /// (signed distances on ridges, QP values at active-set changes), where the KKT conditions
+    /// cannot be met tightly and the dual infeasibility stalls while the iterate stops moving.
+    /// Callers still check their own constraint violation before calling a point solved.
+    pub fn stall_acceptance(
+        self,
+        constraint_tolerance: f64,
+        complementarity: f64,
+        objective_change: f64,
+        iterations: usize,
+    ) -> Self {
+        self.number("acceptable_tol", 1e20)
+            .number("acceptable_dual_inf_tol", 1e20)
+            .number("acceptable_constr_viol_tol", constraint_tolerance)
+            .number("acceptable_compl_inf_tol", complementarity)
+            .number("acceptable_obj_change_tol", objective_change)
+            .integer("acceptable_iter", i32::try_from(iterations).unwrap_or(i32::MAX))
+    }
+
     /// Lets Ipopt print its iteration table to stdout (`print_level = 5`).
     pub fn verbose(mut self, on: bool) -> Self {
         self.verbose = on;

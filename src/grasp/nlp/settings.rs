@@ -34,8 +34,6 @@ pub struct GraspSettings {
     pub max_iterations: usize,
     /// Ipopt's `tol`. Default `1e-6`.
     pub tolerance: f64,
-    /// Ipopt's `acceptable_tol`. Default `1e-4`.
-    pub acceptable_tolerance: f64,
     /// Largest constraint violation (`max(0, -phi)`) for a run to count as solved. Default
     /// `1e-6`.
     pub constraint_tolerance: f64,
@@ -53,7 +51,6 @@ impl Default for GraspSettings {
             occlusion_offset: 1e-3,
             max_iterations: 200,
             tolerance: 1e-6,
-            acceptable_tolerance: 1e-4,
             constraint_tolerance: 1e-6,
         }
     }
