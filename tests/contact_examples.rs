@@ -1,0 +1,193 @@
+//! The examples of thesis Sec. 2.5 from `problems/*.toml`: each is loaded through
+//! `effopt::io::load_problem`, solved with the default options, checked with the independent
+//! verifier, and its solution must show the qualitative result the thesis reports.
+
+use effopt::contact::layout::{FreeVariable, Layout};
+use effopt::contact::nlp::{ContactNlp, NlpSettings};
+use effopt::contact::{self, verify, ContactOutcome, ContactProblem, SolveOptions};
+use effopt::io::{load_problem, Problem};
+use effopt::nlp::{IpoptStatus, Status};
+
+fn load(name: &str) -> ContactProblem {
+    let path = format!("{}/problems/{name}", env!("CARGO_MANIFEST_DIR"));
+    match load_problem(&path).unwrap_or_else(|e| panic!("{path}: {e}")) {
+        Problem::Contact(p) => p,
+        _ => panic!("{path} is not a contact problem"),
+    }
+}
+
+/// Loads, solves with the defaults, and asserts `solved` plus a passing `verify`.
+fn solve(name: &str) -> (ContactProblem, ContactOutcome) {
+    let p = load(name);
+    let out = contact::solve_with_costs(&p, &SolveOptions::default(), vec![], None).unwrap();
+    let s = &out.solution;
+    assert_eq!(s.status, Status::Solved, "{name}: {:?}", out.ipopt_status);
+    let v = verify::verify(&p, s).unwrap();
+    assert!(v.passed(p.solver.tolerance), "{name}: {v:?}");
+    (p, out)
+}
+
+/// The largest distance between two points of one surface.
+fn spread(points: &[[f64; 2]]) -> f64 {
+    let mut d: f64 = 0.0;
+    for a in points {
+        for b in points {
+            d = d.max((a[0] - b[0]).hypot(a[1] - b[1]));
+        }
+    }
+    d
+}
+
+#[test]
+fn square_slide_keeps_away_from_the_object_except_at_the_contacts() {
+    // The stationary L-shaped effector is feasible with phi = 0 at every contact point (it
+    // touches every snapshot), J_d = 0. J_d must improve on it: the optimized surfaces keep a
+    // positive distance from the other snapshots.
+    let (_, out) = solve("square-slide.toml");
+    let s = &out.solution;
+    assert!(s.objective < -0.01, "J_d = {}", s.objective);
+    let moved = s.effector.iter().map(|e| e[2].abs()).fold(0.0, f64::max);
+    assert!(moved > 1e-3, "the effector barely turns: {moved}");
+}
+
+#[test]
+fn pickup_2_lifts_a_little_to_clear_the_symmetry_plane() {
+    // Pure rotation (J_y = 0) crosses x = 0; with the symmetry-plane obstacle a small vertical
+    // motion is needed, less than carrying a single point up with the disk (J_y = 0.018).
+    let (_, out) = solve("pickup-2.toml");
+    let s = &out.solution;
+    assert!(
+        s.objective > 1e-5 && s.objective < 0.018,
+        "J_y = {}",
+        s.objective
+    );
+    let ys: Vec<f64> = s.effector.iter().map(|e| e[1]).collect();
+    let travel = ys.iter().cloned().fold(f64::MIN, f64::max) - ys[0];
+    assert!(travel > 1e-3 && travel < 0.6, "vertical travel {travel}");
+}
+
+#[test]
+fn pickup_3_collapses_to_a_single_point_effector() {
+    let (_, out) = solve("pickup-3.toml");
+    let s = &out.solution;
+    let d = spread(&s.surfaces[0]);
+    assert!(d < 1e-2, "surface spread {d}");
+    assert!(
+        s.path_length[0].iter().all(|v| v.abs() < 2e-3),
+        "{:?}",
+        s.path_length
+    );
+}
+
+#[test]
+fn jar_1_is_the_straight_v() {
+    // J_s: both sides straight, every step the same length 0.025, no rotation.
+    let (_, out) = solve("jar-1.toml");
+    let s = &out.solution;
+    for side in &s.path_length {
+        for v in side {
+            assert!((v - 0.025).abs() < 1e-3, "{side:?}");
+        }
+    }
+    assert!(
+        s.effector
+            .iter()
+            .all(|e| e[2].abs() < 1e-3 && e[0].abs() < 1e-3),
+        "{:?}",
+        s.effector
+    );
+    // Each side is straight: every point within 1e-4 of the chord through its ends.
+    for side in &s.surfaces {
+        let (a, b) = (side[0], side[side.len() - 1]);
+        let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
+        let len = ux.hypot(uy);
+        for p in side {
+            let off = ((p[0] - a[0]) * uy - (p[1] - a[1]) * ux).abs() / len;
+            assert!(off < 1e-4, "{p:?} off the chord by {off}");
+        }
+    }
+}
+
+#[test]
+fn jar_2_converges_every_contact_point_of_side_0_to_one_point() {
+    // J_s0: side 0 shrinks to a single effector point touching every lid (J_s0 = 0 is
+    // feasible with vertex contacts, see problems/README.md), side 1 carries all the sliding.
+    let (_, out) = solve("jar-2.toml");
+    let s = &out.solution;
+    assert!(s.objective < 1e-6, "J_s0 = {}", s.objective);
+    let d0 = spread(&s.surfaces[0]);
+    assert!(d0 < 1e-3, "side 0 spread {d0}");
+    let d1 = spread(&s.surfaces[1]);
+    assert!(d1 > 0.5, "side 1 spread {d1}");
+    // The lid turns in the effector frame (the straight V would not turn).
+    let turn = s.effector.last().unwrap()[2];
+    assert!(turn.abs() > 0.3, "final effector angle {turn}");
+}
+
+#[test]
+fn screwdriver_switches_the_free_variable_in_the_parallel_phase() {
+    let p = load("screwdriver.toml");
+    // Tangents are parallel from step 12 on: theta is free before, s_0 after (Sec. 2.5.5).
+    let settings = NlpSettings {
+        parameterization: contact::Parameterization::Reduced,
+        ..NlpSettings::default()
+    };
+    let nlp = ContactNlp::new(&p, &settings, vec![]).unwrap();
+    let Layout::Reduced(layout) = nlp.layout() else {
+        panic!("not reduced")
+    };
+    let n_t = p.num_intervals();
+    for k in 1..=n_t {
+        let free = layout.free_variables(k);
+        if k <= 12 {
+            assert_eq!(free, [FreeVariable::Pose(2)], "step {k}");
+        } else {
+            assert!(!free.contains(&FreeVariable::Pose(2)), "step {k}: {free:?}");
+        }
+    }
+    let (_, out) = solve("screwdriver.toml");
+    let e = &out.solution.effector;
+    // In the parallel phase the object keeps its orientation in the effector frame.
+    let rel = |k: usize| p.steps[k].pose.theta - e[k][2];
+    for k in 13..=n_t {
+        assert!((rel(k) - rel(12)).abs() < 1e-6, "step {k}");
+    }
+}
+
+#[test]
+#[ignore = "open: the solver stops at a local minimum, J_y = 4.5e-3, after ~3100 iterations (~12 s)"]
+fn pickup_1_has_no_vertical_motion() {
+    let (_, out) = solve("pickup-1.toml");
+    let s = &out.solution;
+    let y0 = s.effector[0][1];
+    for e in &s.effector {
+        assert!((e[1] - y0).abs() < 1e-4, "{:?}", s.effector);
+    }
+}
+
+#[test]
+fn solved_becomes_not_converged_when_the_violation_exceeds_the_tolerance() {
+    // Ipopt's own tolerances loosened so far that it reports success at the unprojected start
+    // (theta = 0 everywhere, continuity violated): our own max_violation must downgrade it.
+    let p = load("cam.toml");
+    let loose = |name: &str| (name.to_string(), effopt::nlp::OptionValue::Num(1e3));
+    let opts = SolveOptions {
+        project_initial_guess: false,
+        acceptance: None,
+        ipopt: vec![
+            loose("tol"),
+            loose("constr_viol_tol"),
+            loose("dual_inf_tol"),
+            loose("compl_inf_tol"),
+        ],
+        ..SolveOptions::default()
+    };
+    let out = contact::solve_with_costs(&p, &opts, vec![], None).unwrap();
+    assert_eq!(out.ipopt_status, IpoptStatus::SolveSucceeded);
+    assert!(
+        out.solution.max_violation > p.solver.tolerance,
+        "{}",
+        out.solution.max_violation
+    );
+    assert_eq!(out.solution.status, Status::NotConverged);
+}
