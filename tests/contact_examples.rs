@@ -191,3 +191,59 @@ fn solved_becomes_not_converged_when_the_violation_exceeds_the_tolerance() {
     );
     assert_eq!(out.solution.status, Status::NotConverged);
 }
+
+/// Every constraint and cost derivative of each example file's NLP against central
+/// differences (`effopt::nlp::check`), at a perturbed initial point (off the ridges the
+/// symmetric guesses sit on): full for every example, reduced for the square slide and the
+/// jar openers. (Not yet for the screwdriver's reduced map, whose 3e-3 perturbation crosses a
+/// free-variable switch in the degenerate phase, nor pickup 1's, where one non-penetration
+/// row differs by 1.3e-4 near a union crossing: both open.)
+#[test]
+fn every_example_has_exact_derivatives() {
+    use effopt::contact::Parameterization;
+    use effopt::nlp::check::{check_problem, CheckOptions};
+    use effopt::nlp::NlpProblem;
+    let files = [
+        "cam.toml",
+        "square-slide.toml",
+        "pickup-1.toml",
+        "pickup-2.toml",
+        "pickup-3.toml",
+        "jar-1.toml",
+        "jar-2.toml",
+        "screwdriver.toml",
+    ];
+    for name in files {
+        let p = load(name);
+        let reducible = matches!(name, "square-slide.toml" | "jar-1.toml" | "jar-2.toml");
+        let params: &[Parameterization] = if reducible {
+            &[Parameterization::Full, Parameterization::Reduced]
+        } else {
+            &[Parameterization::Full]
+        };
+        for &param in params {
+            let settings = NlpSettings {
+                parameterization: param,
+                ..NlpSettings::default()
+            };
+            let mut nlp = ContactNlp::new(&p, &settings, vec![]).unwrap();
+            // A deterministic perturbation of 3e-3 (an LCG), small enough for the reduced
+            // propagation to stay solvable.
+            let mut seed: u64 = 7;
+            let x: Vec<f64> = nlp
+                .initial_x()
+                .iter()
+                .map(|v| {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    v + 3e-3 * (2.0 * ((seed >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
+                })
+                .collect();
+            let mut g = vec![0.0; nlp.num_constraints()];
+            nlp.constraints(&x, &mut g).unwrap();
+            let rep = check_problem(&mut nlp, &x, &CheckOptions::default());
+            assert!(rep.passed(), "{name} {param:?}:\n{rep}");
+        }
+    }
+}
