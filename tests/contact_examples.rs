@@ -5,6 +5,7 @@
 use effopt::contact::layout::{FreeVariable, Layout};
 use effopt::contact::nlp::{ContactNlp, NlpSettings};
 use effopt::contact::{self, verify, ContactOutcome, ContactProblem, SolveOptions};
+use effopt::geometry::composite::{SdfSettings, Smoothing};
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::{IpoptStatus, Status};
 
@@ -18,8 +19,13 @@ fn load(name: &str) -> ContactProblem {
 
 /// Loads, solves with the defaults, and asserts `solved` plus a passing `verify`.
 fn solve(name: &str) -> (ContactProblem, ContactOutcome) {
+    solve_with(name, &SolveOptions::default())
+}
+
+/// [`solve`] with `options`.
+fn solve_with(name: &str, options: &SolveOptions) -> (ContactProblem, ContactOutcome) {
     let p = load(name);
-    let out = contact::solve_with_costs(&p, &SolveOptions::default(), vec![], None).unwrap();
+    let out = contact::solve_with_costs(&p, options, vec![], None).unwrap();
     let s = &out.solution;
     assert_eq!(s.status, Status::Solved, "{name}: {:?}", out.ipopt_status);
     let v = verify::verify(&p, s).unwrap();
@@ -155,10 +161,18 @@ fn screwdriver_switches_the_free_variable_in_the_parallel_phase() {
 }
 
 #[test]
-#[ignore = "open: the solver stops at a local minimum, J_y = 4.5e-3, after ~3100 iterations (~12 s)"]
 fn pickup_1_has_no_vertical_motion() {
-    let (_, out) = solve("pickup-1.toml");
+    // With the exact SDF alone Ipopt stops at a staircase (each step either turns or lifts by
+    // the disk's full 0.03, J_y = 4.5e-3, ~3100 iterations): mixing the two within a step
+    // crosses the flat edges of neighbouring snapshots. A smoothed first solve (SoftMin,
+    // r = 0.02) connects the basins; the exact re-solve and verify decide the answer.
+    let opts = SolveOptions {
+        smoothed_first: Some(Smoothing::SoftMin { radius: 0.02 }),
+        ..SolveOptions::default()
+    };
+    let (_, out) = solve_with("pickup-1.toml", &opts);
     let s = &out.solution;
+    assert!(s.objective < 1e-8, "J_y = {}", s.objective);
     let y0 = s.effector[0][1];
     for e in &s.effector {
         assert!((e[1] - y0).abs() < 1e-4, "{:?}", s.effector);
@@ -221,9 +235,21 @@ fn every_example_has_exact_derivatives() {
         } else {
             &[Parameterization::Full]
         };
-        for &param in params {
+        // The exact SDF everywhere; the smoothed one (SdfSettings, SoftMin r = 0.02, whose rows
+        // depend on every blended member's pose) in the full parameterization, except on the
+        // screwdriver, where this point puts a query within the blend of a union corner (not
+        // C1 there, see geometry/composite/smooth.rs; relative error 2.6e-4).
+        let smooth = SdfSettings {
+            smoothing: Smoothing::SoftMin { radius: 0.02 },
+        };
+        let runs = params
+            .iter()
+            .map(|&q| (q, SdfSettings::default()))
+            .chain((name != "screwdriver.toml").then_some((Parameterization::Full, smooth)));
+        for (param, sdf) in runs {
             let settings = NlpSettings {
                 parameterization: param,
+                sdf,
                 ..NlpSettings::default()
             };
             let mut nlp = ContactNlp::new(&p, &settings, vec![]).unwrap();
@@ -243,7 +269,7 @@ fn every_example_has_exact_derivatives() {
             let mut g = vec![0.0; nlp.num_constraints()];
             nlp.constraints(&x, &mut g).unwrap();
             let rep = check_problem(&mut nlp, &x, &CheckOptions::default());
-            assert!(rep.passed(), "{name} {param:?}:\n{rep}");
+            assert!(rep.passed(), "{name} {param:?} {sdf:?}:\n{rep}");
         }
     }
 }

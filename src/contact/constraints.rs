@@ -29,16 +29,30 @@ use nalgebra::{Matrix2x3, Point2};
 use crate::contact::kinematics::{continuity, Kinematics};
 use crate::contact::layout::{pose_z, s_z, State};
 use crate::contact::problem::ContactProblem;
-use crate::geometry::composite::{Composite, Member, SdfQuery};
+use crate::geometry::composite::{Composite, Member, SdfQuery, SdfSettings};
 use crate::geometry::Pose;
 
-/// The non-zero partial derivatives of one row over the state: up to three pose blocks
-/// `(step, d/d(x, y, theta))` (steps may repeat; blocks add) and one path length.
-#[derive(Debug, Clone, Copy, Default)]
+/// Pose blocks one row can carry: the query point's step plus every member a smoothed query
+/// blends (`2 * MAX_BLEND_FEATURES`); exact queries use at most three.
+const MAX_POSE_BLOCKS: usize = 1 + 2 * crate::geometry::composite::MAX_BLEND_FEATURES;
+
+/// The non-zero partial derivatives of one row over the state: up to [`MAX_POSE_BLOCKS`] pose
+/// blocks `(step, d/d(x, y, theta))` (steps may repeat; blocks add) and one path length.
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct Partials {
-    pub poses: [(usize, [f64; 3]); 3],
+    pub poses: [(usize, [f64; 3]); MAX_POSE_BLOCKS],
     pub n_pose: usize,
     pub s: Option<(usize, f64)>,
+}
+
+impl Default for Partials {
+    fn default() -> Self {
+        Self {
+            poses: [(0, [0.0; 3]); MAX_POSE_BLOCKS],
+            n_pose: 0,
+            s: None,
+        }
+    }
 }
 
 impl Partials {
@@ -50,8 +64,10 @@ impl Partials {
 
     #[inline]
     fn push_pose(&mut self, k: usize, g: [f64; 3]) {
-        self.poses[self.n_pose] = (k, g);
-        self.n_pose += 1;
+        if self.n_pose < MAX_POSE_BLOCKS {
+            self.poses[self.n_pose] = (k, g);
+            self.n_pose += 1;
+        }
     }
 
     /// Calls `f(z, d/dz)` for every non-zero entry.
@@ -116,7 +132,13 @@ fn member_pose_chain(e: &Pose, o_origin: &Point2<f64>, g: &[f64; 3]) -> [f64; 3]
 
 impl Constraints {
     /// The families of `problem`; `with_continuity` for the full parameterization.
-    pub fn new(problem: &ContactProblem, kin: Arc<Kinematics>, with_continuity: bool) -> Self {
+    /// `sdf` sets the signed-distance settings of both composites (exact by default).
+    pub fn new(
+        problem: &ContactProblem,
+        kin: Arc<Kinematics>,
+        with_continuity: bool,
+        sdf: SdfSettings,
+    ) -> Self {
         let n_t = problem.num_intervals();
         let n_c = problem.num_contacts();
         let dofs = problem.effector.dofs;
@@ -149,7 +171,7 @@ impl Constraints {
                     });
                 }
             }
-            Composite::new(members)
+            Composite::with_settings(members, sdf)
         });
         let rows_c = if with_continuity { 2 * n_c * n_t } else { 0 };
         let rows_p = n_c * (n_t + 1);
@@ -172,7 +194,7 @@ impl Constraints {
             max_speed,
             max_turn,
             h: problem.steps.iter().map(|s| s.h).collect(),
-            objects: Composite::new(members),
+            objects: Composite::with_settings(members, sdf),
             obstacles,
             n_obs,
             offsets,
@@ -289,11 +311,11 @@ impl Constraints {
                 let p = &mut self.partials[row];
                 p.clear();
                 push_query_point(p, kin, e, i, k, &sdf);
-                for (m, g) in sdf.pose_gradients(&self.objects).into_iter().flatten() {
+                sdf.for_each_pose_gradient(&self.objects, |m, g| {
                     let ob = kin.object_poses[m];
                     let g_e = member_pose_chain(&state.poses[m], &Point2::new(ob.x, ob.y), &g);
                     p.push_pose(m, g_e);
-                }
+                });
             }
         }
         if let Some(obs) = self.obstacles.as_mut() {
@@ -314,11 +336,11 @@ impl Constraints {
                     let p = &mut self.partials[row];
                     p.clear();
                     push_query_point(p, kin, e, i, k, &sdf);
-                    for (m, g) in sdf.pose_gradients(obs).into_iter().flatten() {
+                    sdf.for_each_pose_gradient(obs, |m, g| {
                         let j = m / n_obs;
                         let g_e = member_pose_chain(&state.poses[j], &Point2::origin(), &g);
                         p.push_pose(j, g_e);
-                    }
+                    });
                 }
             }
         }

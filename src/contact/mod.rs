@@ -83,6 +83,7 @@ pub use problem::{
 };
 pub use solution::ContactSolution;
 
+use crate::geometry::composite::{SdfSettings, Smoothing};
 use crate::nlp::{IpoptStatus, Observer, OptionValue, SolverError, SolverOptions, Status};
 use constraints::Violations;
 use costs::CostFunction;
@@ -139,6 +140,12 @@ pub struct SolveOptions {
     pub acceptance: Option<Acceptance>,
     /// Extra Ipopt options, applied last. Default none.
     pub ipopt: Vec<(String, OptionValue)>,
+    /// A continuation: when set, first solve with the non-penetration and obstacle signed
+    /// distances smoothed this way (C1 across the SDF's ridges, Sec. 2.7; see
+    /// [`crate::geometry::composite::Smoothing`]), then re-solve with the exact SDF from that
+    /// motion. The reported solution, its status and `verify` always use the exact SDF; the
+    /// iterations of both solves are summed. Default `None` (exact only).
+    pub smoothed_first: Option<Smoothing>,
 }
 
 /// Termination at a stalled feasible point.
@@ -184,6 +191,7 @@ impl Default for SolveOptions {
             verbose: false,
             acceptance: Some(Acceptance::default()),
             ipopt: Vec::new(),
+            smoothed_first: None,
         }
     }
 }
@@ -273,6 +281,48 @@ pub fn solve_with_costs(
 ) -> Result<ContactOutcome, ContactError> {
     let started = Instant::now();
     validate(problem)?;
+    if let Some(smoothing) = options.smoothed_first {
+        // The smoothed solve's motion (whatever its status: its feasibility is the exact
+        // solve's business) warm-starts the exact one.
+        let smooth_opts = SolveOptions {
+            smoothed_first: None,
+            ..options.clone()
+        };
+        let first = solve_sdf(
+            problem,
+            &smooth_opts,
+            SdfSettings { smoothing },
+            extra.clone(),
+            observer.as_deref_mut(),
+        )?;
+        let mut warm = problem.clone();
+        warm.solver.initial_guess = Some(
+            first
+                .solution
+                .effector
+                .iter()
+                .map(|a| crate::geometry::Pose::from_array(*a))
+                .collect(),
+        );
+        let mut out = solve_sdf(&warm, &smooth_opts, SdfSettings::default(), extra, observer)?;
+        out.solution.iterations += first.solution.iterations;
+        out.solution.seconds = started.elapsed().as_secs_f64();
+        return Ok(out);
+    }
+    let mut out = solve_sdf(problem, options, SdfSettings::default(), extra, observer)?;
+    out.solution.seconds = started.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// [`solve_with_costs`] with the given signed-distance settings (one or two Ipopt solves: see
+/// the `Auto` retry).
+fn solve_sdf<'o>(
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    sdf: SdfSettings,
+    extra: Vec<(f64, &dyn CostFunction)>,
+    mut observer: Option<&mut (dyn Observer + 'o)>,
+) -> Result<ContactOutcome, ContactError> {
     let requested = options
         .parameterization
         .unwrap_or(problem.solver.parameterization);
@@ -281,6 +331,7 @@ pub fn solve_with_costs(
         problem,
         options,
         first_param,
+        sdf,
         extra.clone(),
         observer.as_deref_mut(),
     )?;
@@ -309,7 +360,7 @@ pub fn solve_with_costs(
                 .map(|a| crate::geometry::Pose::from_array(*a))
                 .collect(),
         );
-        if let Ok(second) = solve_once(&warm, options, second_param, extra, observer) {
+        if let Ok(second) = solve_once(&warm, options, second_param, sdf, extra, observer) {
             let iterations = best.solution.iterations + second.solution.iterations;
             let better = second.solution.status == Status::Solved
                 || (best.solution.status != Status::Solved
@@ -320,7 +371,6 @@ pub fn solve_with_costs(
             best.solution.iterations = iterations;
         }
     }
-    best.solution.seconds = started.elapsed().as_secs_f64();
     Ok(best)
 }
 
@@ -330,6 +380,7 @@ fn solve_once<'o>(
     problem: &ContactProblem,
     options: &SolveOptions,
     parameterization: Parameterization,
+    sdf: SdfSettings,
     extra: Vec<(f64, &dyn CostFunction)>,
     observer: Option<&mut (dyn Observer + 'o)>,
 ) -> Result<ContactOutcome, ContactError> {
@@ -338,6 +389,7 @@ fn solve_once<'o>(
         parameterization,
         reduced: options.reduced.clone(),
         project_initial_guess: options.project_initial_guess,
+        sdf,
     };
     let mut nlp = ContactNlp::new(problem, &settings, extra)?;
     use crate::nlp::NlpProblem;

@@ -18,6 +18,7 @@ use crate::contact::layout::{
 };
 use crate::contact::problem::{ContactProblem, Parameterization};
 use crate::contact::ContactError;
+use crate::geometry::composite::SdfSettings;
 use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
 
 /// How to build the NLP.
@@ -29,6 +30,9 @@ pub struct NlpSettings {
     pub reduced: ReducedOptions,
     /// Make the initial guess continuity-feasible (see [`crate::contact::guess`]).
     pub project_initial_guess: bool,
+    /// Signed-distance settings of the non-penetration and obstacle rows. Default exact
+    /// ([`SdfSettings::default`]).
+    pub sdf: SdfSettings,
 }
 
 impl Default for NlpSettings {
@@ -37,6 +41,7 @@ impl Default for NlpSettings {
             parameterization: Parameterization::Auto,
             reduced: ReducedOptions::default(),
             project_initial_guess: true,
+            sdf: SdfSettings::default(),
         }
     }
 }
@@ -147,7 +152,7 @@ impl<'p> ContactNlp<'p> {
                 (Layout::Full(l), x)
             }
         };
-        let constraints = Constraints::new(problem, kin, layout.is_full());
+        let constraints = Constraints::new(problem, kin, layout.is_full(), settings.sdf);
         let costs = problem
             .cost
             .iter()
