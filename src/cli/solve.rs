@@ -46,9 +46,23 @@ pub struct Args {
     /// Sec. 3.5.3).
     #[arg(long)]
     pub jaw_keepout: bool,
+    /// Contact problems: solve first with the SDF smoothed by a soft minimum of this radius
+    /// (Appendix A's ridges), then re-solve exactly from there; the result and its status are
+    /// always the exact problem's.
+    #[arg(long, value_name = "RADIUS", value_parser = parse_radius)]
+    pub smoothed_first: Option<f64>,
     /// Write solution.json only, no figures.
     #[arg(long)]
     pub no_figures: bool,
+}
+
+fn parse_radius(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!(
+            "the smoothing radius must be a positive number, got {s}"
+        )),
+    }
 }
 
 fn parse_seconds(s: &str) -> Result<Duration, String> {
@@ -206,6 +220,9 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
         SolveObserver::new(&label, started, args.time_limit, show_progress(args.quiet));
     let options = SolveOptions {
         verbose: args.verbose,
+        smoothed_first: args
+            .smoothed_first
+            .map(|radius| effopt::geometry::composite::Smoothing::SoftMin { radius }),
         ..SolveOptions::default()
     };
     let result = contact::solve(problem, &options, Some(&mut observer));

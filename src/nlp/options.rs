@@ -83,7 +83,10 @@ impl SolverOptions {
             .number("acceptable_constr_viol_tol", constraint_tolerance)
             .number("acceptable_compl_inf_tol", complementarity)
             .number("acceptable_obj_change_tol", objective_change)
-            .integer("acceptable_iter", i32::try_from(iterations).unwrap_or(i32::MAX))
+            .integer(
+                "acceptable_iter",
+                i32::try_from(iterations).unwrap_or(i32::MAX),
+            )
     }
 
     /// Lets Ipopt print its iteration table to stdout (`print_level = 5`).
