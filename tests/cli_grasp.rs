@@ -1,0 +1,147 @@
+//! Grasp design through the binary: the multi-start's result does not depend on the number of
+//! worker processes, shards merge into exactly the single-machine result, and `verify`,
+//! `render` and `export` work on it.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn effopt() -> Command {
+    Command::cargo_bin("effopt").unwrap()
+}
+
+/// Two objects of the torque-robust example, 4 runs, keep 2.
+fn small_problem(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("problems/grasp-torque.toml").unwrap();
+    let head = &text[..text.find("[[objects]]").unwrap()];
+    let objects: Vec<&str> = text.split("[[objects]]").skip(1).take(2).collect();
+    let text = format!("{head}[[objects]]{}[[objects]]{}", objects[0], objects[1])
+        .replace("restarts = 20", "restarts = 4")
+        .replace("keep = 5", "keep = 2");
+    let path = dir.join("small.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The solution without its timing field.
+fn without_seconds(path: &Path) -> Value {
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("seconds");
+    v
+}
+
+#[test]
+fn jobs_and_shards_give_the_same_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = small_problem(dir.path());
+    let solve = |out: &str, extra: &[&str]| {
+        let o = effopt()
+            .arg("solve")
+            .arg(&problem)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .args(["--quiet", "--no-figures"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(matches!(o.status.code(), Some(0) | Some(3)), "{o:?}");
+    };
+    solve("one", &["--jobs", "1"]);
+    solve("two", &["--jobs", "2"]);
+    solve("s0", &["--jobs", "1", "--shard", "0/2"]);
+    solve("s1", &["--jobs", "2", "--shard", "1/2"]);
+    effopt()
+        .arg("merge")
+        .arg(dir.path().join("s0"))
+        .arg(dir.path().join("s1"))
+        .arg("--out")
+        .arg(dir.path().join("merged"))
+        .arg("--quiet")
+        .assert()
+        .success();
+    let one = without_seconds(&dir.path().join("one/solution.json"));
+    assert_eq!(one["kind"], "grasp");
+    assert_eq!(one["runs"], 4);
+    let kept = one["solutions"].as_array().unwrap();
+    assert!(!kept.is_empty() && kept.len() <= 2, "{one}");
+    assert_eq!(kept[0]["grasps"].as_array().unwrap().len(), 2);
+    assert_eq!(kept[0]["jaws"].as_array().unwrap().len(), 2);
+    assert_eq!(one, without_seconds(&dir.path().join("two/solution.json")));
+    assert_eq!(
+        one,
+        without_seconds(&dir.path().join("merged/solution.json"))
+    );
+    // A shard alone reports only its runs.
+    assert_eq!(
+        without_seconds(&dir.path().join("s0/solution.json"))["runs"],
+        2
+    );
+}
+
+#[test]
+fn merge_refuses_an_incomplete_set_of_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = small_problem(dir.path());
+    effopt()
+        .arg("solve")
+        .arg(&problem)
+        .arg("--out")
+        .arg(dir.path().join("s0"))
+        .args(["--quiet", "--no-figures", "--jobs", "1", "--shard", "0/4"])
+        .output()
+        .unwrap();
+    let o = effopt()
+        .arg("merge")
+        .arg(dir.path().join("s0"))
+        .arg("--out")
+        .arg(dir.path().join("merged"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("missing"),
+        "{o:?}"
+    );
+    assert!(!dir.path().join("merged/solution.json").exists());
+}
+
+#[test]
+fn a_grasp_solution_verifies_renders_and_exports() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = small_problem(dir.path());
+    let out = dir.path().join("out");
+    let o = effopt()
+        .arg("solve")
+        .arg(&problem)
+        .arg("--out")
+        .arg(&out)
+        .args(["--quiet", "--jobs", "2"])
+        .output()
+        .unwrap();
+    assert!(matches!(o.status.code(), Some(0) | Some(3)), "{o:?}");
+    assert!(out.join("grasp-1.svg").exists());
+    let v = effopt()
+        .arg("verify")
+        .arg(&problem)
+        .arg(out.join("solution.json"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&v.stdout);
+    assert!(
+        text.contains("gripper 1:") && text.contains("contact clearance"),
+        "{text}"
+    );
+    if o.status.code() == Some(0) {
+        assert_eq!(v.status.code(), Some(0), "{text}");
+    }
+    // Exit 0 when the jaws pass their check, 3 when not; the files are written either way.
+    let e = effopt()
+        .arg("export")
+        .arg(out.join("solution.json"))
+        .args(["--format", "dxf"])
+        .output()
+        .unwrap();
+    assert!(matches!(e.status.code(), Some(0) | Some(3)), "{e:?}");
+    assert!(out.join("jaw-0.dxf").exists() && out.join("jaw-1.dxf").exists());
+}
