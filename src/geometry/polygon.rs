@@ -9,19 +9,39 @@ pub enum PolygonError {
     /// Fewer than three vertices.
     #[error("a polygon needs at least 3 vertices, got {0}")]
     TooFewVertices(usize),
-    /// A coordinate is NaN or infinite.
-    #[error("vertex {0} has a non-finite coordinate")]
+    /// A coordinate is NaN, infinite, or beyond [`MAX_COORDINATE`] in magnitude (where the
+    /// products in the area and centroid would overflow).
+    #[error("vertex {0} has a non-finite coordinate or one beyond 1e100 in magnitude")]
     NonFinite(usize),
-    /// Two vertices coincide (including the first repeated at the end).
-    #[error("vertices {0} and {1} coincide")]
+    /// Two vertices coincide, exactly or within the numerical resolution
+    /// ([`RESOLUTION`] times the bounding box diagonal); includes the first vertex repeated at
+    /// the end.
+    #[error("vertices {0} and {1} coincide (within 1e-9 of the polygon's size)")]
     RepeatedVertex(usize, usize),
-    /// The enclosed area is zero (all vertices on a line, or a degenerate loop).
+    /// The enclosed area is zero (all vertices on a line, or a degenerate loop), or the
+    /// polygon is smaller than [`MIN_SIZE`] across.
     #[error("the polygon has zero area")]
     ZeroArea,
-    /// Two non-adjacent edges cross or touch.
+    /// Two non-adjacent edges cross or touch, or a vertex lies within the numerical resolution
+    /// ([`RESOLUTION`] times the bounding box diagonal) of an edge not incident to it (then the
+    /// indices are that edge and an edge incident to the vertex).
     #[error("edges {0} and {1} intersect: the polygon is not simple")]
     SelfIntersecting(usize, usize),
 }
+
+/// The largest coordinate magnitude [`Polygon::new`] accepts: every product in the area,
+/// centroid and edge-normal computations stays finite.
+pub const MAX_COORDINATE: f64 = 1e100;
+
+/// The smallest bounding box diagonal [`Polygon::new`] accepts: squared feature lengths stay
+/// far from `f64` underflow.
+pub const MIN_SIZE: f64 = 1e-100;
+
+/// The relative numerical resolution of a polygon: vertices closer than `RESOLUTION` times the
+/// bounding box diagonal to each other or to a non-incident edge are refused. `i_overlay`
+/// snaps to about 1e-12 of the bounds; the margin of 1000 keeps accepted features apart
+/// through Boolean operations, and edge normals well defined.
+pub const RESOLUTION: f64 = 1e-9;
 
 /// A simple polygon (no self-intersections, non-zero area), its vertices stored
 /// counter-clockwise whatever the input orientation.
@@ -39,8 +59,11 @@ impl Polygon {
     /// Validates `vertices` as a simple polygon and stores it counter-clockwise.
     ///
     /// # Errors
-    /// [`PolygonError`] when there are fewer than 3 vertices, a coordinate is not finite, two
-    /// vertices coincide, the area is zero, or two non-adjacent edges intersect.
+    /// [`PolygonError`] when there are fewer than 3 vertices, a coordinate is not finite or
+    /// beyond [`MAX_COORDINATE`], two vertices coincide, the area is zero (or the polygon is
+    /// smaller than [`MIN_SIZE`]), two non-adjacent edges intersect, or a feature is below the
+    /// numerical resolution ([`RESOLUTION`] times the bounding box diagonal: two vertices that
+    /// close, or a vertex that close to an edge not incident to it).
     ///
     /// ```
     /// use effopt::geometry::Polygon;
@@ -57,7 +80,7 @@ impl Polygon {
         }
         if let Some(i) = vertices
             .iter()
-            .position(|v| !v.x.is_finite() || !v.y.is_finite())
+            .position(|v| !(v.x.abs() <= MAX_COORDINATE && v.y.abs() <= MAX_COORDINATE))
         {
             return Err(PolygonError::NonFinite(i));
         }
@@ -85,7 +108,8 @@ impl Polygon {
         }
         let area2 = signed_area2(&vertices);
         let scale = bounding_scale(&vertices);
-        if area2.abs() <= 1e-14 * scale * scale {
+        // A NaN area (overflow) is refused too.
+        if area2.is_nan() || area2.abs() <= 1e-14 * scale * scale || scale < MIN_SIZE {
             return Err(PolygonError::ZeroArea);
         }
         // Adjacent edges that fold back onto each other also break simplicity.
@@ -96,6 +120,26 @@ impl Polygon {
             let (u, v) = (b - a, c - b);
             if cross(&u, &v).abs() <= 1e-14 * u.norm() * v.norm() && u.dot(&v) < 0.0 {
                 return Err(PolygonError::SelfIntersecting((i + n - 1) % n, i));
+            }
+        }
+        // Features below the resolution: measured exactly as the checks in fuzz/checks do.
+        let tol = RESOLUTION * scale;
+        for i in 0..n {
+            for j in i + 1..n {
+                if (vertices[i] - vertices[j]).norm() < tol {
+                    return Err(PolygonError::RepeatedVertex(i, j));
+                }
+            }
+        }
+        for i in 0..n {
+            for e in 0..n {
+                if e == i || (e + 1) % n == i {
+                    continue;
+                }
+                if point_segment_distance(&vertices[i], &vertices[e], &vertices[(e + 1) % n]) < tol
+                {
+                    return Err(PolygonError::SelfIntersecting(e, i));
+                }
             }
         }
         let mut vertices = vertices;
@@ -151,6 +195,24 @@ impl Polygon {
         Point2::new(cx / (3.0 * a2), cy / (3.0 * a2))
     }
 
+    /// The smallest feature: the least distance between two vertices or from a vertex to an
+    /// edge not incident to it (at least [`RESOLUTION`] times the bounding box diagonal for
+    /// every polygon [`Polygon::new`] accepts). `O(n^2)`.
+    pub fn feature_size(&self) -> f64 {
+        let v = &self.vertices;
+        let n = v.len();
+        let mut least = f64::INFINITY;
+        for i in 0..n {
+            least = least.min((v[(i + 1) % n] - v[i]).norm());
+            for e in 0..n {
+                if e != i && (e + 1) % n != i {
+                    least = least.min(point_segment_distance(&v[i], &v[e], &v[(e + 1) % n]));
+                }
+            }
+        }
+        least
+    }
+
     /// Axis-aligned bounds `(min, max)`.
     pub fn bounds(&self) -> (Point2<f64>, Point2<f64>) {
         let mut lo = self.vertices[0];
@@ -182,6 +244,13 @@ fn bounding_scale(vertices: &[Point2<f64>]) -> f64 {
         hi = Point2::new(hi.x.max(v.x), hi.y.max(v.y));
     }
     (hi - lo).norm().max(f64::MIN_POSITIVE)
+}
+
+/// The distance from `p` to the closed segment `ab` (`a != b`).
+fn point_segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    let ab = b - a;
+    let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+    (p - (a + ab * t)).norm()
 }
 
 /// The 2D cross product `u_x v_y - u_y v_x`.
@@ -245,6 +314,34 @@ mod tests {
             Polygon::new(pts(&[[0., 0.], [3., 0.], [0., 2.], [2., 2.]])),
             Err(PolygonError::SelfIntersecting(_, _))
         ));
+    }
+
+    #[test]
+    fn rejects_features_below_resolution_and_huge_coordinates() {
+        // Two vertices 1e-12 apart in a polygon of size ~1.4.
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [1., 0.], [1., 1e-12], [0., 1.]])),
+            Err(PolygonError::RepeatedVertex(1, 2))
+        );
+        // Vertex 3 within 1e-11 of edge 0 (not incident to it).
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [2., 0.], [2., 1.], [1., 1e-11], [0., 1.]])),
+            Err(PolygonError::SelfIntersecting(0, 3))
+        );
+        // The same shapes at a resolvable size are fine.
+        assert!(Polygon::new(pts(&[[0., 0.], [1., 0.], [1., 1e-6], [0., 1.]])).is_ok());
+        assert!(Polygon::new(pts(&[[0., 0.], [2., 0.], [2., 1.], [1., 1e-6], [0., 1.]])).is_ok());
+        // Beyond the coordinate range, and below the minimum size.
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [2e100, 0.], [0., 1.]])),
+            Err(PolygonError::NonFinite(1))
+        );
+        assert_eq!(
+            Polygon::new(pts(&[[0., 0.], [1e-101, 0.], [0., 1e-101]])),
+            Err(PolygonError::ZeroArea)
+        );
+        let big = Polygon::new(pts(&[[0., 0.], [1e100, 0.], [0., 1e100]])).unwrap();
+        assert!(big.area().is_finite() && big.centroid().x.is_finite());
     }
 
     #[test]
