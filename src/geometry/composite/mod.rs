@@ -35,6 +35,13 @@ use smooth::Blend;
 pub use smooth::{SdfSettings, Smoothing, MAX_BLEND_FEATURES};
 use std::sync::{Arc, OnceLock};
 
+/// Relative distance (times the coordinates' magnitude) below which a query point counts as on
+/// the boundary, so that its gradient is the feature's outward normal.
+const BOUNDARY_TOL: f64 = 1e-12;
+
+/// `|det|` of two unit edge normals below which a crossing is treated as no crossing.
+const PARALLEL_DET: f64 = 1e-9;
+
 /// One posed polygon of a composite.
 #[derive(Clone, Debug)]
 pub struct Member {
@@ -87,8 +94,11 @@ pub struct Crossing {
 ///   locally.
 ///
 /// On ridges the returned derivatives are those of one of the closest features (a one-sided
-/// derivative); on the boundary itself (distance exactly 0) the gradient is taken as the
-/// outward normal of the closest edge (of the closest vertex's preceding edge).
+/// derivative); on the boundary itself (the point within `1e-12` times the coordinates'
+/// magnitude of its closest point) the gradient is taken as the outward normal of the closest
+/// edge (at a vertex, the normalized mean of its two edges' normals). At a crossing of nearly
+/// parallel edges (`|det| <= 1e-9` of their unit normals) no [`Crossing`] is reported: the
+/// derivatives are the one-sided ones of this member's edge.
 ///
 /// Smoothed queries ([`Smoothing::SoftMin`]): `distance` is the smoothed value, the gradients are
 /// exact for it, and it can depend on the poses of several members (up to
@@ -554,10 +564,33 @@ impl Composite {
                 .transform_vector(&Vector2::new(b.y - a.y, a.x - b.x))
                 .normalize()
         };
-        let gradient = if dist > 0.0 {
-            (p - closest) * (sign / dist)
+        // Within rounding of the boundary `p - closest` is rounding noise (and `dist` too):
+        // use the feature's outward normal (at a vertex, the mean of its two edges' normals).
+        // Elsewhere normalize `p - closest` by its own length, so the gradient is unit even
+        // when `dist` (from the search) and `closest` (mapped from the member frame) differ in
+        // the last bits.
+        let off = p - closest;
+        let r = off.norm();
+        // The rounding of `closest` scales with both frames' coordinates.
+        let scale = p
+            .coords
+            .amax()
+            .max(closest.coords.amax())
+            .max(closest_local.coords.amax());
+        let gradient = if r > BOUNDARY_TOL * scale {
+            off * (sign / r)
         } else {
-            edge_normal(m, local)
+            match feature {
+                Feature::Edge(e) => edge_normal(m, e),
+                Feature::Vertex(v) => {
+                    let s = edge_normal(m, (v + n - 1) % n) + edge_normal(m, v);
+                    if s.norm() > 1e-6 {
+                        s.normalize()
+                    } else {
+                        edge_normal(m, local)
+                    }
+                }
+            }
         };
         let mut coef = gradient;
         let mut crossing = None;
@@ -566,7 +599,9 @@ impl Composite {
             let om = &self.members[oe.member as usize];
             let (na, nb) = (edge_normal(m, local), edge_normal(om, oe.local as usize));
             let det = na.x * nb.y - na.y * nb.x;
-            if det != 0.0 {
+            // Nearly parallel edges (the normals are unit): no well-defined corner; keep the
+            // one-sided derivative of this member's edge, as on ridges.
+            if det.abs() > PARALLEL_DET {
                 let wa = (gradient.x * nb.y - gradient.y * nb.x) / det;
                 let wb = (na.x * gradient.y - na.y * gradient.x) / det;
                 coef = na * wa;
