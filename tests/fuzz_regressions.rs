@@ -44,14 +44,12 @@ fn polygon_seed_corpus_passes_the_check() {
 }
 
 // Findings of the fuzz runs of 2026-12-14 (docs/fuzzing.md, "Findings"). Each replays its
-// input through the strict check (no known finding tolerated); each is ignored until the owner
-// of the code at fault lands the fix, and then must pass with the `#[ignore]` removed.
+// input through the strict check (no known finding tolerated); all are fixed and must pass.
 
 /// Finding 1: `Polygon::new` accepts features far below the numerical resolution (here a vertex
 /// 7e-304 from a non-incident edge); `i_overlay` snaps it onto the edge, the union pinches, and
 /// `sweep` keeps only the largest piece: a sweep by distance 0 loses area 1 of 7.86.
 #[test]
-#[ignore = "reason: fix pending in src/geometry/polygon.rs (relative tolerance) / src/geometry/sweep.rs (largest region only)"]
 fn polygon_sweep_drops_pinched_part() {
     polygon::run_strict(&input("polygon", "sweep-drops-pinched-part.bin"));
 }
@@ -59,7 +57,6 @@ fn polygon_sweep_drops_pinched_part() {
 /// Finding 1 again: an edge 1.7e-313 long (distinct vertices by a subnormal) gives an infinite
 /// edge normal, so the composite's gradient at a boundary point is `[-inf, -inf]`.
 #[test]
-#[ignore = "reason: fix pending in src/geometry/polygon.rs (near-coincident vertices) / src/geometry/composite/mod.rs (edge_normal)"]
 fn polygon_subnormal_edge_gives_infinite_gradient() {
     polygon::run_strict(&input("polygon", "infinite-gradient-denormal-edge.bin"));
 }
@@ -67,7 +64,6 @@ fn polygon_subnormal_edge_gives_infinite_gradient() {
 /// Finding 1 again: a polygon 1.4e-76 across swept by 1.24 vanishes in the grid of the sweep's
 /// bounds, and `sweep` fails with "at least 3 vertices, got 0".
 #[test]
-#[ignore = "reason: fix pending in src/geometry/sweep.rs (degenerate sweep of a sub-resolution polygon)"]
 fn polygon_sweep_of_tiny_polygon_fails() {
     polygon::run_strict(&input("polygon", "sweep-of-tiny-polygon-fails.bin"));
 }
@@ -76,7 +72,6 @@ fn polygon_sweep_of_tiny_polygon_fails() {
 /// `(p - closest) / distance` with both at rounding level: `[2, 0]`, neither unit nor normal to
 /// the edge (whose outward normal is `[0, -1]`).
 #[test]
-#[ignore = "reason: fix pending in src/geometry/composite/mod.rs (Composite::finish gradient)"]
 fn composite_gradient_unit_at_boundary() {
     polygon::run_strict(&input("polygon", "gradient-not-unit-on-boundary.bin"));
 }
@@ -84,14 +79,12 @@ fn composite_gradient_unit_at_boundary() {
 /// Finding 3: coordinates near 1e197 are accepted; the shoelace products overflow and the
 /// accepted polygon's area is NaN.
 #[test]
-#[ignore = "reason: fix pending in src/geometry/polygon.rs (reject non-finite area / out-of-range coordinates)"]
 fn polygon_huge_coordinates_area_nan() {
     polygon::run_strict(&input("polygon", "area-nan-huge-coordinates.bin"));
 }
 
 /// Finding 3 again: coordinates near 4e117 give a finite area but an infinite centroid.
 #[test]
-#[ignore = "reason: fix pending in src/geometry/polygon.rs (reject out-of-range coordinates)"]
 fn polygon_huge_coordinates_centroid_inf() {
     polygon::run_strict(&input("polygon", "centroid-overflow-huge-coordinates.bin"));
 }
@@ -99,7 +92,6 @@ fn polygon_huge_coordinates_centroid_inf() {
 /// Finding 4: a well-resolved four-vertex polygon swept by 0.0039 along (-1, -1): the union's
 /// outer loop touches itself and `sweep` fails with "edges 6 and 7 intersect".
 #[test]
-#[ignore = "reason: fix pending in src/geometry/sweep.rs (outer loop of the union not simple)"]
 fn polygon_sweep_outline_not_simple() {
     polygon::run_strict(&input("polygon", "sweep-outline-not-simple.bin"));
 }
@@ -115,7 +107,6 @@ fn parse_empty_json_location_column_from_one() {
 /// nearly parallel edges (determinant 4e-314, not zero), so the gradient split divides by it
 /// and the pose gradients are `[NaN, NaN, NaN]`.
 #[test]
-#[ignore = "reason: fix pending in src/geometry/composite/mod.rs (Composite::finish, `det != 0.0`)"]
 fn composite_crossing_pose_gradient_finite() {
     polygon::run_strict(&input("polygon", "crossing-pose-gradient-nan.bin"));
 }

@@ -62,18 +62,16 @@ impl Cursor<'_> {
     }
 }
 
-/// Runs the check on one input; panics when an invariant fails. The union and sweep checks
-/// are skipped for polygons with features closer than `i_overlay`'s snapping resolution (see
-/// [`resolvable`]); [`run_strict`] checks them too.
+/// Runs the check on one input; panics when an invariant fails.
 pub fn run(data: &[u8]) {
-    run_with(data, false);
+    run_with(data);
 }
 
-/// [`run`] with the union and sweep checks also for polygons whose features are closer than
-/// the snapping resolution (the regression test of such a finding uses it).
+/// [`run`]; kept for the regression tests. Every known finding of this target is fixed
+/// (docs/fuzzing.md), so nothing is tolerated any more and both are the same check.
 #[allow(dead_code)] // used by tests/fuzz_regressions.rs, not by the fuzz target
 pub fn run_strict(data: &[u8]) {
-    run_with(data, true);
+    run_with(data);
 }
 
 /// Relative size of the smallest feature `i_overlay`'s integer grid keeps apart (it snaps to
@@ -84,19 +82,26 @@ const RESOLUTION: f64 = 1e-9;
 /// vertex that far from every edge not incident to it: features the boolean engine's grid
 /// keeps apart and whose normals are well defined in `f64`.
 fn resolvable(poly: &Polygon) -> bool {
-    let v = poly.vertices();
-    let n = v.len();
     let (lo, hi) = poly.bounds();
-    let tol = RESOLUTION * (hi - lo).norm();
-    (0..n).all(|i| {
-        (v[(i + 1) % n] - v[i]).norm() >= tol
-            && (0..n)
-                .filter(|&e| e != i && (e + 1) % n != i)
-                .all(|e| segment_distance(&v[i], &v[e], &v[(e + 1) % n]) >= tol)
-    })
+    smallest_feature(poly) >= RESOLUTION * (hi - lo).norm()
 }
 
-fn run_with(data: &[u8], strict: bool) {
+/// The least edge length and distance of a vertex to an edge not incident to it.
+fn smallest_feature(poly: &Polygon) -> f64 {
+    let v = poly.vertices();
+    let n = v.len();
+    (0..n)
+        .flat_map(|i| {
+            std::iter::once((v[(i + 1) % n] - v[i]).norm()).chain(
+                (0..n)
+                    .filter(move |&e| e != i && (e + 1) % n != i)
+                    .map(move |e| segment_distance(&v[i], &v[e], &v[(e + 1) % n])),
+            )
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn run_with(data: &[u8]) {
     let mut cur = Cursor { data, at: 0 };
     let n = 3 + usize::from(cur.byte() % 30);
     let verts: Vec<Point2<f64>> = (0..n)
@@ -108,7 +113,7 @@ fn run_with(data: &[u8], strict: bool) {
     let in_range = verts
         .iter()
         .all(|v| v.x.abs() <= WORKING_RANGE && v.y.abs() <= WORKING_RANGE);
-    check_polygon(&poly, &verts, strict || in_range);
+    check_polygon(&poly, &verts);
     if !in_range {
         return;
     }
@@ -136,32 +141,23 @@ fn run_with(data: &[u8], strict: bool) {
     let scale = scale_of(&members, &points);
     let dir = Vector2::new(cur.grid(), cur.grid());
     let dist = cur.grid().abs();
-    if strict || resolvable(&poly) {
-        for p in &points {
-            for exclude in std::iter::once(None).chain((0..k).map(Some)) {
-                check_query(&composite, &members, p, exclude, scale, strict);
-            }
-        }
-        check_union(&members, &points, scale);
-        check_sweep(&poly, &dir, dist, strict);
-    } else {
-        // Known finding (docs/fuzzing.md, finding 1): `Polygon::new` accepts features far below
-        // the numerical resolution, and the kernel's results then break the invariants. The
-        // fuzz run only asks "no panic" of such polygons, to look for other failures.
-        for p in &points {
-            for exclude in std::iter::once(None).chain((0..k).map(Some)) {
-                let q = composite.signed_distance(p, exclude);
-                let _ = q.pose_gradients(&composite);
-            }
-        }
-        let _ = union_posed(members.iter().map(|m| (&*m.polygon, m.pose)));
-        if dir.norm() > 0.0 {
-            let _ = sweep(&poly, &dir, dist);
+    // Finding 1 (docs/fuzzing.md, fixed): `Polygon::new` refuses features below the
+    // resolution, so every accepted polygon is resolvable.
+    assert!(
+        resolvable(&poly),
+        "accepted a polygon with features below the resolution: {:?}",
+        poly.vertices()
+    );
+    for p in &points {
+        for exclude in std::iter::once(None).chain((0..k).map(Some)) {
+            check_query(&composite, &members, p, exclude, scale);
         }
     }
+    check_union(&members, &points, scale);
+    check_sweep(&poly, &dir, dist);
 }
 
-fn check_polygon(poly: &Polygon, input: &[Point2<f64>], check_ranged: bool) {
+fn check_polygon(poly: &Polygon, input: &[Point2<f64>]) {
     let v = poly.vertices();
     assert_eq!(v.len(), input.len());
     assert!(v.len() >= 3);
@@ -180,16 +176,16 @@ fn check_polygon(poly: &Polygon, input: &[Point2<f64>], check_ranged: bool) {
             assert_ne!(v[i], v[j], "accepted with vertices {i} and {j} coinciding");
         }
     }
-    // Known finding (docs/fuzzing.md, finding 3): beyond about 1e100 the area's products
-    // overflow (NaN or inf area accepted); the fuzz run asserts it only in the working range.
+    // Finding 3 (docs/fuzzing.md, fixed): coordinates beyond 1e100 are refused, so area and
+    // centroid are finite for every accepted polygon.
     let a = poly.area();
     assert!(
-        !check_ranged || a.is_finite() && a > 0.0,
+        a.is_finite() && a > 0.0,
         "accepted polygon with area {a}: {v:?}"
     );
     let c = poly.centroid();
     assert!(
-        !check_ranged || c.x.is_finite() && c.y.is_finite(),
+        c.x.is_finite() && c.y.is_finite(),
         "centroid {c:?} of {v:?}"
     );
 }
@@ -251,7 +247,6 @@ fn check_query(
     p: &Point2<f64>,
     exclude: Option<usize>,
     scale: f64,
-    strict: bool,
 ) {
     let tol = 1e-9 * scale;
     let active: Vec<&Member> = members
@@ -335,24 +330,18 @@ fn check_query(
     }
     let g = q.gradient_point();
     assert!(g.x.is_finite() && g.y.is_finite(), "{}", ctx());
-    // Known finding (docs/fuzzing.md, finding 2): within rounding of the boundary the gradient
-    // is (p - closest) / distance with both at rounding level, neither unit nor normal. The
-    // fuzz run skips that case so that it can look for others; strict mode (the regression
-    // test) asserts it.
-    if strict || q.distance.abs() > tol {
-        assert!(
-            (g.norm() - 1.0).abs() <= 1e-6,
-            "gradient not unit: {}",
-            ctx()
-        );
-    }
+    // Finding 2 (docs/fuzzing.md, fixed): unit also within rounding of the boundary.
+    assert!(
+        (g.norm() - 1.0).abs() <= 1e-6,
+        "gradient not unit: {}",
+        ctx()
+    );
     for (i, pg) in q.pose_gradients(composite).into_iter().flatten() {
         assert!(i < members.len());
-        // Known finding (docs/fuzzing.md, finding 6): at a crossing of nearly parallel edges
-        // the split of the gradient divides by a subnormal determinant; tolerated in the fuzz
-        // run at crossings only.
+        // Finding 6 (docs/fuzzing.md, fixed): finite also at crossings of nearly parallel
+        // edges.
         assert!(
-            pg.iter().all(|x| x.is_finite()) || (!strict && q.crossing.is_some()),
+            pg.iter().all(|x| x.is_finite()),
             "pose gradient {pg:?}: {}",
             ctx()
         );
@@ -425,23 +414,24 @@ fn hull_area(v: &[Point2<f64>]) -> f64 {
         .sum::<f64>()
 }
 
-fn check_sweep(poly: &Polygon, dir: &Vector2<f64>, dist: f64, strict: bool) {
+fn check_sweep(poly: &Polygon, dir: &Vector2<f64>, dist: f64) {
     if dir.norm() == 0.0 {
         return;
     }
     let (blo, bhi) = poly.bounds();
     let size = (bhi - blo).norm();
-    if !strict && size < RESOLUTION * (size + dist) {
-        // Known finding (docs/fuzzing.md, finding 1): a polygon below the grid resolution of
-        // its own sweep vanishes in the union; only "no panic" is asked here.
-        let _ = sweep(poly, dir, dist);
-        return;
-    }
+    // Finding 1 (docs/fuzzing.md, fixed): a polygon with features below the grid resolution of
+    // its own sweep is refused with a typed error, and only then.
+    let resolution = RESOLUTION * (size + dist);
+    let below = smallest_feature(poly) < resolution;
     let swept = match sweep(poly, dir, dist) {
+        Err(SweepError::BelowResolution { .. }) if below => return,
+        Ok(_) if below => panic!(
+            "sweep accepted features below {resolution:e}: polygon {:?}, dir {dir:?}, dist {dist}",
+            poly.vertices()
+        ),
         Ok(s) => s,
-        // Known finding (docs/fuzzing.md, finding 4): the union's outer loop can touch itself,
-        // and `sweep` then fails to make a polygon of it; skipped by the fuzz run.
-        Err(SweepError::Outline(_)) if !strict => return,
+        // Finding 4 (docs/fuzzing.md, fixed): the outline is cleaned into a simple polygon.
         Err(e) => panic!(
             "sweep of a valid polygon failed: {e}; polygon {:?}, dir {dir:?}, dist {dist}",
             poly.vertices()

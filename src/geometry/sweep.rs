@@ -7,6 +7,7 @@
 //! `P + d u` and the parallelograms swept by each edge, computed with `i_overlay`.
 
 use crate::geometry::boolean::{self, Region};
+use crate::geometry::polygon::{cross, signed_area2, RESOLUTION};
 use crate::geometry::{Polygon, PolygonError};
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
@@ -20,6 +21,17 @@ pub enum SweepError {
     /// The direction is the zero vector while the distance is positive.
     #[error("sweep direction is the zero vector")]
     ZeroDirection,
+    /// The polygon's smallest feature (edge length, or distance of a vertex to an edge not
+    /// incident to it) is below the numerical resolution of the swept region's bounds
+    /// ([`RESOLUTION`] times the polygon's size plus the distance): the Boolean engine's grid
+    /// would merge or drop it.
+    #[error("the polygon's smallest feature {feature:e} is below the resolution {resolution:e} of its sweep")]
+    BelowResolution {
+        /// The polygon's smallest feature.
+        feature: f64,
+        /// `RESOLUTION * (size + distance)`.
+        resolution: f64,
+    },
     /// The union's outer boundary did not form a simple polygon (should not happen for valid
     /// input; reported rather than hidden).
     #[error("swept outline is not a simple polygon: {0}")]
@@ -31,7 +43,9 @@ pub enum SweepError {
 ///
 /// # Errors
 /// [`SweepError::InvalidInput`] for non-finite input or a negative distance,
-/// [`SweepError::ZeroDirection`] for a zero direction with a positive distance.
+/// [`SweepError::ZeroDirection`] for a zero direction with a positive distance,
+/// [`SweepError::BelowResolution`] when a feature of the polygon is below the resolution of the
+/// sweep's bounds.
 pub fn sweep_region(
     polygon: &Polygon,
     direction: &Vector2<f64>,
@@ -50,6 +64,15 @@ pub fn sweep_region(
     let norm = direction.norm();
     if norm == 0.0 {
         return Err(SweepError::ZeroDirection);
+    }
+    let (lo, hi) = polygon.bounds();
+    let resolution = RESOLUTION * ((hi - lo).norm() + distance);
+    let feature = polygon.feature_size();
+    if feature.is_nan() || feature < resolution {
+        return Err(SweepError::BelowResolution {
+            feature,
+            resolution,
+        });
     }
     let shift = direction * (distance / norm);
     let verts = polygon.vertices();
@@ -87,7 +110,76 @@ pub fn sweep(
         .max_by(|a, b| a.area().total_cmp(&b.area()))
         .map(|r| r.outer)
         .unwrap_or_default();
-    Ok(Polygon::new(outer)?)
+    Ok(Polygon::new(clean_outline(outer))?)
+}
+
+/// Makes the union's outer loop (counter-clockwise) a simple polygon at the resolution
+/// `Polygon::new` checks: the grid snapping of the Boolean engine can leave zero-width spikes
+/// (an edge folding back on the previous one), collinear vertices, and points where the loop
+/// touches itself (a vertex on another edge: a hole pinched shut, or two lobes meeting at a
+/// point). Spikes and near-collinear vertices are dropped (the triangle they span is below the
+/// resolution); at a touching vertex the loop is split in two, clockwise parts (pinched holes,
+/// which `sweep` fills anyway) are dropped and the larger counter-clockwise part is kept.
+fn clean_outline(mut outline: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
+    // Four times `Polygon::new`'s tolerance, so that what is kept passes it.
+    let scale = |l: &[Point2<f64>]| {
+        let b = crate::geometry::bvh::Aabb::of_points(l);
+        (b.hi - b.lo).norm()
+    };
+    let tol = 4.0 * RESOLUTION * scale(&outline);
+    // Each pass removes a vertex or splits off part of the loop, so the loop terminates.
+    loop {
+        let n = outline.len();
+        if n < 3 {
+            return outline;
+        }
+        // A vertex whose triangle with its neighbours has a height (over its longest side)
+        // below the tolerance: collinear, a duplicate, or the tip of a zero-width spike.
+        let flat = (0..n).find(|&i| {
+            let (a, b, c) = (outline[(i + n - 1) % n], outline[i], outline[(i + 1) % n]);
+            let longest = (b - a).norm().max((c - b).norm()).max((c - a).norm());
+            longest == 0.0 || cross(&(b - a), &(c - a)).abs() < tol * longest
+        });
+        if let Some(i) = flat {
+            outline.remove(i);
+            continue;
+        }
+        // A vertex touching an edge not incident to it: split the loop there.
+        let touch = (0..n).find_map(|i| {
+            (0..n)
+                .filter(|&e| e != i && (e + 1) % n != i)
+                .find(|&e| segment_distance(&outline[i], &outline[e], &outline[(e + 1) % n]) < tol)
+                .map(|e| (i, e))
+        });
+        let Some((i, e)) = touch else {
+            return outline;
+        };
+        // Part A: i, i+1, ..., e (closing along the touched edge back to i); part B: i, e+1,
+        // ..., i-1.
+        let a: Vec<Point2<f64>> = (0..=(e + n - i) % n)
+            .map(|k| outline[(i + k) % n])
+            .collect();
+        let b: Vec<Point2<f64>> = std::iter::once(outline[i])
+            .chain((1..(i + n - e) % n).map(|k| outline[(e + k) % n]))
+            .collect();
+        outline = if signed_area2(&a) >= signed_area2(&b) {
+            a
+        } else {
+            b
+        };
+    }
+}
+
+/// The distance from `p` to the segment `ab`.
+fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
 }
 
 #[cfg(test)]
@@ -115,5 +207,56 @@ mod tests {
             Err(SweepError::InvalidInput)
         );
         assert!((sweep(&sq, &Vector2::x(), 0.0).unwrap().area() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn outline_cleanup_drops_spikes_and_splits_touching_loops() {
+        let pts = |v: &[[f64; 2]]| {
+            v.iter()
+                .map(|p| Point2::new(p[0], p[1]))
+                .collect::<Vec<_>>()
+        };
+        // A unit square with a zero-width spike out of its top edge and a collinear vertex.
+        let spiky = pts(&[
+            [0., 0.],
+            [0.5, 0.],
+            [1., 0.],
+            [1., 1.],
+            [0.5, 1.],
+            [0.5, 2.],
+            [0.5, 1.],
+            [0., 1.],
+        ]);
+        let p = Polygon::new(clean_outline(spiky)).unwrap();
+        assert_eq!(p.len(), 4);
+        assert!((p.area() - 1.0).abs() < 1e-12);
+        // Two squares touching at (1, 1) in one loop: the larger is kept.
+        let touching = pts(&[
+            [0., 0.],
+            [1., 0.],
+            [1., 1.],
+            [3., 1.],
+            [3., 3.],
+            [1., 3.],
+            [1., 1.],
+            [0., 1.],
+        ]);
+        let p = Polygon::new(clean_outline(touching)).unwrap();
+        assert!((p.area() - 4.0).abs() < 1e-12, "{}", p.area());
+    }
+
+    #[test]
+    fn refuses_a_polygon_below_the_sweep_resolution() {
+        let tiny = Polygon::new(vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(1e-12, 0.0),
+            Point2::new(0.0, 1e-12),
+        ])
+        .unwrap();
+        assert!(matches!(
+            sweep(&tiny, &Vector2::x(), 1.0),
+            Err(SweepError::BelowResolution { .. })
+        ));
+        assert!(sweep(&tiny, &Vector2::x(), 1e-11).is_ok());
     }
 }
