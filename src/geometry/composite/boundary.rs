@@ -57,18 +57,110 @@ impl Piece {
     }
 }
 
-/// The tag of a stretch covered by `cover` (member indices) on an edge of owner `owner`, or
-/// `None` when the stretch can never be on a one-owner-excluded union's boundary (covered by
-/// two owners, or by another member of its own owner).
-fn tag_of(frame: &Frame, cover: &[u32], owner: usize) -> Option<Cover> {
-    let Some(&first) = cover.first() else {
-        return Some(Cover::Free);
-    };
-    let o = frame.owners[first as usize];
-    if o == owner || cover.iter().any(|&m| frame.owners[m as usize] != o) {
-        None
-    } else {
-        Some(Cover::Single(o))
+/// The set of members covering the current point of a walk along an edge, with what `tag`
+/// needs kept up to date in O(1) per change: when every member of an owner overlaps every other
+/// (a wall translating through all snapshots) the set holds O(N) members, and scanning it per
+/// crossing or per piece made the build O(N^3).
+struct CoverSet {
+    /// The covering members, in no order.
+    list: Vec<u32>,
+    /// `pos[m]`: index of member `m` in `list`, or `u32::MAX`.
+    pos: Vec<u32>,
+    /// Dense owner index of each member (owners are arbitrary tags).
+    dense: Vec<u32>,
+    /// Dense index to owner tag.
+    owner_of: Vec<usize>,
+    /// Covering members per dense owner.
+    per_owner: Vec<u32>,
+    /// Number of owners with a covering member.
+    distinct: u32,
+    /// Sum of the covering members' dense owners (the owner itself when `distinct == 1`).
+    dense_sum: u64,
+}
+
+impl CoverSet {
+    fn new(frame: &Frame) -> Self {
+        let mut owner_of = frame.owners.clone();
+        owner_of.sort_unstable();
+        owner_of.dedup();
+        let dense = frame
+            .owners
+            .iter()
+            .map(|o| owner_of.binary_search(o).unwrap_or(0) as u32)
+            .collect();
+        Self {
+            list: Vec::with_capacity(16),
+            pos: vec![u32::MAX; frame.owners.len()],
+            dense,
+            per_owner: vec![0; owner_of.len()],
+            owner_of,
+            distinct: 0,
+            dense_sum: 0,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    fn contains(&self, m: u32) -> bool {
+        self.pos[m as usize] != u32::MAX
+    }
+
+    /// Adds `m`; false when it was already in.
+    fn insert(&mut self, m: u32) -> bool {
+        if self.contains(m) {
+            return false;
+        }
+        self.pos[m as usize] = self.list.len() as u32;
+        self.list.push(m);
+        let d = self.dense[m as usize];
+        if self.per_owner[d as usize] == 0 {
+            self.distinct += 1;
+        }
+        self.per_owner[d as usize] += 1;
+        self.dense_sum += u64::from(d);
+        true
+    }
+
+    /// Removes `m`; false when it was not in.
+    fn remove(&mut self, m: u32) -> bool {
+        let i = self.pos[m as usize];
+        if i == u32::MAX {
+            return false;
+        }
+        self.list.swap_remove(i as usize);
+        if let Some(&moved) = self.list.get(i as usize) {
+            self.pos[moved as usize] = i;
+        }
+        self.pos[m as usize] = u32::MAX;
+        let d = self.dense[m as usize];
+        self.per_owner[d as usize] -= 1;
+        if self.per_owner[d as usize] == 0 {
+            self.distinct -= 1;
+        }
+        self.dense_sum -= u64::from(d);
+        true
+    }
+
+    fn clear(&mut self) {
+        while let Some(&m) = self.list.last() {
+            self.remove(m);
+        }
+    }
+
+    /// The tag of a stretch with this cover on an edge of owner `owner`, or `None` when the
+    /// stretch can never be on a one-owner-excluded union's boundary (covered by two owners, or
+    /// by another member of its own owner).
+    fn tag(&self, owner: usize) -> Option<Cover> {
+        match self.distinct {
+            0 => Some(Cover::Free),
+            1 => {
+                let o = self.owner_of[(self.dense_sum / self.list.len() as u64) as usize];
+                (o != owner).then_some(Cover::Single(o))
+            }
+            _ => None,
+        }
     }
 }
 
@@ -81,7 +173,7 @@ impl Boundary {
     pub fn build(frame: &Frame) -> Self {
         let mut pieces = Vec::with_capacity(frame.edges.len() * 2);
         let mut cuts: Vec<(f64, u32)> = Vec::with_capacity(32);
-        let mut cover: Vec<u32> = Vec::with_capacity(16);
+        let mut cover = CoverSet::new(frame);
         let mut end_cover: Vec<u32> = Vec::with_capacity(16);
         for m in 0..frame.owners.len() {
             let edges = frame.offsets[m]..frame.offsets[m + 1];
@@ -89,7 +181,9 @@ impl Boundary {
             // Walk the member's loop from vertex 0: the cover at each edge's end is the next
             // edge's start, so one direct inside test per member (and one to check the walk).
             cover.clear();
-            frame.covers(&frame.edges[edges.start].a, m, |j| cover.push(j as u32));
+            frame.covers(&frame.edges[edges.start].a, m, |j| {
+                cover.insert(j as u32);
+            });
             let mut consistent = true;
             for g in edges.clone() {
                 Self::crossings(frame, g, &mut cuts);
@@ -102,7 +196,7 @@ impl Boundary {
                 end_cover.clear();
                 frame.covers(&frame.edges[edges.start].a, m, |j| end_cover.push(j as u32));
                 consistent =
-                    end_cover.len() == cover.len() && end_cover.iter().all(|j| cover.contains(j));
+                    end_cover.len() == cover.len() && end_cover.iter().all(|&j| cover.contains(j));
             }
             if !consistent {
                 // The enter/leave bookkeeping disagreed with the direct inside test (a crossing
@@ -110,7 +204,7 @@ impl Boundary {
                 pieces.truncate(before);
                 for g in edges {
                     Self::crossings(frame, g, &mut cuts);
-                    Self::classify_edge(frame, g, &cuts, &mut pieces);
+                    Self::classify_edge(frame, g, &cuts, &mut cover, &mut pieces);
                 }
             }
         }
@@ -149,7 +243,7 @@ impl Boundary {
         frame: &Frame,
         g: usize,
         cuts: &[(f64, u32)],
-        cover: &mut Vec<u32>,
+        cover: &mut CoverSet,
         pieces: &mut Vec<Piece>,
     ) -> bool {
         let e = &frame.edges[g];
@@ -159,7 +253,7 @@ impl Boundary {
         let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
         for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
             if t > t_prev {
-                if let Some(tag) = tag_of(frame, cover, owner) {
+                if let Some(tag) = cover.tag(owner) {
                     pieces.push(Piece {
                         a: e.a + r * t_prev,
                         b: e.a + r * t,
@@ -176,13 +270,13 @@ impl Boundary {
             if h != NO_EDGE {
                 let o = &frame.edges[h as usize];
                 let entering = cross(&(o.b - o.a), &r) > 0.0;
-                let at = cover.iter().position(|&m| m == o.member);
-                match (entering, at) {
-                    (true, None) => cover.push(o.member),
-                    (false, Some(i)) => {
-                        cover.swap_remove(i);
-                    }
-                    _ => return false,
+                let ok = if entering {
+                    cover.insert(o.member)
+                } else {
+                    cover.remove(o.member)
+                };
+                if !ok {
+                    return false;
                 }
             }
             t_prev = t;
@@ -192,20 +286,25 @@ impl Boundary {
     }
 
     /// Classifies every piece of edge `g` by a direct inside test at its midpoint.
-    fn classify_edge(frame: &Frame, g: usize, cuts: &[(f64, u32)], pieces: &mut Vec<Piece>) {
+    fn classify_edge(
+        frame: &Frame,
+        g: usize,
+        cuts: &[(f64, u32)],
+        cover: &mut CoverSet,
+        pieces: &mut Vec<Piece>,
+    ) {
         let e = &frame.edges[g];
         let own = e.member as usize;
         let owner = frame.owners[own];
         let r = e.b - e.a;
-        let mut cover = Vec::new();
         let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
         for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
             if t > t_prev {
                 cover.clear();
                 frame.covers(&(e.a + r * (0.5 * (t_prev + t))), own, |j| {
-                    cover.push(j as u32)
+                    cover.insert(j as u32);
                 });
-                if let Some(tag) = tag_of(frame, &cover, owner) {
+                if let Some(tag) = cover.tag(owner) {
                     pieces.push(Piece {
                         a: e.a + r * t_prev,
                         b: e.a + r * t,
@@ -296,7 +395,7 @@ mod tests {
             })
             .collect();
         let frame = Frame::build(&members);
-        let (mut walked, mut cover, mut cuts) = (0, Vec::new(), Vec::new());
+        let (mut walked, mut cover, mut cuts) = (0, CoverSet::new(&frame), Vec::new());
         for g in 0..frame.edges.len() {
             let e = &frame.edges[g];
             // Brute-force crossings, independent of the hierarchy.
@@ -312,11 +411,14 @@ mod tests {
             Boundary::crossings(&frame, g, &mut cuts);
             assert_eq!(cuts, brute);
             cover.clear();
-            frame.covers(&e.a, e.member as usize, |j| cover.push(j as u32));
+            frame.covers(&e.a, e.member as usize, |j| {
+                cover.insert(j as u32);
+            });
             let (mut a, mut b) = (Vec::new(), Vec::new());
             if Boundary::walk_edge(&frame, g, &cuts, &mut cover, &mut a) {
                 walked += 1;
-                Boundary::classify_edge(&frame, g, &cuts, &mut b);
+                let mut walked_cover = cover.list.clone();
+                Boundary::classify_edge(&frame, g, &cuts, &mut cover, &mut b);
                 assert_eq!(a.len(), b.len());
                 for (x, y) in a.iter().zip(&b) {
                     assert_eq!((x.t0, x.t1, x.cover), (y.t0, y.t1, y.cover));
@@ -324,8 +426,11 @@ mod tests {
                 let mut end = Vec::new();
                 frame.covers(&e.b, e.member as usize, |j| end.push(j as u32));
                 end.sort();
-                cover.sort();
-                assert_eq!(cover, end, "the walk ends with the end vertex's cover");
+                walked_cover.sort();
+                assert_eq!(
+                    walked_cover, end,
+                    "the walk ends with the end vertex's cover"
+                );
             }
         }
         assert_eq!(walked, frame.edges.len(), "no edge needed the fallback");
