@@ -5,9 +5,11 @@
 //! before the union so that the non-zero fill rule means "covered by at least one input"
 //! (a clockwise input would count -1 and cancel an overlapping counter-clockwise one).
 //! `i_overlay` snaps to an integer grid fitted to the inputs' bounds (`i64` engine here), so
-//! vertices are exact to about `1e-12` of the bounding size.
+//! vertices are exact to about `1e-12` of the bounding size. Output loops are cleaned of the
+//! snapping's by-products below `2 RESOLUTION` of the loop's size (duplicate and collinear
+//! vertices, zero-width spikes), so that `Polygon::new` accepts a loop that is simple.
 
-use crate::geometry::polygon::signed_area2;
+use crate::geometry::polygon::{cross, signed_area2, RESOLUTION};
 use crate::geometry::{Polygon, Pose};
 use i_overlay::core::fill_rule::FillRule;
 use i_overlay::core::overlay_rule::OverlayRule;
@@ -111,6 +113,36 @@ fn inside(p: &Point2<f64>, verts: &[Point2<f64>]) -> bool {
     c
 }
 
+/// A vertex of the closed loop whose triangle with its neighbours has a height (over its longest
+/// side) below `tol`: a duplicate, a collinear vertex or the tip of a zero-width spike.
+pub(crate) fn flat_vertex(l: &[Point2<f64>], tol: f64) -> Option<usize> {
+    let n = l.len();
+    (0..n).find(|&i| {
+        let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
+        let longest = (b - a).norm().max((c - b).norm()).max((c - a).norm());
+        longest == 0.0 || cross(&(b - a), &(c - a)).abs() < tol * longest
+    })
+}
+
+/// Drops the flat vertices (see [`flat_vertex`]) below twice `Polygon::new`'s resolution.
+fn clean_loop(mut l: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
+    if l.len() < 3 {
+        return l;
+    }
+    let mut b = crate::geometry::bvh::Aabb::empty();
+    l.iter().for_each(|p| b.grow_point(p));
+    let tol = 2.0 * RESOLUTION * (b.hi - b.lo).norm();
+    while l.len() >= 3 {
+        match flat_vertex(&l, tol) {
+            Some(i) => {
+                l.remove(i);
+            }
+            None => break,
+        }
+    }
+    l
+}
+
 fn ccw_contour(l: &[Point2<f64>]) -> Option<Vec<[f64; 2]>> {
     if l.len() < 3 || l.iter().any(|p| !p.x.is_finite() || !p.y.is_finite()) {
         return None;
@@ -152,11 +184,9 @@ fn from_shapes(shapes: Vec<Vec<Vec<[f64; 2]>>>) -> Vec<Region> {
                     .map(|p| Point2::new(p[0], p[1]))
                     .collect::<Vec<_>>()
             });
-            let outer = loops.next()?;
-            Some(Region {
-                outer,
-                holes: loops.collect(),
-            })
+            let outer = clean_loop(loops.next()?);
+            let holes = loops.map(clean_loop).filter(|h| h.len() >= 3).collect();
+            (outer.len() >= 3).then_some(Region { outer, holes })
         })
         .collect()
 }

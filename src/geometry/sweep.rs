@@ -7,7 +7,7 @@
 //! `P + d u` and the parallelograms swept by each edge, computed with `i_overlay`.
 
 use crate::geometry::boolean::{self, Region};
-use crate::geometry::polygon::{cross, signed_area2, RESOLUTION};
+use crate::geometry::polygon::{signed_area2, RESOLUTION};
 use crate::geometry::{Polygon, PolygonError};
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
@@ -133,14 +133,7 @@ fn clean_outline(mut outline: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
         if n < 3 {
             return outline;
         }
-        // A vertex whose triangle with its neighbours has a height (over its longest side)
-        // below the tolerance: collinear, a duplicate, or the tip of a zero-width spike.
-        let flat = (0..n).find(|&i| {
-            let (a, b, c) = (outline[(i + n - 1) % n], outline[i], outline[(i + 1) % n]);
-            let longest = (b - a).norm().max((c - b).norm()).max((c - a).norm());
-            longest == 0.0 || cross(&(b - a), &(c - a)).abs() < tol * longest
-        });
-        if let Some(i) = flat {
+        if let Some(i) = boolean::flat_vertex(&outline, tol) {
             outline.remove(i);
             continue;
         }
