@@ -483,3 +483,20 @@ fn initial_guess_length() {
         "N_t + 1 = 3",
     );
 }
+
+#[test]
+fn solver_smoothing_must_be_positive_and_is_read() {
+    let base = std::fs::read_to_string("problems/square-slide.toml").unwrap();
+    let path = std::path::Path::new("s.toml");
+    match effopt::io::parse_str(&base, effopt::io::Format::Toml, path).unwrap() {
+        effopt::io::Problem::Contact(p) => assert_eq!(p.solver.smoothing, Some(0.05)),
+        _ => panic!("not a contact problem"),
+    }
+    let bad = base.replace("smoothing = 0.05", "smoothing = -0.05");
+    let err = effopt::io::parse_str(&bad, effopt::io::Format::Toml, path).unwrap_err();
+    assert_eq!(
+        err.field().unwrap().to_string(),
+        "solver.smoothing",
+        "{err}"
+    );
+}

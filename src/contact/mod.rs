@@ -281,7 +281,12 @@ pub fn solve_with_costs(
 ) -> Result<ContactOutcome, ContactError> {
     let started = Instant::now();
     validate(problem)?;
-    if let Some(smoothing) = options.smoothed_first {
+    // The options' smoothing wins over the file's `[solver] smoothing`.
+    let smoothed_first = options.smoothed_first.or(problem
+        .solver
+        .smoothing
+        .map(|radius| Smoothing::SoftMin { radius }));
+    if let Some(smoothing) = smoothed_first {
         // The smoothed solve's motion (whatever its status: its feasibility is the exact
         // solve's business) warm-starts the exact one.
         let smooth_opts = SolveOptions {

@@ -132,6 +132,10 @@ pub struct SolverSpec {
     pub tolerance: f64,
     /// Optional initial effector poses, `N_t + 1` of them.
     pub initial_guess: Option<Vec<Pose>>,
+    /// When set, a first solve with the signed distances smoothed by a soft minimum of this
+    /// radius (Appendix A's ridges), then the exact solve from its motion; the result is
+    /// always the exact problem's. Default `None`.
+    pub smoothing: Option<f64>,
 }
 
 impl Default for SolverSpec {
@@ -141,6 +145,7 @@ impl Default for SolverSpec {
             max_iterations: 3000,
             tolerance: 1e-8,
             initial_guess: None,
+            smoothing: None,
         }
     }
 }

@@ -87,6 +87,7 @@ pub(crate) struct RawSolver {
     pub(crate) max_iterations: Option<i64>,
     pub(crate) tolerance: Option<f64>,
     pub(crate) initial_guess: Option<Vec<[f64; 3]>>,
+    pub(crate) smoothing: Option<f64>,
 }
 
 /// `kind = "grasp-quality"` (thesis Sec. 3.2).

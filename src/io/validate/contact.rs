@@ -413,10 +413,15 @@ fn solver(
             )
         }
     };
+    let smoothing = match raw.smoothing {
+        None => None,
+        Some(r) => Some(positive(r, &path.key("smoothing"), "smoothing radius")?),
+    };
     Ok(SolverSpec {
         parameterization,
         max_iterations,
         tolerance,
         initial_guess,
+        smoothing,
     })
 }
