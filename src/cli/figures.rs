@@ -86,7 +86,8 @@ fn write_files(out: &Path, files: Vec<(String, String)>) -> Result<Vec<PathBuf>,
     Ok(written)
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
+/// Reads a solution file as `T`, or says why it cannot (with the line and column).
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
     serde_json::from_str(&text).map_err(|e| {

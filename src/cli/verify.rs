@@ -24,20 +24,6 @@ pub struct Args {
     solution: PathBuf,
 }
 
-/// Reads a solution file as `T`, or says why it cannot.
-fn read_solution<T: serde::de::DeserializeOwned>(path: &PathBuf) -> Result<T, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| {
-        format!(
-            "{}:{}:{}: not a solution of this problem's kind: {e}",
-            path.display(),
-            e.line(),
-            e.column()
-        )
-    })
-}
-
 /// Verifies the solution; see the module docs for the exit statuses.
 pub fn run(args: &Args) -> Outcome {
     let problem = match load_problem(&args.problem) {
@@ -49,7 +35,7 @@ pub fn run(args: &Args) -> Outcome {
     };
     match problem {
         Problem::Contact(problem) => {
-            let solution: ContactSolution = match read_solution(&args.solution) {
+            let solution: ContactSolution = match super::figures::read_json(&args.solution) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -103,8 +89,8 @@ pub fn run(args: &Args) -> Outcome {
 /// Verifies every kept gripper of a grasp solution: contact clearance against the swept
 /// composites (with the NLP's sweep length), edge positions, the grasp QPs re-solved, and the
 /// jaw polygons against every object. Exit 0 when the best gripper passes.
-fn verify_grasp_solution(problem: &GraspProblem, path: &PathBuf) -> Outcome {
-    let solution: GraspSolution = match read_solution(path) {
+fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outcome {
+    let solution: GraspSolution = match super::figures::read_json(path) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

@@ -136,8 +136,7 @@ impl Polygon {
                 if e == i || (e + 1) % n == i {
                     continue;
                 }
-                if point_segment_distance(&vertices[i], &vertices[e], &vertices[(e + 1) % n]) < tol
-                {
+                if segment_distance(&vertices[i], &vertices[e], &vertices[(e + 1) % n]) < tol {
                     return Err(PolygonError::SelfIntersecting(e, i));
                 }
             }
@@ -206,7 +205,7 @@ impl Polygon {
             least = least.min((v[(i + 1) % n] - v[i]).norm());
             for e in 0..n {
                 if e != i && (e + 1) % n != i {
-                    least = least.min(point_segment_distance(&v[i], &v[e], &v[(e + 1) % n]));
+                    least = least.min(segment_distance(&v[i], &v[e], &v[(e + 1) % n]));
                 }
             }
         }
@@ -246,11 +245,25 @@ fn bounding_scale(vertices: &[Point2<f64>]) -> f64 {
     (hi - lo).norm().max(f64::MIN_POSITIVE)
 }
 
-/// The distance from `p` to the closed segment `ab` (`a != b`).
-fn point_segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+/// The distance from `p` to the closed segment `ab` (the distance to `a` when `a == b`).
+pub fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
     let ab = b - a;
-    let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (p - (a + ab * t)).norm()
+}
+
+/// The distance from `p` to the boundary of the closed loop `l` (its last vertex joined to its
+/// first).
+pub fn boundary_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {
+    let n = l.len();
+    (0..n)
+        .map(|i| segment_distance(p, &l[i], &l[(i + 1) % n]))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The 2D cross product `u_x v_y - u_y v_x`.

@@ -7,7 +7,7 @@
 //! `P + d u` and the parallelograms swept by each edge, computed with `i_overlay`.
 
 use crate::geometry::boolean::{self, Region};
-use crate::geometry::polygon::{signed_area2, RESOLUTION};
+use crate::geometry::polygon::{segment_distance, signed_area2, RESOLUTION};
 use crate::geometry::{Polygon, PolygonError};
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
@@ -161,18 +161,6 @@ fn clean_outline(mut outline: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
             b
         };
     }
-}
-
-/// The distance from `p` to the segment `ab`.
-fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
-    let ab = b - a;
-    let l2 = ab.norm_squared();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm()
 }
 
 #[cfg(test)]

@@ -47,25 +47,7 @@ pub fn winds_around(l: &[Point2<f64>], p: &Point2<f64>) -> bool {
     inside
 }
 
-/// The distance from `p` to the segment `ab`.
-pub fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let s = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * s)).norm()
-}
-
-/// The distance from `p` to the boundary of the closed loop `l`.
-pub fn boundary_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {
-    let n = l.len();
-    (0..n)
-        .map(|i| segment_distance(p, &l[i], &l[(i + 1) % n]))
-        .fold(f64::INFINITY, f64::min)
-}
+pub use crate::geometry::polygon::{boundary_distance, segment_distance};
 
 /// The signed distance from `p` to the simple loop `l`: negative inside, positive outside.
 pub fn signed_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {

@@ -228,23 +228,10 @@ pub fn swept_objects(
 
 /// The distance from `p` to the closed polyline `verts` (its boundary).
 pub fn boundary_distance(p: &Point2<f64>, verts: &[Point2<f64>]) -> f64 {
-    let n = verts.len();
-    (0..n)
-        .map(|e| segment_distance(p, &verts[e], &verts[(e + 1) % n]))
-        .fold(f64::INFINITY, f64::min)
+    crate::geometry::polygon::boundary_distance(verts, p)
 }
 
-/// The distance from `p` to the segment `[a, b]`.
-pub fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + ab * t)).norm()
-}
+pub use crate::geometry::polygon::segment_distance;
 
 /// The distance from `p` to a region's boundary (outer loop and holes).
 pub(crate) fn region_boundary_distance(p: &Point2<f64>, region: &Region) -> f64 {
