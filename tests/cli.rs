@@ -95,3 +95,39 @@ fn grasp_quality_refuses_other_kinds() {
         .assert()
         .code(2);
 }
+
+#[test]
+fn no_progress_output_when_stderr_is_not_a_terminal() {
+    // assert_cmd pipes stderr, so it is not a terminal: only the final summary may appear, not
+    // the progress line (iteration figures) nor a progress bar.
+    let dir = tempfile::tempdir().unwrap();
+    let out = effopt()
+        .args(["solve", "problems/jar-1.toml", "--no-figures", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success()
+        .get_output()
+        .stderr
+        .clone();
+    let err = String::from_utf8(out).unwrap();
+    assert!(err.contains("solved |") && err.contains("wrote"), "{err}");
+    assert!(
+        !err.contains("inf_pr") && !err.contains('\r') && !err.contains("\u{1b}["),
+        "{err}"
+    );
+    let quiet = effopt()
+        .args([
+            "solve",
+            "problems/jar-1.toml",
+            "--no-figures",
+            "--quiet",
+            "--out",
+        ])
+        .arg(dir.path())
+        .assert()
+        .success()
+        .get_output()
+        .stderr
+        .clone();
+    assert!(quiet.is_empty(), "{}", String::from_utf8_lossy(&quiet));
+}
