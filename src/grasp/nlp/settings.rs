@@ -28,7 +28,7 @@ pub struct GraspSettings {
     /// Offset behind each contact, in units of the largest object diameter, at which the
     /// own-object occlusion row measures (see [`super::nonpen`]). Default `1e-3`.
     pub occlusion_offset: f64,
-    /// Ipopt's iteration limit per run. Default `200` (the SDF ridges and the QP's active-set
+    /// Ipopt's iteration limit per run. Default `500` (the SDF ridges and the QP's active-set
     /// changes make the problem non-smooth: runs rarely meet `tol` and mostly stop here, at
     /// feasible points whose cost no longer improves much).
     pub max_iterations: usize,
@@ -49,7 +49,7 @@ impl Default for GraspSettings {
             max_grasp_metric: 1e3,
             jaw_keepout: None,
             occlusion_offset: 1e-3,
-            max_iterations: 200,
+            max_iterations: 500,
             tolerance: 1e-6,
             constraint_tolerance: 1e-6,
         }
