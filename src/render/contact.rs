@@ -72,6 +72,29 @@ pub(crate) fn size_of(loops: &[Vec<Point2<f64>>]) -> f64 {
         .max(1e-9)
 }
 
+/// The problem's obstacles as grey shapes, cropped to the scene `core` (of size `size`) grown
+/// by 15% of its size.
+pub(crate) fn obstacle_items(
+    problem: &ContactProblem,
+    core: &[Vec<Point2<f64>>],
+    size: f64,
+) -> Vec<Item> {
+    let obstacles: Vec<_> = problem
+        .obstacles
+        .iter()
+        .map(|o| o.vertices().to_vec())
+        .collect();
+    cropped_obstacles(&obstacles, core, 0.15 * size)
+        .into_iter()
+        .map(|region| Item::Shape {
+            region,
+            fill: Some((palette::OBSTACLE, 1.0)),
+            stroke: None,
+            width: 0.0,
+        })
+        .collect()
+}
+
 /// Obstacles cut to the box of `core` grown by `grow` on each side (obstacles such as floors
 /// are large; the thesis crops them too).
 pub(crate) fn cropped_obstacles(
@@ -143,19 +166,7 @@ pub fn contact_world_figure(
     let size = size_of(&core);
     let unit = 0.01 * size;
     let mut items = Vec::new();
-    let obstacles: Vec<_> = problem
-        .obstacles
-        .iter()
-        .map(|o| o.vertices().to_vec())
-        .collect();
-    for r in cropped_obstacles(&obstacles, &core, 0.15 * size) {
-        items.push(Item::Shape {
-            region: r,
-            fill: Some((palette::OBSTACLE, 1.0)),
-            stroke: None,
-            width: 0.0,
-        });
-    }
+    items.extend(obstacle_items(problem, &core, size));
     for (k, s) in snaps.iter().enumerate() {
         items.push(Item::polygon(
             s.clone(),

@@ -11,7 +11,7 @@
 use nalgebra::Point2;
 use std::fmt::Write as _;
 
-use super::contact::{contact_world, cropped_obstacles, size_of, snapshot_world};
+use super::contact::{contact_world, obstacle_items, size_of, snapshot_world};
 use super::profile::Profile;
 use super::svg::{
     compose, palette, write_item, Figure, Item, Metrics, Panel, PanelFrame, Rgb, Swatch,
@@ -60,19 +60,7 @@ pub fn contact_motion_figure(
     let unit = 0.01 * size;
     let axes_len = 0.12 * size;
     let mut items = Vec::new();
-    let obstacles: Vec<_> = problem
-        .obstacles
-        .iter()
-        .map(|o| o.vertices().to_vec())
-        .collect();
-    for r in cropped_obstacles(&obstacles, &core, 0.15 * size) {
-        items.push(Item::Shape {
-            region: r,
-            fill: Some((palette::OBSTACLE, 1.0)),
-            stroke: None,
-            width: 0.0,
-        });
-    }
+    items.extend(obstacle_items(problem, &core, size));
     // Faint outlines of the whole trajectory, for context.
     for s in &snaps {
         items.push(Item::polygon(
