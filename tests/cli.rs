@@ -131,3 +131,30 @@ fn no_progress_output_when_stderr_is_not_a_terminal() {
         .clone();
     assert!(quiet.is_empty(), "{}", String::from_utf8_lossy(&quiet));
 }
+
+#[test]
+fn export_does_not_replace_the_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    effopt()
+        .args(["solve", "problems/jar-1.toml", "--quiet", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success();
+    let figure = std::fs::read(dir.path().join("effector.svg")).unwrap();
+    let o = effopt()
+        .arg("export")
+        .arg(dir.path().join("solution.json"))
+        .args(["--format", "svg"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("non-penetration ok"),
+        "{o:?}"
+    );
+    assert!(dir.path().join("profile.svg").exists());
+    assert_eq!(
+        std::fs::read(dir.path().join("effector.svg")).unwrap(),
+        figure
+    );
+}

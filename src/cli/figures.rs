@@ -183,8 +183,8 @@ pub struct ExportArgs {
     /// The problem file (default: `problem.toml` or `problem.json` beside the solution).
     #[arg(long)]
     problem: Option<PathBuf>,
-    /// Output file or folder (default: beside the solution, `effector.<ext>` or
-    /// `jaw-0.<ext>` and `jaw-1.<ext>`).
+    /// Output file or folder (default: beside the solution, `profile.<ext>`, a name no figure
+    /// uses, or `jaw-0.<ext>` and `jaw-1.<ext>`).
     #[arg(long, short)]
     out: Option<PathBuf>,
 }
@@ -254,7 +254,7 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
             let path = args
                 .out
                 .clone()
-                .unwrap_or_else(|| dir.join(format!("effector.{ext}")));
+                .unwrap_or_else(|| dir.join(format!("profile.{ext}")));
             Ok(vec![(
                 path,
                 encode(args.format, &profile, args.depth, &title)?,
