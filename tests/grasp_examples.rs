@@ -3,11 +3,8 @@
 //! contacts on the square and the small hexagon spread apart compared with the plain compact
 //! version.
 //!
-//! Run counts: Table 3.1's (195, 20, 90) NLP runs take about 150 s of single-core time; to keep
-//! the project's suite within its budget on 2 shared cores, the test runs the first 24 runs of
-//! the compact example, 12 of the torque-robust one and 8 of the non-convex one (runs are
-//! seeded per index, so these are exactly the first runs of the full multi-start). Set
-//! `EFFOPT_FULL_EXAMPLES=1` for the Table 3.1 counts.
+//! Run counts: Table 3.1's, 195, 20 and 90 NLP runs (about 90 s of single-core time in all; the
+//! runs of this test go one after the other in one process).
 
 use effopt::geometry::Pose;
 use effopt::grasp::config::ObjectGrasp;
@@ -27,30 +24,13 @@ fn example(name: &str) -> GraspProblem {
     }
 }
 
-fn runs(problem: &GraspProblem, reduced: usize) -> usize {
-    if std::env::var("EFFOPT_FULL_EXAMPLES").is_ok_and(|v| v == "1") {
-        problem.restarts
-    } else {
-        reduced.min(problem.restarts)
-    }
-}
-
-/// Solves `name` with `n` runs and checks that the reported solutions verify to `tol`.
-fn solve(name: &str, reduced: usize) -> (GraspProblem, GraspSolution) {
-    solve_to(name, reduced, None, true)
-}
-
-/// As [`solve`], with the length tolerance of the check given (default: the NLP's constraint
-/// tolerance).
-fn solve_to(
-    name: &str,
-    reduced: usize,
-    tolerance: Option<f64>,
-    check_jaws: bool,
-) -> (GraspProblem, GraspSolution) {
+/// Solves `name` with its Table 3.1 run count and checks that the best solution is `solved`
+/// and that every feasible reported solution, jaws included, verifies to the NLP's constraint
+/// tolerance.
+fn solve(name: &str) -> (GraspProblem, GraspSolution) {
     let p = example(name);
     let settings = MultistartSettings::default();
-    let n = runs(&p, reduced);
+    let n = p.restarts;
     let outcomes: Vec<RunOutcome> = (0..n).map(|r| multistart::run(&p, r, &settings)).collect();
     let secs: f64 = outcomes.iter().map(|o| o.seconds).sum();
     let qp: f64 = outcomes.iter().map(|o| o.qp_seconds).sum();
@@ -71,7 +51,7 @@ fn solve_to(
     );
     let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
     assert_eq!(infeasible_starts, 0, "{name}: starts not QP-feasible");
-    let tol = tolerance.unwrap_or(settings.nlp.constraint_tolerance);
+    let tol = settings.nlp.constraint_tolerance;
     let nlp_length = settings.nlp.sweep_factor * effopt::grasp::nlp::max_diameter(&p);
     let mut sol = multistart::select(&outcomes, p.keep, tol);
     let jaw_errors = multistart::attach_jaws(
@@ -84,6 +64,7 @@ fn solve_to(
     );
     assert!(!sol.solutions.is_empty(), "{name}: no solution");
     let best = &sol.solutions[0];
+    assert_eq!(best.status, Status::Solved, "{name}: best run not solved");
     assert!(
         best.max_violation <= tol,
         "{name}: best violates (3.3) by {}",
@@ -99,7 +80,7 @@ fn solve_to(
         let v = verify_grasp_with(
             &p,
             &grasps,
-            if check_jaws { s.jaws.as_ref() } else { None },
+            s.jaws.as_ref(),
             &VerifySettings {
                 tolerance: tol.max(1e-5),
                 sweep_length: Some(nlp_length),
@@ -150,8 +131,8 @@ fn spread(p: &GraspProblem, s: &effopt::grasp::solution::GripperSolution, k: usi
 
 #[test]
 fn compact_and_torque_robust_grippers_for_regular_polygons() {
-    let (pc, compact) = solve("grasp-compact", 24);
-    let (pt, torque) = solve("grasp-torque", 12);
+    let (pc, compact) = solve("grasp-compact");
+    let (pt, torque) = solve("grasp-torque");
     // Sec. 3.5.2: "the contact points on the square and small hexagon move away from each
     // other" (objects 0 and 1 of both files).
     for (k, name) in [(0, "square"), (1, "small hexagon")] {
@@ -164,19 +145,9 @@ fn compact_and_torque_robust_grippers_for_regular_polygons() {
     }
 }
 
-/// Non-convex objects: the own-object occlusion rows measure a small offset `delta` behind each
-/// contact (the NLP module docs say why), so at concave corners Eq. (3.3) holds to within
-/// about `delta` (`occlusion_offset` times the largest diameter, 0.003 here), and such runs
-/// are reported `not_converged`, never `solved`. The check uses that tolerance.
+/// The five non-convex objects (T, M, L, U, plus) of Sec. 3.5.2, Figs. 3-14 to 3-18.
 #[test]
 fn torque_robust_gripper_for_nonconvex_objects() {
-    let p = example("grasp-nonconvex");
-    let s = MultistartSettings::default();
-    let delta = s.nlp.occlusion_offset * effopt::grasp::nlp::max_diameter(&p);
-    // The jaw polygons of steps 1-4 (Sec. 3.1.2) are built but not required to touch every
-    // contact here: with non-convex objects a contact can sit where the sweeps of the other
-    // objects cut the polygon of sorted contacts apart (the NLP guarantees clear contact
-    // points, not a connected jaw; Sec. 3.1.2 leaves the extraction open).
-    let (_, sol) = solve_to("grasp-nonconvex", 8, Some(2.0 * delta), false);
+    let (_, sol) = solve("grasp-nonconvex");
     assert!(sol.solutions[0].grasps.iter().all(|g| g.quality.is_some()));
 }

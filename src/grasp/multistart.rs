@@ -31,6 +31,7 @@ use crate::grasp::nlp::{max_diameter, GraspNlp, GraspSettings};
 use crate::grasp::problem::GraspProblem;
 use crate::grasp::qp::{GraspQp, Preload};
 use crate::grasp::solution::{GraspRecord, GraspSolution, GripperSolution};
+use crate::nlp::stall::{Stall, StallDetector, StallSettings};
 use crate::nlp::{Solver, SolverOptions, Status};
 
 /// How starts are drawn.
@@ -400,6 +401,11 @@ pub fn solver_options(settings: &GraspSettings) -> SolverOptions {
         // The metric and the swept signed distances are not smooth everywhere (Secs. 3.3-3.4):
         // end at a feasible point where the cost has stopped changing.
         .stall_acceptance(settings.constraint_tolerance, 1e-6, 1e-6, 10)
+        // The limited-memory Hessian folded into one extended augmented system instead of
+        // Sherman-Morrison: one MUMPS solve per direction instead of one per stored pair, and
+        // MUMPS 5.5 pays a large fixed cost per call on these small systems (measured: 1.7x
+        // faster runs on the compact example, same costs).
+        .string("limited_memory_aug_solver", "extended")
 }
 
 /// Runs NLP run `run` of `problem`: builds its start, solves Problem (3.4), and reports.
@@ -443,22 +449,50 @@ pub fn run(problem: &GraspProblem, run: usize, settings: &MultistartSettings) ->
         Err(_) => return failed(start.report, records(&start.grasps, &none), clock),
     };
     let solver = Solver::new(solver_options(&settings.nlp));
-    let result = match solver.solve(&mut nlp, None) {
+    let mut stall =
+        StallDetector::new(StallSettings::default()).with_best_feasible(nlp.best_feasible_handle());
+    let result = match solver.solve(&mut nlp, Some(&mut stall)) {
         Ok(r) => r,
         Err(_) => return failed(start.report, records(&start.grasps, &none), clock),
     };
-    let x = result.x;
+    // The answer: Ipopt's last iterate, or the cheapest feasible point evaluated on the way
+    // when that is better (on the non-smooth ridges the last iterate is often a zigzag's
+    // infeasible side, see `crate::nlp::stall`). Both are measured exactly (Eq. (3.3)).
+    let mut candidates = vec![result.x];
+    if let Some((x, _)) = nlp.best_feasible() {
+        candidates.push(x.to_vec());
+    }
+    let tol = settings.nlp.constraint_tolerance;
+    let mut chosen: Option<(Vec<f64>, Option<f64>, Option<f64>)> = None;
+    for x in candidates {
+        let cost = crate::nlp::NlpProblem::objective(&mut nlp, &x).ok();
+        let violation = nlp.max_violation(&x);
+        let max_violation = violation.is_finite().then_some(violation);
+        let rank = |c: Option<f64>, v: Option<f64>| {
+            let feasible = c.is_some() && v.is_some_and(|v| v <= tol);
+            (!feasible, c.unwrap_or(f64::INFINITY))
+        };
+        let better = chosen
+            .as_ref()
+            .is_none_or(|(_, c, v)| rank(cost, max_violation) < rank(*c, *v));
+        if better {
+            chosen = Some((x, cost, max_violation));
+        }
+    }
+    let Some((x, cost, max_violation)) = chosen else {
+        return failed(start.report, records(&start.grasps, &none), clock);
+    };
     let grasps = nlp.layout().grasps(&x);
     let quality = nlp.object_metrics(&x);
-    let cost = crate::nlp::NlpProblem::objective(&mut nlp, &x).ok();
-    let violation = nlp.max_violation(&x);
-    let max_violation = violation.is_finite().then_some(violation);
-    let mut status = result.status;
-    if status == Status::Solved
-        && (cost.is_none() || max_violation.is_none_or(|v| v > settings.nlp.constraint_tolerance))
-    {
-        status = Status::NotConverged;
-    }
+    let feasible = cost.is_some() && max_violation.is_some_and(|v| v <= tol);
+    // Solved: Ipopt converged (to `tol`, or by the stall acceptance of `solver_options`), or
+    // the best feasible cost reached a plateau; and the reported point is feasible.
+    let status = match (result.status, stall.verdict()) {
+        (_, Some(Stall::NoStep)) => Status::NotConverged,
+        (_, Some(Stall::Plateau)) | (Status::Solved, None) if feasible => Status::Solved,
+        (Status::Solved, _) | (_, Some(Stall::Plateau)) => Status::NotConverged,
+        (other, None) => other,
+    };
     let stats = nlp.stats();
     RunOutcome {
         run,

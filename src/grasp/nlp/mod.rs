@@ -39,6 +39,7 @@ use std::time::Instant;
 use crate::grasp::cost::{CompactCost, CostContext, PlacementCost};
 use crate::grasp::problem::{GraspProblem, GripperCost};
 use crate::grasp::qp::{GraspQp, Preload, QpSettings};
+use crate::nlp::stall::BestFeasible;
 use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
 
 use self::keepout::keepout_polygon;
@@ -96,6 +97,15 @@ pub struct GraspNlp<'p> {
     con_g: Vec<f64>,
     /// Dense rows, `4 K + 1` entries per contact.
     con_rows: Vec<f64>,
+    /// `max(0, -g)` over every row at `con_x` (all rows are `g >= 0`).
+    con_violation: f64,
+    /// Scratch for the `J_P` gradient (no allocation per evaluation).
+    term_grad: Vec<f64>,
+    /// Largest row violation for an evaluated point to count as feasible.
+    constraint_tolerance: f64,
+    /// The cheapest point evaluated so far whose rows are all within `constraint_tolerance`.
+    best_x: Vec<f64>,
+    best: BestFeasible,
     stats: EvalStats,
 }
 
@@ -217,6 +227,11 @@ impl<'p> GraspNlp<'p> {
             con_value: Err(EvalFailure::new("not evaluated")),
             con_g: vec![0.0; m],
             con_rows: vec![0.0; m * (POSE_VARS * k + 1) + extra],
+            con_violation: f64::INFINITY,
+            term_grad: vec![0.0; n],
+            constraint_tolerance: settings.constraint_tolerance,
+            best_x: Vec::with_capacity(n),
+            best: BestFeasible::new(),
             stats: EvalStats::default(),
         })
     }
@@ -343,12 +358,13 @@ impl<'p> GraspNlp<'p> {
                 objects: self.problem.objects.len(),
             };
             let w = self.problem.cost_weight;
-            let mut g = vec![0.0; x.len()];
+            let g = &mut self.term_grad;
+            g.fill(0.0);
             for term in &self.terms {
                 total += w * term.value(&ctx);
-                term.add_gradient(&ctx, &mut g);
+                term.add_gradient(&ctx, g);
             }
-            for (a, b) in self.cost_grad.iter_mut().zip(&g) {
+            for (a, b) in self.cost_grad.iter_mut().zip(g.iter()) {
                 *a += w * b;
             }
         }
@@ -362,6 +378,13 @@ impl<'p> GraspNlp<'p> {
         self.con_x.clear();
         self.con_x.extend_from_slice(x);
         self.con_value = self.compute_constraints(x);
+        self.con_violation = if self.con_value.is_ok() {
+            let rows = self.con_g.iter().chain(&self.own_g).map(|&v| -v);
+            let visibility = self.visibility(x).map(|(v, _)| -v);
+            rows.chain(visibility).fold(0.0, f64::max)
+        } else {
+            f64::INFINITY
+        };
         self.con_value.clone()
     }
 
@@ -388,6 +411,39 @@ impl<'p> GraspNlp<'p> {
         }
         self.stats.geometry_seconds += clock.elapsed().as_secs_f64();
         Ok(())
+    }
+
+    /// Keeps `x` as the best feasible point when its cost and its rows have both been
+    /// evaluated, every row is within the tolerance, and the cost beats the best so far.
+    /// Ipopt evaluates cost and constraints at every trial point, rejected ones included: any
+    /// of them is a legitimate design, whatever the line search made of it.
+    fn record_if_best(&mut self, x: &[f64]) {
+        let Ok(cost) = self.cost_value else { return };
+        if self.con_value.is_err()
+            || self.cost_x.as_slice() != x
+            || self.con_x.as_slice() != x
+            || self.con_violation > self.constraint_tolerance
+            || cost >= self.best.get()
+        {
+            return;
+        }
+        self.best_x.clear();
+        self.best_x.extend_from_slice(x);
+        self.best.offer(cost);
+    }
+
+    /// The cheapest evaluated point whose constraint rows were all within the tolerance, and
+    /// its cost (`None` before any). Re-check it with [`GraspNlp::max_violation`]: that measures
+    /// Eq. (3.3) exactly, the rows measure the split form (module docs).
+    pub fn best_feasible(&self) -> Option<(&[f64], f64)> {
+        let cost = self.best.get();
+        cost.is_finite().then_some((self.best_x.as_slice(), cost))
+    }
+
+    /// A handle on the best feasible cost, for a [`crate::nlp::stall::StallDetector`] watching
+    /// the solve.
+    pub fn best_feasible_handle(&self) -> BestFeasible {
+        self.best.clone()
     }
 
     /// The gauge variables fixed at their start values (module docs).
@@ -466,7 +522,9 @@ impl NlpProblem for GraspNlp<'_> {
     }
 
     fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
-        self.eval_cost(x)
+        let value = self.eval_cost(x);
+        self.record_if_best(x);
+        value
     }
 
     fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> EvalResult<()> {
@@ -483,6 +541,7 @@ impl NlpProblem for GraspNlp<'_> {
             g[m + r] = vis;
         }
         g[2 * m..].copy_from_slice(&self.own_g);
+        self.record_if_best(x);
         Ok(())
     }
 
