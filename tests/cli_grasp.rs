@@ -145,3 +145,71 @@ fn a_grasp_solution_verifies_renders_and_exports() {
     assert!(matches!(e.status.code(), Some(0) | Some(3)), "{e:?}");
     assert!(out.join("jaw-0.dxf").exists() && out.join("jaw-1.dxf").exists());
 }
+
+/// The process ids of `pid`'s children whose command line is an effopt worker.
+fn worker_children(pid: u32) -> Vec<u32> {
+    let list =
+        std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children")).unwrap_or_default();
+    list.split_whitespace()
+        .filter_map(|c| c.parse::<u32>().ok())
+        .filter(|c| {
+            std::fs::read(format!("/proc/{c}/cmdline"))
+                .is_ok_and(|b| b.split(|&x| x == 0).any(|arg| arg == b"worker"))
+        })
+        .collect()
+}
+
+/// Issue #7: in a multi-start, a run that fails is counted and reported, and the others carry
+/// on. A worker process is killed (SIGKILL) while it holds a run: that run is reported failed
+/// with its reason, a fresh worker takes the remaining runs, and the result is written.
+#[test]
+fn a_killed_worker_counts_its_run_as_failed_and_the_others_carry_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(small_problem(dir.path()))
+        .unwrap()
+        .replace("restarts = 4", "restarts = 8");
+    let problem = dir.path().join("kill.toml");
+    std::fs::write(&problem, text).unwrap();
+    let out = dir.path().join("out");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_effopt"))
+        .arg("solve")
+        .arg(&problem)
+        .arg("--out")
+        .arg(&out)
+        .args(["--jobs", "2", "--no-figures"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Each worker is handed a run as soon as it starts, so a worker killed at once dies
+    // holding one.
+    let clock = std::time::Instant::now();
+    let victim = loop {
+        if let Some(&w) = worker_children(child.id()).first() {
+            break w;
+        }
+        assert!(clock.elapsed().as_secs() < 60, "no worker process appeared");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    };
+    let killed = std::process::Command::new("kill")
+        .args(["-KILL", &victim.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("8 of 8 runs done") && stderr.contains("| 1 failed,"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("failed: the worker process died"),
+        "the failed run's reason is reported: {stderr}"
+    );
+    let solution: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    assert_eq!(solution["runs"], 8);
+    assert!(
+        !solution["solutions"].as_array().unwrap().is_empty(),
+        "the other runs' grippers are reported"
+    );
+}

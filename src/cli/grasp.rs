@@ -18,6 +18,7 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc;
 use std::time::Instant;
 
+use effopt::grasp::cost::file_cost_terms;
 use effopt::grasp::jaws::JawSettings;
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
 use effopt::grasp::nlp::keepout::KeepoutSettings;
@@ -161,7 +162,7 @@ pub fn run_all(
                     // The worker died: its run counts as failed; a fresh worker replaces it.
                     if let Some(r) = run {
                         record(
-                            failed_run(problem, r, "the worker process died"),
+                            RunOutcome::failed(problem, r, "the worker process died"),
                             &mut outcomes,
                         );
                     }
@@ -189,32 +190,7 @@ pub fn run_all(
 
 /// One run with panics caught: a panicking run is counted as failed, the others carry on.
 fn run_guarded(problem: &GraspProblem, run: usize, settings: &MultistartSettings) -> RunOutcome {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        multistart::run(problem, run, settings)
-    })) {
-        Ok(o) => o,
-        Err(_) => failed_run(problem, run, "the run panicked"),
-    }
-}
-
-/// The outcome recorded for a run that produced none.
-fn failed_run(problem: &GraspProblem, run: usize, _why: &str) -> RunOutcome {
-    RunOutcome {
-        run,
-        status: Status::Failed,
-        cost: None,
-        max_violation: None,
-        grasps: Vec::new(),
-        iterations: 0,
-        seconds: 0.0,
-        qp_seconds: 0.0,
-        geometry_seconds: 0.0,
-        start: multistart::StartReport {
-            feasible: false,
-            attempts: vec![0; problem.objects.len()],
-            infeasible_objects: Vec::new(),
-        },
-    }
+    multistart::run_isolated(problem, run, settings, file_cost_terms(problem))
 }
 
 /// A worker process and the run it is doing.
@@ -380,10 +356,15 @@ pub fn solve(
         }
     };
     let tol = tolerance(&settings(jaw_keepout));
-    let failed = outcomes
+    let failures: Vec<String> = outcomes
         .iter()
         .filter(|o| o.status == Status::Failed)
-        .count();
+        .map(|o| {
+            let why = o.failure.as_deref().unwrap_or("no reason recorded");
+            format!("run {} failed: {why}", o.run)
+        })
+        .collect();
+    let failed = failures.len();
     let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
     let done = outcomes.len();
     let kept = ShardOutcomes::from_outcomes(outcomes, problem.keep, tol);
@@ -441,6 +422,13 @@ pub fn solve(
         }
         for n in notes {
             eprintln!("  note: {n}");
+        }
+        const SHOWN: usize = 5;
+        for f in failures.iter().take(SHOWN) {
+            eprintln!("  {f}");
+        }
+        if failed > SHOWN {
+            eprintln!("  ... and {} more failed runs", failed - SHOWN);
         }
     }
     if best.is_some_and(|b| b.status == Status::Solved) {

@@ -5,6 +5,15 @@
 //! own terms and pass them to [`crate::grasp::nlp::GraspNlp::with_cost_terms`].
 
 use crate::grasp::nlp::points::{ContactPoint, VariableLayout};
+use crate::grasp::problem::{GraspProblem, GripperCost};
+
+/// The `J_P` terms of the problem file's `cost`: `compact` gives [`CompactCost`], `none` none.
+pub fn file_cost_terms(problem: &GraspProblem) -> Vec<Box<dyn PlacementCost>> {
+    match problem.cost {
+        GripperCost::Compact => vec![Box::new(CompactCost)],
+        GripperCost::None => Vec::new(),
+    }
+}
 
 /// What a `J_P` term may look at: the variables, their layout, and the contact points
 /// `p_i^{E_j}[k]` with their derivatives.

@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::{rotation, Pose};
 use crate::grasp::config::ObjectGrasp;
+use crate::grasp::cost::{file_cost_terms, PlacementCost};
 use crate::grasp::jaws::{build_jaws, JawError, JawSettings};
 use crate::grasp::nlp::{max_diameter, GraspNlp, GraspSettings};
 use crate::grasp::problem::GraspProblem;
@@ -102,9 +103,34 @@ pub struct RunOutcome {
     pub geometry_seconds: f64,
     /// How the start was made.
     pub start: StartReport,
+    /// Why the run failed (status `failed`): no QP-feasible start, an NLP that could not be
+    /// set up, a solver error or a panic, a dead worker process. `None` otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
 }
 
 impl RunOutcome {
+    /// The outcome of run `run` of `problem` that produced nothing, failed for `why`.
+    pub fn failed(problem: &GraspProblem, run: usize, why: impl Into<String>) -> Self {
+        RunOutcome {
+            run,
+            status: Status::Failed,
+            cost: None,
+            max_violation: None,
+            grasps: Vec::new(),
+            iterations: 0,
+            seconds: 0.0,
+            qp_seconds: 0.0,
+            geometry_seconds: 0.0,
+            start: StartReport {
+                feasible: false,
+                attempts: vec![0; problem.objects.len()],
+                infeasible_objects: Vec::new(),
+            },
+            failure: Some(why.into()),
+        }
+    }
+
     /// Whether the outcome is a valid gripper: finite cost and constraints within `tolerance`.
     pub fn is_feasible(&self, tolerance: f64) -> bool {
         self.cost.is_some_and(f64::is_finite) && self.max_violation.is_some_and(|v| v <= tolerance)
@@ -246,6 +272,30 @@ pub fn attach_jaws(
             }
         })
         .collect()
+}
+
+/// As [`run_with_terms`], with any panic outside the solver's callbacks (start construction,
+/// reporting) caught as well: the run is `failed`, its [`RunOutcome::failure`] says so, and
+/// the caller's other runs carry on.
+pub fn run_isolated(
+    problem: &GraspProblem,
+    run: usize,
+    settings: &MultistartSettings,
+    terms: Vec<Box<dyn PlacementCost>>,
+) -> RunOutcome {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_with_terms(problem, run, settings, terms)
+    })) {
+        Ok(o) => o,
+        Err(payload) => {
+            let msg = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".to_owned());
+            RunOutcome::failed(problem, run, format!("the run panicked: {msg}"))
+        }
+    }
 }
 
 /// The random generator of run `run` of a problem with seed `seed`.
@@ -411,20 +461,35 @@ pub fn solver_options(settings: &GraspSettings) -> SolverOptions {
 /// Runs NLP run `run` of `problem`: builds its start, solves Problem (3.4), and reports.
 /// No printing, no processes; deterministic in `(problem.seed, run)`.
 pub fn run(problem: &GraspProblem, run: usize, settings: &MultistartSettings) -> RunOutcome {
+    run_with_terms(problem, run, settings, file_cost_terms(problem))
+}
+
+/// As [`run`], with the user's own `J_P` terms instead of the file's `cost` (summed, weighted by
+/// the problem's `cost_weight`; see [`GraspNlp::with_cost_terms`]). A term that panics inside
+/// an evaluation ends the run as `failed` with the panic's message in
+/// [`RunOutcome::failure`] (the solver catches it at the C boundary).
+pub fn run_with_terms(
+    problem: &GraspProblem,
+    run: usize,
+    settings: &MultistartSettings,
+    terms: Vec<Box<dyn PlacementCost>>,
+) -> RunOutcome {
     let clock = Instant::now();
     let start = make_start(problem, run, settings);
-    let failed = |report: StartReport, grasps: Vec<GraspRecord>, clock: Instant| RunOutcome {
-        run,
-        status: Status::Failed,
-        cost: None,
-        max_violation: None,
-        grasps,
-        iterations: 0,
-        seconds: clock.elapsed().as_secs_f64(),
-        qp_seconds: 0.0,
-        geometry_seconds: 0.0,
-        start: report,
-    };
+    let failed =
+        |report: StartReport, grasps: Vec<GraspRecord>, clock: Instant, why: String| RunOutcome {
+            run,
+            status: Status::Failed,
+            cost: None,
+            max_violation: None,
+            grasps,
+            iterations: 0,
+            seconds: clock.elapsed().as_secs_f64(),
+            qp_seconds: 0.0,
+            geometry_seconds: 0.0,
+            start: report,
+            failure: Some(why),
+        };
     let records = |grasps: &[ObjectGrasp], q: &[Option<f64>]| -> Vec<GraspRecord> {
         grasps
             .iter()
@@ -439,21 +504,31 @@ pub fn run(problem: &GraspProblem, run: usize, settings: &MultistartSettings) ->
     };
     let none = vec![None; start.grasps.len()];
     if !start.report.feasible {
-        return failed(start.report, records(&start.grasps, &none), clock);
+        let why = format!(
+            "no QP-feasible start for objects {:?}",
+            start.report.infeasible_objects
+        );
+        return failed(start.report, records(&start.grasps, &none), clock, why);
     }
     let layout = crate::grasp::nlp::points::VariableLayout::new(problem);
     let mut x0 = vec![0.0; layout.len()];
     layout.write(&start.grasps, &mut x0);
-    let mut nlp = match GraspNlp::new(problem, &settings.nlp, x0) {
+    let mut nlp = match GraspNlp::with_cost_terms(problem, &settings.nlp, x0, terms) {
         Ok(n) => n,
-        Err(_) => return failed(start.report, records(&start.grasps, &none), clock),
+        Err(e) => {
+            let why = format!("the NLP could not be set up: {e}");
+            return failed(start.report, records(&start.grasps, &none), clock, why);
+        }
     };
     let solver = Solver::new(solver_options(&settings.nlp));
     let mut stall =
         StallDetector::new(StallSettings::default()).with_best_feasible(nlp.best_feasible_handle());
     let result = match solver.solve(&mut nlp, Some(&mut stall)) {
         Ok(r) => r,
-        Err(_) => return failed(start.report, records(&start.grasps, &none), clock),
+        Err(e) => {
+            let why = format!("the solver stopped: {e}");
+            return failed(start.report, records(&start.grasps, &none), clock, why);
+        }
     };
     // The answer: Ipopt's last iterate, or the cheapest feasible point evaluated on the way
     // when that is better (on the non-smooth ridges the last iterate is often a zigzag's
@@ -480,7 +555,8 @@ pub fn run(problem: &GraspProblem, run: usize, settings: &MultistartSettings) ->
         }
     }
     let Some((x, cost, max_violation)) = chosen else {
-        return failed(start.report, records(&start.grasps, &none), clock);
+        let why = "Ipopt returned no point".to_owned();
+        return failed(start.report, records(&start.grasps, &none), clock, why);
     };
     let grasps = nlp.layout().grasps(&x);
     let quality = nlp.object_metrics(&x);
@@ -505,5 +581,6 @@ pub fn run(problem: &GraspProblem, run: usize, settings: &MultistartSettings) ->
         qp_seconds: stats.qp_seconds,
         geometry_seconds: stats.geometry_seconds,
         start: start.report,
+        failure: None,
     }
 }

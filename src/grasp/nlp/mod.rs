@@ -36,8 +36,8 @@ pub mod swept;
 
 use std::time::Instant;
 
-use crate::grasp::cost::{CompactCost, CostContext, PlacementCost};
-use crate::grasp::problem::{GraspProblem, GripperCost};
+use crate::grasp::cost::{file_cost_terms, CostContext, PlacementCost};
+use crate::grasp::problem::GraspProblem;
 use crate::grasp::qp::{GraspQp, Preload, QpSettings};
 use crate::nlp::stall::BestFeasible;
 use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
@@ -120,7 +120,7 @@ impl std::fmt::Debug for GraspNlp<'_> {
 
 impl<'p> GraspNlp<'p> {
     /// The NLP of `problem` starting at `start` (see [`VariableLayout`]), with the problem's
-    /// own `J_P` (`cost = "compact"`: [`CompactCost`]).
+    /// own `J_P` (`cost = "compact"`: [`crate::grasp::cost::CompactCost`]).
     ///
     /// # Errors
     /// [`GraspNlpError`] for a bad start length, no objects, or a QP that cannot be set up.
@@ -129,11 +129,7 @@ impl<'p> GraspNlp<'p> {
         settings: &GraspSettings,
         start: Vec<f64>,
     ) -> Result<Self, GraspNlpError> {
-        let terms: Vec<Box<dyn PlacementCost>> = match problem.cost {
-            GripperCost::Compact => vec![Box::new(CompactCost)],
-            GripperCost::None => Vec::new(),
-        };
-        Self::with_cost_terms(problem, settings, start, terms)
+        Self::with_cost_terms(problem, settings, start, file_cost_terms(problem))
     }
 
     /// As [`GraspNlp::new`] with explicit `J_P` terms (summed, then weighted by the problem's
