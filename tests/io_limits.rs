@@ -286,6 +286,127 @@ fn total_vertex_budget() {
     .is_ok());
 }
 
+/// A 9000-vertex TOML vertex list around `center` with vertices 0 and 1 swapped, so that its
+/// edges cross: validating it would refuse it as not simple.
+fn crossed_9000_gon(center: [f64; 2]) -> String {
+    let n = 9000;
+    let mut v: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            [center[0] + a.cos(), center[1] + a.sin()]
+        })
+        .collect();
+    v.swap(0, 1);
+    let items: Vec<String> = v
+        .iter()
+        .map(|p| format!("[{:?}, {:?}]", p[0], p[1]))
+        .collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// A contact problem whose step object is a crossed 4-gon (the first polygon validation would
+/// reach) with the given obstacles.
+fn contact_with_obstacles(obstacles: &[String]) -> String {
+    let mut s = String::from(
+        "kind = \"contact\"\n[effector]\ndofs = [\"theta\"]\n\
+         [[steps]]\nobject = [[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 1.0]]\n\
+         pose = [0, 0, 0]\ncontacts = [ { point = [2, 1], tangent = [0, 1] } ]\n\
+         [[steps]]\npose = [0, 0, 0]\ncontacts = [ { point = [2, 1], tangent = [0, 1] } ]\n",
+    );
+    for o in obstacles {
+        s.push_str(&format!("[[obstacles]]\npolygon = {o}\n"));
+    }
+    s
+}
+
+#[test]
+fn total_vertices_are_refused_before_any_polygon_is_validated() {
+    let big: Vec<String> = (0..6)
+        .map(|i| crossed_9000_gon([10.0 * (i + 1) as f64, 10.0]))
+        .collect();
+    // 4 + 6 x 9000 = 54 004 vertices: refused at the sixth obstacle for the total, not at the
+    // crossed step object or the crossed first obstacle, which validation would reach first.
+    let text = contact_with_obstacles(&big);
+    let msg = bad_toml(
+        &text,
+        "obstacles[5].polygon",
+        None,
+        "distinct polygons have more than 50000 vertices in all",
+    );
+    assert!(msg.contains("max_total_vertices"), "{msg}");
+    // The same polygons within the total: validation reaches the crossed step object.
+    bad_toml(
+        &contact_with_obstacles(&big[..5]),
+        "steps[0].object",
+        None,
+        "not simple",
+    );
+    // Shorthands count `regular = n` without being generated.
+    let regular: Vec<String> = (0..6)
+        .map(|i| {
+            format!(
+                "{{ regular = 9000, radius = 1.0, center = [{}.0, 10.0] }}",
+                10 * (i + 1)
+            )
+        })
+        .collect();
+    bad_toml(
+        &contact_with_obstacles(&regular),
+        "obstacles[5].polygon",
+        None,
+        "max_total_vertices",
+    );
+}
+
+#[test]
+fn total_vertices_of_grasp_objects_are_refused_before_any_polygon_is_validated() {
+    for kind in ["grasp", "grasp-quality"] {
+        let file = |n: usize| {
+            let mut s = format!("kind = \"{kind}\"\n");
+            for i in 0..n {
+                s.push_str(&format!(
+                    "[[objects]]\npolygon = {}\n\
+                     contacts = [ {{ edge = 0, t = 0.5, jaw = 0 }}, {{ edge = 4500, t = 0.5, jaw = 1 }} ]\n",
+                    crossed_9000_gon([0.0, 10.0 * i as f64])
+                ));
+            }
+            s
+        };
+        // 6 x 9000 = 54 000 vertices.
+        bad_toml(&file(6), "objects[5].polygon", None, "max_total_vertices");
+        bad_toml(&file(5), "objects[0].polygon", None, "not simple");
+        // Many objects over the total long before the object count limit.
+        bad_toml(&file(20), "objects[5].polygon", None, "max_total_vertices");
+    }
+}
+
+#[test]
+fn cli_refuses_the_total_with_status_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.toml");
+    let big: Vec<String> = (0..6)
+        .map(|i| crossed_9000_gon([10.0 * (i + 1) as f64, 10.0]))
+        .collect();
+    std::fs::write(&path, contact_with_obstacles(&big)).unwrap();
+    let out = dir.path().join("out");
+    let output = assert_cmd::Command::cargo_bin("effopt")
+        .unwrap()
+        .arg("solve")
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8(output.stderr).unwrap();
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(": obstacles[5].polygon: ") && stderr.contains("max_total_vertices"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "an output folder was created: {stderr}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
 #[test]
 fn every_example_problem_loads() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");

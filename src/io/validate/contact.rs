@@ -4,6 +4,7 @@ use nalgebra::Point2;
 use std::sync::Arc;
 
 use super::shape::{check_contact, polygon, unit};
+use super::totals::contact_vertices;
 use super::{at_most, finite_all, int_in, non_negative, positive, Ctx};
 use crate::contact::{
     Contact, ContactProblem, CostKind, CostTerm, DofSet, EffectorSpec, Parameterization,
@@ -24,9 +25,8 @@ pub(crate) fn contact_problem(
 ) -> Result<ContactProblem, Issue> {
     let root = FieldPath::root();
     let effector = effector(&raw.effector, &root.key("effector"), ctx)?;
-    let steps = steps(&raw.steps, &root.key("steps"), ctx)?;
-    let n_c = steps[0].contacts.len();
-
+    let steps_path = root.key("steps");
+    let n_c = step_counts(&raw.steps, &steps_path, ctx)?;
     let obstacles_path = root.key("obstacles");
     at_most(
         raw.obstacles.len(),
@@ -35,6 +35,11 @@ pub(crate) fn contact_problem(
         "obstacles",
         "max_obstacles",
     )?;
+    // All list sizes are bounded now; the total vertex count comes before any polygon is
+    // validated (each costs time quadratic in its vertex count).
+    contact_vertices(raw, ctx.limits)?;
+
+    let steps = steps(&raw.steps, &steps_path, n_c, ctx)?;
     let obstacles = raw
         .obstacles
         .iter()
@@ -119,7 +124,8 @@ fn effector(raw: &RawEffector, path: &FieldPath, _ctx: &Ctx<'_>) -> Result<Effec
     })
 }
 
-fn steps(raw: &[RawStep], path: &FieldPath, ctx: &mut Ctx<'_>) -> Result<Vec<Step>, Issue> {
+/// The step and contact counts, checked before any step is validated; returns `N_c`.
+fn step_counts(raw: &[RawStep], path: &FieldPath, ctx: &Ctx<'_>) -> Result<usize, Issue> {
     if raw.len() < 2 {
         return Err(Issue::new(
             path,
@@ -173,7 +179,16 @@ fn steps(raw: &[RawStep], path: &FieldPath, ctx: &mut Ctx<'_>) -> Result<Vec<Ste
             ),
         ));
     }
+    Ok(n_c)
+}
 
+/// The steps, after [`step_counts`] and the total vertex count.
+fn steps(
+    raw: &[RawStep],
+    path: &FieldPath,
+    n_c: usize,
+    ctx: &mut Ctx<'_>,
+) -> Result<Vec<Step>, Issue> {
     let mut out: Vec<Step> = Vec::with_capacity(raw.len());
     let mut previous: Option<(&RawPolygon, Arc<Polygon>)> = None;
     let mut checks = 0usize;

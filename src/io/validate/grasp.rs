@@ -2,6 +2,7 @@
 //! [`GraspProblem`] (thesis Chapter 3).
 
 use super::shape::polygon;
+use super::totals::object_vertices;
 use super::{at_most, finite, finite_all, int_in, non_negative, positive, Ctx};
 use crate::geometry::Pose;
 use crate::grasp::problem::{
@@ -34,6 +35,7 @@ pub(crate) fn grasp_quality_problem(
     let (friction, preload, wrench) = physics(raw.friction, raw.preload, raw.wrench, &root)?;
     let opath = root.key("objects");
     objects_count(raw.objects.len(), &opath, ctx)?;
+    object_vertices(raw.objects.iter().map(|o| &o.polygon), ctx.limits)?;
     let objects = raw
         .objects
         .iter()
@@ -98,6 +100,7 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
     )?;
     let opath = root.key("objects");
     objects_count(raw.objects.len(), &opath, ctx)?;
+    object_vertices(raw.objects.iter().map(|o| &o.polygon), ctx.limits)?;
     let objects = raw
         .objects
         .iter()
@@ -135,6 +138,8 @@ fn physics(
     Ok((friction, preload, wrench))
 }
 
+/// The object count; the objects' total vertex count (`object_vertices`) is checked right
+/// after it, before any object's polygon is validated.
 fn objects_count(n: usize, path: &FieldPath, ctx: &Ctx<'_>) -> Result<(), Issue> {
     if n == 0 {
         return Err(Issue::new(

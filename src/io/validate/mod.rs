@@ -6,6 +6,7 @@
 mod contact;
 mod grasp;
 mod shape;
+mod totals;
 
 pub(crate) use contact::contact_problem;
 pub(crate) use grasp::{grasp_problem, grasp_quality_problem};

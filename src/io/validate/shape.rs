@@ -10,17 +10,27 @@ use crate::geometry::{Polygon, PolygonError};
 use crate::io::error::{FieldPath, Issue};
 use crate::io::raw::{RawPolygon, RawShape};
 
-/// The vertices a raw polygon stands for, in the order written (shorthands: counter-clockwise,
-/// vertex 0 first as documented), after the size limits.
-pub(super) fn vertices(
+/// The number of vertices a raw polygon stands for, after its own checks (a shorthand's numbers,
+/// `Limits::max_vertices`); a `regular = n` shorthand is counted without generating it. This
+/// is what the polygon adds to the `Limits::max_total_vertices` total, in the size pre-pass
+/// (super::totals) and in [`vertices`].
+pub(super) fn own_vertex_count(
     raw: &RawPolygon,
     path: &FieldPath,
-    ctx: &mut Ctx<'_>,
-) -> Result<Vec<Point2<f64>>, Issue> {
-    let max = ctx.limits.max_vertices;
+    max: usize,
+) -> Result<usize, Issue> {
     let n = match raw {
         RawPolygon::Vertices(v) => v.len(),
-        RawPolygon::Shape(s) => shape_vertex_count(s, path, max)?,
+        RawPolygon::Shape(s) => {
+            if let Some(r) = s.radius {
+                positive(r, &path.key("radius"), "radius")?;
+            }
+            if let Some([w, h]) = s.rectangle {
+                positive(w, &path.key("rectangle").index(0), "width")?;
+                positive(h, &path.key("rectangle").index(1), "height")?;
+            }
+            shape_vertex_count(s, path, max)?
+        }
     };
     if n > max {
         return Err(Issue::new(
@@ -29,16 +39,35 @@ pub(super) fn vertices(
             format!("at most {max} vertices (Limits::max_vertices)"),
         ));
     }
+    Ok(n)
+}
+
+/// The refusal of a problem whose distinct polygons have more than `limit` vertices in all,
+/// at the polygon (`path`) that takes the total over the limit.
+pub(super) fn too_many_vertices_in_all(path: &FieldPath, limit: usize) -> Issue {
+    Issue::new(
+        path,
+        format!("the problem's distinct polygons have more than {limit} vertices in all"),
+        "fewer or simpler polygons (Limits::max_total_vertices); repeated step objects \
+         can be left out to share the previous one",
+    )
+}
+
+/// The vertices a raw polygon stands for, in the order written (shorthands: counter-clockwise,
+/// vertex 0 first as documented), after the size limits.
+fn vertices(
+    raw: &RawPolygon,
+    path: &FieldPath,
+    ctx: &mut Ctx<'_>,
+) -> Result<Vec<Point2<f64>>, Issue> {
+    let n = own_vertex_count(raw, path, ctx.limits.max_vertices)?;
+    // A backstop: the pre-pass (super::totals) has already refused a file over the total
+    // before any polygon was validated, so this only fires if the two ever disagree.
     ctx.total_vertices += n;
     if ctx.total_vertices > ctx.limits.max_total_vertices {
-        return Err(Issue::new(
+        return Err(too_many_vertices_in_all(
             path,
-            format!(
-                "the problem's distinct polygons have more than {} vertices in all",
-                ctx.limits.max_total_vertices
-            ),
-            "fewer or simpler polygons (Limits::max_total_vertices); repeated step objects \
-             can be left out to share the previous one",
+            ctx.limits.max_total_vertices,
         ));
     }
     Ok(match raw {
@@ -133,22 +162,13 @@ fn shape_vertices(s: &RawShape, n: usize) -> Vec<Point2<f64>> {
         .collect()
 }
 
-/// Validates a raw polygon; also checks the shorthand's own numbers. Returns the polygon and
-/// the vertices as written (edge indices of grasp contacts refer to that order).
+/// Validates a raw polygon (the shorthand's own numbers and the size limits first). Returns the
+/// polygon and the vertices as written (edge indices of grasp contacts refer to that order).
 pub(super) fn polygon(
     raw: &RawPolygon,
     path: &FieldPath,
     ctx: &mut Ctx<'_>,
 ) -> Result<(Polygon, Vec<Point2<f64>>), Issue> {
-    if let RawPolygon::Shape(s) = raw {
-        if let Some(r) = s.radius {
-            positive(r, &path.key("radius"), "radius")?;
-        }
-        if let Some([w, h]) = s.rectangle {
-            positive(w, &path.key("rectangle").index(0), "width")?;
-            positive(h, &path.key("rectangle").index(1), "height")?;
-        }
-    }
     let pts = vertices(raw, path, ctx)?;
     let vertex_path = |i: usize| match raw {
         RawPolygon::Vertices(_) => path.index(i),
