@@ -14,7 +14,7 @@
 //! point) is a measure-zero case that this classification does not resolve exactly; random
 //! poses never produce it.
 
-use super::frame::{closest_on_segment, segment_crossing, Frame};
+use super::frame::{closest_on_segment, segment_crossing, Frame, WorldEdge};
 use super::smooth::Window;
 use crate::geometry::bvh::{Aabb, Bvh};
 use crate::geometry::polygon::cross;
@@ -46,6 +46,30 @@ pub(crate) struct Piece {
 }
 
 impl Piece {
+    /// The stretch of edge `e` (global index `g`) between parameters `start.0` and `end.0`,
+    /// each with the edge crossing there (`NO_EDGE` at the edge's own vertices).
+    fn on_edge(
+        e: &WorldEdge,
+        g: usize,
+        start: (f64, u32),
+        end: (f64, u32),
+        cover: Cover,
+        owner: usize,
+    ) -> Self {
+        let r = e.b - e.a;
+        Piece {
+            a: e.a + r * start.0,
+            b: e.a + r * end.0,
+            edge: g as u32,
+            t0: start.0,
+            t1: end.0,
+            start_cross: start.1,
+            end_cross: end.1,
+            cover,
+            owner,
+        }
+    }
+
     #[inline]
     fn active(&self, exclude: Option<usize>) -> bool {
         match exclude {
@@ -254,17 +278,7 @@ impl Boundary {
         for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
             if t > t_prev {
                 if let Some(tag) = cover.tag(owner) {
-                    pieces.push(Piece {
-                        a: e.a + r * t_prev,
-                        b: e.a + r * t,
-                        edge: g as u32,
-                        t0: t_prev,
-                        t1: t,
-                        start_cross: c_prev,
-                        end_cross: h,
-                        cover: tag,
-                        owner,
-                    });
+                    pieces.push(Piece::on_edge(e, g, (t_prev, c_prev), (t, h), tag, owner));
                 }
             }
             if h != NO_EDGE {
@@ -305,17 +319,7 @@ impl Boundary {
                     cover.insert(j as u32);
                 });
                 if let Some(tag) = cover.tag(owner) {
-                    pieces.push(Piece {
-                        a: e.a + r * t_prev,
-                        b: e.a + r * t,
-                        edge: g as u32,
-                        t0: t_prev,
-                        t1: t,
-                        start_cross: c_prev,
-                        end_cross: h,
-                        cover: tag,
-                        owner,
-                    });
+                    pieces.push(Piece::on_edge(e, g, (t_prev, c_prev), (t, h), tag, owner));
                 }
             }
             t_prev = t;
