@@ -213,3 +213,65 @@ fn a_killed_worker_counts_its_run_as_failed_and_the_others_carry_on() {
         "the other runs' grippers are reported"
     );
 }
+
+/// `--time-limit` on a multi-start: no run starts after the limit, the runs done are written,
+/// the summary says so and the exit status is 3.
+#[test]
+fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let output = effopt()
+        .arg("solve")
+        .arg("problems/grasp-compact.toml")
+        .arg("--out")
+        .arg(&out)
+        .args(["--jobs", "2", "--no-figures", "--time-limit", "0.5"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("stopped early: time limit"), "{stderr}");
+    let solution: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    let runs = solution["runs"].as_u64().unwrap();
+    assert!((1..195).contains(&runs), "{runs} runs done");
+    assert!(
+        stderr.contains(&format!("{runs} of 195 runs done")),
+        "{stderr}"
+    );
+}
+
+/// Ctrl-C (SIGINT) on a multi-start: the runs under way finish and the result so far is
+/// written, with exit status 3.
+#[test]
+fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_effopt"))
+        .arg("solve")
+        .arg("problems/grasp-compact.toml")
+        .arg("--out")
+        .arg(&out)
+        .args(["--jobs", "2", "--no-figures"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let clock = std::time::Instant::now();
+    while worker_children(child.id()).len() < 2 {
+        assert!(clock.elapsed().as_secs() < 60, "no workers appeared");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("stopped early: interrupted"), "{stderr}");
+    let solution: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    assert!(solution["runs"].as_u64().unwrap() < 195);
+}

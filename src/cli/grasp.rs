@@ -93,7 +93,8 @@ fn tolerance(settings: &MultistartSettings) -> f64 {
 }
 
 /// Runs `runs` of `problem` on `jobs` worker processes (in this process when `jobs <= 1`),
-/// drawing progress when `progress`. Returns the outcomes in run order and the failed count.
+/// drawing progress when `progress`. After a Ctrl-C or past `deadline` no new run is started
+/// and the runs under way finish. Returns the outcomes in run order.
 pub fn run_all(
     problem_path: &Path,
     problem: &GraspProblem,
@@ -101,8 +102,10 @@ pub fn run_all(
     jobs: usize,
     progress: bool,
     jaw_keepout: bool,
+    deadline: Option<Instant>,
 ) -> Result<Vec<RunOutcome>, String> {
     let settings = settings(jaw_keepout);
+    let stop = || interrupted() || deadline.is_some_and(|d| Instant::now() >= d);
     let bar = progress.then(|| {
         let bar = ProgressBar::new(runs.len() as u64);
         bar.set_style(
@@ -129,7 +132,7 @@ pub fn run_all(
     };
     if jobs <= 1 || runs.len() <= 1 {
         for &r in runs {
-            if interrupted() {
+            if stop() {
                 break;
             }
             let o = run_guarded(problem, r, &settings);
@@ -170,7 +173,7 @@ pub fn run_all(
                     workers[id] = Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone())?;
                 }
             }
-            if !interrupted() {
+            if !stop() {
                 if let Some(r) = pending.next() {
                     workers[id].assign(r)?;
                     in_flight += 1;
@@ -328,6 +331,8 @@ pub struct RunOptions {
     pub figures: bool,
     /// The jaw-jaw keep-outs of Sec. 3.5.3.
     pub jaw_keepout: bool,
+    /// `--time-limit`: no run is started after this long (the runs under way finish).
+    pub time_limit: Option<std::time::Duration>,
 }
 
 /// Solves a grasp design problem: the shard's runs, the selection, the jaws and the files.
@@ -343,12 +348,25 @@ pub fn solve(
         quiet,
         figures,
         jaw_keepout,
+        time_limit,
     } = *options;
     let started = Instant::now();
+    // Ctrl-C: no new runs, the runs under way finish, the result so far is written (a second
+    // Ctrl-C exits at once).
+    super::observe::interrupt_flag();
+    let deadline = time_limit.map(|t| started + t);
     let spec = shard.unwrap_or_else(ShardSpec::whole);
     let runs: Vec<usize> = spec.runs(problem.restarts).collect();
     let progress = super::observe::show_progress(quiet);
-    let outcomes = match run_all(problem_path, problem, &runs, jobs, progress, jaw_keepout) {
+    let outcomes = match run_all(
+        problem_path,
+        problem,
+        &runs,
+        jobs,
+        progress,
+        jaw_keepout,
+        deadline,
+    ) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("error: {e}");
@@ -367,8 +385,16 @@ pub fn solve(
     let failed = failures.len();
     let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
     let done = outcomes.len();
+    let stopped = (done < runs.len()).then(|| {
+        if interrupted() {
+            "interrupted"
+        } else {
+            "time limit"
+        }
+    });
     let kept = ShardOutcomes::from_outcomes(outcomes, problem.keep, tol);
-    if spec.count > 1 {
+    // A shard stopped early is not the slice `effopt merge` expects: no shard.json for it.
+    if spec.count > 1 && stopped.is_none() {
         let bytes = std::fs::read(problem_path).unwrap_or_default();
         let file = ShardFile {
             shard: spec,
@@ -405,10 +431,11 @@ pub fn solve(
             .clone()
             .unwrap_or_else(|| problem_path.display().to_string());
         eprintln!(
-            "{label}: {} of {} runs done{} | {} failed, {} starts not QP-feasible | best {} | cost {} | max violation {} | {:.2} s\n  wrote {}",
+            "{label}: {} of {} runs done{}{} | {} failed, {} starts not QP-feasible | best {} | cost {} | max violation {} | {:.2} s\n  wrote {}",
             done,
             runs.len(),
             if spec.count > 1 { format!(" (shard {}/{})", spec.index, spec.count) } else { String::new() },
+            stopped.map(|why| format!(", stopped early: {why}")).unwrap_or_default(),
             failed,
             infeasible_starts,
             best.map(|b| b.status.to_string()).unwrap_or_else(|| "none".into()),
@@ -430,8 +457,13 @@ pub fn solve(
         if failed > SHOWN {
             eprintln!("  ... and {} more failed runs", failed - SHOWN);
         }
+        if stopped.is_some() && spec.count > 1 {
+            eprintln!(
+                "  note: no shard.json: a shard stopped early cannot be merged; run it again"
+            );
+        }
     }
-    if best.is_some_and(|b| b.status == Status::Solved) {
+    if stopped.is_none() && best.is_some_and(|b| b.status == Status::Solved) {
         Outcome::Success
     } else {
         Outcome::NoSolution

@@ -26,7 +26,8 @@ pub struct Args {
     /// Output folder (created when missing).
     #[arg(long, short)]
     pub out: PathBuf,
-    /// Stop each solve after this many seconds (status `time_limit`, best iterate written).
+    /// Stop each solve after this many seconds (status `time_limit`, best iterate written); a
+    /// grasp multi-start starts no run after it and writes the runs done (exit status 3).
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     pub time_limit: Option<Duration>,
     /// Print Ipopt's iteration lines (on stdout).
@@ -151,6 +152,7 @@ pub fn run(args: &Args) -> Outcome {
                         quiet: args.quiet,
                         figures: !args.no_figures,
                         jaw_keepout: args.jaw_keepout,
+                        time_limit: args.time_limit,
                     };
                     super::grasp::solve(&job.path, p, &job.out, &options)
                 }
