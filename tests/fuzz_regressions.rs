@@ -110,3 +110,11 @@ fn parse_empty_json_location_column_from_one() {
 fn composite_crossing_pose_gradient_finite() {
     polygon::run_strict(&input("polygon", "crossing-pose-gradient-nan.bin"));
 }
+
+/// Finding 7: a sliver triangle (width about 1.4e-9 of its 105 length, accepted by
+/// `Polygon::new`) swept by distance 0: the region went through the Boolean engine, whose grid
+/// snapped it to nothing, and `sweep` failed with "a polygon needs at least 3 vertices, got 0".
+#[test]
+fn polygon_sweep_by_zero_of_sliver() {
+    polygon::run_strict(&input("polygon", "sweep-by-zero-of-sliver-fails.bin"));
+}

@@ -59,7 +59,12 @@ pub fn sweep_region(
         return Err(SweepError::InvalidInput);
     }
     if distance == 0.0 {
-        return Ok(boolean::union(&[polygon.vertices().to_vec()]));
+        // The polygon itself, exactly: through the Boolean engine's grid a sliver that
+        // `Polygon::new` accepts can snap to nothing (fuzz finding 7).
+        return Ok(vec![Region {
+            outer: polygon.vertices().to_vec(),
+            holes: Vec::new(),
+        }]);
     }
     let norm = direction.norm();
     if norm == 0.0 {
@@ -103,6 +108,9 @@ pub fn sweep(
     distance: f64,
 ) -> Result<Polygon, SweepError> {
     let regions = sweep_region(polygon, direction, distance)?;
+    if distance == 0.0 {
+        return Ok(polygon.clone());
+    }
     // The swept region is connected (a connected set translated along a segment), so one region;
     // take the largest defensively.
     let outer: Vec<Point2<f64>> = regions
