@@ -6,15 +6,14 @@
 //! worker one run index at a time on its stdin and reads one JSON `RunOutcome` per line from
 //! its stdout, so fast workers take more runs. Every run is deterministic in `(seed, run
 //! index)`, so the result does not depend on `--jobs` nor on how runs were spread. A worker
-//! that dies mid-run has that run counted as failed, and a fresh worker takes its place.
+//! that dies mid-run has that run counted as failed, and a fresh worker takes its place (the
+//! worker side and the parent's handle on a worker process are in `super::worker`).
 //!
 //! `--shard I/N` runs the runs `I, I + N, ...` and writes, beside `solution.json`, the shard's
 //! kept outcomes to `shard.json`; `effopt merge DIR...` combines shard folders into exactly
 //! the result of one machine running everything.
 
-use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc;
 use std::time::Instant;
 
@@ -31,6 +30,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
 use super::observe::interrupted;
+use super::worker::Worker;
 use super::Outcome;
 
 /// `--shard I/N` parsed.
@@ -147,9 +147,11 @@ pub fn run_all(
         let mut in_flight = 0usize;
         for id in 0..jobs.min(runs.len()) {
             let mut w = Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone())?;
-            if let Some(r) = pending.next() {
-                w.assign(r)?;
-                in_flight += 1;
+            if !stop() {
+                if let Some(r) = pending.next() {
+                    w.assign(r);
+                    in_flight += 1;
+                }
             }
             workers.push(w);
         }
@@ -159,10 +161,12 @@ pub fn run_all(
                 .map_err(|_| "the workers' channel closed".to_owned())?;
             let run = workers[id].current.take();
             in_flight -= 1;
+            let died = result.is_none();
             match result {
                 Some(o) => record(o, &mut outcomes),
                 None => {
-                    // The worker died: its run counts as failed; a fresh worker replaces it.
+                    // The worker died: its run counts as failed; a fresh worker replaces it
+                    // if there is more to do.
                     if let Some(r) = run {
                         record(
                             RunOutcome::failed(problem, r, "the worker process died"),
@@ -170,15 +174,29 @@ pub fn run_all(
                         );
                     }
                     workers[id].reap();
-                    workers[id] = Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone())?;
                 }
             }
-            if !stop() {
-                if let Some(r) = pending.next() {
-                    workers[id].assign(r)?;
-                    in_flight += 1;
+            if stop() || pending.len() == 0 {
+                continue;
+            }
+            if died {
+                match Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone()) {
+                    Ok(w) => workers[id] = w,
+                    // This slot stays empty; the others go on (and if none is left, the
+                    // remaining runs are done in this process below).
+                    Err(_) => continue,
                 }
             }
+            if let Some(r) = pending.next() {
+                workers[id].assign(r);
+                in_flight += 1;
+            }
+        }
+        for r in pending {
+            if stop() {
+                break;
+            }
+            record(run_guarded(problem, r, &settings), &mut outcomes);
         }
         for w in &mut workers {
             w.close();
@@ -192,112 +210,12 @@ pub fn run_all(
 }
 
 /// One run with panics caught: a panicking run is counted as failed, the others carry on.
-fn run_guarded(problem: &GraspProblem, run: usize, settings: &MultistartSettings) -> RunOutcome {
+pub(super) fn run_guarded(
+    problem: &GraspProblem,
+    run: usize,
+    settings: &MultistartSettings,
+) -> RunOutcome {
     multistart::run_isolated(problem, run, settings, file_cost_terms(problem))
-}
-
-/// A worker process and the run it is doing.
-struct Worker {
-    child: Child,
-    stdin: Option<ChildStdin>,
-    current: Option<usize>,
-}
-
-impl Worker {
-    fn spawn(
-        exe: &Path,
-        problem: &Path,
-        jaw_keepout: bool,
-        id: usize,
-        tx: mpsc::Sender<(usize, Option<RunOutcome>)>,
-    ) -> Result<Self, String> {
-        let mut child = Command::new(exe)
-            .arg("worker")
-            .arg(problem)
-            .args(jaw_keepout.then_some("--jaw-keepout"))
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .map_err(|e| format!("cannot start a worker process: {e}"))?;
-        let stdout = child.stdout.take().ok_or("a worker has no stdout")?;
-        let stdin = child.stdin.take();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines() {
-                let Ok(line) = line else { break };
-                let outcome = serde_json::from_str::<RunOutcome>(&line).ok();
-                let dead = outcome.is_none();
-                if tx.send((id, outcome)).is_err() || dead {
-                    return;
-                }
-            }
-            let _ = tx.send((id, None));
-        });
-        Ok(Self {
-            child,
-            stdin,
-            current: None,
-        })
-    }
-
-    fn assign(&mut self, run: usize) -> Result<(), String> {
-        self.current = Some(run);
-        let stdin = self.stdin.as_mut().ok_or("a worker's input is closed")?;
-        writeln!(stdin, "{run}")
-            .and_then(|_| stdin.flush())
-            .map_err(|e| format!("cannot reach a worker: {e}"))
-    }
-
-    fn close(&mut self) {
-        self.stdin = None;
-        let _ = self.child.wait();
-    }
-
-    fn reap(&mut self) {
-        self.stdin = None;
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// `effopt worker PROBLEM`: reads run indices on stdin, writes one JSON outcome per line.
-pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
-    let problem = match load_problem(problem) {
-        Ok(Problem::Grasp(p)) => p,
-        Ok(_) => {
-            eprintln!(
-                "error: {}: a worker runs grasp design problems only",
-                problem.display()
-            );
-            return Outcome::InvalidInput;
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Outcome::InvalidInput;
-        }
-    };
-    // A worker ignores Ctrl-C: the parent stops handing out runs and lets the current ones end.
-    super::observe::interrupt_flag();
-    let settings = settings(jaw_keepout);
-    let stdin = std::io::stdin();
-    let mut stdout = std::io::stdout().lock();
-    for line in stdin.lock().lines() {
-        let Ok(line) = line else { break };
-        let Ok(run) = line.trim().parse::<usize>() else {
-            continue;
-        };
-        let outcome = run_guarded(&problem, run, &settings);
-        let Ok(text) = serde_json::to_string(&outcome) else {
-            return Outcome::Error;
-        };
-        if writeln!(stdout, "{text}")
-            .and_then(|_| stdout.flush())
-            .is_err()
-        {
-            return Outcome::Error;
-        }
-    }
-    Outcome::Success
 }
 
 /// Builds the jaw polygons of every kept solution (Sec. 3.1.2 steps 1-4) with the NLP's sweep
@@ -393,7 +311,19 @@ pub fn solve(
         }
     });
     let kept = ShardOutcomes::from_outcomes(outcomes, problem.keep, tol);
-    // A shard stopped early is not the slice `effopt merge` expects: no shard.json for it.
+    // A shard stopped early is not the slice `effopt merge` expects: no shard.json for it, and
+    // none left over from an earlier run into the same folder.
+    if spec.count > 1 && stopped.is_some() {
+        if let Err(e) = std::fs::remove_file(out.join("shard.json")) {
+            if e.kind() != std::io::ErrorKind::NotFound {
+                eprintln!(
+                    "error: cannot remove the old {}: {e}",
+                    out.join("shard.json").display()
+                );
+                return Outcome::Error;
+            }
+        }
+    }
     if spec.count > 1 && stopped.is_none() {
         let bytes = std::fs::read(problem_path).unwrap_or_default();
         let file = ShardFile {

@@ -14,6 +14,7 @@ mod observe;
 mod quality;
 mod solve;
 mod verify;
+mod worker;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -92,7 +93,7 @@ pub fn run() -> ExitCode {
         Command::Worker {
             problem,
             jaw_keepout,
-        } => grasp::worker(&problem, jaw_keepout),
+        } => worker::worker(&problem, jaw_keepout),
     };
     outcome.into()
 }

@@ -16,14 +16,22 @@
 //! alternate between the two sides (measured: the cost alternating between 5.309 and 5.356 and
 //! the violation between 1e-2 and 4e-5 for 480 iterations) while Ipopt's dual infeasibility
 //! never falls. The detector keeps the iterates' (objective, primal infeasibility) pairs and
-//! calls an iteration *progress* when no earlier pair dominates it, with margins: none has an
-//! objective lower by less than [`StallSettings::plateau_relative`] (relative to
-//! `max(1, |f|)`) together with an infeasibility at most twice as large (plus `1e-9`). A
-//! zigzag repeats dominated pairs; a converging run keeps adding undominated ones, lowering
-//! either the cost or the infeasibility. When no iteration has been progress for
-//! [`StallSettings::plateau_iterations`] iterations and the NLP has evaluated a feasible
-//! point (reported through a [`BestFeasible`] handle), the detector stops with
-//! [`Stall::Plateau`], and the caller takes the cheapest feasible point as the answer.
+//! asks, at every iteration, whether the last [`StallSettings::plateau_iterations`] iterations
+//! made *progress* over all the iterations before them: whether one of the recent pairs is not
+//! dominated by an older pair, with margins (an older pair dominates `(f, h)` when its
+//! objective is at most `f + plateau_relative max(1, |f|)` and its infeasibility at most
+//! `2 h + 1e-9`), or the best feasible cost fell by more than the same relative margin. A
+//! zigzag repeats dominated pairs; a converging run keeps lowering the cost or the
+//! infeasibility over any window (a steady decrease of the infeasibility by 0.7 per iteration
+//! lowers it by far more than the factor 2 over the window, even while the cost rises). When a
+//! window without progress ends and the NLP has evaluated a feasible point (reported through a
+//! [`BestFeasible`] handle), the detector stops with [`Stall::Plateau`]; the caller takes the
+//! cheapest feasible point as the answer and checks it.
+//!
+//! `inf_pr` is what Ipopt 3.11 passes to the intermediate callback: the max-norm of the
+//! constraint residual in Ipopt's internal (gradient-scaled) units. The scaling is fixed for the
+//! whole solve, so the factor-2 comparison does not depend on it; only the `1e-9` floor is in
+//! scaled units. Feasibility itself is the NLP's business ([`BestFeasible`]).
 //!
 //! ```
 //! use effopt::nlp::stall::{Stall, StallDetector, StallSettings};
@@ -38,6 +46,7 @@
 //! assert_eq!(detector.verdict(), Some(Stall::NoStep));
 //! ```
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
@@ -89,12 +98,15 @@ pub struct StallSettings {
     /// A primal step size `alpha_pr` below this counts as no step. Default `1e-8`: a normal
     /// line search rarely goes below `1e-4` (a dozen halvings); `1e-8` is 27 halvings.
     pub min_step: f64,
-    /// Consecutive no-step iterations after which the solve is stopped. Default `10`.
+    /// Consecutive no-step iterations after which the solve is stopped. Default `10`. `0`
+    /// turns the no-step test off.
     pub iterations: usize,
-    /// Iterations without progress (module docs) after which the solve is stopped, once a
-    /// feasible point is known (only with a [`BestFeasible`] handle). Default `30`.
+    /// The window of the plateau test (module docs): the solve stops when this many iterations
+    /// made no progress over all earlier ones and a feasible point is known (only with a
+    /// [`BestFeasible`] handle). Default `30`. `0` turns the plateau test off.
     pub plateau_iterations: usize,
-    /// Relative objective decrease (of `max(1, |f|)`) that counts as progress. Default `1e-4`.
+    /// Relative decrease (of `max(1, |f|)`) of the objective, or of the best feasible cost,
+    /// that counts as progress. Default `1e-4`.
     pub plateau_relative: f64,
 }
 
@@ -110,18 +122,82 @@ impl Default for StallSettings {
 }
 
 /// Stops a solve after [`StallSettings::iterations`] consecutive iterations whose primal step
-/// is below [`StallSettings::min_step`] (module docs). It may wrap another observer, which
-/// sees every iteration first and whose `Stop` wins.
+/// is below [`StallSettings::min_step`] ([`Stall::NoStep`]), or, given a [`BestFeasible`]
+/// handle, after a window of [`StallSettings::plateau_iterations`] iterations without progress
+/// ([`Stall::Plateau`]; module docs). It may wrap another observer, which sees every iteration
+/// first and whose `Stop` wins.
 pub struct StallDetector<'a> {
     settings: StallSettings,
     inner: Option<&'a mut dyn Observer>,
     best: Option<BestFeasible>,
     no_step: usize,
-    /// `(objective, inf_pr)` of every iteration so far.
-    history: Vec<(f64, f64)>,
-    /// The best feasible cost at the last progress, and that iteration.
-    last_progress: (f64, usize),
+    progress: ProgressWindow,
     verdict: Option<Stall>,
+}
+
+/// The plateau test's state: the last window's `(objective, inf_pr, best feasible cost)`, the
+/// Pareto front of the `(objective, inf_pr)` pairs older than the window (pruning pairs that
+/// another dominates plainly keeps every pair that could dominate with margins), and the best
+/// feasible cost when the window began.
+#[derive(Debug, Clone)]
+struct ProgressWindow {
+    recent: VecDeque<(f64, f64, f64)>,
+    front: Vec<(f64, f64)>,
+    best_before: f64,
+}
+
+impl ProgressWindow {
+    fn new() -> Self {
+        Self {
+            recent: VecDeque::new(),
+            front: Vec::new(),
+            best_before: f64::INFINITY,
+        }
+    }
+
+    /// Adds an iteration; returns true when a full window has made no progress over the
+    /// iterations before it and `best` is finite.
+    fn stalled(
+        &mut self,
+        objective: f64,
+        inf_pr: f64,
+        best: f64,
+        settings: &StallSettings,
+    ) -> bool {
+        let window = settings.plateau_iterations;
+        if window == 0 {
+            return false;
+        }
+        // A NaN never dominates and is never progress.
+        let clean = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+        self.recent
+            .push_back((clean(objective), clean(inf_pr), best));
+        if self.recent.len() <= window {
+            return false;
+        }
+        if let Some((f, h, b)) = self.recent.pop_front() {
+            self.best_before = b;
+            if !self.front.iter().any(|&(fj, hj)| fj <= f && hj <= h) {
+                self.front.retain(|&(fj, hj)| !(f <= fj && h <= hj));
+                self.front.push((f, h));
+            }
+        }
+        if !best.is_finite() {
+            return false;
+        }
+        let rel = settings.plateau_relative;
+        let before = self.best_before;
+        if !before.is_finite() || best < before - rel * before.abs().max(1.0) {
+            return false;
+        }
+        let dominated = |&(f, h, _): &(f64, f64, f64)| {
+            let margin = rel * f.abs().max(1.0);
+            self.front
+                .iter()
+                .any(|&(fj, hj)| fj <= f + margin && hj <= 2.0 * h + 1e-9)
+        };
+        self.recent.iter().all(dominated)
+    }
 }
 
 impl std::fmt::Debug for StallDetector<'_> {
@@ -142,8 +218,7 @@ impl<'a> StallDetector<'a> {
             inner: None,
             best: None,
             no_step: 0,
-            history: Vec::new(),
-            last_progress: (f64::INFINITY, 0),
+            progress: ProgressWindow::new(),
             verdict: None,
         }
     }
@@ -182,26 +257,16 @@ impl Observer for StallDetector<'_> {
         } else {
             self.no_step = 0;
         }
-        if self.no_step >= self.settings.iterations {
+        if self.settings.iterations > 0 && self.no_step >= self.settings.iterations {
             self.verdict = Some(Stall::NoStep);
             return ObserverAction::Stop;
         }
         if let Some(best) = &self.best {
             let b = best.get();
-            let (best_then, since) = self.last_progress;
-            let rel = self.settings.plateau_relative;
-            let (f, h) = (info.objective, info.inf_pr);
-            let margin = rel * f.abs().max(1.0);
-            let dominated = self
-                .history
-                .iter()
-                .any(|&(fj, hj)| fj <= f + margin && hj <= 2.0 * h + 1e-9);
-            let better_feasible = (best_then.is_infinite() && b.is_finite())
-                || b < best_then - rel * best_then.abs().max(1.0);
-            self.history.push((f, h));
-            if !dominated || better_feasible {
-                self.last_progress = (b.min(best_then), info.iteration);
-            } else if b.is_finite() && info.iteration >= since + self.settings.plateau_iterations {
+            if self
+                .progress
+                .stalled(info.objective, info.inf_pr, b, &self.settings)
+            {
                 self.verdict = Some(Stall::Plateau);
                 return ObserverAction::Stop;
             }
@@ -276,37 +341,97 @@ mod tests {
         assert_eq!(seen, 2);
     }
 
-    #[test]
-    fn a_plateau_of_the_best_feasible_cost_stops_the_solve() {
-        let best = BestFeasible::new();
-        let settings = StallSettings {
-            plateau_iterations: 5,
-            plateau_relative: 1e-3,
-            ..Default::default()
-        };
-        let mut d = StallDetector::new(settings).with_best_feasible(best.clone());
-        // No feasible point yet: never a plateau.
-        for k in 1..20 {
-            assert_eq!(d.on_iteration(&info(k, 1.0)), ObserverAction::Continue);
+    fn pair(iteration: usize, objective: f64, inf_pr: f64) -> IterationInfo {
+        IterationInfo {
+            objective,
+            inf_pr,
+            ..info(iteration, 1.0)
         }
-        best.offer(10.0);
-        assert_eq!(d.on_iteration(&info(20, 1.0)), ObserverAction::Continue);
-        // Real progress at 23 resets the clock; a 1e-5 improvement at 26 does not.
-        for k in 21..28 {
-            if k == 23 {
-                best.offer(9.0);
+    }
+
+    /// Feeds `trace` (objective, inf_pr per iteration) with a known feasible cost; returns the
+    /// iteration the detector stopped at.
+    fn stop_of(trace: impl Iterator<Item = (f64, f64)>, feasible: Option<f64>) -> Option<usize> {
+        let best = BestFeasible::new();
+        if let Some(c) = feasible {
+            best.offer(c);
+        }
+        let mut d = StallDetector::new(StallSettings::default()).with_best_feasible(best);
+        for (k, (f, h)) in trace.enumerate() {
+            if d.on_iteration(&pair(k + 1, f, h)) == ObserverAction::Stop {
+                assert_eq!(d.verdict(), Some(Stall::Plateau));
+                return Some(k + 1);
             }
-            if k == 26 {
-                best.offer(9.0 - 1e-5);
+        }
+        None
+    }
+
+    #[test]
+    fn a_zigzag_across_a_kink_stops() {
+        // The measured pattern (module docs): the two sides alternate, with small drifts.
+        let trace = (0..500).map(|k| {
+            let wobble = 1.0 + 0.1 * ((k % 7) as f64 / 7.0);
+            if k % 2 == 0 {
+                (5.309 + 1e-3 * wobble, 1.4e-2 * wobble)
+            } else {
+                (5.317 + 1e-3 * wobble, 4e-5 * wobble)
             }
+        });
+        let k = stop_of(trace, Some(5.35)).expect("the zigzag never stopped");
+        assert!(k <= 70, "stopped only at {k}");
+    }
+
+    #[test]
+    fn a_run_approaching_from_the_infeasible_side_goes_on() {
+        // The cost rises while the infeasibility falls by 0.85 per iteration: progress, even
+        // though each iterate is dominated by its predecessor with the factor-2 margin.
+        let approach = |k: i32| (5.0 + 1e-3 * f64::from(k), 1e-1 * 0.85f64.powi(k));
+        assert_eq!(stop_of((0..100).map(approach), Some(9.0)), None);
+        // Once feasible, a rising cost is no progress: the window after it stops the run.
+        let then = (0..100)
+            .map(approach)
+            .chain((100..200).map(|k| (approach(k).0, 0.0)));
+        let k = stop_of(then, Some(9.0)).expect("never stopped");
+        assert!((101..=140).contains(&k), "stopped at {k}");
+    }
+
+    #[test]
+    fn cost_decreases_below_the_margin_stop_a_feasible_run() {
+        let trace = (0..200).map(|k| (5.0 - 1e-7 * k as f64, 0.0));
+        let k = stop_of(trace, Some(5.0)).expect("never stopped");
+        assert_eq!(k, 31, "one full window after the first");
+    }
+
+    #[test]
+    fn real_cost_decreases_go_on() {
+        let trace = (0..200).map(|k| (5.0 - 1e-2 * k as f64, 0.0));
+        assert_eq!(stop_of(trace, Some(5.0)), None);
+    }
+
+    #[test]
+    fn without_a_feasible_point_there_is_no_plateau() {
+        let trace = (0..200).map(|_| (5.0, 1e-2));
+        assert_eq!(stop_of(trace, None), None);
+    }
+
+    #[test]
+    fn a_falling_best_feasible_cost_is_progress() {
+        let best = BestFeasible::new();
+        let mut d = StallDetector::new(StallSettings::default()).with_best_feasible(best.clone());
+        for k in 1..200 {
+            // The iterates repeat, but the NLP keeps finding cheaper feasible trial points.
+            best.offer(10.0 - 0.01 * k as f64);
             assert_eq!(
-                d.on_iteration(&info(k, 1.0)),
-                ObserverAction::Continue,
-                "{k}"
+                d.on_iteration(&pair(k, 7.0, 1e-2)),
+                ObserverAction::Continue
             );
         }
-        assert_eq!(d.on_iteration(&info(28, 1.0)), ObserverAction::Stop);
-        assert_eq!(d.verdict(), Some(Stall::Plateau));
+    }
+
+    #[test]
+    fn nan_pairs_are_never_progress() {
+        let trace = (0..100).map(|_| (f64::NAN, f64::NAN));
+        assert!(stop_of(trace, Some(1.0)).is_some());
     }
 
     #[test]

@@ -65,6 +65,17 @@ pub fn max_diameter(problem: &GraspProblem) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The largest of `violations` (`max(0, .)`), with a NaN counted as an infinite violation.
+fn worst_violation(violations: impl Iterator<Item = f64>) -> f64 {
+    violations.fold(0.0, |worst, v| {
+        if v.is_nan() {
+            f64::INFINITY
+        } else {
+            worst.max(v)
+        }
+    })
+}
+
 /// Problem (3.4) as an [`NlpProblem`], with per-`x` caches of the cost and of the constraints.
 pub struct GraspNlp<'p> {
     problem: &'p GraspProblem,
@@ -277,10 +288,7 @@ impl<'p> GraspNlp<'p> {
         else {
             return f64::INFINITY;
         };
-        self.points
-            .iter()
-            .map(|c| scene.exact_distance(c))
-            .fold(0.0, |m, d| m.max(-d))
+        worst_violation(self.points.iter().map(|c| -scene.exact_distance(c)))
     }
 
     /// Own-edge visibility rows: `s_j (R(theta_O - theta_E) n_i)_x` and its derivative with
@@ -313,6 +321,8 @@ impl<'p> GraspNlp<'p> {
         }
         self.cost_x.clear();
         self.cost_x.extend_from_slice(x);
+        // Keyed to `x` before computing: if the computation panics, the cache says so.
+        self.cost_value = Err(EvalFailure::new("the evaluation did not finish"));
         self.cost_value = self.compute_cost(x);
         self.cost_value.clone()
     }
@@ -373,11 +383,13 @@ impl<'p> GraspNlp<'p> {
         }
         self.con_x.clear();
         self.con_x.extend_from_slice(x);
+        self.con_value = Err(EvalFailure::new("the evaluation did not finish"));
+        self.con_violation = f64::INFINITY;
         self.con_value = self.compute_constraints(x);
         self.con_violation = if self.con_value.is_ok() {
             let rows = self.con_g.iter().chain(&self.own_g).map(|&v| -v);
             let visibility = self.visibility(x).map(|(v, _)| -v);
-            rows.chain(visibility).fold(0.0, f64::max)
+            worst_violation(rows.chain(visibility))
         } else {
             f64::INFINITY
         };
@@ -415,11 +427,12 @@ impl<'p> GraspNlp<'p> {
     /// of them is a legitimate design, whatever the line search made of it.
     fn record_if_best(&mut self, x: &[f64]) {
         let Ok(cost) = self.cost_value else { return };
-        if self.con_value.is_err()
+        // Written so that a NaN cost or violation is never taken.
+        let better = cost < self.best.get() && self.con_violation <= self.constraint_tolerance;
+        if !better
+            || self.con_value.is_err()
             || self.cost_x.as_slice() != x
             || self.con_x.as_slice() != x
-            || self.con_violation > self.constraint_tolerance
-            || cost >= self.best.get()
         {
             return;
         }

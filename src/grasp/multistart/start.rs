@@ -1,0 +1,156 @@
+//! The start of a run (module docs of [`super`]): a QP-feasible orientation per object from
+//! the contacts' normals, random edge positions where the file gives none, random vertical
+//! stacking; every random number from [`run_rng`].
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::{MultistartSettings, StartReport};
+use crate::geometry::{rotation, Pose};
+use crate::grasp::config::ObjectGrasp;
+use crate::grasp::nlp::{max_diameter, GraspSettings};
+use crate::grasp::problem::GraspProblem;
+use crate::grasp::qp::{GraspQp, Preload};
+
+/// The random generator of run `run` of a problem with seed `seed`.
+pub fn run_rng(seed: u64, run: usize) -> ChaCha8Rng {
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    bytes[8..16].copy_from_slice(&(run as u64).to_le_bytes());
+    bytes[16..24].copy_from_slice(b"effoptGr");
+    ChaCha8Rng::from_seed(bytes)
+}
+
+/// A start: the NLP variables and how they were made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Start {
+    /// Per-object configurations.
+    pub grasps: Vec<ObjectGrasp>,
+    /// The report.
+    pub report: StartReport,
+}
+
+/// Builds run `run`'s start (deterministic in `(problem.seed, run)`).
+pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSettings) -> Start {
+    let mut rng = run_rng(problem.seed, run);
+    let s = &settings.start;
+    let diameter = max_diameter(problem);
+    let mut attempts = Vec::new();
+    let mut infeasible = Vec::new();
+    // Per object: relative orientation phi = theta_E - theta_O and t.
+    let mut phis = Vec::new();
+    let mut ts = Vec::new();
+    for (k, o) in problem.objects.iter().enumerate() {
+        let t: Vec<f64> = o
+            .object
+            .contacts
+            .iter()
+            .zip(&o.t_given)
+            .map(|(c, &given)| {
+                if given {
+                    c.t
+                } else {
+                    rng.random_range(0.2..0.8)
+                }
+            })
+            .collect();
+        let mut axis = nalgebra::Vector2::zeros();
+        for c in &o.object.contacts {
+            axis += o.object.inward_normal(c.edge) * c.jaw.closing_sign();
+        }
+        let phi0 = axis.y.atan2(axis.x);
+        let mut qps = qps_of(problem, k, &settings.nlp);
+        let feasible =
+            |phi: f64, qps: &mut [GraspQp]| qps.iter_mut().all(|q| q.grasp_metric(phi, &t).is_ok());
+        let mut found = None;
+        let mut tries = 0;
+        for a in 0..s.jitter_attempts {
+            tries += 1;
+            let scale = s.theta_jitter * (1.0 - a as f64 / s.jitter_attempts as f64);
+            let phi = phi0 + scale * rng.random_range(-1.0..1.0);
+            if feasible(phi, &mut qps) {
+                found = Some(phi);
+                break;
+            }
+        }
+        if found.is_none() {
+            for _ in 0..s.random_attempts {
+                tries += 1;
+                let phi = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                if feasible(phi, &mut qps) {
+                    found = Some(phi);
+                    break;
+                }
+            }
+        }
+        attempts.push(tries);
+        if found.is_none() {
+            infeasible.push(k);
+        }
+        phis.push(found.unwrap_or(phi0));
+        ts.push(t);
+    }
+    // Vertical stacking in a random order with random gaps (E frame y axis).
+    let n = problem.objects.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        order.swap(i, j);
+    }
+    let mut grasps: Vec<Option<ObjectGrasp>> = vec![None; n];
+    let mut y = 0.0;
+    for &k in &order {
+        let o = &problem.objects[k];
+        let r = rotation(phis[k]);
+        let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for v in o.object.polygon.vertices() {
+            let p = r * v.coords;
+            xmin = xmin.min(p.x);
+            xmax = xmax.max(p.x);
+            ymin = ymin.min(p.y);
+            ymax = ymax.max(p.y);
+        }
+        // Object origin in E: centred between the jaws, its bottom at the stack height y.
+        let o_e = nalgebra::Vector2::new(-0.5 * (xmin + xmax), y - ymin);
+        y += (ymax - ymin) + s.max_gap * diameter * rng.random::<f64>();
+        let theta_e = o.pose.theta + phis[k];
+        let p_e = o.pose.translation() - rotation(theta_e) * o_e;
+        grasps[k] = Some(ObjectGrasp {
+            effector: Pose::new(p_e.x, p_e.y, theta_e),
+            opening: xmax - xmin,
+            t: ts[k].clone(),
+        });
+    }
+    // Centre the stack on the jaw frames' origins (where J_PC pulls the contacts).
+    let mut grasps: Vec<ObjectGrasp> = grasps
+        .into_iter()
+        .map(|g| g.expect("every object placed"))
+        .collect();
+    for g in &mut grasps {
+        let shift = rotation(g.effector.theta) * nalgebra::Vector2::new(0.0, 0.5 * y);
+        g.effector.x += shift.x;
+        g.effector.y += shift.y;
+    }
+    Start {
+        grasps,
+        report: StartReport {
+            feasible: infeasible.is_empty(),
+            attempts,
+            infeasible_objects: infeasible,
+        },
+    }
+}
+
+fn qps_of(problem: &GraspProblem, k: usize, settings: &GraspSettings) -> Vec<GraspQp> {
+    let o = &problem.objects[k].object;
+    let mk = |p, w| GraspQp::new(o, problem.friction, p, w, &settings.qp).ok();
+    let list = if problem.torque_robust {
+        vec![
+            mk(Preload::Free, [0.0, 0.0, 1.0]),
+            mk(Preload::Free, [0.0, 0.0, -1.0]),
+        ]
+    } else {
+        vec![mk(Preload::Fixed(problem.preload), problem.wrench)]
+    };
+    list.into_iter().flatten().collect()
+}
