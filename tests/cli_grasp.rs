@@ -2,6 +2,7 @@
 //! worker processes, shards merge into exactly the single-machine result, and `verify`,
 //! `render` and `export` work on it.
 
+use std::os::unix::process::CommandExt;
 use std::path::Path;
 
 use assert_cmd::Command;
@@ -242,7 +243,8 @@ fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
 }
 
 /// Ctrl-C (SIGINT) on a multi-start: the runs under way finish and the result so far is
-/// written, with exit status 3.
+/// written, with exit status 3. The signal goes to the whole process group, as a terminal's
+/// Ctrl-C does, so the workers receive it too: they must not die of it (no failed run).
 #[test]
 fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
     let dir = tempfile::tempdir().unwrap();
@@ -254,6 +256,7 @@ fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
         .arg(&out)
         .args(["--jobs", "2", "--no-figures"])
         .stderr(std::process::Stdio::piped())
+        .process_group(0)
         .spawn()
         .unwrap();
     let clock = std::time::Instant::now();
@@ -263,7 +266,7 @@ fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
     }
     std::thread::sleep(std::time::Duration::from_millis(500));
     let sent = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args(["-INT", "--", &format!("-{}", child.id())])
         .status()
         .unwrap();
     assert!(sent.success());
@@ -271,6 +274,7 @@ fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("stopped early: interrupted"), "{stderr}");
+    assert!(stderr.contains("| 0 failed,"), "the runs under way finished: {stderr}");
     let solution: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
     assert!(solution["runs"].as_u64().unwrap() < 195);
