@@ -33,6 +33,22 @@ use super::observe::interrupted;
 use super::worker::Worker;
 use super::Outcome;
 
+/// Loads `path` as a grasp design problem; on any error prints it (`not_grasp` for a file of
+/// another kind) and returns the exit outcome.
+pub(super) fn load_grasp_problem(path: &Path, not_grasp: &str) -> Result<GraspProblem, Outcome> {
+    match load_problem(path) {
+        Ok(Problem::Grasp(p)) => Ok(p),
+        Ok(_) => {
+            eprintln!("error: {}: {not_grasp}", path.display());
+            Err(Outcome::InvalidInput)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Err(Outcome::InvalidInput)
+        }
+    }
+}
+
 /// `--shard I/N` parsed.
 pub fn parse_shard(s: &str) -> Result<ShardSpec, String> {
     let (i, n) = s
@@ -483,19 +499,9 @@ pub fn merge(args: &MergeArgs) -> Outcome {
         );
         return Outcome::InvalidInput;
     };
-    let problem = match load_problem(&problem_path) {
-        Ok(Problem::Grasp(p)) => p,
-        Ok(_) => {
-            eprintln!(
-                "error: {}: not a grasp design problem",
-                problem_path.display()
-            );
-            return Outcome::InvalidInput;
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Outcome::InvalidInput;
-        }
+    let problem = match load_grasp_problem(&problem_path, "not a grasp design problem") {
+        Ok(p) => p,
+        Err(outcome) => return outcome,
     };
     let tol = tolerance(&MultistartSettings::default());
     let merged = ShardOutcomes::merge(

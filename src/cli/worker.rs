@@ -10,9 +10,8 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc;
 
 use effopt::grasp::multistart::RunOutcome;
-use effopt::io::{load_problem, Problem};
 
-use super::grasp::{run_guarded, settings};
+use super::grasp::{load_grasp_problem, run_guarded, settings};
 use super::Outcome;
 
 /// A worker process and the run it is doing.
@@ -82,19 +81,9 @@ impl Worker {
 
 /// `effopt worker PROBLEM`: reads run indices on stdin, writes one JSON outcome per line.
 pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
-    let problem = match load_problem(problem) {
-        Ok(Problem::Grasp(p)) => p,
-        Ok(_) => {
-            eprintln!(
-                "error: {}: a worker runs grasp design problems only",
-                problem.display()
-            );
-            return Outcome::InvalidInput;
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Outcome::InvalidInput;
-        }
+    let problem = match load_grasp_problem(problem, "a worker runs grasp design problems only") {
+        Ok(p) => p,
+        Err(outcome) => return outcome,
     };
     // A worker ignores Ctrl-C: the parent stops handing out runs and lets the current ones end.
     super::observe::interrupt_flag();
