@@ -274,7 +274,10 @@ fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("stopped early: interrupted"), "{stderr}");
-    assert!(stderr.contains("| 0 failed,"), "the runs under way finished: {stderr}");
+    assert!(
+        stderr.contains("| 0 failed,"),
+        "the runs under way finished: {stderr}"
+    );
     let solution: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
     assert!(solution["runs"].as_u64().unwrap() < 195);

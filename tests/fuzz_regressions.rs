@@ -118,3 +118,10 @@ fn composite_crossing_pose_gradient_finite() {
 fn polygon_sweep_by_zero_of_sliver() {
     polygon::run_strict(&input("polygon", "sweep-by-zero-of-sliver-fails.bin"));
 }
+
+/// Finding 8: the union of posed members loses a small member entirely (area 0 against the
+/// member's 1.5e-5).
+#[test]
+fn polygon_union_keeps_a_tiny_member() {
+    polygon::run_strict(&input("polygon", "union-loses-a-tiny-member.bin"));
+}

@@ -116,15 +116,22 @@ fn inside(p: &Point2<f64>, verts: &[Point2<f64>]) -> bool {
 /// A vertex of the closed loop whose triangle with its neighbours has a height (over its longest
 /// side) below `tol`: a duplicate, a collinear vertex or the tip of a zero-width spike.
 pub(crate) fn flat_vertex(l: &[Point2<f64>], tol: f64) -> Option<usize> {
-    let n = l.len();
-    (0..n).find(|&i| {
-        let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
-        let longest = (b - a).norm().max((c - b).norm()).max((c - a).norm());
-        longest == 0.0 || cross(&(b - a), &(c - a)).abs() < tol * longest
-    })
+    (0..l.len()).find(|&i| is_flat(l, i, tol))
 }
 
-/// Drops the flat vertices (see [`flat_vertex`]) below twice `Polygon::new`'s resolution.
+/// Whether vertex `i` of the closed loop is flat in the sense of [`flat_vertex`].
+fn is_flat(l: &[Point2<f64>], i: usize, tol: f64) -> bool {
+    let n = l.len();
+    let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
+    let longest = (b - a).norm().max((c - b).norm()).max((c - a).norm());
+    longest == 0.0 || cross(&(b - a), &(c - a)).abs() < tol * longest
+}
+
+/// Drops the flat vertices (see [`flat_vertex`]) below twice `Polygon::new`'s resolution whose
+/// removal leaves the loop's area unchanged to `RESOLUTION` of it: the snapping's by-products
+/// (duplicates, collinear vertices, zero-width spikes) span no area, while the tip of a thin
+/// but valid sliver does (fuzz finding 8: a 148-long, 1e-7-wide quadrilateral that
+/// `Polygon::new` accepts was cleaned away vertex by vertex).
 fn clean_loop(mut l: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     if l.len() < 3 {
         return l;
@@ -133,7 +140,14 @@ fn clean_loop(mut l: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     l.iter().for_each(|p| b.grow_point(p));
     let tol = 2.0 * RESOLUTION * (b.hi - b.lo).norm();
     while l.len() >= 3 {
-        match flat_vertex(&l, tol) {
+        let area_tol = RESOLUTION * (0.5 * signed_area2(&l)).abs();
+        let spans_no_area = |i: usize| {
+            let n = l.len();
+            let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
+            0.5 * cross(&(b - a), &(c - a)).abs() <= area_tol
+        };
+        let removable = (0..l.len()).find(|&i| is_flat(&l, i, tol) && spans_no_area(i));
+        match removable {
             Some(i) => {
                 l.remove(i);
             }
