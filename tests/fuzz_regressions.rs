@@ -125,3 +125,11 @@ fn polygon_sweep_by_zero_of_sliver() {
 fn polygon_union_keeps_a_tiny_member() {
     polygon::run_strict(&input("polygon", "union-loses-a-tiny-member.bin"));
 }
+
+/// Finding 9: the sliver triangle of finding 7 swept by 0.0039 along x: the sweep's outline
+/// cleaning took the sliver's tips for zero-width spikes and left 2 vertices. `Polygon::new`
+/// now refuses spikes narrower than `SPIKE_RESOLUTION`, the cleaning's own threshold.
+#[test]
+fn polygon_sweep_of_sliver_keeps_its_tips() {
+    polygon::run_strict(&input("polygon", "sweep-of-sliver-loses-its-tips.bin"));
+}

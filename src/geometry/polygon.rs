@@ -24,7 +24,8 @@ pub enum PolygonError {
     ZeroArea,
     /// Two non-adjacent edges cross or touch, or a vertex lies within the numerical resolution
     /// ([`RESOLUTION`] times the bounding box diagonal) of an edge not incident to it (then the
-    /// indices are that edge and an edge incident to the vertex).
+    /// indices are that edge and an edge incident to the vertex), or two adjacent edges fold
+    /// back into a spike narrower than [`SPIKE_RESOLUTION`] (then the indices are those edges).
     #[error("edges {0} and {1} intersect: the polygon is not simple")]
     SelfIntersecting(usize, usize),
 }
@@ -42,6 +43,12 @@ pub const MIN_SIZE: f64 = 1e-100;
 /// snaps to about 1e-12 of the bounds; the margin of 1000 keeps accepted features apart
 /// through Boolean operations, and edge normals well defined.
 pub const RESOLUTION: f64 = 1e-9;
+
+/// The narrowest spike [`Polygon::new`] accepts, relative to the bounding box diagonal: the
+/// height of a vertex whose adjacent edges fold back (interior angle under 90 degrees) over the
+/// longest side of its triangle with its neighbours. Four times [`RESOLUTION`], the flatness
+/// below which the Boolean and sweep outputs' cleaning removes a vertex.
+pub const SPIKE_RESOLUTION: f64 = 4.0 * RESOLUTION;
 
 /// A simple polygon (no self-intersections, non-zero area), its vertices stored
 /// counter-clockwise whatever the input orientation.
@@ -124,6 +131,20 @@ impl Polygon {
         }
         // Features below the resolution: measured exactly as the checks in fuzz/checks do.
         let tol = RESOLUTION * scale;
+        // A spike (adjacent edges folding back, interior angle under 90 degrees) thinner than
+        // `SPIKE_RESOLUTION` of the size: the Boolean outputs' cleaning (`boolean`, `sweep`)
+        // takes such tips for zero-width by-products, so they would not survive a union or a
+        // sweep (fuzz findings 8 and 9: slivers 1e-9 of their length wide).
+        for i in 0..n {
+            let a = vertices[(i + n - 1) % n];
+            let b = vertices[i];
+            let c = vertices[(i + 1) % n];
+            let (u, v) = (b - a, c - b);
+            let longest = u.norm().max(v.norm()).max((c - a).norm());
+            if u.dot(&v) < 0.0 && cross(&u, &(c - a)).abs() < SPIKE_RESOLUTION * scale * longest {
+                return Err(PolygonError::SelfIntersecting((i + n - 1) % n, i));
+            }
+        }
         for i in 0..n {
             for j in i + 1..n {
                 if (vertices[i] - vertices[j]).norm() < tol {
