@@ -133,3 +133,11 @@ fn polygon_union_keeps_a_tiny_member() {
 fn polygon_sweep_of_sliver_keeps_its_tips() {
     polygon::run_strict(&input("polygon", "sweep-of-sliver-loses-its-tips.bin"));
 }
+
+/// Finding 10: a triangle 0.0039 across swept by 115: the outline's cleaning dropped a vertex
+/// that is flat at the sweep's scale but spans 1.8e-5 of area, and the swept area fell below
+/// `d w` by 4e-5 of it.
+#[test]
+fn polygon_long_sweep_keeps_its_area() {
+    polygon::run_strict(&input("polygon", "long-sweep-loses-area.bin"));
+}

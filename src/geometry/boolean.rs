@@ -113,13 +113,22 @@ fn inside(p: &Point2<f64>, verts: &[Point2<f64>]) -> bool {
     c
 }
 
-/// A vertex of the closed loop whose triangle with its neighbours has a height (over its longest
-/// side) below `tol`: a duplicate, a collinear vertex or the tip of a zero-width spike.
-pub(crate) fn flat_vertex(l: &[Point2<f64>], tol: f64) -> Option<usize> {
-    (0..l.len()).find(|&i| is_flat(l, i, tol))
+/// A vertex of the closed loop that a cleaning may drop: its triangle with its neighbours has a
+/// height (over its longest side) below `tol` (a duplicate, a collinear vertex or the tip of a
+/// zero-width spike) and an area within `RESOLUTION` of the loop's area, so that dropping it
+/// changes the region by nothing measurable (fuzz findings 8 and 10: flat but long vertices of
+/// valid slivers and long sweeps span real area).
+pub(crate) fn removable_vertex(l: &[Point2<f64>], tol: f64) -> Option<usize> {
+    let n = l.len();
+    let area_tol = RESOLUTION * (0.5 * signed_area2(l)).abs();
+    (0..n).find(|&i| {
+        let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
+        is_flat(l, i, tol) && 0.5 * cross(&(b - a), &(c - a)).abs() <= area_tol
+    })
 }
 
-/// Whether vertex `i` of the closed loop is flat in the sense of [`flat_vertex`].
+/// Whether vertex `i` of the closed loop is flat: its triangle with its neighbours has a height
+/// (over its longest side) below `tol`.
 fn is_flat(l: &[Point2<f64>], i: usize, tol: f64) -> bool {
     let n = l.len();
     let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
@@ -127,11 +136,10 @@ fn is_flat(l: &[Point2<f64>], i: usize, tol: f64) -> bool {
     longest == 0.0 || cross(&(b - a), &(c - a)).abs() < tol * longest
 }
 
-/// Drops the flat vertices (see [`flat_vertex`]) below twice `Polygon::new`'s resolution whose
-/// removal leaves the loop's area unchanged to `RESOLUTION` of it: the snapping's by-products
-/// (duplicates, collinear vertices, zero-width spikes) span no area, while the tip of a thin
-/// but valid sliver does (fuzz finding 8: a 148-long, 1e-7-wide quadrilateral that
-/// `Polygon::new` accepts was cleaned away vertex by vertex).
+/// Drops the removable vertices ([`removable_vertex`]) flatter than twice `Polygon::new`'s
+/// resolution: the snapping's by-products (duplicates, collinear vertices, zero-width spikes)
+/// span no area, while the tip of a thin but valid sliver does (fuzz finding 8: a 148-long,
+/// 1e-7-wide quadrilateral that `Polygon::new` accepts was cleaned away vertex by vertex).
 fn clean_loop(mut l: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     if l.len() < 3 {
         return l;
@@ -140,14 +148,7 @@ fn clean_loop(mut l: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     l.iter().for_each(|p| b.grow_point(p));
     let tol = 2.0 * RESOLUTION * (b.hi - b.lo).norm();
     while l.len() >= 3 {
-        let area_tol = RESOLUTION * (0.5 * signed_area2(&l)).abs();
-        let spans_no_area = |i: usize| {
-            let n = l.len();
-            let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
-            0.5 * cross(&(b - a), &(c - a)).abs() <= area_tol
-        };
-        let removable = (0..l.len()).find(|&i| is_flat(&l, i, tol) && spans_no_area(i));
-        match removable {
+        match removable_vertex(&l, tol) {
             Some(i) => {
                 l.remove(i);
             }

@@ -141,7 +141,7 @@ fn clean_outline(mut outline: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
         if n < 3 {
             return outline;
         }
-        if let Some(i) = boolean::flat_vertex(&outline, tol) {
+        if let Some(i) = boolean::removable_vertex(&outline, tol) {
             outline.remove(i);
             continue;
         }
