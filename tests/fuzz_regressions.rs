@@ -141,3 +141,10 @@ fn polygon_sweep_of_sliver_keeps_its_tips() {
 fn polygon_long_sweep_keeps_its_area() {
     polygon::run_strict(&input("polygon", "long-sweep-loses-area.bin"));
 }
+
+/// Finding 11: a query point 4.5e-160 from an edge: the offset's squared norm underflowed to a
+/// subnormal and the gradient `offset / |offset|` had length 0.9999975.
+#[test]
+fn composite_gradient_unit_at_a_tiny_offset() {
+    polygon::run_strict(&input("polygon", "gradient-not-unit-tiny-offset.bin"));
+}

@@ -570,7 +570,10 @@ impl Composite {
         // when `dist` (from the search) and `closest` (mapped from the member frame) differ in
         // the last bits.
         let off = p - closest;
-        let r = off.norm();
+        // `hypot`, not `norm`: below about 1e-154 the squares underflow to subnormals and the
+        // norm loses digits (fuzz finding 11: a 4.5e-160 offset gave a gradient of length
+        // 0.9999975).
+        let r = off.x.hypot(off.y);
         // The rounding of `closest` scales with both frames' coordinates.
         let scale = p
             .coords
