@@ -148,3 +148,11 @@ fn polygon_long_sweep_keeps_its_area() {
 fn composite_gradient_unit_at_a_tiny_offset() {
     polygon::run_strict(&input("polygon", "gradient-not-unit-tiny-offset.bin"));
 }
+
+/// Finding 12 (introduced by the fix of 11 and found by the next run): a query 2.8e-309 from a
+/// vertex, a subnormal offset whose length `hypot` now measures exactly; `1 / r` overflowed and
+/// the gradient was `[inf, NaN]`.
+#[test]
+fn composite_gradient_finite_at_a_subnormal_offset() {
+    polygon::run_strict(&input("polygon", "gradient-nan-subnormal-offset.bin"));
+}

@@ -581,7 +581,8 @@ impl Composite {
             .max(closest.coords.amax())
             .max(closest_local.coords.amax());
         let gradient = if r > BOUNDARY_TOL * scale {
-            off * (sign / r)
+            // Divided component-wise: `1 / r` overflows for a subnormal `r` (fuzz finding 12).
+            Vector2::new(off.x / r, off.y / r) * sign
         } else {
             match feature {
                 Feature::Edge(e) => edge_normal(m, e),
