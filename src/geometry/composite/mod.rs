@@ -38,6 +38,8 @@ use std::sync::{Arc, OnceLock};
 /// Relative distance (times the coordinates' magnitude) below which a query point counts as on
 /// the boundary, so that its gradient is the feature's outward normal.
 const BOUNDARY_TOL: f64 = 1e-12;
+/// Offsets to the closest point below this are normalized through `hypot` (see `finish`).
+const TINY_OFFSET: f64 = 1e-150;
 
 /// `|det|` of two unit edge normals below which a crossing is treated as no crossing.
 const PARALLEL_DET: f64 = 1e-9;
@@ -570,10 +572,7 @@ impl Composite {
         // when `dist` (from the search) and `closest` (mapped from the member frame) differ in
         // the last bits.
         let off = p - closest;
-        // `hypot`, not `norm`: below about 1e-154 the squares underflow to subnormals and the
-        // norm loses digits (fuzz finding 11: a 4.5e-160 offset gave a gradient of length
-        // 0.9999975).
-        let r = off.x.hypot(off.y);
+        let r = off.norm();
         // The rounding of `closest` scales with both frames' coordinates.
         let scale = p
             .coords
@@ -581,8 +580,17 @@ impl Composite {
             .max(closest.coords.amax())
             .max(closest_local.coords.amax());
         let gradient = if r > BOUNDARY_TOL * scale {
-            // Divided component-wise: `1 / r` overflows for a subnormal `r` (fuzz finding 12).
-            Vector2::new(off.x / r, off.y / r) * sign
+            if r >= TINY_OFFSET {
+                off * (sign / r)
+            } else {
+                // Below about 1e-154 the squares underflow to subnormals and `norm` loses
+                // digits (fuzz finding 11: a 4.5e-160 offset gave a gradient of length
+                // 0.9999975): measure with `hypot` and divide component-wise, as `1 / r`
+                // overflows for a subnormal `r` (finding 12). Only here, so that ordinary
+                // queries keep their bits.
+                let r = off.x.hypot(off.y);
+                Vector2::new(off.x / r, off.y / r) * sign
+            }
         } else {
             match feature {
                 Feature::Edge(e) => edge_normal(m, e),
