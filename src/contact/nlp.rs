@@ -28,7 +28,7 @@ pub struct NlpSettings {
     pub parameterization: Parameterization,
     /// Settings of the reduced parameterization (also used by the projection of the guess).
     pub reduced: ReducedOptions,
-    /// Make the initial guess continuity-feasible (see [`crate::contact::guess`]).
+    /// Make the initial guess continuity-feasible (see the `contact::guess` module).
     pub project_initial_guess: bool,
     /// Signed-distance settings of the non-penetration and obstacle rows. Default exact
     /// ([`SdfSettings::default`]).

@@ -19,8 +19,9 @@
 //! object's width along the closing axis.
 //!
 //! Layout: this module holds the settings, the outcome of a run and the selection of the best
-//! outcomes (shards and merge included); [`start`] builds a run's start; [`run`](mod@run) solves
-//! one run (the stall detection, the choice of the reported point, the status).
+//! outcomes (shards and merge included); the `start` module builds a run's start
+//! ([`make_start`]); the `run` module solves one run (the stall detection, the choice of the
+//! reported point, the status: [`run_with_terms`], [`final_status`]).
 
 mod run;
 mod start;

@@ -29,7 +29,7 @@
 //! the object turns). Derivative of one constraint: `dphi = grad_p . dp + sum_members
 //! (d phi / d translation of the member) . v(c)`, with `v(c)` the material velocity of the
 //! member's closest point (interpolated between its edge's vertex velocities); at a crossing of
-//! two members' edges, both members contribute ([`SdfQuery::pose_gradients`]).
+//! two members' edges, both members contribute ([`crate::geometry::composite::SdfQuery::pose_gradients`]).
 
 use std::sync::Arc;
 
