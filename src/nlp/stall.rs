@@ -88,7 +88,8 @@ impl BestFeasible {
 pub enum Stall {
     /// The primal step stayed below [`StallSettings::min_step`]: the line search is stuck.
     NoStep,
-    /// The best feasible cost stopped improving (a [`BestFeasible`] plateau).
+    /// A window of iterations made no progress over the earlier ones while a feasible point
+    /// was known (module docs).
     Plateau,
 }
 

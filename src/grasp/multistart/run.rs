@@ -48,19 +48,13 @@ pub fn run_with_terms(
 ) -> RunOutcome {
     let clock = Instant::now();
     let start = make_start(problem, run, settings);
+    // A failed run keeps its start's report and grasps and its time.
     let failed =
-        |report: StartReport, grasps: Vec<GraspRecord>, clock: Instant, why: String| RunOutcome {
-            run,
-            status: Status::Failed,
-            cost: None,
-            max_violation: None,
+        |start: StartReport, grasps: Vec<GraspRecord>, clock: Instant, why: String| RunOutcome {
             grasps,
-            iterations: 0,
             seconds: clock.elapsed().as_secs_f64(),
-            qp_seconds: 0.0,
-            geometry_seconds: 0.0,
-            start: report,
-            failure: Some(why),
+            start,
+            ..RunOutcome::failed(problem, run, why)
         };
     let records = |grasps: &[ObjectGrasp], q: &[Option<f64>]| -> Vec<GraspRecord> {
         grasps
@@ -115,6 +109,8 @@ pub fn run_with_terms(
     let (mut lower, mut upper) = (vec![0.0; n], vec![0.0; n]);
     crate::nlp::NlpProblem::variable_bounds(&nlp, &mut lower, &mut upper);
     let tol = settings.nlp.constraint_tolerance;
+    let meets = |c: Option<f64>, v: Option<f64>| c.is_some() && v.is_some_and(|v| v <= tol);
+    let rank = |c: Option<f64>, v: Option<f64>| (!meets(c, v), c.unwrap_or(f64::INFINITY));
     let mut chosen: Option<(Vec<f64>, Option<f64>, Option<f64>)> = None;
     for mut x in candidates {
         for ((v, lo), hi) in x.iter_mut().zip(&lower).zip(&upper) {
@@ -125,10 +121,6 @@ pub fn run_with_terms(
             .filter(|c| c.is_finite());
         let violation = nlp.max_violation(&x);
         let max_violation = violation.is_finite().then_some(violation);
-        let rank = |c: Option<f64>, v: Option<f64>| {
-            let feasible = c.is_some() && v.is_some_and(|v| v <= tol);
-            (!feasible, c.unwrap_or(f64::INFINITY))
-        };
         let better = chosen
             .as_ref()
             .is_none_or(|(_, c, v)| rank(cost, max_violation) < rank(*c, *v));
@@ -142,8 +134,7 @@ pub fn run_with_terms(
     };
     let grasps = nlp.layout().grasps(&x);
     let quality = nlp.object_metrics(&x);
-    let feasible = cost.is_some() && max_violation.is_some_and(|v| v <= tol);
-    let status = final_status(result.status, stall.verdict(), feasible);
+    let status = final_status(result.status, stall.verdict(), meets(cost, max_violation));
     let failure =
         (status == Status::Failed).then(|| format!("Ipopt stopped with {:?}", result.ipopt_status));
     let stats = nlp.stats();
