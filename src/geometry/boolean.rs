@@ -123,17 +123,11 @@ pub(crate) fn removable_vertex(l: &[Point2<f64>], tol: f64) -> Option<usize> {
     let area_tol = RESOLUTION * (0.5 * signed_area2(l)).abs();
     (0..n).find(|&i| {
         let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
-        is_flat(l, i, tol) && 0.5 * cross(&(b - a), &(c - a)).abs() <= area_tol
+        let twice_area = cross(&(b - a), &(c - a)).abs();
+        let longest = (b - a).norm().max((c - b).norm()).max((c - a).norm());
+        let flat = longest == 0.0 || twice_area < tol * longest;
+        flat && 0.5 * twice_area <= area_tol
     })
-}
-
-/// Whether vertex `i` of the closed loop is flat: its triangle with its neighbours has a height
-/// (over its longest side) below `tol`.
-fn is_flat(l: &[Point2<f64>], i: usize, tol: f64) -> bool {
-    let n = l.len();
-    let (a, b, c) = (l[(i + n - 1) % n], l[i], l[(i + 1) % n]);
-    let longest = (b - a).norm().max((c - b).norm()).max((c - a).norm());
-    longest == 0.0 || cross(&(b - a), &(c - a)).abs() < tol * longest
 }
 
 /// Drops the removable vertices ([`removable_vertex`]) flatter than twice `Polygon::new`'s
@@ -144,8 +138,7 @@ fn clean_loop(mut l: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     if l.len() < 3 {
         return l;
     }
-    let mut b = crate::geometry::bvh::Aabb::empty();
-    l.iter().for_each(|p| b.grow_point(p));
+    let b = crate::geometry::bvh::Aabb::of_points(&l);
     let tol = 2.0 * RESOLUTION * (b.hi - b.lo).norm();
     while l.len() >= 3 {
         match removable_vertex(&l, tol) {

@@ -119,32 +119,34 @@ impl Polygon {
         if area2.is_nan() || area2.abs() <= 1e-14 * scale * scale || scale < MIN_SIZE {
             return Err(PolygonError::ZeroArea);
         }
-        // Adjacent edges that fold back onto each other also break simplicity.
+        // Adjacent edges that fold back onto each other also break simplicity (reported
+        // first), and so does a spike (adjacent edges folding back, interior angle under 90
+        // degrees) thinner than `SPIKE_RESOLUTION` of the size: the Boolean outputs' cleaning
+        // (`boolean`, `sweep`) takes such tips for zero-width by-products, so they would not
+        // survive a union or a sweep (fuzz findings 8 and 9: slivers 1e-9 of their length
+        // wide).
+        let (mut fold, mut spike) = (None, None);
         for i in 0..n {
             let a = vertices[(i + n - 1) % n];
             let b = vertices[i];
             let c = vertices[(i + 1) % n];
             let (u, v) = (b - a, c - b);
-            if cross(&u, &v).abs() <= 1e-14 * u.norm() * v.norm() && u.dot(&v) < 0.0 {
-                return Err(PolygonError::SelfIntersecting((i + n - 1) % n, i));
+            if u.dot(&v) >= 0.0 {
+                continue;
             }
+            if fold.is_none() && cross(&u, &v).abs() <= 1e-14 * u.norm() * v.norm() {
+                fold = Some(i);
+            }
+            let longest = u.norm().max(v.norm()).max((c - a).norm());
+            if spike.is_none() && cross(&u, &(c - a)).abs() < SPIKE_RESOLUTION * scale * longest {
+                spike = Some(i);
+            }
+        }
+        if let Some(i) = fold.or(spike) {
+            return Err(PolygonError::SelfIntersecting((i + n - 1) % n, i));
         }
         // Features below the resolution: measured exactly as the checks in fuzz/checks do.
         let tol = RESOLUTION * scale;
-        // A spike (adjacent edges folding back, interior angle under 90 degrees) thinner than
-        // `SPIKE_RESOLUTION` of the size: the Boolean outputs' cleaning (`boolean`, `sweep`)
-        // takes such tips for zero-width by-products, so they would not survive a union or a
-        // sweep (fuzz findings 8 and 9: slivers 1e-9 of their length wide).
-        for i in 0..n {
-            let a = vertices[(i + n - 1) % n];
-            let b = vertices[i];
-            let c = vertices[(i + 1) % n];
-            let (u, v) = (b - a, c - b);
-            let longest = u.norm().max(v.norm()).max((c - a).norm());
-            if u.dot(&v) < 0.0 && cross(&u, &(c - a)).abs() < SPIKE_RESOLUTION * scale * longest {
-                return Err(PolygonError::SelfIntersecting((i + n - 1) % n, i));
-            }
-        }
         for i in 0..n {
             for j in i + 1..n {
                 if (vertices[i] - vertices[j]).norm() < tol {
