@@ -160,6 +160,37 @@ fn worker_children(pid: u32) -> Vec<u32> {
         .collect()
 }
 
+/// Waits (at most 60 s) until `pid` has `n` worker children, and returns them.
+fn wait_for_workers(pid: u32, n: usize) -> Vec<u32> {
+    let clock = std::time::Instant::now();
+    loop {
+        let workers = worker_children(pid);
+        if workers.len() >= n {
+            return workers;
+        }
+        assert!(
+            clock.elapsed().as_secs() < 60,
+            "no {n} worker processes appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+/// `effopt solve PROBLEM --out OUT --jobs 2 --no-figures` in its own process group (so that a
+/// signal can go to the group, as a terminal's Ctrl-C does), stderr captured.
+fn spawn_solve(problem: &Path, out: &Path) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_effopt"))
+        .arg("solve")
+        .arg(problem)
+        .arg("--out")
+        .arg(out)
+        .args(["--jobs", "2", "--no-figures"])
+        .stderr(std::process::Stdio::piped())
+        .process_group(0)
+        .spawn()
+        .unwrap()
+}
+
 /// Issue #7: in a multi-start, a run that fails is counted and reported, and the others carry
 /// on. A worker process is killed (SIGKILL) while it holds a run: that run is reported failed
 /// with its reason, a fresh worker takes the remaining runs, and the result is written.
@@ -172,25 +203,10 @@ fn a_killed_worker_counts_its_run_as_failed_and_the_others_carry_on() {
     let problem = dir.path().join("kill.toml");
     std::fs::write(&problem, text).unwrap();
     let out = dir.path().join("out");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_effopt"))
-        .arg("solve")
-        .arg(&problem)
-        .arg("--out")
-        .arg(&out)
-        .args(["--jobs", "2", "--no-figures"])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn_solve(&problem, &out);
     // Each worker is handed a run as soon as it starts, so a worker killed at once dies
     // holding one.
-    let clock = std::time::Instant::now();
-    let victim = loop {
-        if let Some(&w) = worker_children(child.id()).first() {
-            break w;
-        }
-        assert!(clock.elapsed().as_secs() < 60, "no worker process appeared");
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    };
+    let victim = wait_for_workers(child.id(), 1)[0];
     let killed = std::process::Command::new("kill")
         .args(["-KILL", &victim.to_string()])
         .status()
@@ -249,21 +265,8 @@ fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
 fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let child = std::process::Command::new(env!("CARGO_BIN_EXE_effopt"))
-        .arg("solve")
-        .arg("problems/grasp-compact.toml")
-        .arg("--out")
-        .arg(&out)
-        .args(["--jobs", "2", "--no-figures"])
-        .stderr(std::process::Stdio::piped())
-        .process_group(0)
-        .spawn()
-        .unwrap();
-    let clock = std::time::Instant::now();
-    while worker_children(child.id()).len() < 2 {
-        assert!(clock.elapsed().as_secs() < 60, "no workers appeared");
-        std::thread::sleep(std::time::Duration::from_millis(10));
-    }
+    let child = spawn_solve(Path::new("problems/grasp-compact.toml"), &out);
+    wait_for_workers(child.id(), 2);
     std::thread::sleep(std::time::Duration::from_millis(500));
     let sent = std::process::Command::new("kill")
         .args(["-INT", "--", &format!("-{}", child.id())])

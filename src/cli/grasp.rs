@@ -146,20 +146,12 @@ pub fn run_all(
         }
         outcomes.push(o);
     };
-    if jobs <= 1 || runs.len() <= 1 {
-        for &r in runs {
-            if stop() {
-                break;
-            }
-            let o = run_guarded(problem, r, &settings);
-            record(o, &mut outcomes);
-        }
-    } else {
+    let mut pending = runs.iter().copied();
+    if jobs > 1 && runs.len() > 1 {
         let exe = std::env::current_exe()
             .map_err(|e| format!("cannot find the effopt binary to start workers: {e}"))?;
         let (tx, rx) = mpsc::channel::<(usize, Option<RunOutcome>)>();
         let mut workers: Vec<Worker> = Vec::new();
-        let mut pending = runs.iter().copied();
         let mut in_flight = 0usize;
         for id in 0..jobs.min(runs.len()) {
             let mut w = Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone())?;
@@ -208,15 +200,16 @@ pub fn run_all(
                 in_flight += 1;
             }
         }
-        for r in pending {
-            if stop() {
-                break;
-            }
-            record(run_guarded(problem, r, &settings), &mut outcomes);
-        }
         for w in &mut workers {
             w.close();
         }
+    }
+    // In this process: every run without workers, or those no worker could be started for.
+    for r in pending {
+        if stop() {
+            break;
+        }
+        record(run_guarded(problem, r, &settings), &mut outcomes);
     }
     if let Some(bar) = &bar {
         bar.finish_and_clear();
