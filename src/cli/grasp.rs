@@ -49,25 +49,6 @@ pub(super) fn load_grasp_problem(path: &Path, not_grasp: &str) -> Result<GraspPr
     }
 }
 
-/// `--shard I/N` parsed.
-pub fn parse_shard(s: &str) -> Result<ShardSpec, String> {
-    let (i, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("`{s}` is not I/N (for example 0/4)"))?;
-    let index: usize = i
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{i}` is not a shard index"))?;
-    let count: usize = n
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{n}` is not a shard count"))?;
-    if count == 0 || index >= count {
-        return Err(format!("shard {index}/{count}: need 0 <= I < N"));
-    }
-    Ok(ShardSpec { index, count })
-}
-
 /// What a shard writes beside its `solution.json`, for `effopt merge`.
 #[derive(Debug, Serialize, Deserialize)]
 pub struct ShardFile {

@@ -12,6 +12,7 @@ mod figures;
 mod grasp;
 mod observe;
 mod quality;
+mod shard;
 mod solve;
 mod verify;
 mod worker;

@@ -40,8 +40,9 @@ pub struct Args {
     #[arg(long, short)]
     pub jobs: Option<usize>,
     /// Grasp problems: run only shard I of N of the seeded runs (`I/N`, 0 <= I < N) and write
-    /// `shard.json` for `effopt merge`.
-    #[arg(long, value_name = "I/N", value_parser = super::grasp::parse_shard)]
+    /// `shard.json` for `effopt merge`; `auto` reads I and N from a Slurm array task or a
+    /// Kubernetes Indexed Job (`auto/N` or `EFFOPT_SHARD_COUNT=N` gives the count).
+    #[arg(long, value_name = "I/N|auto", value_parser = super::shard::parse_shard)]
     pub shard: Option<effopt::grasp::multistart::ShardSpec>,
     /// Grasp problems: keep the jaws from interpenetrating (the trapezoid keep-outs of thesis
     /// Sec. 3.5.3).
