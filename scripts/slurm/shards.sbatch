@@ -3,7 +3,7 @@
 #SBATCH --cpus-per-task=1
 # One shard of a grasp multi-start per Slurm array task: `effopt solve --shard auto` reads the
 # shard from the task (SLURM_ARRAY_TASK_ID of SLURM_ARRAY_TASK_COUNT) and writes OUT/shard-<id>/.
-# Submitted by scripts/slurm/submit (see docs/cluster.md), or by hand:
+# Submitted by scripts/slurm/submit (see docs/scale-out.md), or by hand:
 #
 #   sbatch --array=0-3 --output=OUT/logs/shard-%a.out shards.sbatch OUT
 #   EFFOPT_SHARD_COUNT=4 sbatch --array=2 --output=OUT/logs/shard-%a.out shards.sbatch OUT
