@@ -3,6 +3,8 @@
 //! test), written without the library's own distance code.
 #![allow(dead_code)]
 
+pub mod exact;
+
 use effopt::geometry::composite::{Composite, Member};
 use effopt::geometry::{Polygon, Pose};
 use nalgebra::Point2;

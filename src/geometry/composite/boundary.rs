@@ -14,7 +14,7 @@
 //! point) is a measure-zero case that this classification does not resolve exactly; random
 //! poses never produce it.
 
-use super::frame::{closest_on_segment, segment_crossing, Frame, WorldEdge};
+use super::frame::{closest_on_segment, meet, Frame, Meeting, WorldEdge};
 use super::smooth::Window;
 use crate::geometry::bvh::{Aabb, Bvh};
 use crate::geometry::polygon::cross;
@@ -202,29 +202,44 @@ impl Boundary {
         for m in 0..frame.owners.len() {
             let edges = frame.offsets[m]..frame.offsets[m + 1];
             let before = pieces.len();
-            // Walk the member's loop from vertex 0: the cover at each edge's end is the next
-            // edge's start, so one direct inside test per member (and one to check the walk).
-            cover.clear();
-            frame.covers(&frame.edges[edges.start].a, m, |j| {
-                cover.insert(j as u32);
-            });
-            let mut consistent = true;
+            // Walk the member's loop: the cover at each edge's end is the next edge's start.
+            // An edge that touches another member's boundary (shared or touching vertices,
+            // collinear overlaps, concurrent crossings) has its pieces classified directly;
+            // the walk then restarts from a direct inside test at the next clean edge's start
+            // (which is no nearer than the touch tolerance to any other member's boundary).
+            let mut cover_valid = false;
+            let mut first_clean = false;
             for g in edges.clone() {
-                Self::crossings(frame, g, &mut cuts);
-                if !Self::walk_edge(frame, g, &cuts, &mut cover, &mut pieces) {
-                    consistent = false;
-                    break;
+                let degenerate = Self::crossings(frame, g, &mut cuts);
+                if !degenerate {
+                    if !cover_valid {
+                        cover.clear();
+                        frame.covers(&frame.edges[g].a, m, |j| {
+                            cover.insert(j as u32);
+                        });
+                    }
+                    let mark = pieces.len();
+                    if Self::walk_edge(frame, g, &cuts, &mut cover, &mut pieces) {
+                        cover_valid = true;
+                        first_clean |= g == edges.start;
+                        continue;
+                    }
+                    pieces.truncate(mark);
                 }
+                Self::classify_edge(frame, g, &cuts, &mut cover, &mut pieces);
+                cover_valid = false;
             }
-            if consistent {
+            let mut consistent = true;
+            if cover_valid && first_clean {
+                // Back at a clean vertex 0: the walk must agree with a direct inside test.
                 end_cover.clear();
                 frame.covers(&frame.edges[edges.start].a, m, |j| end_cover.push(j as u32));
                 consistent =
                     end_cover.len() == cover.len() && end_cover.iter().all(|&j| cover.contains(j));
             }
             if !consistent {
-                // The enter/leave bookkeeping disagreed with the direct inside test (a crossing
-                // within rounding of a vertex): classify each piece directly.
+                // The enter/leave bookkeeping disagreed with the direct inside test (rounding):
+                // classify each piece directly.
                 pieces.truncate(before);
                 for g in edges {
                     Self::crossings(frame, g, &mut cuts);
@@ -242,21 +257,49 @@ impl Boundary {
         }
     }
 
-    /// The crossings of edge `g` with other members' edges, sorted along `g`.
-    fn crossings(frame: &Frame, g: usize, cuts: &mut Vec<(f64, u32)>) {
+    /// The crossings of edge `g` with other members' edges, sorted along `g`; true when the edge
+    /// touches another member's boundary (see [`Meeting::Touching`]) or two crossings are within
+    /// the touch tolerance of each other: the walk's enter/leave rule does not apply, and `cuts`
+    /// also holds where other members' vertices lie on the edge, merged within the tolerance.
+    fn crossings(frame: &Frame, g: usize, cuts: &mut Vec<(f64, u32)>) -> bool {
         let e = &frame.edges[g];
+        let tol = frame.tol;
         cuts.clear();
-        frame
-            .edge_bvh
-            .for_each_overlapping(&Aabb::of_segment(&e.a, &e.b), |h| {
-                let o = &frame.edges[h as usize];
-                if o.member != e.member {
-                    if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
-                        cuts.push((t, h));
-                    }
+        let mut degenerate = false;
+        let mut query = Aabb::of_segment(&e.a, &e.b);
+        query.lo -= nalgebra::Vector2::new(tol, tol);
+        query.hi += nalgebra::Vector2::new(tol, tol);
+        frame.edge_bvh.for_each_overlapping(&query, |h| {
+            let o = &frame.edges[h as usize];
+            if o.member == e.member {
+                return;
+            }
+            match meet(e, o, tol) {
+                Meeting::Apart => {}
+                Meeting::Crossing(t) => cuts.push((t, h)),
+                Meeting::Touching { cuts: ts } => {
+                    degenerate = true;
+                    cuts.extend(ts.iter().filter(|t| !t.is_nan()).map(|&t| (t, h)));
                 }
-            });
+            }
+        });
         cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let te = tol / (e.b - e.a).norm();
+        if !degenerate && cuts.windows(2).any(|w| w[1].0 - w[0].0 <= te) {
+            degenerate = true;
+        }
+        if degenerate {
+            // One cut per touching point; none within the tolerance of the edge's ends.
+            let mut last = 0.0;
+            cuts.retain(|&(t, _)| {
+                let keep = t - last > te && t < 1.0 - te;
+                if keep {
+                    last = t;
+                }
+                keep
+            });
+        }
+        degenerate
     }
 
     /// Walks edge `g` through its sorted crossings, starting with `cover` (the members covering
@@ -299,7 +342,9 @@ impl Boundary {
         true
     }
 
-    /// Classifies every piece of edge `g` by a direct inside test at its midpoint.
+    /// Classifies every piece of edge `g` by a direct test at its midpoint of which members
+    /// cover its outer side ([`Frame::covers_outward`]: inside them, or on an edge of theirs
+    /// running the other way).
     fn classify_edge(
         frame: &Frame,
         g: usize,
@@ -315,7 +360,7 @@ impl Boundary {
         for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
             if t > t_prev {
                 cover.clear();
-                frame.covers(&(e.a + r * (0.5 * (t_prev + t))), own, |j| {
+                frame.covers_outward(&(e.a + r * (0.5 * (t_prev + t))), &r, own, |j| {
                     cover.insert(j as u32);
                 });
                 if let Some(tag) = cover.tag(owner) {
@@ -406,13 +451,15 @@ mod tests {
             let mut brute = Vec::new();
             for (h, o) in frame.edges.iter().enumerate() {
                 if o.member != e.member {
-                    if let Some((t, _)) = segment_crossing(&e.a, &e.b, &o.a, &o.b) {
-                        brute.push((t, h as u32));
+                    match meet(e, o, frame.tol) {
+                        Meeting::Crossing(t) => brute.push((t, h as u32)),
+                        Meeting::Touching { .. } => panic!("random poses do not touch"),
+                        Meeting::Apart => {}
                     }
                 }
             }
             brute.sort_by(|x, y| x.0.total_cmp(&y.0));
-            Boundary::crossings(&frame, g, &mut cuts);
+            assert!(!Boundary::crossings(&frame, g, &mut cuts));
             assert_eq!(cuts, brute);
             cover.clear();
             frame.covers(&e.a, e.member as usize, |j| {

@@ -453,11 +453,25 @@ impl Composite {
     /// [`SdfQuery`]); the default gives the exact SDF.
     pub fn signed_distance(&self, p: &Point2<f64>, exclude: Option<usize>) -> SdfQuery {
         let frame = self.frame();
-        let inside = frame.contains(p, exclude);
+        let mut inside = frame.contains(p, exclude);
         let q = if inside {
             self.inside_query(frame, p, exclude)
         } else {
-            self.outside_query(frame, p, exclude)
+            let q = self.outside_query(frame, p, exclude);
+            if q.distance <= frame.tol {
+                // On a member's boundary: on the union's boundary, or on a seam where members
+                // abut (inside the union, which the crossing-number test of each member alone
+                // cannot tell). The union's boundary decides.
+                let qi = self.inside_query(frame, p, exclude);
+                if -qi.distance > frame.tol {
+                    inside = true;
+                    qi
+                } else {
+                    q
+                }
+            } else {
+                q
+            }
         };
         match self.settings.smoothing {
             Smoothing::None => q,
@@ -626,8 +640,10 @@ impl Composite {
                 });
             }
         }
+        // Zero on the boundary is +0 from either side.
+        let distance = if dist == 0.0 { 0.0 } else { sign * dist };
         SdfQuery {
-            distance: sign * dist,
+            distance,
             member,
             owner: m.owner,
             feature,
@@ -636,7 +652,7 @@ impl Composite {
             crossing,
             gradient,
             coef,
-            exact: sign * dist,
+            exact: distance,
             blend: Blend::EMPTY,
         }
     }
