@@ -166,6 +166,31 @@ fn rotated_copies_about_a_shared_vertex() {
     expect(&c, Some(1), (0.0, 0.5), 0.0);
     expect(&c, Some(1), (0.5, 0.0), -0.5);
     expect(&c, Some(1), (-0.5, 0.25), 0.25);
+    // A pinwheel of four 1.5 x 0.7 rectangles about a shared corner: each abuts the next along
+    // its short edge, the rest of the long edge is boundary.
+    let rect = Arc::new(
+        Polygon::new(vec![
+            Point2::new(0.0, -0.7),
+            Point2::new(1.5, -0.7),
+            Point2::new(1.5, 0.0),
+            Point2::new(0.0, 0.0),
+        ])
+        .unwrap(),
+    );
+    let c = Composite::new(
+        (0..4)
+            .map(|k| Member {
+                polygon: rect.clone(),
+                pose: Pose::new(0.0, 0.0, FRAC_PI_2 * k as f64),
+                owner: 0,
+            })
+            .collect(),
+    );
+    expect(&c, None, (0.0, 0.0), -0.7);
+    expect(&c, None, (0.5, 0.0), -0.2);
+    expect(&c, None, (1.0, 0.0), 0.0);
+    expect(&c, None, (0.0, 1.0), 0.0);
+    expect(&c, None, (1.0, 1e-3), 1e-3);
     // Three turns of 30 degrees: the union is a fan whose apex is on its boundary.
     let poses: Vec<Pose> = (0..3)
         .map(|k| Pose::new(0.0, 0.0, FRAC_PI_2 / 3.0 * k as f64))

@@ -7,7 +7,9 @@
 //! it (which includes the ends of collinear overlaps). A piece between two cuts is on the
 //! union's boundary exactly when the union does not cover its outward side, tested by probing
 //! one point a tiny step (`1e-7` of the layout's size) outward from the piece's midpoint with a
-//! winding-number inside test. Extra cuts never change the answer, so the cuts need no care;
+//! winding-number inside test (pieces shorter than the tolerance are skipped: they add no
+//! boundary point that their neighbours lack). Extra cuts never change the answer, so the cuts
+//! need no care;
 //! the probe is right whenever no other edge runs within the step of the midpoint without
 //! touching the piece (true for the layouts the tests generate: gaps are 0 or large).
 //!
@@ -95,7 +97,10 @@ impl ExactUnion {
                 cuts.sort_by(f64::total_cmp);
                 let outward = Vector2::new(r.y, -r.x) / len;
                 for w in cuts.windows(2) {
-                    if w[1] <= w[0] {
+                    // A piece shorter than the tolerance (cuts a rounding apart at a shared
+                    // vertex) adds no boundary point its neighbours lack, and its probe, a step
+                    // from that vertex, could land exactly on another edge.
+                    if (w[1] - w[0]) * len <= tol {
                         continue;
                     }
                     let (pa, pb) = (a + r * w[0], a + r * w[1]);
