@@ -40,10 +40,13 @@ fn row(label: &str, runs: &[&Run]) {
         *endings.entry(key).or_default() += 1;
     }
     let others: Vec<String> = endings.iter().map(|(k, n)| format!("{k} {n}")).collect();
-    let worst = runs
-        .iter()
-        .map(|r| r.max_violation)
-        .fold(0.0f64, |a, b| if b.is_nan() { f64::NAN } else { a.max(b) });
+    let worst = runs.iter().map(|r| r.max_violation).fold(0.0f64, |a, b| {
+        if b.is_nan() {
+            f64::NAN
+        } else {
+            a.max(b)
+        }
+    });
     if runs.is_empty() {
         return;
     }

@@ -25,7 +25,7 @@ use effopt::contact::{
     SolverSpec, Step,
 };
 use effopt::geometry::Polygon;
-use effopt::nlp::{IterationInfo, Observer, ObserverAction, Status};
+use effopt::nlp::{IpoptStatus, IterationInfo, Observer, ObserverAction, Status};
 use nalgebra::{Point2, Vector2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -309,12 +309,27 @@ fn finish(
     let obstacles: Vec<Polygon> = (0..n_obstacles)
         .map(|j| {
             let gap = scale * rng.random_range(0.05..0.5);
-            let (l, h) = (lo - Vector2::new(scale, scale), hi + Vector2::new(scale, scale));
+            let (l, h) = (
+                lo - Vector2::new(scale, scale),
+                hi + Vector2::new(scale, scale),
+            );
             match (first_side + 2 * j) % 4 {
-                0 => rect(Point2::new(l.x, lo.y - gap - scale), Point2::new(h.x, lo.y - gap)),
-                1 => rect(Point2::new(hi.x + gap, l.y), Point2::new(hi.x + gap + scale, h.y)),
-                2 => rect(Point2::new(l.x, hi.y + gap), Point2::new(h.x, hi.y + gap + scale)),
-                _ => rect(Point2::new(lo.x - gap - scale, l.y), Point2::new(lo.x - gap, h.y)),
+                0 => rect(
+                    Point2::new(l.x, lo.y - gap - scale),
+                    Point2::new(h.x, lo.y - gap),
+                ),
+                1 => rect(
+                    Point2::new(hi.x + gap, l.y),
+                    Point2::new(hi.x + gap + scale, h.y),
+                ),
+                2 => rect(
+                    Point2::new(l.x, hi.y + gap),
+                    Point2::new(h.x, hi.y + gap + scale),
+                ),
+                _ => rect(
+                    Point2::new(lo.x - gap - scale, l.y),
+                    Point2::new(lo.x - gap, h.y),
+                ),
             }
         })
         .collect();
@@ -395,6 +410,8 @@ pub struct Run {
     pub max_violation: f64,
     /// `verify` passed at the problem's tolerance.
     pub verified: bool,
+    /// Ipopt's own return code (`None` on an error).
+    pub ipopt_status: Option<IpoptStatus>,
     pub error: Option<String>,
 }
 
@@ -448,10 +465,12 @@ pub fn run(case: &Case, cpu_limit: Option<f64>) -> Run {
         _ => ObserverAction::Continue,
     };
     let observer: Option<&mut dyn Observer> = Some(&mut stop);
-    let result = contact::solve(&case.problem, &SolveOptions::default(), observer);
+    let result =
+        contact::solve_with_costs(&case.problem, &SolveOptions::default(), vec![], observer);
     let (seconds, cpu_seconds) = (clock.wall(), clock.cpu());
     match result {
-        Ok(s) => {
+        Ok(outcome) => {
+            let s = outcome.solution;
             let check = verify::verify(&case.problem, &s).ok();
             Run {
                 status: s.status,
@@ -460,6 +479,7 @@ pub fn run(case: &Case, cpu_limit: Option<f64>) -> Run {
                 cpu_seconds,
                 max_violation: check.map_or(f64::NAN, |v| v.max_violation()),
                 verified: check.is_some_and(|v| v.passed(case.problem.solver.tolerance)),
+                ipopt_status: Some(outcome.ipopt_status),
                 error: None,
             }
         }
@@ -470,6 +490,7 @@ pub fn run(case: &Case, cpu_limit: Option<f64>) -> Run {
             cpu_seconds,
             max_violation: f64::NAN,
             verified: false,
+            ipopt_status: None,
             error: Some(e.to_string()),
         },
     }

@@ -90,7 +90,21 @@ pub fn effector_motion(
 }
 
 fn world_poses(effector: &[Pose], rel: &[Pose]) -> Vec<Pose> {
-    effector.iter().zip(rel).map(|(e, r)| e.compose(r)).collect()
+    effector
+        .iter()
+        .zip(rel)
+        .map(|(e, r)| e.compose(r))
+        .collect()
+}
+
+/// A contact's path along an object edge: from `a + u0 d` to `a + u1 d` (unit `d`), the
+/// tangent `sign * d`.
+struct EdgePath {
+    a: Point2<f64>,
+    d: Vector2<f64>,
+    u0: f64,
+    u1: f64,
+    sign: f64,
 }
 
 /// The effector rigidly following the object: `Rel` constant, so every contact fixed in `E`
@@ -117,8 +131,7 @@ pub fn follow(
         scale * rng.random_range(-1.0..1.0),
         rng.random_range(-PI..PI),
     );
-    // Per contact: edge start, unit direction, the path (u0, u1) along the edge, tangent sign.
-    let paths: Vec<(Point2<f64>, Vector2<f64>, f64, f64, f64)> = edges
+    let paths: Vec<EdgePath> = edges
         .iter()
         .map(|&e| {
             let (a, b) = object.edge(e);
@@ -134,7 +147,13 @@ pub fn follow(
                 let u = len * rng.random_range(0.1..0.9);
                 (u, u)
             };
-            (a, d, u0, u1, sign(rng))
+            EdgePath {
+                a,
+                d,
+                u0,
+                u1,
+                sign: sign(rng),
+            }
         })
         .collect();
     let start = random_pose(rng, scale);
@@ -144,9 +163,9 @@ pub fn follow(
             let t = k as f64 / n_t as f64;
             paths
                 .iter()
-                .map(|&(a, d, u0, u1, s)| Contact {
-                    point_o: a + d * (u0 + (u1 - u0) * t),
-                    tangent_o: d * s,
+                .map(|p| Contact {
+                    point_o: p.a + p.d * (p.u0 + (p.u1 - p.u0) * t),
+                    tangent_o: p.d * p.sign,
                 })
                 .collect()
         })
@@ -412,7 +431,8 @@ fn try_rollers(
         // Each contact stays inside its edge.
         let ua = (p_a - a_a).dot(&d_a);
         let ub = (p_b - a_b).dot(&d_b);
-        if !(0.05 * len_a..=0.95 * len_a).contains(&ua) || !(0.05 * len_b..=0.95 * len_b).contains(&ub)
+        if !(0.05 * len_a..=0.95 * len_a).contains(&ua)
+            || !(0.05 * len_b..=0.95 * len_b).contains(&ub)
         {
             return None;
         }

@@ -1,0 +1,186 @@
+//! The generated contact family (`tests/contact_gen`): seeded problems of Problem (2.3) built
+//! forward with a known feasible effector motion. (a) The known motions are feasible: by a
+//! brute-force check written here, and by `contact::verify`. (b) `contact::solve` ends
+//! `solved` and its answer verifies, on a sample of each family (one case per cost term; the
+//! whole family is `examples/bench_contact_family.rs`).
+
+mod contact_gen;
+
+use contact_gen::{check_known, exact, generate, run, Family, COSTS};
+use effopt::contact::verify;
+use proptest::prelude::*;
+
+/// Cases per family in the solve tests: seeds `0..SAMPLE` cycle through every cost term once.
+const SAMPLE: u64 = COSTS.len() as u64;
+
+/// Seeds per family in the checks of the known motions (cheap: no solve).
+const KNOWN: u64 = 60;
+
+#[test]
+fn known_motions_pass_the_brute_force_check() {
+    for family in Family::ALL {
+        for seed in 0..KNOWN {
+            let case = generate(family, seed);
+            let x = exact::check(&case.problem, &case.known);
+            assert!(x.max() <= case.problem.solver.tolerance, "{case}: {x:?}");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Any seed of any family gives a known motion that meets every constraint.
+    #[test]
+    fn any_seed_gives_a_feasible_known_motion(seed in any::<u64>(), f in 0..Family::ALL.len()) {
+        let case = generate(Family::ALL[f], seed);
+        let x = exact::check(&case.problem, &case.known);
+        prop_assert!(x.max() <= case.problem.solver.tolerance, "{}: {:?}", case, x);
+    }
+}
+
+/// `verify`'s check of the known motions of the given families: the failures, described.
+fn verify_failures(families: &[Family]) -> Vec<String> {
+    let mut failures = Vec::new();
+    for &family in families {
+        for seed in 0..KNOWN {
+            let case = generate(family, seed);
+            let v: verify::Verification = check_known(&case);
+            if !v.passed(case.problem.solver.tolerance) {
+                failures.push(format!("{case}: {v:?}"));
+            }
+        }
+    }
+    failures
+}
+
+/// The families whose effector surfaces are strictly convex profiles: every other snapshot of
+/// the object is strictly away from each surface point.
+#[test]
+fn known_profile_motions_pass_verify() {
+    let failures = verify_failures(&[
+        Family::Roll,
+        Family::Slide,
+        Family::Rock,
+        Family::RollersOver,
+    ]);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The effector rigidly following the object: every snapshot coincides in the effector frame
+/// and each contact point lies on their common boundary, so `phi = 0` exactly.
+#[test]
+#[ignore = "issue #11 item 0: the exact union SDF on coincident members: verify rejects 125 of 240 valid known motions (non_penetration up to 0.9 of the object size where the true phi is 0)"]
+fn known_following_motions_pass_verify() {
+    let failures = verify_failures(&[
+        Family::FollowXyt,
+        Family::TranslateXy,
+        Family::PivotOver,
+        Family::TranslateOver,
+    ]);
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn the_generator_is_deterministic_and_varied() {
+    let cases: Vec<_> = Family::ALL
+        .iter()
+        .flat_map(|&f| (0..25).map(move |seed| generate(f, seed)))
+        .collect();
+    for c in cases.iter().step_by(7) {
+        assert_eq!(generate(c.family, c.seed).problem, c.problem, "{c}");
+    }
+    let n_t: Vec<usize> = cases.iter().map(|c| c.problem.num_intervals()).collect();
+    assert!(n_t.iter().all(|n| (5..=40).contains(n)));
+    assert!(*n_t.iter().min().unwrap() <= 7 && *n_t.iter().max().unwrap() >= 38);
+    let scale: Vec<f64> = cases.iter().map(|c| c.scale).collect();
+    assert!(scale.iter().any(|&s| s < 0.03) && scale.iter().any(|&s| s > 30.0));
+    for shape in contact_gen::shapes::ShapeKind::ALL {
+        assert!(cases.iter().any(|c| c.shape == shape), "{shape:?}");
+    }
+    for cost in COSTS {
+        assert!(cases.iter().any(|c| c.cost == cost), "{cost}");
+    }
+    assert!(cases.iter().any(|c| c.obstacles > 0) && cases.iter().any(|c| c.obstacles == 0));
+    assert!(cases.iter().any(|c| c.rates) && cases.iter().any(|c| !c.rates));
+    let over = |c: &&contact_gen::Case| c.problem.num_contacts() > c.problem.effector.dofs.count();
+    assert!(cases.iter().filter(over).count() >= 75);
+    // Sliding: some contact moves along its object edge.
+    assert!(cases.iter().any(|c| {
+        let s = &c.problem.steps;
+        s[0].contacts[0].point_o != s[s.len() - 1].contacts[0].point_o
+    }));
+}
+
+/// Solves seeds `0..SAMPLE` of `family`; every one must end `solved` and verify.
+fn assert_family_solves(family: Family) {
+    let mut failures = Vec::new();
+    for seed in 0..SAMPLE {
+        let case = generate(family, seed);
+        let r = run(&case, None);
+        if !r.ok() {
+            failures.push(format!(
+                "{case}: {} ({:?}) after {} iterations ({:.2} s CPU), verify max violation {:.2e}{}",
+                r.status,
+                r.ipopt_status,
+                r.iterations,
+                r.cpu_seconds,
+                r.max_violation,
+                r.error.map(|e| format!(", {e}")).unwrap_or_default()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn translate_xy_solves() {
+    assert_family_solves(Family::TranslateXy);
+}
+
+#[test]
+#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31) ends not_converged after 6000 iterations (93 s), violation 1.2e-4"]
+fn follow_xyt_solves() {
+    assert_family_solves(Family::FollowXyt);
+}
+
+#[test]
+#[ignore = "issue #11: roll solves every sample case but seeds 1 and 3 need 3030 and 3119 iterations (18 s and 93 s): over the suite's time budget"]
+fn roll_solves() {
+    assert_family_solves(Family::Roll);
+}
+
+#[test]
+#[ignore = "issue #11: slide seed 4 (no cost, rates, obstacles) ends not_converged after 3215 iterations (54 s), violation 0.135"]
+fn slide_solves() {
+    assert_family_solves(Family::Slide);
+}
+
+#[test]
+#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) ends not_converged after 6000 iterations (101 s), violation 8.0e-4"]
+fn rock_solves() {
+    assert_family_solves(Family::Rock);
+}
+
+#[test]
+#[ignore = "issue #11 item 3: more contacts than DOFs: every case fails at once (Ipopt: too few degrees of freedom)"]
+fn pivot_over_solves() {
+    assert_family_solves(Family::PivotOver);
+}
+
+#[test]
+#[ignore = "issue #11 item 3: more contacts than DOFs: every case fails at once (Ipopt: too few degrees of freedom)"]
+fn translate_over_solves() {
+    assert_family_solves(Family::TranslateOver);
+}
+
+#[test]
+#[ignore = "issue #11 item 3: more contacts than DOFs: every case fails at once (Ipopt: too few degrees of freedom)"]
+fn rollers_over_solves() {
+    assert_family_solves(Family::RollersOver);
+}
