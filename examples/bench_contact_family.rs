@@ -3,9 +3,11 @@
 //! median iterations, CPU and wall seconds, the worst violation of a reported point, how the others
 //! ended; then the same by cost term, and the checks of the known answers themselves.
 //!
-//! `bench_contact_family [CASES_PER_FAMILY] [TIME_LIMIT_SECONDS]` (defaults 25 and 10: an
-//! observer stops a solve at the first iteration past that much CPU time, status
-//! `interrupted`). Run by
+//! `bench_contact_family [CASES_PER_FAMILY] [TIME_LIMIT_SECONDS] [DIR]` (defaults 25 and 10:
+//! an observer stops a solve at the first iteration past that much CPU time, status
+//! `interrupted`). With `DIR`, every case that does not end solved and verified is written
+//! there as a problem file `NAME.json` (for `effopt solve`) with its known motion in
+//! `NAME.known.json`. Run by
 //! `scripts/bench` in release mode; one solve at a time.
 
 #[path = "../tests/contact_gen/mod.rs"]
@@ -70,6 +72,10 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let count: u64 = args.first().and_then(|a| a.parse().ok()).unwrap_or(25);
     let limit: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(10.0);
+    let dump = args.get(2).map(std::path::PathBuf::from);
+    if let Some(dir) = &dump {
+        std::fs::create_dir_all(dir).expect("the output directory can be created");
+    }
     let mut results: Vec<(Case, Run)> = Vec::new();
     let (mut brute_bad, mut verify_bad, mut verify_worst) = (0, 0, 0.0f64);
     for family in Family::ALL {
@@ -89,6 +95,20 @@ fn main() {
                 "{case}: {} {} it {:.3} s CPU {:.3} s wall, violation {:.1e}",
                 r.status, r.iterations, r.cpu_seconds, r.seconds, r.max_violation
             );
+            if let (Some(dir), false) = (&dump, r.ok()) {
+                let name = case.problem.name.clone().unwrap_or_default();
+                let write = |file: String, text: String| {
+                    std::fs::write(dir.join(file), text).expect("the case file can be written")
+                };
+                write(
+                    format!("{name}.json"),
+                    contact_gen::file::problem_json(&case.problem),
+                );
+                write(
+                    format!("{name}.known.json"),
+                    contact_gen::file::known_json(&case),
+                );
+            }
             results.push((case, r));
         }
     }

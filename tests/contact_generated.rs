@@ -70,7 +70,7 @@ fn known_profile_motions_pass_verify() {
 /// The effector rigidly following the object: every snapshot coincides in the effector frame
 /// and each contact point lies on their common boundary, so `phi = 0` exactly.
 #[test]
-#[ignore = "issue #11 item 0: the exact union SDF on coincident members: verify rejects 125 of 240 valid known motions (non_penetration up to 0.9 of the object size where the true phi is 0)"]
+#[ignore = "issue #11 item 0: the exact union SDF on coincident members: verify rejects 133 of 240 valid known motions (non_penetration up to about the object size, 1.08 times the generation scale, where the true phi is 0)"]
 fn known_following_motions_pass_verify() {
     let failures = verify_failures(&[
         Family::FollowXyt,
@@ -183,4 +183,47 @@ fn translate_over_solves() {
 #[ignore = "issue #11 item 3: more contacts than DOFs: every case fails at once (Ipopt: too few degrees of freedom)"]
 fn rollers_over_solves() {
     assert_family_solves(Family::RollersOver);
+}
+
+/// Every generated problem is a valid problem file (the loader's checks) that reads back as
+/// the same problem.
+#[test]
+fn generated_problems_are_valid_files() {
+    use effopt::contact::CostKind;
+    use effopt::io::{parse_str, Format, Problem};
+    let mut errors = Vec::new();
+    for family in Family::ALL {
+        for seed in 0..KNOWN {
+            let case = generate(family, seed);
+            let text = contact_gen::file::problem_json(&case.problem);
+            let path = std::path::Path::new("case.json");
+            match parse_str(&text, Format::Json, path) {
+                Ok(Problem::Contact(mut p)) => {
+                    // Tangents are normalized on read (to within a rounding); the rest reads
+                    // back exactly.
+                    for (read, made) in p.steps.iter_mut().zip(&case.problem.steps) {
+                        for (r, m) in read.contacts.iter_mut().zip(&made.contacts) {
+                            assert!((r.tangent_o - m.tangent_o).norm() < 1e-15, "{case}");
+                            r.tangent_o = m.tangent_o;
+                        }
+                    }
+                    // So is a motion term's direction.
+                    for (r, m) in p.cost.iter_mut().zip(&case.problem.cost) {
+                        if let (
+                            CostKind::Motion { direction: a },
+                            CostKind::Motion { direction: b },
+                        ) = (&mut r.kind, &m.kind)
+                        {
+                            assert!((*a - b).norm() < 1e-15, "{case}");
+                            *a = *b;
+                        }
+                    }
+                    assert!(p == case.problem, "{case}: read back differently");
+                }
+                Ok(_) => panic!("{case}: read as another kind"),
+                Err(e) => errors.push(format!("{case}: {e}")),
+            }
+        }
+    }
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
 }

@@ -12,6 +12,7 @@
 #![allow(dead_code)]
 
 pub mod exact;
+pub mod file;
 pub mod motions;
 pub mod shapes;
 

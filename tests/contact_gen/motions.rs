@@ -9,6 +9,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use effopt::contact::{Contact, DofSet};
+use effopt::geometry::polygon::cross;
 use effopt::geometry::{perp, rotation, Polygon, Pose};
 use nalgebra::{Matrix2, Point2, Vector2};
 use rand::RngExt;
@@ -122,9 +123,9 @@ pub fn follow(
     let object = Arc::new(shapes::object(rng, kind, scale));
     let n_edges = object.len();
     let first = rng.random_range(0..n_edges);
-    // Distinct edges, spread round the polygon.
+    // Distinct edges (n_c <= 3 <= n_edges), spread round the polygon.
     let edges: Vec<usize> = (0..n_c)
-        .map(|i| (first + i * n_edges.div_ceil(n_c).max(1)) % n_edges)
+        .map(|i| (first + i * n_edges / n_c) % n_edges)
         .collect();
     let rel = Pose::new(
         scale * rng.random_range(-1.0..1.0),
@@ -137,8 +138,12 @@ pub fn follow(
             let (a, b) = object.edge(e);
             let len = (b - a).norm();
             let d = (b - a) / len;
+            // A vertex contact only at a convex vertex: at a reflex one the tangent's opposite
+            // sense points into the object (the file contract refuses it).
+            let (prev, _) = object.edge(e + n_edges - 1);
+            let convex = cross(&(a - prev), &d) > 0.0;
             let roll: f64 = rng.random_range(0.0..1.0);
-            let (u0, u1) = if roll < 0.25 {
+            let (u0, u1) = if roll < 0.25 && convex {
                 (0.0, 0.0) // at the edge's start vertex
             } else if roll < 0.6 {
                 let u0 = len * rng.random_range(0.1..0.9);
