@@ -144,43 +144,43 @@ fn translate_xy_solves() {
 }
 
 #[test]
-#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31) ends not_converged after 6000 iterations (93 s), violation 1.2e-4"]
+#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31) ends not_converged after 6000 iterations (41 s CPU), violation 1.2e-4"]
 fn follow_xyt_solves() {
     assert_family_solves(Family::FollowXyt);
 }
 
 #[test]
-#[ignore = "issue #11: roll solves every sample case but seeds 1 and 3 need 3030 and 3119 iterations (18 s and 93 s): over the suite's time budget"]
+#[ignore = "issue #11: roll solves every sample case but seeds 1 and 3 need 3030 and 3119 iterations (18 s and 93 s wall on a loaded machine): over the suite's time budget"]
 fn roll_solves() {
     assert_family_solves(Family::Roll);
 }
 
 #[test]
-#[ignore = "issue #11: slide seed 4 (no cost, rates, obstacles) ends not_converged after 3215 iterations (54 s), violation 0.135"]
+#[ignore = "issue #11: slide seed 4 (no cost, rates, obstacles) ends not_converged after 3215 iterations (54 s wall, loaded machine), violation 0.135"]
 fn slide_solves() {
     assert_family_solves(Family::Slide);
 }
 
 #[test]
-#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) ends not_converged after 6000 iterations (101 s), violation 8.0e-4"]
+#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) ends not_converged after 6000 iterations (101 s wall, loaded machine), violation 8.0e-4"]
 fn rock_solves() {
     assert_family_solves(Family::Rock);
 }
 
 #[test]
-#[ignore = "issue #11 item 3: more contacts than DOFs: every case fails at once (Ipopt: too few degrees of freedom)"]
+#[ignore = "issue #11 item 3: more contacts than DOFs: every sample case ends failed at iteration 0 (Ipopt: Not_Enough_Degrees_Of_Freedom)"]
 fn pivot_over_solves() {
     assert_family_solves(Family::PivotOver);
 }
 
 #[test]
-#[ignore = "issue #11 item 3: more contacts than DOFs: every case fails at once (Ipopt: too few degrees of freedom)"]
+#[ignore = "issue #11 item 3: more contacts than DOFs: every sample case ends failed at iteration 0 (Ipopt: Not_Enough_Degrees_Of_Freedom)"]
 fn translate_over_solves() {
     assert_family_solves(Family::TranslateOver);
 }
 
 #[test]
-#[ignore = "issue #11 item 3: more contacts than DOFs: every case fails at once (Ipopt: too few degrees of freedom)"]
+#[ignore = "issue #11 item 3: more contacts than DOFs: every sample case ends failed at iteration 0 (Ipopt: Not_Enough_Degrees_Of_Freedom)"]
 fn rollers_over_solves() {
     assert_family_solves(Family::RollersOver);
 }
