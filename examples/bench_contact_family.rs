@@ -1,14 +1,14 @@
 //! Solves the whole generated contact family (`tests/contact_gen`: seeded problems with known
 //! feasible answers) and prints one row per family: cases, the share `solved` and verified,
-//! median iterations, CPU and wall seconds, the worst violation of a reported point, how the others
-//! ended; then the same by cost term, and the checks of the known answers themselves.
+//! median iterations, CPU and wall seconds (of all cases, then of the solved ones), the worst
+//! violation of a reported point, how the others ended; then the same by cost term, and the
+//! checks of the known answers themselves.
 //!
-//! `bench_contact_family [CASES_PER_FAMILY] [TIME_LIMIT_SECONDS] [DIR]` (defaults 25 and 10:
-//! an observer stops a solve at the first iteration past that much CPU time, status
+//! `bench_contact_family [CASES_PER_FAMILY] [CPU_LIMIT_SECONDS] [DIR]` (defaults 25 and 5: an
+//! observer stops a solve at the first iteration past that much CPU time, status
 //! `interrupted`). With `DIR`, every case that does not end solved and verified is written
 //! there as a problem file `NAME.json` (for `effopt solve`) with its known motion in
-//! `NAME.known.json`. Run by
-//! `scripts/bench` in release mode; one solve at a time.
+//! `NAME.known.json`. Run by `scripts/bench` in release mode; one solve at a time.
 
 #[path = "../tests/contact_gen/mod.rs"]
 mod contact_gen;
@@ -52,13 +52,23 @@ fn row(label: &str, runs: &[&Run]) {
     if runs.is_empty() {
         return;
     }
+    let ok: Vec<&&Run> = runs.iter().filter(|r| r.ok()).collect();
+    let or_dash = |v: f64, digits: usize| {
+        if v.is_nan() {
+            "-".to_string()
+        } else {
+            format!("{v:.digits$}")
+        }
+    };
     println!(
-        "| {label} | {} | {:.0}% | {} | {:.3} | {:.3} | {:.1e} | {} |",
+        "| {label} | {} | {:.0}% | {} | {} | {} | {} | {} | {:.1e} | {} |",
         runs.len(),
         100.0 * solved as f64 / runs.len() as f64,
         median(runs.iter().map(|r| r.iterations as f64).collect()),
-        median(runs.iter().map(|r| r.cpu_seconds).collect()),
-        median(runs.iter().map(|r| r.seconds).collect()),
+        or_dash(median(runs.iter().map(|r| r.cpu_seconds).collect()), 3),
+        or_dash(median(runs.iter().map(|r| r.seconds).collect()), 3),
+        or_dash(median(ok.iter().map(|r| r.iterations as f64).collect()), 0),
+        or_dash(median(ok.iter().map(|r| r.cpu_seconds).collect()), 3),
         worst,
         if others.is_empty() {
             "-".to_string()
@@ -71,7 +81,7 @@ fn row(label: &str, runs: &[&Run]) {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let count: u64 = args.first().and_then(|a| a.parse().ok()).unwrap_or(25);
-    let limit: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(10.0);
+    let limit: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(5.0);
     let dump = args.get(2).map(std::path::PathBuf::from);
     if let Some(dir) = &dump {
         std::fs::create_dir_all(dir).expect("the output directory can be created");
@@ -115,8 +125,8 @@ fn main() {
     println!(
         "## generated contact family: {count} cases per family, {limit} s CPU limit per solve"
     );
-    println!("| family | cases | solved and verified | median iterations | median CPU s | median wall s | worst violation | other endings |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---|");
+    println!("| family | cases | solved and verified | median iterations | median CPU s | median wall s | solved: median iterations | solved: median CPU s | worst violation | other endings |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
     for family in Family::ALL {
         let runs: Vec<&Run> = results
             .iter()
@@ -128,8 +138,8 @@ fn main() {
     let all: Vec<&Run> = results.iter().map(|(_, r)| r).collect();
     row("all", &all);
     println!();
-    println!("| cost term | cases | solved and verified | median iterations | median CPU s | median wall s | worst violation | other endings |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---|");
+    println!("| cost term | cases | solved and verified | median iterations | median CPU s | median wall s | solved: median iterations | solved: median CPU s | worst violation | other endings |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---|");
     for cost in COSTS {
         let runs: Vec<&Run> = results
             .iter()
