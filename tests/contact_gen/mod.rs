@@ -8,7 +8,8 @@
 //! shapes), the scale (`10^-2 .. 10^2`), `N_t` (5..=40), the step lengths, the cost term (cycled
 //! by seed through proximity, motion, path length, constant and none), the rate limits (set
 //! above the known motion's own rates) and the obstacles (placed clear of every effector
-//! surface point carried through the whole known motion).
+//! surface point carried through the whole known motion). A proximity cost always comes with
+//! rate limits and a fixed start: `J_d` rewards distance and is bounded only then.
 #![allow(dead_code)]
 
 pub mod exact;
