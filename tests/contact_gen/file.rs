@@ -1,6 +1,8 @@
 //! A generated problem as a problem file (the file contract's `kind = "contact"`, JSON form),
 //! so that a case can be solved and inspected with the CLI (`effopt solve CASE.json`), and its
-//! known motion beside it.
+//! known motion beside it. The loader normalizes tangents and motion directions again on read
+//! (a change in the last bits), so a solve from the file may take another path than one of
+//! the generated problem.
 
 use effopt::contact::{ContactProblem, CostKind, Parameterization};
 use serde_json::{json, Value};
