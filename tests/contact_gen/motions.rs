@@ -203,6 +203,8 @@ fn jitter(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
     w.iter().map(|x| x / mean).collect()
 }
 
+/// The [`Profile`] from `origin` with first tangent angle `psi0`, `n_t` chords of total length
+/// `length` turning by `turn` in all (each step's share jittered).
 pub fn convex_profile(
     rng: &mut ChaCha8Rng,
     n_t: usize,
