@@ -70,7 +70,6 @@ fn known_profile_motions_pass_verify() {
 /// The effector rigidly following the object: every snapshot coincides in the effector frame
 /// and each contact point lies on their common boundary, so `phi = 0` exactly.
 #[test]
-#[ignore = "issue #11 item 0: the exact union SDF on coincident members: verify rejects 133 of 240 valid known motions (non_penetration up to about the object size, 1.08 times the generation scale, where the true phi is 0)"]
 fn known_following_motions_pass_verify() {
     let failures = verify_failures(&[
         Family::FollowXyt,
