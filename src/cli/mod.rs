@@ -8,6 +8,7 @@
 //! solution file is still written, with its status).
 
 mod check;
+mod expand;
 mod figures;
 mod grasp;
 mod observe;
@@ -32,6 +33,8 @@ pub struct Cli {
 enum Command {
     /// Reads and validates problem files without solving them.
     Check(check::Args),
+    /// Prints a problem file in the canonical form (shorthands expanded) on stdout.
+    Expand(expand::Args),
     /// Solves problem files and writes solution.json per problem.
     Solve(solve::Args),
     /// Recomputes every constraint of a solution and prints each family's worst violation.
@@ -84,6 +87,7 @@ pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Check(args) => check::run(&args),
+        Command::Expand(args) => expand::run(&args),
         Command::GraspQuality(args) => quality::run(&args),
         Command::Solve(args) => solve::run(&args),
         Command::Verify(args) => verify::run(&args),

@@ -6,6 +6,8 @@
 //! (`steps[3].contacts[1].tangent`), the line and column where known, and what was expected.
 //! The formats, defaults, limits and shorthands are documented in `docs/problem-format.md`.
 //! [`write_json_atomic`] writes results so that a crash never leaves a truncated file.
+//! [`write_problem`] writes a problem (built in code, or read from a file in a shorthand, see
+//! [`expand_problem`]) in the canonical file form.
 //!
 //! The pipeline: size check, then syntax (TOML keeps spans, and its `nan`/`inf` literals are
 //! refused anywhere), then `kind`, then serde into raw types with `deny_unknown_fields` (the
@@ -30,11 +32,14 @@
 
 mod error;
 mod raw;
+mod serialize;
+mod shorthand;
 mod source;
 mod validate;
 mod write;
 
 pub use error::{FieldPath, LoadError, Location, Segment};
+pub use serialize::{expand_problem, write_problem, ExpandError, WriteProblemError};
 pub use write::{write_bytes_atomic, write_json_atomic, IoError};
 
 use std::io::Read;

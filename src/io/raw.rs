@@ -25,7 +25,15 @@ pub(crate) struct RawContactFile {
     pub(crate) kind: String,
     pub(crate) name: Option<String>,
     pub(crate) effector: RawEffector,
-    pub(crate) steps: Vec<RawStep>,
+    /// The canonical steps; absent when the motion shorthand (`object`, `motion`,
+    /// `contacts`) is used instead.
+    pub(crate) steps: Option<Vec<RawStep>>,
+    /// Shorthand: the object, fixed in its own frame at every step.
+    pub(crate) object: Option<RawObject>,
+    /// Shorthand: the object's motion, expanded into the steps' poses and time steps.
+    pub(crate) motion: Option<RawMotion>,
+    /// Shorthand: the contacts, fixed on the object (or sliding along an edge) at every step.
+    pub(crate) contacts: Option<Vec<RawContact>>,
     #[serde(default)]
     pub(crate) obstacles: Vec<RawObstacle>,
     #[serde(default)]
@@ -45,7 +53,7 @@ pub(crate) struct RawEffector {
 }
 
 /// One `[[steps]]` entry.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawStep {
     pub(crate) object: Option<RawPolygon>,
@@ -54,12 +62,80 @@ pub(crate) struct RawStep {
     pub(crate) contacts: Vec<RawContact>,
 }
 
-/// `{ point = [x, y], tangent = [dx, dy] }`.
-#[derive(Debug, Deserialize)]
+/// A contact: `{ point = [x, y], tangent = [dx, dy] }`, `{ edge = e, t = 0.5 }` (with an
+/// optional `reverse`) or `{ vertex = i }` (with an optional `tangent` or `reverse`); which
+/// fields go together is checked in validation.
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawContact {
-    pub(crate) point: [f64; 2],
-    pub(crate) tangent: [f64; 2],
+    pub(crate) point: Option<[f64; 2]>,
+    pub(crate) tangent: Option<[f64; 2]>,
+    pub(crate) edge: Option<i64>,
+    pub(crate) t: Option<RawT>,
+    pub(crate) vertex: Option<i64>,
+    pub(crate) reverse: Option<bool>,
+}
+
+/// A contact's position along its edge: a number, or (shorthand only) `{ from, to }`, linear
+/// in the step index.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum RawT {
+    /// `t = 0.75`.
+    At(f64),
+    /// `t = { from = 0.2, to = 0.8 }`.
+    Slide(RawSlide),
+}
+
+/// `{ from = a, to = b }`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSlide {
+    pub(crate) from: f64,
+    pub(crate) to: f64,
+}
+
+/// The shorthand's `[object]` table.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawObject {
+    pub(crate) polygon: RawPolygon,
+}
+
+/// The shorthand's `[motion]` table.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawMotion {
+    pub(crate) steps: i64,
+    pub(crate) h: Option<RawH>,
+    pub(crate) keyframes: Option<Vec<RawKeyframe>>,
+    pub(crate) interpolation: Option<String>,
+    pub(crate) rotate: Option<RawRotate>,
+    pub(crate) start: Option<[f64; 3]>,
+}
+
+/// `h = 1.0` or `h = [h_1, ..., h_N_t]`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum RawH {
+    /// The same time step for every interval.
+    Every(f64),
+    /// One time step per interval `k = 1..N_t`.
+    List(Vec<f64>),
+}
+
+/// `{ step = k, pose = [x, y, theta] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawKeyframe {
+    pub(crate) step: i64,
+    pub(crate) pose: [f64; 3],
+}
+
+/// `rotate = { pivot = [x, y], angle = a }` (pivot in the world frame).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRotate {
+    pub(crate) pivot: [f64; 2],
+    pub(crate) angle: f64,
 }
 
 /// One `[[obstacles]]` entry.
@@ -192,6 +268,59 @@ impl<'de> Deserialize<'de> for RawPolygon {
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawPolygon, A::Error> {
                 RawShape::deserialize(de::value::MapAccessDeserializer::new(map))
                     .map(RawPolygon::Shape)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A number for `t` or `h`, as the visitors below accept it (TOML and JSON integers too).
+macro_rules! number_visits {
+    ($value:ty, $wrap:expr) => {
+        fn visit_f64<E: de::Error>(self, v: f64) -> Result<$value, E> {
+            Ok($wrap(v))
+        }
+        fn visit_i64<E: de::Error>(self, v: i64) -> Result<$value, E> {
+            Ok($wrap(v as f64))
+        }
+        fn visit_u64<E: de::Error>(self, v: u64) -> Result<$value, E> {
+            Ok($wrap(v as f64))
+        }
+    };
+}
+
+impl<'de> Deserialize<'de> for RawT {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawT;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a position t along the edge, or { from = t0, to = t1 }")
+            }
+            number_visits!(RawT, RawT::At);
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<RawT, A::Error> {
+                RawSlide::deserialize(de::value::MapAccessDeserializer::new(map)).map(RawT::Slide)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for RawH {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawH;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a time step h, or a list of N_t time steps")
+            }
+            number_visits!(RawH, RawH::Every);
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawH, A::Error> {
+                let mut v = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1024));
+                while let Some(h) = seq.next_element::<f64>()? {
+                    v.push(h);
+                }
+                Ok(RawH::List(v))
             }
         }
         d.deserialize_any(V)

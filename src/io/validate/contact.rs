@@ -3,30 +3,31 @@
 use nalgebra::Point2;
 use std::sync::Arc;
 
-use super::shape::{check_contact, polygon, unit};
+use super::contacts::{contact, Object};
+use super::shape::{polygon, unit};
 use super::totals::contact_vertices;
 use super::{at_most, finite_all, int_in, non_negative, positive, Ctx};
 use crate::contact::{
-    Contact, ContactProblem, CostKind, CostTerm, DofSet, EffectorSpec, Parameterization,
-    SolverSpec, Step,
+    ContactProblem, CostKind, CostTerm, DofSet, EffectorSpec, Parameterization, SolverSpec, Step,
 };
 use crate::geometry::{Polygon, Pose};
 use crate::io::error::{one_of, FieldPath, Issue};
 use crate::io::raw::{RawContactFile, RawCost, RawEffector, RawPolygon, RawSolver, RawStep};
+use crate::io::shorthand::{steps_of, Layout};
 
 const DOFS: [&str; 3] = ["x", "y", "theta"];
 const TERMS: [&str; 4] = ["proximity", "motion", "path_length", "constant"];
 const PARAMETERIZATIONS: [&str; 3] = ["full", "reduced", "auto"];
 
-/// Validates a contact-trajectory file.
+/// Validates a contact-trajectory file (its `[[steps]]`, or the motion shorthand expanded).
 pub(crate) fn contact_problem(
     raw: &RawContactFile,
     ctx: &mut Ctx<'_>,
 ) -> Result<ContactProblem, Issue> {
     let root = FieldPath::root();
     let effector = effector(&raw.effector, &root.key("effector"), ctx)?;
-    let steps_path = root.key("steps");
-    let n_c = step_counts(&raw.steps, &steps_path, ctx)?;
+    let (raw_steps, layout) = steps_of(raw, ctx.limits)?;
+    let n_c = step_counts(&raw_steps, layout, ctx)?;
     let obstacles_path = root.key("obstacles");
     at_most(
         raw.obstacles.len(),
@@ -37,9 +38,9 @@ pub(crate) fn contact_problem(
     )?;
     // All list sizes are bounded now; the total vertex count comes before any polygon is
     // validated (each costs time quadratic in its vertex count).
-    contact_vertices(raw, ctx.limits)?;
+    contact_vertices(&raw_steps, layout, &raw.obstacles, ctx.limits)?;
 
-    let steps = steps(&raw.steps, &steps_path, n_c, ctx)?;
+    let steps = steps(&raw_steps, layout, n_c, ctx)?;
     let obstacles = raw
         .obstacles
         .iter()
@@ -125,7 +126,8 @@ fn effector(raw: &RawEffector, path: &FieldPath, _ctx: &Ctx<'_>) -> Result<Effec
 }
 
 /// The step and contact counts, checked before any step is validated; returns `N_c`.
-fn step_counts(raw: &[RawStep], path: &FieldPath, ctx: &Ctx<'_>) -> Result<usize, Issue> {
+fn step_counts(raw: &[RawStep], layout: Layout, ctx: &Ctx<'_>) -> Result<usize, Issue> {
+    let path = &layout.steps();
     if raw.len() < 2 {
         return Err(Issue::new(
             path,
@@ -142,7 +144,7 @@ fn step_counts(raw: &[RawStep], path: &FieldPath, ctx: &Ctx<'_>) -> Result<usize
     // The contact count is bounded and uniform before any contact is validated.
     let n_c = raw[0].contacts.len();
     for (k, s) in raw.iter().enumerate() {
-        let cpath = path.index(k).key("contacts");
+        let cpath = layout.contacts(k);
         if s.contacts.is_empty() {
             return Err(Issue::new(
                 &cpath,
@@ -185,38 +187,43 @@ fn step_counts(raw: &[RawStep], path: &FieldPath, ctx: &Ctx<'_>) -> Result<usize
 /// The steps, after [`step_counts`] and the total vertex count.
 fn steps(
     raw: &[RawStep],
-    path: &FieldPath,
+    layout: Layout,
     n_c: usize,
     ctx: &mut Ctx<'_>,
 ) -> Result<Vec<Step>, Issue> {
     let mut out: Vec<Step> = Vec::with_capacity(raw.len());
-    let mut previous: Option<(&RawPolygon, Arc<Polygon>)> = None;
+    // The last object given: as written, validated, and its vertices as written.
+    type Shared<'r> = (&'r RawPolygon, Arc<Polygon>, Arc<Vec<Point2<f64>>>);
+    let mut previous: Option<Shared<'_>> = None;
     let mut checks = 0usize;
     for (k, s) in raw.iter().enumerate() {
-        let spath = path.index(k);
         let object = match (&s.object, &previous) {
-            (None, Some((_, p))) => p.clone(),
+            (None, Some((_, p, w))) => (p.clone(), w.clone()),
             (None, None) => {
                 return Err(Issue::new(
-                    &spath.key("object"),
+                    &layout.object(k),
                     "step 0 has no object",
                     "an object polygon at step 0 (later steps may leave it out to repeat \
                      the previous one)",
                 ))
             }
             // The same polygon as the previous step's: share it (and validate it once).
-            (Some(r), Some((pr, p))) if *pr == r => p.clone(),
-            (Some(r), _) => Arc::new(polygon(r, &spath.key("object"), ctx)?.0),
+            (Some(r), Some((pr, p, w))) if *pr == r => (p.clone(), w.clone()),
+            (Some(r), _) => {
+                let (p, w) = polygon(r, &layout.object(k), ctx)?;
+                (Arc::new(p), Arc::new(w))
+            }
         };
         if let Some(r) = &s.object {
-            previous = Some((r, object.clone()));
+            previous = Some((r, object.0.clone(), object.1.clone()));
         }
-        let pose = finite_all(s.pose, &spath.key("pose"))?;
-        let h = positive(s.h.unwrap_or(1.0), &spath.key("h"), "time step h")?;
+        let (object, written) = object;
+        let pose = finite_all(s.pose, &layout.pose(k))?;
+        let h = positive(s.h.unwrap_or(1.0), &layout.h(k), "time step h")?;
         checks += n_c * object.len();
         if checks > ctx.limits.max_contact_checks {
             return Err(Issue::new(
-                &spath,
+                &layout.step(k),
                 format!(
                     "checking the contacts of steps 0..={k} against their objects' edges takes \
                      more than {} point-edge tests",
@@ -227,33 +234,14 @@ fn steps(
             ));
         }
         let mut contacts = Vec::with_capacity(n_c);
-        let object_name = format!("steps[{k}].object");
+        let name = layout.object_name(k);
+        let on = Object {
+            polygon: &object,
+            written: &written,
+            name: &name,
+        };
         for (i, c) in s.contacts.iter().enumerate() {
-            let cpath = spath.key("contacts").index(i);
-            let (ppath, tpath) = (cpath.key("point"), cpath.key("tangent"));
-            let point = finite_all(c.point, &ppath)?;
-            let raw_t = finite_all(c.tangent, &tpath)?;
-            let Some(tangent) = unit(raw_t) else {
-                return Err(Issue::new(
-                    &tpath,
-                    "the tangent has zero length",
-                    "a non-zero direction [dx, dy] (it is normalized on read)",
-                ));
-            };
-            let point = Point2::new(point[0], point[1]);
-            check_contact(
-                &object,
-                &point,
-                &tangent,
-                ctx.tol,
-                &ppath,
-                &tpath,
-                &object_name,
-            )?;
-            contacts.push(Contact {
-                point_o: point,
-                tangent_o: tangent,
-            });
+            contacts.push(contact(c, &on, ctx.tol, &layout.contact(k, i))?);
         }
         out.push(Step {
             object,

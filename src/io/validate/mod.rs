@@ -4,6 +4,7 @@
 //! Sizes are checked against [`Limits`] before anything that grows with them is built.
 
 mod contact;
+mod contacts;
 mod grasp;
 mod shape;
 mod totals;

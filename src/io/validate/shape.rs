@@ -210,8 +210,39 @@ pub(super) fn unit(v: [f64; 2]) -> Option<Vector2<f64>> {
     if m == 0.0 || !m.is_finite() {
         return None;
     }
-    let s = Vector2::new(v[0] / m, v[1] / m);
+    let u = Vector2::new(v[0], v[1]);
+    // Already unit to rounding (a tangent written out by `write_problem`): kept as it is, so
+    // that writing a problem and reading it back gives the same numbers.
+    if (u.norm_squared() - 1.0).abs() <= 4.0 * f64::EPSILON {
+        return Some(u);
+    }
+    let s = u / m;
     Some(s / s.norm())
+}
+
+/// The point of the boundary (edges as written) nearest to `p`: edge, t and the point.
+fn nearest_on_edges(written: &[Point2<f64>], p: &Point2<f64>) -> (usize, f64, Point2<f64>) {
+    let n = written.len();
+    let mut best = (f64::INFINITY, 0, 0.0, written[0]);
+    for e in 0..n {
+        let (a, b) = (written[e], written[(e + 1) % n]);
+        let ab = b - a;
+        let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+        let q = a + ab * t;
+        let d = (p - q).norm_squared();
+        if d < best.0 {
+            best = (d, e, t, q);
+        }
+    }
+    (best.1, best.2, best.3)
+}
+
+/// A position along an edge with six decimals, trailing zeros removed (`0.3`, `0.428571`).
+fn short(t: f64) -> String {
+    let s = format!("{t:.6}");
+    let s = s.trim_end_matches('0');
+    s.strip_suffix('.')
+        .map_or(s.to_owned(), |i| format!("{i}.0"))
 }
 
 fn distance2_to_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
@@ -230,8 +261,10 @@ fn distance2_to_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f6
 ///   the object (by more than `tangent_angle`): at a convex vertex a tangent along either edge
 ///   or outside the object is allowed; at a reflex vertex no tangent is possible (one of the
 ///   two senses always points inside).
+#[allow(clippy::too_many_arguments)] // the paths and names are only for the messages
 pub(super) fn check_contact(
     poly: &Polygon,
+    written: &[Point2<f64>],
     point: &Point2<f64>,
     tangent: &Vector2<f64>,
     tol: &crate::io::Tolerances,
@@ -254,16 +287,30 @@ pub(super) fn check_contact(
     }
     let best = best.sqrt();
     if best > eps {
+        let (e, t, near) = nearest_on_edges(written, point);
+        let (a, b) = (written[e], written[(e + 1) % written.len()]);
+        let reverse = if tangent.dot(&(b - a)) < 0.0 {
+            ", reverse = true"
+        } else {
+            ""
+        };
         return Err(Issue::new(
             point_path,
             format!(
-                "the contact point [{}, {}] is {best:.3e} away from the boundary of {object_name}",
-                point.x, point.y
+                "the contact point [{}, {}] is {best:.3e} away from the boundary of \
+                 {object_name}, whose nearest point [{}, {}] is on edge {e} at t = {}",
+                point.x,
+                point.y,
+                near.x,
+                near.y,
+                short(t)
             ),
             format!(
                 "a point on the object's boundary, in the object frame (tolerance {eps:.1e} = \
-                 {:.0e} x the object's size)",
-                tol.boundary_rel
+                 {:.0e} x the object's size), e.g. the contact {{ edge = {e}, t = {}{reverse} }} \
+                 (its tangent is the edge's direction, vertex {e} to the next)",
+                tol.boundary_rel,
+                short(t)
             ),
         ));
     }
@@ -343,8 +390,10 @@ mod tests {
 
     fn check(p: [f64; 2], d: [f64; 2]) -> Result<(), Issue> {
         let r = FieldPath::root();
+        let sq = square();
         check_contact(
-            &square(),
+            &sq,
+            sq.vertices(),
             &Point2::new(p[0], p[1]),
             &unit(d).unwrap(),
             &Tolerances::default(),
@@ -391,7 +440,7 @@ mod tests {
             ([1.0, -1.0], false),
             ([1.0, 0.0], false),
         ] {
-            let res = check_contact(&l, &at, &unit(d).unwrap(), &t, &r, &r, "o");
+            let res = check_contact(&l, l.vertices(), &at, &unit(d).unwrap(), &t, &r, &r, "o");
             assert_eq!(res.is_ok(), ok, "{d:?}");
         }
     }

@@ -14,7 +14,8 @@
 
 use super::shape::{own_vertex_count, too_many_vertices_in_all};
 use crate::io::error::{FieldPath, Issue};
-use crate::io::raw::{RawContactFile, RawPolygon};
+use crate::io::raw::{RawObstacle, RawPolygon, RawStep};
+use crate::io::shorthand::Layout;
 use crate::io::Limits;
 
 /// The running total, refused at the polygon that takes it over the limit.
@@ -43,24 +44,27 @@ impl<'a> Tally<'a> {
 
 /// The vertices of a contact problem's distinct polygons (step objects, then obstacles), or the
 /// refusal at the polygon where they pass `Limits::max_total_vertices`.
-pub(super) fn contact_vertices(raw: &RawContactFile, limits: &Limits) -> Result<usize, Issue> {
+pub(super) fn contact_vertices(
+    steps: &[RawStep],
+    layout: Layout,
+    obstacles: &[RawObstacle],
+    limits: &Limits,
+) -> Result<usize, Issue> {
     let mut tally = Tally::new(limits);
-    let root = FieldPath::root();
-    let steps = root.key("steps");
     // As in the step loop of validation: compared with the last object given, not with the
     // last distinct one.
     let mut previous: Option<&RawPolygon> = None;
-    for (k, s) in raw.steps.iter().enumerate() {
+    for (k, s) in steps.iter().enumerate() {
         if let Some(r) = &s.object {
             if previous != Some(r) {
-                tally.add(r, &steps.index(k).key("object"))?;
+                tally.add(r, &layout.object(k))?;
             }
             previous = Some(r);
         }
     }
-    let obstacles = root.key("obstacles");
-    for (i, o) in raw.obstacles.iter().enumerate() {
-        tally.add(&o.polygon, &obstacles.index(i).key("polygon"))?;
+    let path = FieldPath::root().key("obstacles");
+    for (i, o) in obstacles.iter().enumerate() {
+        tally.add(&o.polygon, &path.index(i).key("polygon"))?;
     }
     Ok(tally.total)
 }
@@ -83,6 +87,16 @@ pub(super) fn object_vertices<'r>(
 mod tests {
     use super::super::{contact_problem, grasp_problem, grasp_quality_problem, Ctx};
     use super::*;
+    use crate::io::raw::RawContactFile;
+
+    fn steps_vertices(raw: &RawContactFile, limits: &Limits) -> Result<usize, Issue> {
+        contact_vertices(
+            raw.steps.as_deref().unwrap(),
+            Layout::Steps,
+            &raw.obstacles,
+            limits,
+        )
+    }
     use crate::io::raw::{RawGraspFile, RawGraspQualityFile};
     use crate::io::Tolerances;
 
@@ -127,7 +141,7 @@ mod tests {
         let raw: RawContactFile = toml::from_str(&text).unwrap();
         let limits = Limits::default();
         let tol = Tolerances::default();
-        assert_eq!(contact_vertices(&raw, &limits).unwrap(), 28);
+        assert_eq!(steps_vertices(&raw, &limits).unwrap(), 28);
         let mut ctx = Ctx::new(&limits, &tol);
         contact_problem(&raw, &mut ctx).unwrap();
         assert_eq!(ctx.total_vertices, 28);
@@ -170,13 +184,13 @@ mod tests {
             max_total_vertices: 11,
             ..Limits::default()
         };
-        let e = contact_vertices(&raw, &limits).unwrap_err();
+        let e = steps_vertices(&raw, &limits).unwrap_err();
         assert_eq!(e.field.to_string(), "obstacles[0].polygon");
         let limits = Limits {
             max_total_vertices: 16,
             ..limits
         };
-        assert_eq!(contact_vertices(&raw, &limits), Ok(16));
+        assert_eq!(steps_vertices(&raw, &limits), Ok(16));
     }
 
     #[test]
@@ -185,7 +199,7 @@ mod tests {
         let negative = "{ regular = 9000, radius = -1.0 }";
         let text = contact_text(&[Some(A), None], &[huge, negative, C]);
         let raw: RawContactFile = toml::from_str(&text).unwrap();
-        assert_eq!(contact_vertices(&raw, &Limits::default()), Ok(8));
+        assert_eq!(steps_vertices(&raw, &Limits::default()), Ok(8));
         // Validation then reports the polygon's own error.
         let (limits, tol) = (Limits::default(), Tolerances::default());
         let e = contact_problem(&raw, &mut Ctx::new(&limits, &tol)).unwrap_err();
