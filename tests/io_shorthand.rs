@@ -430,6 +430,18 @@ fn the_short_cam_is_the_canonical_cam() {
 }
 
 #[test]
+fn the_short_square_slide_has_the_canonical_steps() {
+    let short = contact(load_problem("problems/square-slide-short.toml").unwrap());
+    let full = contact(load_problem("problems/square-slide.toml").unwrap());
+    // The solver table may differ (the canonical file's solver settings are its own).
+    let full = ContactProblem {
+        solver: short.solver.clone(),
+        ..full
+    };
+    assert_same(&short, &full);
+}
+
+#[test]
 fn the_box_tipping_file_is_short_and_loads() {
     let text = std::fs::read_to_string("problems/box-tipping-short.toml").unwrap();
     assert!(text.lines().count() < 40);

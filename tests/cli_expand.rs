@@ -1,0 +1,118 @@
+//! `effopt expand`: the canonical form on stdout, equal to the file it came from when read back,
+//! and solving the expansion gives the same solution as solving the shorthand.
+
+use assert_cmd::Command;
+use effopt::io::load_problem;
+use std::path::Path;
+
+fn effopt() -> Command {
+    Command::cargo_bin("effopt").unwrap()
+}
+
+fn expand(file: &str, format: &str) -> String {
+    let out = effopt()
+        .args(["expand", file, "--format", format])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    String::from_utf8(out).unwrap()
+}
+
+#[test]
+fn expand_prints_a_canonical_file_equal_to_the_shorthand() {
+    let dir = tempfile::tempdir().unwrap();
+    for file in [
+        "problems/cam-short.toml",
+        "problems/box-tipping-short.toml",
+        "problems/grasp-torque.toml",
+    ] {
+        let original = load_problem(file).unwrap();
+        for (format, ext) in [("toml", "toml"), ("json", "json")] {
+            let text = expand(file, format);
+            if file.ends_with("short.toml") {
+                assert!(text.contains("steps") && !text.contains("motion"), "{text}");
+            }
+            let path = dir.path().join(format!("expanded.{ext}"));
+            std::fs::write(&path, &text).unwrap();
+            assert_eq!(load_problem(&path).unwrap(), original, "{file} as {format}");
+        }
+    }
+    // TOML is the default.
+    let out = effopt()
+        .args(["expand", "problems/cam-short.toml"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    assert_eq!(
+        String::from_utf8(out).unwrap(),
+        expand("problems/cam-short.toml", "toml")
+    );
+}
+
+#[test]
+fn expand_refuses_an_invalid_file_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string("problems/cam-short.toml")
+        .unwrap()
+        .replace("edge = 3", "edge = 7");
+    std::fs::write(&path, text).unwrap();
+    let out = effopt()
+        .arg("expand")
+        .arg(&path)
+        .assert()
+        .code(2)
+        .get_output()
+        .clone();
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains(": contacts[0].edge: edge index 7"), "{err}");
+}
+
+fn solve(problem: &Path, out: &Path) -> serde_json::Value {
+    effopt()
+        .arg("solve")
+        .arg(problem)
+        .args(["--no-figures", "--quiet", "--out"])
+        .arg(out)
+        .assert()
+        .success();
+    serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn solving_the_expansion_gives_the_shorthands_solution() {
+    let dir = tempfile::tempdir().unwrap();
+    // The square slide with N_t = 6: a solve of some 60 iterations.
+    let text = std::fs::read_to_string("problems/square-slide-short.toml")
+        .unwrap()
+        .replace("steps = 20", "steps = 6")
+        .replace("step = 20", "step = 6");
+    let short = dir.path().join("short.toml");
+    std::fs::write(&short, text).unwrap();
+    let expanded = dir.path().join("expanded.toml");
+    std::fs::write(&expanded, expand(short.to_str().unwrap(), "toml")).unwrap();
+    assert_eq!(
+        load_problem(&short).unwrap(),
+        load_problem(&expanded).unwrap()
+    );
+    let a = solve(&short, &dir.path().join("a"));
+    let b = solve(&expanded, &dir.path().join("b"));
+    assert_eq!(a["status"], "solved", "{a}");
+    assert!(a["iterations"].as_u64().unwrap() > 0, "{a}");
+    for key in [
+        "status",
+        "objective",
+        "iterations",
+        "max_violation",
+        "effector",
+        "path_length",
+        "surfaces",
+    ] {
+        assert_eq!(a[key], b[key], "{key}");
+    }
+}
