@@ -1,5 +1,6 @@
 //! `effopt expand`: the canonical form on stdout, equal to the file it came from when read back,
-//! and solving the expansion gives the same solution as solving the shorthand.
+//! and solving the expansion gives the same solution as solving the shorthand. Also
+//! `effopt check --json`, which reports the expanded problem's counts.
 
 use assert_cmd::Command;
 use effopt::io::load_problem;
@@ -115,4 +116,69 @@ fn solving_the_expansion_gives_the_shorthands_solution() {
     ] {
         assert_eq!(a[key], b[key], "{key}");
     }
+}
+
+#[test]
+fn check_json_prints_one_object_per_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string("problems/cam-short.toml")
+        .unwrap()
+        .replace("steps = 10", "steps = 0");
+    std::fs::write(&bad, &text).unwrap();
+    let out = effopt()
+        .args([
+            "check",
+            "--json",
+            "problems/cam-short.toml",
+            "problems/square-slide-short.toml",
+            "problems/grasp-torque.toml",
+        ])
+        .arg(&bad)
+        .assert()
+        .code(2)
+        .get_output()
+        .stdout
+        .clone();
+    let lines: Vec<serde_json::Value> = String::from_utf8(out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    let cam = &lines[0];
+    assert_eq!(cam["valid"], true);
+    assert_eq!(cam["kind"], "contact");
+    assert_eq!(
+        (cam["intervals"].as_u64(), cam["steps"].as_u64()),
+        (Some(10), Some(11))
+    );
+    assert_eq!(
+        (cam["contacts"].as_u64(), cam["dofs"].as_u64()),
+        (Some(1), Some(1))
+    );
+    assert_eq!(cam["fully_determined"], true);
+    assert_eq!(cam["over_determined"], false);
+    assert_eq!(lines[1]["fully_determined"], false);
+    assert_eq!(lines[2]["kind"], "grasp");
+    assert_eq!(lines[2]["objects"], 4);
+    let e = &lines[3];
+    assert_eq!(e["valid"], false);
+    assert_eq!(e["field"], "motion.steps");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("steps = 0"))
+        .unwrap()
+        + 1;
+    assert_eq!(
+        (e["line"].as_u64(), e["column"].as_u64()),
+        (Some(line as u64), Some(9))
+    );
+    assert!(
+        e["error"]
+            .as_str()
+            .unwrap()
+            .contains("N_t = 0 is out of range"),
+        "{e}"
+    );
 }

@@ -42,7 +42,7 @@ pub(super) fn contact(
         Issue::new(
             &path.key(field),
             format!("`{field}` does not go with `{form}`"),
-            format!("{why}; a contact is one of {FORMS}"),
+            format!("a contact in one form only ({why}): {FORMS}"),
         )
     };
     let given = |field: &str| match field {
