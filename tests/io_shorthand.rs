@@ -378,6 +378,23 @@ fn shorthand_errors_name_the_field_written() {
 }
 
 #[test]
+fn the_shorthand_reads_the_same_in_json() {
+    let toml_text = format!(
+        "{HEAD}[object]\npolygon = {{ regular = 6, radius = 1 }}\n[motion]\nsteps = 3\nh = [1, 0.5, 2]\n\
+         keyframes = [{{ step = 0, pose = [0, 0, 0] }}, {{ step = 3, pose = [1, 0, 1] }}]\n\
+         [[contacts]]\nedge = 2\nt = {{ from = 0, to = 1 }}\n[[contacts]]\nvertex = 4\nreverse = true\n"
+    );
+    let json_text = r#"{"kind": "contact", "effector": {"dofs": ["x", "y"]},
+        "object": {"polygon": {"regular": 6, "radius": 1}},
+        "motion": {"steps": 3, "h": [1, 0.5, 2],
+                   "keyframes": [{"step": 0, "pose": [0, 0, 0]}, {"step": 3, "pose": [1, 0, 1]}]},
+        "contacts": [{"edge": 2, "t": {"from": 0, "to": 1}}, {"vertex": 4, "reverse": true}]}"#;
+    assert_eq!(toml(&toml_text).unwrap(), json(json_text).unwrap());
+    let bad = json_text.replace("\"to\": 1", "\"to\": 2");
+    bad_json(&bad, "contacts[0].t.to", Some("2}}"), "outside the edge");
+}
+
+#[test]
 fn neither_steps_nor_shorthand_is_refused() {
     bad_toml(HEAD, "steps", None, "required field `steps` is missing");
 }
