@@ -28,6 +28,10 @@ t = 0.75                                       # tangent: the edge's direction (
 # sliding: t = { from = 0.2, to = 0.8 } (linear in k); or { vertex = i }; or point/tangent
 "#;
 
+/// The example's last angle, as written there (not exactly -pi/2).
+#[allow(clippy::approx_constant)]
+const CONTRACT_END_ANGLE: f64 = -1.5708;
+
 fn load(text: &str) -> ContactProblem {
     match toml(text) {
         Ok(p) => contact(p),
@@ -70,7 +74,7 @@ fn the_contract_example_is_accepted_as_written() {
     let p = load(&format!("{HEAD}{CONTRACT_EXAMPLE}"));
     assert_eq!((p.num_intervals(), p.num_contacts()), (20, 1));
     assert_eq!(p.steps[0].pose.to_array(), [0.0, 0.3, 0.0]);
-    assert_eq!(p.steps[20].pose.to_array(), [0.5, 0.8, -1.5708]);
+    assert_eq!(p.steps[20].pose.to_array(), [0.5, 0.8, CONTRACT_END_ANGLE]);
     assert!(p.steps.iter().all(|s| s.h == 1.0));
     // Edge 3 of the rectangle is its left side, from [-0.5, 0.3] down to [-0.5, -0.3].
     let c = p.steps[7].contacts[0];
@@ -88,7 +92,7 @@ fn the_contract_example_is_accepted_as_written() {
     for (k, s) in p.steps.iter().enumerate() {
         let w = s.pose.transform_point(&local);
         assert!((w.coords - c).norm() < 1e-12, "step {k}: {w} vs {c}");
-        assert!((s.pose.theta - (-1.5708 * k as f64 / 20.0)).abs() < 1e-12);
+        assert!((s.pose.theta - (CONTRACT_END_ANGLE * k as f64 / 20.0)).abs() < 1e-12);
     }
 }
 
