@@ -476,3 +476,42 @@ fn the_box_tipping_file_is_short_and_loads() {
     let end = p.steps[20].pose.to_array();
     assert!((end[0] - 0.8).abs() < 1e-12 && (end[1] - 0.5).abs() < 1e-12);
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Any two keyframes whose angles differ by less than a turn: the expansion starts and ends
+    /// at them exactly, turns linearly, keeps the motion's fixed point still (a constant
+    /// twist), and reads back equal after writing.
+    #[test]
+    fn se2_keyframes_are_a_constant_twist(
+        x0 in -3.0..3.0f64, y0 in -3.0..3.0f64, a0 in -4.0..4.0f64,
+        x1 in -3.0..3.0f64, y1 in -3.0..3.0f64, turn in 0.05..6.0f64, negative: bool,
+        n_t in 1usize..25,
+    ) {
+        let a1 = if negative { a0 - turn } else { a0 + turn };
+        let text = format!(
+            "{HEAD}[object]\npolygon = {{ regular = 7, radius = 0.5 }}\n[motion]\nsteps = {n_t}\n\
+             keyframes = [{{ step = 0, pose = [{x0:?}, {y0:?}, {a0:?}] }}, \
+             {{ step = {n_t}, pose = [{x1:?}, {y1:?}, {a1:?}] }}]\n\
+             [[contacts]]\nedge = 2\nt = {{ from = 0.1, to = 0.9 }}\n"
+        );
+        let p = load(&text);
+        proptest::prop_assert_eq!(p.steps[0].pose.to_array(), [x0, y0, a0]);
+        proptest::prop_assert_eq!(p.steps[n_t].pose.to_array(), [x1, y1, a1]);
+        let (t0, t1) = (p.steps[0].pose, p.steps[n_t].pose);
+        let phi = a1 - a0;
+        let r = nalgebra::Matrix2::new(phi.cos(), -phi.sin(), phi.sin(), phi.cos());
+        let c = (nalgebra::Matrix2::identity() - r).try_inverse().unwrap()
+            * (t1.translation() - r * t0.translation());
+        let local = t0.inverse_transform_point(&c.into());
+        for (k, s) in p.steps.iter().enumerate() {
+            let w = s.pose.transform_point(&local);
+            proptest::prop_assert!((w.coords - c).norm() < 1e-9 * (1.0 + c.norm()), "step {}", k);
+            let theta = a0 + phi * k as f64 / n_t as f64;
+            proptest::prop_assert!((s.pose.theta - theta).abs() < 1e-12);
+        }
+        let written = write_problem(&Problem::Contact(p.clone()), Format::Toml).unwrap();
+        proptest::prop_assert_eq!(contact(toml(&written).unwrap()), p);
+    }
+}
