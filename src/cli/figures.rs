@@ -47,22 +47,22 @@ pub fn write_contact_figures(
     write_files(out, files)
 }
 
-/// The kept designs of a grasp solution as the renderer's input (designs without jaw polygons
-/// are left out).
+/// The design of a kept gripper as the renderer's input; `None` without jaw polygons.
+fn design(s: &effopt::grasp::solution::GripperSolution) -> Option<GraspDesign> {
+    let jaws = s.jaws.as_ref()?;
+    let poly = |v: &Vec<[f64; 2]>| v.iter().map(|p| Point2::new(p[0], p[1])).collect();
+    Some(GraspDesign {
+        cost: Some(s.cost),
+        grasps: s.configurations(),
+        jaws: [poly(&jaws[0]), poly(&jaws[1])],
+    })
+}
+
+/// The kept designs of a grasp solution as the renderer's input: the leading complete ones
+/// (incomplete designs rank last and have no jaws to draw), so that `grasp-N.svg` is always
+/// `solutions[N - 1]`.
 fn designs(solution: &GraspSolution) -> Vec<GraspDesign> {
-    solution
-        .solutions
-        .iter()
-        .filter_map(|s| {
-            let jaws = s.jaws.as_ref()?;
-            let poly = |v: &Vec<[f64; 2]>| v.iter().map(|p| Point2::new(p[0], p[1])).collect();
-            Some(GraspDesign {
-                cost: Some(s.cost),
-                grasps: s.configurations(),
-                jaws: [poly(&jaws[0]), poly(&jaws[1])],
-            })
-        })
-        .collect()
+    solution.solutions.iter().map_while(design).collect()
 }
 
 /// Writes `grasp-1.svg`, `grasp-2.svg`, ... (one per kept solution) into `out`.
@@ -183,6 +183,10 @@ pub struct ExportArgs {
     /// The problem file (default: `problem.toml` or `problem.json` beside the solution).
     #[arg(long)]
     problem: Option<PathBuf>,
+    /// Grasp solutions: which kept design to export, numbered as in `solution.json` and
+    /// `grasp-N.svg` (1 = the best).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    rank: u64,
     /// Output file or folder (default: beside the solution, `profile.<ext>`, a name no figure
     /// uses, or `jaw-0.<ext>` and `jaw-1.<ext>`).
     #[arg(long, short)]
@@ -263,10 +267,21 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
             )])
         }),
         Problem::Grasp(p) => read_json::<GraspSolution>(&args.solution).and_then(|s| {
-            let design = designs(&s).into_iter().next().ok_or_else(|| {
+            let index = usize::try_from(args.rank - 1).unwrap_or(usize::MAX);
+            let kept = s.solutions.get(index).ok_or_else(|| {
                 format!(
-                    "{}: the solution has no gripper with jaw polygons",
-                    args.solution.display()
+                    "{}: --rank {}: the solution keeps {} designs",
+                    args.solution.display(),
+                    args.rank,
+                    s.solutions.len()
+                )
+            })?;
+            let design = design(kept).ok_or_else(|| {
+                format!(
+                    "{}: design {} has no jaw polygons: {}",
+                    args.solution.display(),
+                    args.rank,
+                    kept.reason.as_deref().unwrap_or("they could not be built")
                 )
             })?;
             let profiles = jaw_profiles(&design).map_err(|e| e.to_string())?;

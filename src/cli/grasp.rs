@@ -18,10 +18,8 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use effopt::grasp::cost::file_cost_terms;
-use effopt::grasp::jaws::JawSettings;
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
 use effopt::grasp::nlp::keepout::KeepoutSettings;
-use effopt::grasp::nlp::{max_diameter, GraspSettings};
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
 use effopt::io::{load_problem, write_json_atomic, Problem};
@@ -103,11 +101,6 @@ pub fn settings(jaw_keepout: bool) -> MultistartSettings {
     s
 }
 
-/// The constraint tolerance that decides which runs count as solved.
-fn tolerance(settings: &MultistartSettings) -> f64 {
-    settings.nlp.constraint_tolerance
-}
-
 /// Runs `runs` of `problem` on `jobs` worker processes (in this process when `jobs <= 1`),
 /// drawing progress when `progress`. After a Ctrl-C or past `deadline` no new run is started
 /// and the runs under way finish. Returns the outcomes in run order.
@@ -135,7 +128,7 @@ pub fn run_all(
     let mut best = f64::INFINITY;
     let mut outcomes = Vec::with_capacity(runs.len());
     let mut record = |o: RunOutcome, outcomes: &mut Vec<RunOutcome>| {
-        if o.is_feasible(tolerance(&settings)) {
+        if o.is_usable() {
             best = best.min(o.cost.unwrap_or(f64::INFINITY));
         }
         if let Some(bar) = &bar {
@@ -227,21 +220,17 @@ pub(super) fn run_guarded(
     multistart::run_isolated(problem, run, settings, file_cost_terms(problem))
 }
 
-/// Builds the jaw polygons of every kept solution (Sec. 3.1.2 steps 1-4) with the NLP's sweep
-/// length; returns the reasons for the solutions whose jaws could not be built.
-fn attach_jaws(problem: &GraspProblem, solution: &mut GraspSolution) -> Vec<String> {
-    let nlp = GraspSettings::default();
-    let settings = JawSettings {
-        sweep_length: Some(
-            nlp.sweep_length
-                .unwrap_or(nlp.sweep_factor * max_diameter(problem)),
-        ),
-        ..JawSettings::default()
-    };
-    multistart::attach_jaws(problem, solution, &settings)
-        .into_iter()
+/// The notes of the kept designs that are not complete (their jaws could not be built).
+fn incomplete_notes(solution: &GraspSolution) -> Vec<String> {
+    solution
+        .solutions
+        .iter()
         .enumerate()
-        .filter_map(|(i, e)| e.map(|e| format!("solution {}: no jaw polygons: {e}", i + 1)))
+        .filter(|(_, s)| !s.complete)
+        .map(|(i, s)| {
+            let why = s.reason.as_deref().unwrap_or("no jaw polygons");
+            format!("design {} (run {}) is incomplete: {why}", i + 1, s.run)
+        })
         .collect()
 }
 
@@ -300,7 +289,6 @@ pub fn solve(
             return Outcome::Error;
         }
     };
-    let tol = tolerance(&settings(jaw_keepout));
     let failures: Vec<String> = outcomes
         .iter()
         .filter(|o| o.status == Status::Failed)
@@ -319,7 +307,7 @@ pub fn solve(
             "time limit"
         }
     });
-    let kept = ShardOutcomes::from_outcomes(outcomes, problem.keep, tol);
+    let kept = ShardOutcomes::from_outcomes(outcomes, problem.keep);
     // A shard stopped early is not the slice `effopt merge` expects: no shard.json for it, and
     // none left over from an earlier run into the same folder.
     if spec.count > 1 && stopped.is_some() {
@@ -349,7 +337,14 @@ pub fn solve(
     }
     let mut solution = multistart::select_merged(&kept);
     solution.seconds = started.elapsed().as_secs_f64();
-    let notes = attach_jaws(problem, &mut solution);
+    solution.stopped = stopped.map(|why| {
+        if why == "interrupted" {
+            Status::Interrupted
+        } else {
+            Status::TimeLimit
+        }
+    });
+    let notes = incomplete_notes(&solution);
     let path = out.join("solution.json");
     if let Err(e) = write_json_atomic(&path, &solution) {
         eprintln!("error: {e}");
@@ -402,7 +397,7 @@ pub fn solve(
             );
         }
     }
-    if stopped.is_none() && best.is_some_and(|b| b.status == Status::Solved) {
+    if solution.usable_best().is_some() {
         Outcome::Success
     } else {
         Outcome::NoSolution
@@ -496,14 +491,12 @@ pub fn merge(args: &MergeArgs) -> Outcome {
         Ok(p) => p,
         Err(outcome) => return outcome,
     };
-    let tol = tolerance(&MultistartSettings::default());
     let merged = ShardOutcomes::merge(
         files.into_iter().map(|f| f.outcomes).collect(),
         problem.keep,
-        tol,
     );
-    let mut solution = multistart::select_merged(&merged);
-    let notes = attach_jaws(&problem, &mut solution);
+    let solution = multistart::select_merged(&merged);
+    let notes = incomplete_notes(&solution);
     if let Err(e) = std::fs::create_dir_all(&args.out) {
         eprintln!("error: cannot create {}: {e}", args.out.display());
         return Outcome::Error;

@@ -239,7 +239,7 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
     if solution.status == Status::Interrupted
         && observer.stop_reason() == Some(StopReason::TimeLimit)
     {
-        solution.status = Status::TimeLimit;
+        solution.time_limited(problem.solver.tolerance);
     }
     let path = job.out.join("solution.json");
     if let Err(e) = write_json_atomic(&path, &solution) {
@@ -271,7 +271,7 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
             eprintln!("  wrote {}", f.display());
         }
     }
-    if solution.status == Status::Solved {
+    if solution.status.is_usable() {
         Outcome::Success
     } else {
         Outcome::NoSolution

@@ -1,16 +1,19 @@
 //! `effopt verify PROBLEM SOLUTION`: recomputes every constraint family from the two files with
-//! the geometry kernel (not through the solver's constraint code) and prints each family's
-//! worst violation. Exit 0 when all are within the problem's tolerance, 3 when not, 2 when a
-//! file is invalid or the two do not fit together.
+//! the geometry kernel (not through the solver's constraint code), prints each family's worst
+//! violation, and recomputes every number the solution reports (objective or cost, quality per
+//! object, `max_violation`) and compares it with the written one; a usable status on a
+//! violated point is a mismatch too. Every kept grasp design is checked. Exit 0 when all are
+//! within the problem's tolerance and match, 3 when not, 2 when a file is invalid or the two
+//! do not fit together (object, step or contact counts).
 
 use std::path::PathBuf;
 
 use effopt::contact::solution::ContactSolution;
 use effopt::contact::verify::verify;
-use effopt::grasp::nlp::{max_diameter, GraspSettings};
+use effopt::grasp::nlp::GraspSettings;
 use effopt::grasp::problem::GraspProblem;
+use effopt::grasp::recheck::recheck_design;
 use effopt::grasp::solution::GraspSolution;
-use effopt::grasp::verify::{verify_grasp_with, VerifySettings};
 use effopt::io::{load_problem, Problem};
 
 use super::Outcome;
@@ -64,12 +67,53 @@ pub fn run(args: &Args) -> Outcome {
                     if value <= tol { "ok" } else { "VIOLATED" }
                 );
             }
+            let mut mismatches = Vec::new();
+            // The written max_violation is the contract's (continuity, -phi, rates); the
+            // largest row above also counts the consistency checks.
+            let recomputed = v.max_violation();
+            if !(solution.max_violation.is_finite()
+                && (solution.max_violation - recomputed).abs() <= tol)
+            {
+                mismatches.push(format!(
+                    "max_violation {:.3e} written, {recomputed:.3e} recomputed",
+                    solution.max_violation
+                ));
+            }
+            let objective_tol = 1e-6 * solution.objective.abs().max(v.objective.abs())
+                + tol * (problem.steps.len() * problem.num_contacts()) as f64;
+            if !(solution.objective.is_finite()
+                && (solution.objective - v.objective).abs() <= objective_tol)
+            {
+                mismatches.push(format!(
+                    "objective {:.9e} written, {:.9e} recomputed",
+                    solution.objective, v.objective
+                ));
+            }
+            let passed = v.passed(tol);
+            if solution.status.is_usable() && !passed {
+                mismatches.push(format!(
+                    "status {} written, but a constraint family is violated",
+                    solution.status
+                ));
+            }
             println!(
-                "{:<24} {:>10.3e}  (tolerance {tol:.1e})",
-                "max_violation",
-                v.max_violation()
+                "{:<24} {:>10.3e}  {}  (largest row; tolerance {tol:.1e})",
+                "largest violation",
+                v.largest(),
+                if passed { "ok" } else { "VIOLATED" }
             );
-            if v.passed(tol) {
+            println!(
+                "{:<24} {:>10.3e}  (written {:.3e})",
+                "max_violation", recomputed, solution.max_violation
+            );
+            println!(
+                "{:<24} {:>10.3e}  (written {:.3e})",
+                "objective", v.objective, solution.objective
+            );
+            for m in &mismatches {
+                println!("MISMATCH: {m}");
+            }
+            if passed && mismatches.is_empty() {
                 Outcome::Success
             } else {
                 Outcome::NoSolution
@@ -86,9 +130,11 @@ pub fn run(args: &Args) -> Outcome {
     }
 }
 
-/// Verifies every kept gripper of a grasp solution: contact clearance against the swept
-/// composites (with the NLP's sweep length), edge positions, the grasp QPs re-solved, and the
-/// jaw polygons against every object. Exit 0 when the best gripper passes.
+/// Verifies every kept gripper of a grasp solution ([`recheck_design`]): contact clearance
+/// against the swept composites (with the NLP's sweep length), edge positions, the grasp QPs
+/// re-solved, the jaw polygons against every object, and every written number (cost, quality
+/// per object, `max_violation`, status, `complete`) recomputed. Exit 0 when every kept design
+/// passes and matches, 3 when one does not, 2 when a design does not fit the problem's shape.
 fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outcome {
     let solution: GraspSolution = match super::figures::read_json(path) {
         Ok(s) => s,
@@ -97,28 +143,37 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outc
             return Outcome::InvalidInput;
         }
     };
-    let nlp = GraspSettings::default();
-    let settings = VerifySettings {
-        tolerance: nlp.constraint_tolerance,
-        sweep_length: Some(
-            nlp.sweep_length
-                .unwrap_or(nlp.sweep_factor * max_diameter(problem)),
-        ),
-    };
     if solution.solutions.is_empty() {
         println!("no gripper to verify: every run failed");
         return Outcome::NoSolution;
     }
-    let mut best_passed = false;
+    let nlp = GraspSettings::default();
+    let mut all_passed = true;
     for (rank, s) in solution.solutions.iter().enumerate() {
-        let grasps = s.configurations();
-        let v = verify_grasp_with(problem, &grasps, s.jaws.as_ref(), &settings);
+        let check = match recheck_design(problem, s, &nlp) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!(
+                    "error: {}: design {}: does not fit the problem: {e}",
+                    path.display(),
+                    rank + 1
+                );
+                return Outcome::InvalidInput;
+            }
+        };
+        let v = &check.verification;
+        let passed = check.passed();
+        all_passed &= passed;
         println!(
-            "gripper {}: {} (max violation {:.3e}, tolerance {:.1e})",
+            "gripper {} (run {}, {}{}): {} (largest violation {:.3e}, tolerance {:.1e}; lengths in units of {:.6e})",
             rank + 1,
-            if v.passed { "ok" } else { "VIOLATED" },
+            s.run,
+            s.status,
+            if s.complete { "" } else { ", incomplete" },
+            if passed { "ok" } else { "VIOLATED" },
             v.max_violation,
-            v.tolerance
+            v.tolerance,
+            check.length
         );
         let families = [
             ("contact clearance (3.3)", &v.contact_clearance),
@@ -143,14 +198,20 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outc
                 );
             }
         }
+        if s.jaws.is_none() {
+            println!(
+                "  no jaw polygons: {}",
+                s.reason.as_deref().unwrap_or("none written")
+            );
+        }
         for e in &v.errors {
             println!("  error: {e}");
         }
-        if rank == 0 {
-            best_passed = v.passed;
+        for m in &check.mismatches {
+            println!("  MISMATCH: {m}");
         }
     }
-    if best_passed {
+    if all_passed {
         Outcome::Success
     } else {
         Outcome::NoSolution

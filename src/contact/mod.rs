@@ -84,7 +84,10 @@ pub use problem::{
 pub use solution::ContactSolution;
 
 use crate::geometry::composite::{SdfSettings, Smoothing};
-use crate::nlp::{IpoptStatus, Observer, OptionValue, SolverError, SolverOptions, Status};
+use crate::nlp::residuals::Multipliers;
+use crate::nlp::{
+    IpoptStatus, Observer, OptionValue, Residuals, SolverError, SolverOptions, Status, Termination,
+};
 use constraints::Violations;
 use costs::CostFunction;
 use layout::{LayoutError, ReducedOptions};
@@ -350,9 +353,10 @@ fn solve_sdf<'o>(
         _ => None,
     };
     let retry = requested == Parameterization::Auto
+        && !first.solution.status.is_usable()
         && !matches!(
             first.solution.status,
-            Status::Solved | Status::Interrupted | Status::TimeLimit
+            Status::Interrupted | Status::TimeLimit
         );
     let mut best = first;
     if let (true, Some(second_param)) = (retry, other) {
@@ -367,8 +371,8 @@ fn solve_sdf<'o>(
         );
         if let Ok(second) = solve_once(&warm, options, second_param, sdf, extra, observer) {
             let iterations = best.solution.iterations + second.solution.iterations;
-            let better = second.solution.status == Status::Solved
-                || (best.solution.status != Status::Solved
+            let better = second.solution.status.is_usable()
+                || (!best.solution.status.is_usable()
                     && second.solution.max_violation < best.solution.max_violation);
             if better {
                 best = second;
@@ -444,7 +448,8 @@ fn solve_once<'o>(
     }
     let observer = observer.map(|o| o as &mut dyn Observer);
     let result = crate::nlp::Solver::new(opts).solve(&mut nlp, observer)?;
-    if nlp.evaluate(&result.x).is_err() {
+    let from_start = nlp.evaluate(&result.x).is_err();
+    if from_start {
         // The final iterate cannot be evaluated (a failed solve): report the start instead.
         let x0 = nlp.initial_x().to_vec();
         nlp.evaluate(&x0).map_err(|e| {
@@ -460,10 +465,18 @@ fn solve_once<'o>(
     solution.objective = result.objective;
     solution.iterations = result.iterations;
     solution.max_violation = violations.max();
-    solution.status = match result.status {
-        Status::Solved if solution.max_violation > tol => Status::NotConverged,
-        s => s,
+    solution.residuals = if from_start {
+        let x0 = nlp.initial_x().to_vec();
+        Residuals::primal_only(&mut nlp, &x0, "the written point is the initial guess")
+    } else {
+        let m = Multipliers {
+            lambda: &result.lambda,
+            z_lower: &result.z_lower,
+            z_upper: &result.z_upper,
+        };
+        Residuals::kkt(&mut nlp, &result.x, m)
     };
+    solution.conclude(Termination::ipopt(result.ipopt_status), tol, from_start);
     Ok(ContactOutcome {
         solution,
         violations,

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::State;
-use crate::nlp::Status;
+use crate::nlp::{classify, Residuals, Status, StopRule, Termination};
 
 /// The `kind` tag of a contact solution: always `"contact"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -23,9 +23,17 @@ pub enum ContactKind {
 pub struct ContactSolution {
     /// Always `"contact"`.
     pub kind: ContactKind,
-    /// How the solve ended; `solved` only when Ipopt converged *and* `max_violation` is within
-    /// the problem's tolerance.
+    /// How the solve ended ([`crate::nlp::classify`]): `solved` only when Ipopt met its
+    /// tolerance *and* `max_violation` is within the problem's tolerance; `feasible` when the
+    /// latter holds and the solve ended by another rule.
     pub status: Status,
+    /// Ipopt's status and the stopping rule that ended the solve.
+    pub termination: Termination,
+    /// The NLP's KKT residuals at the written point.
+    pub residuals: Residuals,
+    /// Why the written point is not usable (any status but `solved` and `feasible`), in words.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     /// The cost `J` at the final iterate.
     pub objective: f64,
     /// Ipopt iterations.
@@ -52,6 +60,9 @@ impl ContactSolution {
         Self {
             kind: ContactKind::Contact,
             status: Status::Failed,
+            termination: Termination::not_run(),
+            residuals: Residuals::unknown("no solve ran"),
+            reason: None,
             objective: f64::NAN,
             iterations: 0,
             seconds: 0.0,
@@ -71,5 +82,48 @@ impl ContactSolution {
                 })
                 .collect(),
         }
+    }
+}
+
+impl ContactSolution {
+    /// Sets `termination`, `status` and `reason` from the rule that ended the solve and the
+    /// exact check of the written point (`max_violation` within `tolerance`): the library's one
+    /// termination model ([`crate::nlp::classify`]). `from_start` says the written point is not
+    /// Ipopt's last iterate but the initial guess (the last one could not be evaluated), which
+    /// is never `solved`.
+    pub fn conclude(&mut self, termination: Termination, tolerance: f64, from_start: bool) {
+        let passes = self.max_violation.is_finite() && self.max_violation <= tolerance;
+        let mut status = classify(termination.rule, passes);
+        if from_start && status == Status::Solved {
+            status = Status::Feasible;
+        }
+        self.status = status;
+        self.reason = (!status.is_usable()).then(|| {
+            let ipopt = termination.ipopt.as_deref().unwrap_or("no Ipopt status");
+            let point = if from_start {
+                "Ipopt's last iterate could not be evaluated, the initial guess is written"
+                    .to_owned()
+            } else if passes {
+                "the written point passes the exact check".to_owned()
+            } else {
+                format!(
+                    "max_violation {:.3e} exceeds the tolerance {tolerance:.1e}",
+                    self.max_violation
+                )
+            };
+            format!("{status}: Ipopt ended with {ipopt} ({:?}); {point}", termination.rule)
+        });
+        self.termination = termination;
+    }
+
+    /// The solve was stopped by a time limit (an observer's, reported by Ipopt as a stop on
+    /// request): the rule becomes `time_limit`, and the status `feasible` or `time_limit` by
+    /// the exact check.
+    pub fn time_limited(&mut self, tolerance: f64) {
+        let termination = Termination {
+            rule: StopRule::TimeLimit,
+            ..self.termination.clone()
+        };
+        self.conclude(termination, tolerance, false);
     }
 }

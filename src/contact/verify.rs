@@ -7,7 +7,7 @@ use std::sync::Arc;
 use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
-use crate::contact::problem::ContactProblem;
+use crate::contact::problem::{ContactProblem, CostKind};
 use crate::contact::solution::ContactSolution;
 use crate::contact::ContactError;
 use crate::geometry::composite::{Composite, Member};
@@ -30,6 +30,9 @@ pub struct Verification {
     /// The largest distance between a reported surface point and `p_i^E[k]` recomputed from
     /// the reported effector poses.
     pub surfaces: f64,
+    /// The cost `J` of Sec. 2.5 recomputed from the problem's `[[cost]]` terms at the reported
+    /// poses and path lengths (the signed distances with fresh composites).
+    pub objective: f64,
 }
 
 impl Verification {
@@ -45,7 +48,13 @@ impl Verification {
 
     /// True when every family, including the consistency checks, is within `tol`.
     pub fn passed(&self, tol: f64) -> bool {
-        self.max_violation() <= tol && self.fixed_dofs <= tol && self.surfaces <= tol
+        self.largest() <= tol
+    }
+
+    /// The largest value over every family, the consistency checks included (what the summary
+    /// of `effopt verify` prints beside the contract's `max_violation`).
+    pub fn largest(&self) -> f64 {
+        self.max_violation().max(self.fixed_dofs).max(self.surfaces)
     }
 }
 
@@ -108,11 +117,28 @@ pub fn verify(
         })
         .collect();
     let objects = Composite::new(members);
+    let mut proximity = 0.0;
     for k in 0..=n_t {
         for i in 0..n_c {
             let d = objects.signed_distance(&p_e(i, k), Some(k)).distance;
             v.non_penetration = v.non_penetration.max(-d);
+            proximity -= d;
         }
+    }
+    // Sec. 2.5: J_d (2.5.2), J_y (2.5.3), J_s (Eq. 2.4), J_const (2.5.5), weighted and summed.
+    for term in &problem.cost {
+        let value = match &term.kind {
+            CostKind::Proximity => proximity,
+            CostKind::Motion { direction } => (1..=n_t)
+                .map(|k| (e[k].translation() - e[k - 1].translation()).dot(direction).powi(2))
+                .sum(),
+            CostKind::PathLength { contacts } => (0..n_c)
+                .filter(|i| contacts.as_ref().is_none_or(|c| c.contains(i)))
+                .map(|i| solution.path_length[i].iter().map(|s| s * s).sum::<f64>())
+                .sum(),
+            CostKind::Constant => 1.0,
+        };
+        v.objective += term.weight * value;
     }
     if !problem.obstacles.is_empty() {
         let polys: Vec<_> = problem

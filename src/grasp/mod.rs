@@ -8,6 +8,8 @@ pub mod nlp;
 pub mod problem;
 pub mod qp;
 pub mod quality;
+pub mod recheck;
+pub mod scale;
 pub mod solution;
 pub mod verify;
 

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::nlp::Status;
+use crate::nlp::{Residuals, Status, Termination};
 
 /// `{"kind": "grasp", "runs", "seconds", "solutions": [...]}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -14,19 +14,50 @@ pub struct GraspSolution {
     pub runs: usize,
     /// Seconds: the sum of the runs' own times (the CLI may overwrite it with wall time).
     pub seconds: f64,
-    /// The best solutions, sorted by cost (best first).
+    /// Set when the multi-start stopped before every run was done: `interrupted` (a stop on
+    /// request) or `time_limit`; the designs are those of the runs done.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<Status>,
+    /// The kept designs, best first: usable (`solved`, `feasible`) and complete designs, then
+    /// usable designs without jaws, then the rest; each class by cost. Design `N` (from 1) is
+    /// `grasp-N.svg` and `effopt export --rank N`.
     pub solutions: Vec<GripperSolution>,
+}
+
+impl GraspSolution {
+    /// The reported design (`solutions[0]`) when it is usable and complete and the multi-start
+    /// was not interrupted: what decides the exit status.
+    pub fn usable_best(&self) -> Option<&GripperSolution> {
+        if self.stopped == Some(Status::Interrupted) {
+            return None;
+        }
+        self.solutions.first().filter(|s| s.is_usable())
+    }
 }
 
 /// One gripper: its cost, status and per-object grasps and the two jaw polygons.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GripperSolution {
-    /// The NLP objective (3.4a) at the solution.
+    /// The multi-start run that found the design.
+    pub run: usize,
+    /// The NLP objective (3.4a) at the design, in internal units (dimensionless: see
+    /// [`crate::grasp::scale`]).
     pub cost: f64,
-    /// The run's status; never `solved` when `max_violation` exceeds the tolerance.
+    /// The design's own status ([`crate::nlp::classify`]).
     pub status: Status,
-    /// The largest violation `max(0, -phi)` of the non-penetration constraints (3.4b).
+    /// Whether both jaw polygons were built; a design without them ranks after every complete
+    /// one and `reason` says why.
+    pub complete: bool,
+    /// Ipopt's status and the stopping rule that ended the design's run.
+    pub termination: Termination,
+    /// The NLP's KKT residuals at the design (internal units).
+    pub residuals: Residuals,
+    /// The largest violation `max(0, -phi)` of the non-penetration constraints (3.4b), in the
+    /// file's length unit.
     pub max_violation: f64,
+    /// Why the design is not usable or not complete, in words; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     /// One entry per object.
     pub grasps: Vec<GraspRecord>,
     /// The two jaw polygons, each in its own jaw frame; absent when they were not built.
@@ -43,12 +74,18 @@ pub struct GraspRecord {
     pub opening: f64,
     /// The contacts' edge positions.
     pub t: Vec<f64>,
-    /// The object's grasp metric term of the cost: `J_G*` (Problem (3.1)), or for torque
-    /// robustness the sum of Problem (3.5) at `+-` unit torque; `null` where infeasible.
+    /// The object's grasp metric term of the cost, in internal units: `J_G*` (Problem (3.1)),
+    /// or for torque robustness the sum of Problem (3.5) at `+-` unit torque; `null` where
+    /// infeasible.
     pub quality: Option<f64>,
 }
 
 impl GripperSolution {
+    /// Whether the design may be used: status `solved` or `feasible`, and both jaws built.
+    pub fn is_usable(&self) -> bool {
+        self.status.is_usable() && self.complete && self.jaws.is_some()
+    }
+
     /// The per-object configurations of this gripper (effector pose, opening, `t`).
     pub fn configurations(&self) -> Vec<crate::grasp::config::ObjectGrasp> {
         self.grasps
@@ -69,6 +106,7 @@ impl GraspSolution {
             kind: "grasp".to_owned(),
             runs,
             seconds,
+            stopped: None,
             solutions,
         }
     }

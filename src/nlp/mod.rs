@@ -3,7 +3,8 @@
 //! - [`problem`]: the [`NlpProblem`] trait a nonlinear program implements;
 //! - [`solver`]: [`Solver`], which runs Ipopt on it (one solve at a time per process: Ipopt 3.11
 //!   with MUMPS is not thread-safe, so a process-wide lock is held during each solve);
-//! - [`options`], [`status`]: typed options and statuses;
+//! - [`options`], [`status`]: typed options, statuses and the termination model;
+//! - [`residuals`]: the KKT residuals at a reported point;
 //! - [`stall`]: an observer that ends solves whose line search no longer moves the iterate;
 //! - [`check`]: the finite-difference derivative checker every constraint and cost is tested with.
 //!
@@ -31,6 +32,7 @@
 pub mod check;
 pub mod options;
 pub mod problem;
+pub mod residuals;
 pub mod solver;
 pub mod stall;
 pub mod status;
@@ -39,4 +41,5 @@ mod sys;
 pub use options::{OptionValue, SolverOptions};
 pub use problem::{EvalFailure, EvalResult, NlpProblem};
 pub use solver::{IterationInfo, Observer, ObserverAction, SolveResult, Solver, SolverError};
-pub use status::{IpoptStatus, Status};
+pub use residuals::Residuals;
+pub use status::{classify, IpoptStatus, Status, StopRule, Termination};

@@ -1,4 +1,13 @@
-//! Solve statuses: Ipopt's own return codes, and the six statuses of effopt's solution files.
+//! The termination model: Ipopt's own return codes, the stopping rule that ended a solve, the
+//! residuals at the reported point, and the seven statuses of effopt's solution files.
+//!
+//! One rule decides every status ([`classify`]): `solved` only for a point that met Ipopt's
+//! own tolerance (`Solve_Succeeded`) *and* passes the caller's exact check of the constraints;
+//! `feasible` for a point that passes the exact check but whose solve ended by another rule
+//! (Ipopt's acceptable-level test, a stall rule, the iteration cap, a time limit, even an Ipopt
+//! failure after a feasible point was found); otherwise the rule's own word (`not_converged`,
+//! `infeasible`, `interrupted`, `time_limit`, `failed`). A stop on request stays `interrupted`
+//! whatever the point: the user asked for it.
 
 use serde::{Deserialize, Serialize};
 
@@ -49,6 +58,33 @@ pub enum IpoptStatus {
 }
 
 impl IpoptStatus {
+    /// Ipopt's own name of the code (`"Solve_Succeeded"`, ...; `"Unknown"` outside the enum).
+    pub fn name(self) -> &'static str {
+        use IpoptStatus::*;
+        match self {
+            SolveSucceeded => "Solve_Succeeded",
+            SolvedToAcceptableLevel => "Solved_To_Acceptable_Level",
+            InfeasibleProblemDetected => "Infeasible_Problem_Detected",
+            SearchDirectionBecomesTooSmall => "Search_Direction_Becomes_Too_Small",
+            DivergingIterates => "Diverging_Iterates",
+            UserRequestedStop => "User_Requested_Stop",
+            FeasiblePointFound => "Feasible_Point_Found",
+            MaximumIterationsExceeded => "Maximum_Iterations_Exceeded",
+            RestorationFailed => "Restoration_Failed",
+            ErrorInStepComputation => "Error_In_Step_Computation",
+            MaximumCpuTimeExceeded => "Maximum_CpuTime_Exceeded",
+            NotEnoughDegreesOfFreedom => "Not_Enough_Degrees_Of_Freedom",
+            InvalidProblemDefinition => "Invalid_Problem_Definition",
+            InvalidOption => "Invalid_Option",
+            InvalidNumberDetected => "Invalid_Number_Detected",
+            UnrecoverableException => "Unrecoverable_Exception",
+            NonIpoptExceptionThrown => "NonIpopt_Exception_Thrown",
+            InsufficientMemory => "Insufficient_Memory",
+            InternalError => "Internal_Error",
+            Unknown(_) => "Unknown",
+        }
+    }
+
     /// The status of Ipopt's numeric return code.
     pub fn from_code(code: i32) -> Self {
         use IpoptStatus::*;
@@ -77,12 +113,16 @@ impl IpoptStatus {
     }
 }
 
-/// The status written to solution files (the file contract's six values).
+/// The status written to solution files (the file contract's seven values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
-    /// Converged, and the caller found every constraint within tolerance.
+    /// Met Ipopt's own tolerance (`Solve_Succeeded`), and the caller's exact check found every
+    /// constraint within tolerance.
     Solved,
+    /// Passes the exact check, but the solve ended by another rule (acceptable level, a stall
+    /// rule, the iteration cap, a time limit): a usable point, not a converged one.
+    Feasible,
     /// Stopped without converging (iteration limit, tiny steps, restoration failure).
     NotConverged,
     /// Ipopt detected local infeasibility.
@@ -100,12 +140,20 @@ impl Status {
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Solved => "solved",
+            Status::Feasible => "feasible",
             Status::NotConverged => "not_converged",
             Status::Infeasible => "infeasible",
             Status::Interrupted => "interrupted",
             Status::TimeLimit => "time_limit",
             Status::Failed => "failed",
         }
+    }
+}
+
+impl Status {
+    /// Whether a point with this status may be used: `solved` or `feasible`.
+    pub fn is_usable(self) -> bool {
+        matches!(self, Status::Solved | Status::Feasible)
     }
 }
 
@@ -116,14 +164,16 @@ impl std::fmt::Display for Status {
 }
 
 impl From<IpoptStatus> for Status {
-    /// Maps Ipopt's codes onto the file statuses. `Solved_To_Acceptable_Level` and
-    /// `Feasible_Point_Found` map to `Solved`; callers downgrade it when their own check of the
-    /// constraints fails. `User_Requested_Stop` maps to `Interrupted`; a caller whose observer
-    /// stopped for a time limit reports `TimeLimit` instead.
+    /// Maps Ipopt's codes onto the file statuses *before* any exact check (what Ipopt claims):
+    /// `Solve_Succeeded` is `Solved`, `Solved_To_Acceptable_Level` and `Feasible_Point_Found`
+    /// are `Feasible`; callers apply [`classify`] with their own check of the constraints.
+    /// `User_Requested_Stop` maps to `Interrupted`; a caller whose observer stopped for a time
+    /// limit reports `TimeLimit` instead.
     fn from(s: IpoptStatus) -> Self {
         use IpoptStatus::*;
         match s {
-            SolveSucceeded | SolvedToAcceptableLevel | FeasiblePointFound => Status::Solved,
+            SolveSucceeded => Status::Solved,
+            SolvedToAcceptableLevel | FeasiblePointFound => Status::Feasible,
             InfeasibleProblemDetected => Status::Infeasible,
             SearchDirectionBecomesTooSmall
             | DivergingIterates
@@ -145,6 +195,123 @@ impl From<IpoptStatus> for Status {
     }
 }
 
+/// Which stopping rule ended a solve (the `rule` of a solution's `termination`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopRule {
+    /// Ipopt met its tolerance `tol` (`Solve_Succeeded`).
+    Tolerance,
+    /// Ipopt's acceptable-level test (`Solved_To_Acceptable_Level`, `Feasible_Point_Found`).
+    AcceptableLevel,
+    /// The plateau rule of [`crate::nlp::stall`]: a window of iterations without progress.
+    Plateau,
+    /// The no-step rule of [`crate::nlp::stall`]: the line search stopped moving the iterate.
+    NoStep,
+    /// Ipopt's step became too small (`Search_Direction_Becomes_Too_Small`).
+    SmallStep,
+    /// The iteration cap (`Maximum_Iterations_Exceeded`).
+    IterationLimit,
+    /// A time limit (the caller's observer, or `Maximum_CpuTime_Exceeded`).
+    TimeLimit,
+    /// A stop on request (an observer, Ctrl-C).
+    Interrupted,
+    /// Ipopt declared the problem locally infeasible.
+    LocalInfeasibility,
+    /// Ipopt's iterates diverged.
+    Diverging,
+    /// Ipopt's restoration phase failed.
+    RestorationFailed,
+    /// Ipopt stopped with an error (invalid numbers, step computation, exceptions, ...).
+    SolverError,
+    /// No solve ran (no start, a set-up error, a dead worker).
+    NotRun,
+}
+
+impl StopRule {
+    /// The rule Ipopt's own return code stands for.
+    pub fn from_ipopt(s: IpoptStatus) -> Self {
+        use IpoptStatus::*;
+        match s {
+            SolveSucceeded => StopRule::Tolerance,
+            SolvedToAcceptableLevel | FeasiblePointFound => StopRule::AcceptableLevel,
+            InfeasibleProblemDetected => StopRule::LocalInfeasibility,
+            SearchDirectionBecomesTooSmall => StopRule::SmallStep,
+            DivergingIterates => StopRule::Diverging,
+            UserRequestedStop => StopRule::Interrupted,
+            MaximumIterationsExceeded => StopRule::IterationLimit,
+            RestorationFailed => StopRule::RestorationFailed,
+            MaximumCpuTimeExceeded => StopRule::TimeLimit,
+            ErrorInStepComputation
+            | NotEnoughDegreesOfFreedom
+            | InvalidProblemDefinition
+            | InvalidOption
+            | InvalidNumberDetected
+            | UnrecoverableException
+            | NonIpoptExceptionThrown
+            | InsufficientMemory
+            | InternalError
+            | Unknown(_) => StopRule::SolverError,
+        }
+    }
+}
+
+/// The status of a point from the rule that ended its solve and whether the point passes the
+/// caller's exact check of the constraints (module docs): the library's one termination model.
+pub fn classify(rule: StopRule, passes_exact_check: bool) -> Status {
+    use StopRule::*;
+    match (rule, passes_exact_check) {
+        (Interrupted, _) => Status::Interrupted,
+        (Tolerance, true) => Status::Solved,
+        (NotRun, _) => Status::Failed,
+        (_, true) => Status::Feasible,
+        (TimeLimit, false) => Status::TimeLimit,
+        (LocalInfeasibility, false) => Status::Infeasible,
+        (SolverError, false) => Status::Failed,
+        (
+            Tolerance | AcceptableLevel | Plateau | NoStep | SmallStep | IterationLimit | Diverging
+            | RestorationFailed,
+            false,
+        ) => Status::NotConverged,
+    }
+}
+
+/// How a solve ended: Ipopt's own status and the stopping rule that fired (a stall rule or an
+/// observer's time limit may end a solve that Ipopt reports as `User_Requested_Stop`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Termination {
+    /// Ipopt's return status by its own name (`"Solve_Succeeded"`, ...); `null` when Ipopt did
+    /// not run.
+    pub ipopt: Option<String>,
+    /// The stopping rule.
+    pub rule: StopRule,
+}
+
+impl Termination {
+    /// Ipopt ended the solve by its own rule.
+    pub fn ipopt(s: IpoptStatus) -> Self {
+        Self {
+            ipopt: Some(s.name().to_owned()),
+            rule: StopRule::from_ipopt(s),
+        }
+    }
+
+    /// `rule` ended a solve that Ipopt reported as `s`.
+    pub fn by(rule: StopRule, s: IpoptStatus) -> Self {
+        Self {
+            ipopt: Some(s.name().to_owned()),
+            rule,
+        }
+    }
+
+    /// No solve ran.
+    pub fn not_run() -> Self {
+        Self {
+            ipopt: None,
+            rule: StopRule::NotRun,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,10 +328,50 @@ mod tests {
         }
         assert_eq!(IpoptStatus::from_code(42), IpoptStatus::Unknown(42));
         assert_eq!(Status::from(IpoptStatus::from_code(0)), Status::Solved);
+        assert_eq!(Status::from(IpoptStatus::from_code(1)), Status::Feasible);
+        assert_eq!(IpoptStatus::from_code(-13).name(), "Invalid_Number_Detected");
         assert_eq!(Status::from(IpoptStatus::from_code(5)), Status::Interrupted);
         assert_eq!(
             serde_json::to_string(&Status::TimeLimit).unwrap(),
             "\"time_limit\""
+        );
+    }
+
+    #[test]
+    fn solved_needs_the_tolerance_and_the_exact_check() {
+        use StopRule::*;
+        let rules = [
+            Tolerance,
+            AcceptableLevel,
+            Plateau,
+            NoStep,
+            SmallStep,
+            IterationLimit,
+            TimeLimit,
+            Interrupted,
+            LocalInfeasibility,
+            Diverging,
+            RestorationFailed,
+            SolverError,
+            NotRun,
+        ];
+        for rule in rules {
+            let (pass, fail) = (classify(rule, true), classify(rule, false));
+            assert_eq!(pass == Status::Solved, rule == Tolerance, "{rule:?}");
+            assert!(!fail.is_usable(), "{rule:?}: {fail}");
+            if !matches!(rule, Tolerance | Interrupted | NotRun) {
+                assert_eq!(pass, Status::Feasible, "{rule:?}");
+            }
+        }
+        assert_eq!(classify(TimeLimit, false), Status::TimeLimit);
+        assert_eq!(classify(LocalInfeasibility, false), Status::Infeasible);
+        assert_eq!(classify(SolverError, false), Status::Failed);
+        assert_eq!(classify(Plateau, false), Status::NotConverged);
+        assert_eq!(classify(Interrupted, true), Status::Interrupted);
+        assert_eq!(
+            serde_json::to_string(&Termination::ipopt(IpoptStatus::SolvedToAcceptableLevel))
+                .unwrap(),
+            r#"{"ipopt":"Solved_To_Acceptable_Level","rule":"acceptable_level"}"#
         );
     }
 }

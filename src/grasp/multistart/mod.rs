@@ -3,9 +3,17 @@
 //!
 //! Reproducibility: run `r` draws every random number from a ChaCha8 generator seeded with the
 //! problem's `seed` and `r` only ([`run_rng`]), so a run's result does not depend on which
-//! process, shard or order runs it. [`select`] orders outcomes totally (feasible first, then
-//! cost, then run index), so keeping each shard's best `keep` and selecting again over the
-//! union ([`ShardOutcomes::merge`]) gives exactly the single-machine result.
+//! process, shard or order runs it. [`best`] orders outcomes totally by what each outcome is
+//! on its own (usable and complete first, then usable without jaws, then the rest; then cost,
+//! then run index) and keeps a design once when another one before it has the same
+//! configuration ([`RunOutcome::same_design`]), so keeping each shard's best `keep` and
+//! selecting again over the union ([`ShardOutcomes::merge`]) gives the single-machine result
+//! (exactly, unless near-duplicates chain across shards).
+//!
+//! Every run reports its own status ([`crate::nlp::classify`]), termination and residuals,
+//! and builds its own design's jaws (Sec. 3.1.2): a design whose jaws cannot be built is
+//! kept as incomplete (`complete: false` in the file, with the reason) and ranks after every
+//! complete one.
 //!
 //! Starts (Sec. 3.4: Ipopt stays QP-feasible only when it starts so). Per object, the effector
 //! orientation relative to the object is built from the contacts' normals: the closing axis
@@ -26,16 +34,17 @@
 mod run;
 mod start;
 
-pub use run::{final_status, run, run_isolated, run_with_terms, solver_options};
-pub use start::{make_start, run_rng, Start};
+pub use run::{point_status, run, run_isolated, run_with_terms, solver_options, termination};
+pub use start::{make_start, orientation_diagnosis, run_rng, Start};
 
 use serde::{Deserialize, Serialize};
 
-use crate::grasp::jaws::{build_jaws, JawError, JawSettings};
+use crate::grasp::jaws::JawSettings;
 use crate::grasp::nlp::GraspSettings;
 use crate::grasp::problem::GraspProblem;
+use crate::grasp::scale::Scale;
 use crate::grasp::solution::{GraspRecord, GraspSolution, GripperSolution};
-use crate::nlp::Status;
+use crate::nlp::{Residuals, Status, Termination};
 
 /// How starts are drawn.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,6 +78,8 @@ pub struct MultistartSettings {
     pub nlp: GraspSettings,
     /// The start construction.
     pub start: StartSettings,
+    /// The jaw construction of each run's design (its sweep length is the NLP's).
+    pub jaws: JawSettings,
 }
 
 /// How the start of a run was made.
@@ -87,14 +98,27 @@ pub struct StartReport {
 pub struct RunOutcome {
     /// The run index.
     pub run: usize,
-    /// The status (never `solved` when `max_violation` exceeds the tolerance).
+    /// The status of the reported point ([`crate::nlp::classify`]).
     pub status: Status,
-    /// The objective (3.4a) at the result; `None` when it could not be evaluated.
+    /// Ipopt's status and the stopping rule that ended the run.
+    pub termination: Termination,
+    /// The NLP's KKT residuals at the reported point, in internal units.
+    pub residuals: Residuals,
+    /// The objective (3.4a) at the result, in internal units (dimensionless); `None` when it
+    /// could not be evaluated.
     pub cost: Option<f64>,
-    /// Largest non-penetration violation; `None` when the swept shapes could not be formed.
+    /// Largest non-penetration violation, in the file's length unit; `None` when the swept
+    /// shapes could not be formed.
     pub max_violation: Option<f64>,
-    /// Per-object grasps at the result.
+    /// Per-object grasps at the result, in the file's units.
     pub grasps: Vec<GraspRecord>,
+    /// The design's two jaw polygons (each in its own jaw frame, file units); `None` when they
+    /// could not be built (see `jaw_error`) or the run produced no design.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jaws: Option<[Vec<[f64; 2]>; 2]>,
+    /// Why the jaws could not be built, when a design exists but has none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jaw_error: Option<String>,
     /// Ipopt iterations.
     pub iterations: usize,
     /// Seconds of the whole run (start construction included).
@@ -105,8 +129,10 @@ pub struct RunOutcome {
     pub geometry_seconds: f64,
     /// How the start was made.
     pub start: StartReport,
-    /// Why the run failed (status `failed`): no QP-feasible start, an NLP that could not be
-    /// set up, a solver error or a panic, a dead worker process. `None` otherwise.
+    /// Why the run's point is not usable (any status but `solved` and `feasible`), in words:
+    /// no QP-feasible start (and whether any orientation could be), an NLP that could not be
+    /// set up, a solver error or a panic, a dead worker process, a point that fails the exact
+    /// check. `None` for a usable point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
 }
@@ -117,9 +143,13 @@ impl RunOutcome {
         RunOutcome {
             run,
             status: Status::Failed,
+            termination: Termination::not_run(),
+            residuals: Residuals::unknown("no solve ran"),
             cost: None,
             max_violation: None,
             grasps: Vec::new(),
+            jaws: None,
+            jaw_error: None,
             iterations: 0,
             seconds: 0.0,
             qp_seconds: 0.0,
@@ -133,21 +163,69 @@ impl RunOutcome {
         }
     }
 
-    /// Whether the outcome is a valid gripper: finite cost and constraints within `tolerance`.
-    pub fn is_feasible(&self, tolerance: f64) -> bool {
-        self.cost.is_some_and(f64::is_finite) && self.max_violation.is_some_and(|v| v <= tolerance)
+    /// Whether the outcome is a usable design: status `solved` or `feasible`.
+    pub fn is_usable(&self) -> bool {
+        self.status.is_usable() && self.cost.is_some_and(f64::is_finite)
     }
 
-    /// The total order of [`select`]: feasible first, then cost, then run index.
-    pub fn order_key(&self, tolerance: f64) -> (u8, f64, usize) {
-        let class = if self.is_feasible(tolerance) {
+    /// Whether the outcome is a usable design with both jaws.
+    pub fn is_complete(&self) -> bool {
+        self.is_usable() && self.jaws.is_some()
+    }
+
+    /// The total order of [`best`]: usable with jaws, usable without, other designs with a
+    /// finite cost, the rest; then cost, then run index.
+    pub fn order_key(&self) -> (u8, f64, usize) {
+        let class = if self.is_complete() {
             0
-        } else if self.cost.is_some_and(f64::is_finite) {
+        } else if self.is_usable() {
             1
-        } else {
+        } else if self.cost.is_some_and(f64::is_finite) {
             2
+        } else {
+            3
         };
         (class, self.cost.unwrap_or(f64::INFINITY), self.run)
+    }
+
+    /// Whether two outcomes are the same design: both have a finite cost and, object by
+    /// object, effector positions and openings within `1e-4` of the larger opening, angles
+    /// within `1e-4` rad, edge positions within `1e-4` (scale-free: relative to the designs'
+    /// own size).
+    pub fn same_design(&self, other: &RunOutcome) -> bool {
+        const REL: f64 = 1e-4;
+        let finite = |o: &RunOutcome| o.cost.is_some_and(f64::is_finite);
+        if !finite(self) || !finite(other) || self.grasps.len() != other.grasps.len() {
+            return false;
+        }
+        let size = self
+            .grasps
+            .iter()
+            .chain(&other.grasps)
+            .map(|g| g.opening.abs())
+            .fold(f64::MIN_POSITIVE, f64::max);
+        self.grasps.iter().zip(&other.grasps).all(|(a, b)| {
+            let turn = (a.effector[2] - b.effector[2]).rem_euclid(std::f64::consts::TAU);
+            (a.effector[0] - b.effector[0]).abs() <= REL * size
+                && (a.effector[1] - b.effector[1]).abs() <= REL * size
+                && (a.opening - b.opening).abs() <= REL * size
+                && turn.min(std::f64::consts::TAU - turn) <= REL
+                && a.t.len() == b.t.len()
+                && a.t.iter().zip(&b.t).all(|(x, y)| (x - y).abs() <= REL)
+        })
+    }
+
+    /// The outcome of a run in internal units, in the file's units ([`crate::grasp::scale`]).
+    pub(crate) fn to_file_units(&mut self, scale: &Scale) {
+        for g in &mut self.grasps {
+            g.effector[0] = scale.length_to_file(g.effector[0]);
+            g.effector[1] = scale.length_to_file(g.effector[1]);
+            g.opening = scale.length_to_file(g.opening);
+        }
+        self.max_violation = self.max_violation.map(|v| scale.length_to_file(v));
+        if let Some([a, b]) = &self.jaws {
+            self.jaws = Some([scale.points_to_file(a), scale.points_to_file(b)]);
+        }
     }
 }
 
@@ -190,88 +268,86 @@ pub struct ShardOutcomes {
 
 impl ShardOutcomes {
     /// Keeps the best `keep` of `outcomes`.
-    pub fn from_outcomes(outcomes: Vec<RunOutcome>, keep: usize, tolerance: f64) -> Self {
+    pub fn from_outcomes(outcomes: Vec<RunOutcome>, keep: usize) -> Self {
         let runs = outcomes.len();
         let seconds = outcomes.iter().map(|o| o.seconds).sum();
         Self {
             runs,
             seconds,
-            kept: best(outcomes, keep, tolerance),
+            kept: best(outcomes, keep),
         }
     }
 
     /// Merges shards: the same as [`ShardOutcomes::from_outcomes`] over all their runs.
-    pub fn merge(shards: Vec<ShardOutcomes>, keep: usize, tolerance: f64) -> Self {
+    pub fn merge(shards: Vec<ShardOutcomes>, keep: usize) -> Self {
         let runs = shards.iter().map(|s| s.runs).sum();
         let seconds = shards.iter().map(|s| s.seconds).sum();
         let all: Vec<RunOutcome> = shards.into_iter().flat_map(|s| s.kept).collect();
         Self {
             runs,
             seconds,
-            kept: best(all, keep, tolerance),
+            kept: best(all, keep),
         }
     }
 }
 
-/// The best `keep` outcomes in the total order of [`RunOutcome::order_key`].
-pub fn best(mut outcomes: Vec<RunOutcome>, keep: usize, tolerance: f64) -> Vec<RunOutcome> {
+/// The best `keep` distinct designs in the total order of [`RunOutcome::order_key`]: an
+/// outcome that is the [`RunOutcome::same_design`] as one before it is left out.
+pub fn best(mut outcomes: Vec<RunOutcome>, keep: usize) -> Vec<RunOutcome> {
     outcomes.sort_by(|a, b| {
-        let (ka, kb) = (a.order_key(tolerance), b.order_key(tolerance));
+        let (ka, kb) = (a.order_key(), b.order_key());
         ka.0.cmp(&kb.0)
             .then(ka.1.total_cmp(&kb.1))
             .then(ka.2.cmp(&kb.2))
     });
-    outcomes.truncate(keep);
-    outcomes
+    let mut kept: Vec<RunOutcome> = Vec::with_capacity(keep.min(outcomes.len()));
+    for o in outcomes {
+        if kept.len() == keep {
+            break;
+        }
+        if !kept.iter().any(|k| k.same_design(&o)) {
+            kept.push(o);
+        }
+    }
+    kept
 }
 
-/// The result file of `outcomes` (all runs, or shards' merged `kept` with `runs` set by
-/// [`select_merged`]): the best `keep` outcomes with a finite cost, sorted best first.
-/// Jaw polygons are not built here (the `jaws` field stays `None`; see [`attach_jaws`]).
-pub fn select(outcomes: &[RunOutcome], keep: usize, tolerance: f64) -> GraspSolution {
-    let shard = ShardOutcomes::from_outcomes(outcomes.to_vec(), keep, tolerance);
+/// The result file of `outcomes` (all runs): the best `keep` distinct designs with a finite
+/// cost and a measured violation, best first ([`best`]).
+pub fn select(outcomes: &[RunOutcome], keep: usize) -> GraspSolution {
+    let shard = ShardOutcomes::from_outcomes(outcomes.to_vec(), keep);
     select_merged(&shard)
 }
 
-/// The result file from a (merged) shard's kept outcomes.
+/// The result file from a (merged) shard's kept outcomes: each with a finite cost becomes a
+/// design with its own status, termination, residuals, jaws and, when it is not usable or has
+/// no jaws, the reason.
 pub fn select_merged(shard: &ShardOutcomes) -> GraspSolution {
     let solutions = shard
         .kept
         .iter()
         .filter_map(|o| {
             let cost = o.cost.filter(|c| c.is_finite())?;
+            let max_violation = o.max_violation.filter(|v| v.is_finite())?;
+            let reason = match (&o.failure, &o.jaw_error) {
+                (Some(f), Some(j)) => Some(format!("{f}; {j}")),
+                (Some(f), None) => Some(f.clone()),
+                (None, Some(j)) => Some(j.clone()),
+                (None, None) => None,
+            };
             Some(GripperSolution {
+                run: o.run,
                 cost,
                 status: o.status,
-                max_violation: o.max_violation.unwrap_or(f64::MAX),
+                complete: o.jaws.is_some(),
+                termination: o.termination.clone(),
+                residuals: o.residuals.clone(),
+                max_violation,
+                reason,
                 grasps: o.grasps.clone(),
-                jaws: None,
+                jaws: o.jaws.clone(),
             })
         })
         .collect();
     GraspSolution::new(shard.runs, shard.seconds, solutions)
-}
-
-/// Builds each solution's two jaw polygons (Sec. 3.1.2, steps 1-4, [`crate::grasp::jaws`])
-/// and stores them in its `jaws` field (each in its own jaw frame); returns, per solution, the
-/// jaw error where they could not be built (then `jaws` stays `None`).
-pub fn attach_jaws(
-    problem: &GraspProblem,
-    solution: &mut GraspSolution,
-    settings: &JawSettings,
-) -> Vec<Option<JawError>> {
-    solution
-        .solutions
-        .iter_mut()
-        .map(|s| {
-            let grasps = s.configurations();
-            match build_jaws(problem, &grasps, settings) {
-                Ok([a, b]) => {
-                    s.jaws = Some([a.vertices, b.vertices]);
-                    None
-                }
-                Err(e) => Some(e),
-            }
-        })
-        .collect()
 }

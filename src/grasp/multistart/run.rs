@@ -1,17 +1,25 @@
 //! One run of the multi-start: Ipopt on Problem (3.4) from the run's start, watched by
-//! [`crate::nlp::stall`]; the reported point (Ipopt's last iterate or the cheapest feasible
-//! point evaluated on the way, measured exactly) and its status.
+//! [`crate::nlp::stall`], in the problem's internal units ([`crate::grasp::scale`]); the
+//! reported point (Ipopt's last iterate or the cheapest feasible point evaluated on the way,
+//! measured exactly), its termination, residuals and status ([`crate::nlp::classify`]), and
+//! the design's jaws (Sec. 3.1.2).
 
 use std::time::Instant;
 
 use super::{make_start, MultistartSettings, RunOutcome, StartReport};
 use crate::grasp::config::ObjectGrasp;
 use crate::grasp::cost::{file_cost_terms, PlacementCost};
-use crate::grasp::nlp::{GraspNlp, GraspSettings};
+use crate::grasp::jaws::{build_jaws, JawSettings};
+use crate::grasp::nlp::{max_diameter, GraspNlp, GraspSettings};
 use crate::grasp::problem::GraspProblem;
+use crate::grasp::scale::Scale;
 use crate::grasp::solution::GraspRecord;
+use crate::grasp::verify::{verify_grasp_with, GraspVerification, VerifySettings};
+use crate::nlp::residuals::Multipliers;
 use crate::nlp::stall::{Stall, StallDetector, StallSettings};
-use crate::nlp::{Solver, SolverOptions, Status};
+use crate::nlp::{
+    classify, IpoptStatus, Residuals, Solver, SolverOptions, Status, StopRule, Termination,
+};
 
 /// The Ipopt options of a run.
 pub fn solver_options(settings: &GraspSettings) -> SolverOptions {
@@ -37,10 +45,26 @@ pub fn run(problem: &GraspProblem, run: usize, settings: &MultistartSettings) ->
 }
 
 /// As [`run`], with the user's own `J_P` terms instead of the file's `cost` (summed, weighted by
-/// the problem's `cost_weight`; see [`GraspNlp::with_cost_terms`]). A term that panics inside
-/// an evaluation ends the run as `failed` with the panic's message in
-/// [`RunOutcome::failure`] (the solver catches it at the C boundary).
+/// the problem's `cost_weight`; see [`GraspNlp::with_cost_terms`]). The run works in the
+/// problem's internal units ([`crate::grasp::scale`]): the terms see contact points in units of
+/// the characteristic length. A term that panics inside an evaluation ends the run as `failed`
+/// with the panic's message in [`RunOutcome::failure`] (the solver catches it at the C
+/// boundary).
 pub fn run_with_terms(
+    problem: &GraspProblem,
+    run: usize,
+    settings: &MultistartSettings,
+    terms: Vec<Box<dyn PlacementCost>>,
+) -> RunOutcome {
+    let scale = Scale::of(problem);
+    let internal = scale.to_internal(problem);
+    let mut outcome = run_internal(&internal, run, settings, terms);
+    outcome.to_file_units(&scale);
+    outcome
+}
+
+/// [`run_with_terms`] on a problem already in internal units; the outcome in internal units.
+fn run_internal(
     problem: &GraspProblem,
     run: usize,
     settings: &MultistartSettings,
@@ -70,10 +94,7 @@ pub fn run_with_terms(
     };
     let none = vec![None; start.grasps.len()];
     if !start.report.feasible {
-        let why = format!(
-            "no QP-feasible start for objects {:?}",
-            start.report.infeasible_objects
-        );
+        let why = start_failure(problem, &start.report, &start.grasps, &settings.nlp);
         return failed(start.report, records(&start.grasps, &none), clock, why);
     }
     let layout = crate::grasp::nlp::points::VariableLayout::new(problem);
@@ -101,7 +122,7 @@ pub fn run_with_terms(
     // infeasible side, see `crate::nlp::stall`). Both are put inside the variable bounds
     // (Ipopt evaluates trial points up to its `bound_relax_factor` outside them) and measured
     // exactly (Eq. (3.3)).
-    let mut candidates = vec![result.x];
+    let mut candidates = vec![result.x.clone()];
     if let Some((x, _)) = nlp.best_feasible() {
         candidates.push(x.to_vec());
     }
@@ -111,8 +132,8 @@ pub fn run_with_terms(
     let tol = settings.nlp.constraint_tolerance;
     let meets = |c: Option<f64>, v: Option<f64>| c.is_some() && v.is_some_and(|v| v <= tol);
     let rank = |c: Option<f64>, v: Option<f64>| (!meets(c, v), c.unwrap_or(f64::INFINITY));
-    let mut chosen: Option<(Vec<f64>, Option<f64>, Option<f64>)> = None;
-    for mut x in candidates {
+    let mut chosen: Option<(Vec<f64>, Option<f64>, Option<f64>, bool)> = None;
+    for (index, mut x) in candidates.into_iter().enumerate() {
         for ((v, lo), hi) in x.iter_mut().zip(&lower).zip(&upper) {
             *v = v.clamp(*lo, *hi);
         }
@@ -123,27 +144,87 @@ pub fn run_with_terms(
         let max_violation = violation.is_finite().then_some(violation);
         let better = chosen
             .as_ref()
-            .is_none_or(|(_, c, v)| rank(cost, max_violation) < rank(*c, *v));
+            .is_none_or(|(_, c, v, _)| rank(cost, max_violation) < rank(*c, *v));
         if better {
-            chosen = Some((x, cost, max_violation));
+            chosen = Some((x, cost, max_violation, index == 0));
         }
     }
-    let Some((x, cost, max_violation)) = chosen else {
+    let Some((x, cost, max_violation, last_iterate)) = chosen else {
         let why = "Ipopt returned no point".to_owned();
         return failed(start.report, records(&start.grasps, &none), clock, why);
     };
     let grasps = nlp.layout().grasps(&x);
     let quality = nlp.object_metrics(&x);
-    let status = final_status(result.status, stall.verdict(), meets(cost, max_violation));
-    let failure =
-        (status == Status::Failed).then(|| format!("Ipopt stopped with {:?}", result.ipopt_status));
+    let termination = termination(result.ipopt_status, stall.verdict());
+    // The design's jaws (Sec. 3.1.2, steps 1-4, with the NLP's sweep length) and the exact
+    // check of the whole design ([`verify_grasp_with`], the check `effopt verify` makes): the
+    // status needs the non-jaw families to pass, the jaws are kept only when theirs pass.
+    let sweep_length = settings
+        .nlp
+        .sweep_length
+        .unwrap_or(settings.nlp.sweep_factor * max_diameter(problem));
+    let (jaws, jaw_error, design_passes) = if cost.is_some() {
+        let jaw_settings = JawSettings {
+            sweep_length: Some(sweep_length),
+            ..settings.jaws
+        };
+        let check = VerifySettings {
+            tolerance: tol,
+            sweep_length: Some(sweep_length),
+        };
+        match build_jaws(problem, &grasps, &jaw_settings) {
+            Ok([a, b]) => {
+                let jaws = [a.vertices, b.vertices];
+                let v = verify_grasp_with(problem, &grasps, Some(&jaws), &check);
+                let failing = failing_families(&v, true);
+                let jaw_error = (!failing.is_empty())
+                    .then(|| format!("the jaw polygons built fail the check: {}", failing.join(", ")));
+                let jaws = jaw_error.is_none().then_some(jaws);
+                (jaws, jaw_error, failing_families(&v, false).is_empty() && v.errors.is_empty())
+            }
+            Err(e) => {
+                let v = verify_grasp_with(problem, &grasps, None, &check);
+                let passes = failing_families(&v, false).is_empty() && v.errors.is_empty();
+                (None, Some(format!("no jaw polygons: {e}")), passes)
+            }
+        }
+    } else {
+        (None, None, false)
+    };
+    let passes = meets(cost, max_violation) && design_passes;
+    let status = point_status(termination.rule, passes, last_iterate);
+    let residuals = if last_iterate {
+        Residuals::kkt(
+            &mut nlp,
+            &x,
+            Multipliers {
+                lambda: &result.lambda,
+                z_lower: &result.z_lower,
+                z_upper: &result.z_upper,
+            },
+        )
+    } else {
+        Residuals::primal_only(
+            &mut nlp,
+            &x,
+            "the reported point is the cheapest feasible point evaluated during the solve, \
+             not Ipopt's last iterate: Ipopt gives no multipliers for it",
+        )
+    };
+    let failure = (!status.is_usable()).then(|| {
+        failure_reason(status, &termination, cost, max_violation, tol, design_passes)
+    });
     let stats = nlp.stats();
     RunOutcome {
         run,
         status,
+        termination,
+        residuals,
         cost,
         max_violation,
         grasps: records(&grasps, &quality),
+        jaws,
+        jaw_error,
         iterations: result.iterations,
         seconds: clock.elapsed().as_secs_f64(),
         qp_seconds: stats.qp_seconds,
@@ -153,23 +234,88 @@ pub fn run_with_terms(
     }
 }
 
-/// The status of a run from Ipopt's status, the stall detector's verdict and whether the
-/// reported point meets Eq. (3.3) within the tolerance (with a finite cost):
-/// - `solved` when the point is feasible and Ipopt converged (to `tol` or by the stall
-///   acceptance of [`solver_options`]) or the detector found a plateau;
-/// - `not_converged` for a stuck line search, for a convergence claim (Ipopt's or a plateau's)
-///   whose point fails the exact check, and when Ipopt failed or declared local infeasibility
-///   but a feasible point was found on the way (the run produced a design; it did not end
-///   well);
-/// - otherwise Ipopt's own status (`not_converged`, `infeasible`, `failed`, ...).
-pub fn final_status(ipopt: Status, verdict: Option<Stall>, feasible: bool) -> Status {
-    match (ipopt, verdict) {
-        (_, Some(Stall::NoStep)) => Status::NotConverged,
-        (_, Some(Stall::Plateau)) | (Status::Solved, None) if feasible => Status::Solved,
-        (Status::Solved, _) | (_, Some(Stall::Plateau)) => Status::NotConverged,
-        (Status::Failed | Status::Infeasible, None) if feasible => Status::NotConverged,
-        (other, None) => other,
+/// The counted families of `v` that failed: the jaw families when `jaws`, the others when not.
+fn failing_families(v: &GraspVerification, jaws: bool) -> Vec<String> {
+    let families = [
+        ("contact clearance", &v.contact_clearance, false),
+        ("edge positions", &v.edge_positions, false),
+        ("grasp feasibility", &v.grasp_feasibility, false),
+        ("torque robustness", &v.torque_robustness, false),
+        ("jaw contacts", &v.jaw_contacts, true),
+        ("jaw penetration", &v.jaw_penetration, true),
+    ];
+    families
+        .into_iter()
+        .filter(|(_, _, is_jaw)| *is_jaw == jaws)
+        .filter_map(|(name, f, _)| {
+            let f = f.as_ref()?;
+            (f.counted && !f.passed).then(|| format!("{name} {:.3e}", f.violation))
+        })
+        .collect()
+}
+
+/// The stopping rule of a run from Ipopt's status and the stall detector's verdict (a stall
+/// rule stops the solve through `User_Requested_Stop`, so its verdict wins).
+pub fn termination(ipopt: IpoptStatus, verdict: Option<Stall>) -> Termination {
+    match verdict {
+        Some(Stall::NoStep) => Termination::by(StopRule::NoStep, ipopt),
+        Some(Stall::Plateau) => Termination::by(StopRule::Plateau, ipopt),
+        None => Termination::ipopt(ipopt),
     }
+}
+
+/// The status of a reported point ([`crate::nlp::classify`]): `solved` needs Ipopt's tolerance
+/// met *at this point*, so a point other than Ipopt's last iterate that passes the exact check
+/// is `feasible` even when Ipopt ended with `Solve_Succeeded`.
+pub fn point_status(rule: StopRule, passes_exact_check: bool, last_iterate: bool) -> Status {
+    match classify(rule, passes_exact_check) {
+        Status::Solved if !last_iterate => Status::Feasible,
+        s => s,
+    }
+}
+
+/// Why a run's point is not usable, in words.
+fn failure_reason(
+    status: Status,
+    termination: &Termination,
+    cost: Option<f64>,
+    max_violation: Option<f64>,
+    tol: f64,
+    design_passes: bool,
+) -> String {
+    let ipopt = termination.ipopt.as_deref().unwrap_or("no Ipopt status");
+    let point = match (cost, max_violation) {
+        (None, _) => "the cost cannot be evaluated at the reported point".to_owned(),
+        (_, None) => "the swept shapes cannot be formed at the reported point".to_owned(),
+        (_, Some(v)) if v > tol => format!(
+            "the reported point violates Eq. (3.3) by {v:.3e} (tolerance {tol:.1e}, internal units)"
+        ),
+        _ if !design_passes => {
+            "the reported design fails the exact check (see `effopt verify`)".to_owned()
+        }
+        _ => "the reported point passes the exact check".to_owned(),
+    };
+    format!("{status}: Ipopt ended with {ipopt} ({:?}); {point}", termination.rule)
+}
+
+/// Why no QP-feasible start was found, per object: whether any orientation can be feasible at
+/// all (the contacts' friction cones), or only this start's attempts failed
+/// ([`super::start::orientation_diagnosis`]).
+fn start_failure(
+    problem: &GraspProblem,
+    report: &StartReport,
+    grasps: &[ObjectGrasp],
+    settings: &GraspSettings,
+) -> String {
+    let parts: Vec<String> = report
+        .infeasible_objects
+        .iter()
+        .map(|&k| {
+            let t = grasps.get(k).map(|g| g.t.as_slice()).unwrap_or(&[]);
+            format!("object {k}: {}", super::start::orientation_diagnosis(problem, k, t, settings))
+        })
+        .collect();
+    format!("no QP-feasible start: {}", parts.join("; "))
 }
 
 /// As [`run_with_terms`], with any panic outside the solver's callbacks (start construction,
@@ -201,31 +347,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_final_status_table() {
-        use Stall::{NoStep, Plateau};
-        use Status::*;
-        let cases = [
-            // (Ipopt, verdict, feasible) -> status
-            (Solved, None, true, Solved),
-            (Solved, None, false, NotConverged),
-            (Interrupted, Some(Plateau), true, Solved),
-            (Interrupted, Some(Plateau), false, NotConverged),
-            (Interrupted, Some(NoStep), true, NotConverged),
-            (Interrupted, Some(NoStep), false, NotConverged),
-            (NotConverged, None, true, NotConverged),
-            (NotConverged, None, false, NotConverged),
-            (Failed, None, true, NotConverged),
-            (Failed, None, false, Failed),
-            (Infeasible, None, true, NotConverged),
-            (Infeasible, None, false, Infeasible),
-            (TimeLimit, None, false, TimeLimit),
-        ];
-        for (ipopt, verdict, feasible, want) in cases {
-            assert_eq!(
-                final_status(ipopt, verdict, feasible),
-                want,
-                "{ipopt:?} {verdict:?} feasible {feasible}"
-            );
-        }
+    fn a_stall_rule_is_never_solved_and_solved_needs_the_last_iterate() {
+        let plateau = termination(IpoptStatus::UserRequestedStop, Some(Stall::Plateau));
+        assert_eq!(plateau.rule, StopRule::Plateau);
+        assert_eq!(plateau.ipopt.as_deref(), Some("User_Requested_Stop"));
+        assert_eq!(point_status(plateau.rule, true, false), Status::Feasible);
+        assert_eq!(point_status(plateau.rule, false, true), Status::NotConverged);
+        let no_step = termination(IpoptStatus::UserRequestedStop, Some(Stall::NoStep));
+        assert_eq!(point_status(no_step.rule, true, true), Status::Feasible);
+        let tol = termination(IpoptStatus::SolveSucceeded, None);
+        assert_eq!(point_status(tol.rule, true, true), Status::Solved);
+        assert_eq!(point_status(tol.rule, true, false), Status::Feasible);
+        assert_eq!(point_status(tol.rule, false, true), Status::NotConverged);
+        let acceptable = termination(IpoptStatus::SolvedToAcceptableLevel, None);
+        assert_eq!(point_status(acceptable.rule, true, true), Status::Feasible);
+        let error = termination(IpoptStatus::InvalidNumberDetected, None);
+        assert_eq!(point_status(error.rule, false, true), Status::Failed);
+        assert_eq!(point_status(error.rule, true, false), Status::Feasible);
     }
 }

@@ -154,3 +154,99 @@ fn qps_of(problem: &GraspProblem, k: usize, settings: &GraspSettings) -> Vec<Gra
     };
     list.into_iter().flatten().collect()
 }
+
+/// Why object `k` has no QP-feasible start orientation with edge positions `t`, in words:
+/// - "no orientation can be feasible" when no closing direction `a` satisfies the necessary
+///   condition of the contacts' friction cones (jaw 0 must push along `a` with preload `F > 0`,
+///   Eq. (3.1e), so some jaw-0 contact's cone `{n + s t : |s| <= mu}` must reach along `a`;
+///   with no external force, jaw 1 must push back along `-a` in the same way); this holds
+///   for every `t`, as the normals do not depend on it;
+/// - otherwise a deterministic sweep of 720 orientations re-solves the grasp QPs at `t`: a
+///   feasible one means only this start's random attempts failed; none means the cones allow
+///   it but this `t` does not (other edge positions may).
+pub fn orientation_diagnosis(
+    problem: &GraspProblem,
+    k: usize,
+    t: &[f64],
+    settings: &GraspSettings,
+) -> String {
+    let Some(design) = problem.objects.get(k) else {
+        return "no such object".to_owned();
+    };
+    let o = &design.object;
+    let mu = problem.friction;
+    let no_force = problem.torque_robust || (problem.wrench[0] == 0.0 && problem.wrench[1] == 0.0);
+    // The largest push along `d` a contact with inward normal `n` can exert on the object, per
+    // unit normal force: `n.d + mu |t.d|` (the force on the object is `c_n n + c_t t`).
+    let reach = |n: nalgebra::Vector2<f64>, d: nalgebra::Vector2<f64>| {
+        let tangent = nalgebra::Vector2::new(-n.y, n.x);
+        n.dot(&d) + mu * tangent.dot(&d).abs()
+    };
+    let cones_allow = |phi: f64| {
+        let a = nalgebra::Vector2::new(phi.cos(), phi.sin());
+        let pushes = |sign: f64| {
+            o.contacts
+                .iter()
+                .filter(|c| c.jaw.closing_sign() == sign)
+                .any(|c| reach(o.inward_normal(c.edge), a * sign) > 1e-12)
+        };
+        pushes(1.0) && (!no_force || pushes(-1.0))
+    };
+    const SWEEP: usize = 720;
+    let angle = |i: usize| -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / SWEEP as f64;
+    let fine = |i: usize| {
+        -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / (8 * SWEEP) as f64
+    };
+    if !(0..8 * SWEEP).any(|i| cones_allow(fine(i))) {
+        return format!(
+            "no orientation can be feasible: no closing direction lets the jaws push within the \
+             contacts' friction cones (mu = {mu})"
+        );
+    }
+    let mut qps = qps_of(problem, k, settings);
+    let feasible = (0..SWEEP).map(angle).find(|&phi| {
+        cones_allow(phi) && qps.iter_mut().all(|q| q.grasp_metric(phi, t).is_ok())
+    });
+    match feasible {
+        Some(phi) => format!(
+            "orientation {phi:.4} rad relative to the object is QP-feasible with this start's \
+             t: only this start's attempts failed"
+        ),
+        None => format!(
+            "none of {SWEEP} orientations is QP-feasible with this start's t = {t:?}; the \
+             friction cones allow closing directions, so other edge positions may work"
+        ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::{parse_str, Format, Problem};
+
+    fn square(contacts: &str, friction: f64) -> GraspProblem {
+        let text = format!(
+            "kind = \"grasp\"\nfriction = {friction}\n[[objects]]\n\
+             polygon = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]\n\
+             pose = [0.0, 0.0, 0.0]\ncontacts = [{contacts}]\n"
+        );
+        match parse_str(&text, Format::Toml, "t.toml".as_ref()) {
+            Ok(Problem::Grasp(p)) => p,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_diagnosis_tells_impossible_cones_from_an_unlucky_start() {
+        let settings = GraspSettings::default();
+        // Opposite faces: the square grasp is feasible at phi = 0.
+        let ok = square("{ edge = 3, jaw = 0 }, { edge = 1, jaw = 1 }", 0.3);
+        let why = orientation_diagnosis(&ok, 0, &[0.5, 0.5], &settings);
+        assert!(why.contains("only this start's attempts failed"), "{why}");
+        // Both jaws on the same face without friction: jaw 0 pushes along +n only, jaw 1
+        // along -a must also be +n: impossible.
+        let same = square("{ edge = 0, jaw = 0 }, { edge = 0, jaw = 1 }", 0.0);
+        let why = orientation_diagnosis(&same, 0, &[0.3, 0.7], &settings);
+        assert!(why.contains("no orientation can be feasible"), "{why}");
+    }
+}
