@@ -11,6 +11,12 @@
 //! units). Multiplying every length by 10, or the preload and the wrench by 25, gives the same
 //! internal problem up to rounding, hence the same design scaled, the same statuses and costs.
 //!
+//! Internal coordinates are rounded to a grid of `2^-36` (a relative `1.5e-11` of the
+//! largest object, far below every tolerance): `10 x / (10 l)` and `x / l` differ in their
+//! last bits, which on these non-smooth NLPs is enough to send a run elsewhere; on the grid
+//! they are the same number (unless they straddle a grid midpoint), so a problem and its
+//! scaled copy run the same iterations.
+//!
 //! What is written: poses, openings, jaw polygons and `max_violation` in the file's units (the
 //! internal values times `l`); `t` as is; `quality` and `cost` are the internal (dimensionless)
 //! values: `J_G*` of each object computed in internal units, and `J_PC` of the internal contact
@@ -48,14 +54,14 @@ impl Scale {
     pub fn to_internal(&self, problem: &GraspProblem) -> GraspProblem {
         let l = self.length;
         let mut p = problem.clone();
-        p.preload = problem.preload / self.force;
+        p.preload = snap(problem.preload / self.force);
         p.wrench = [
-            problem.wrench[0] / self.force,
-            problem.wrench[1] / self.force,
-            problem.wrench[2] / (self.force * l),
+            snap(problem.wrench[0] / self.force),
+            snap(problem.wrench[1] / self.force),
+            snap(problem.wrench[2] / (self.force * l)),
         ];
         for o in &mut p.objects {
-            let scale = |v: &Point2<f64>| Point2::from(v.coords / l);
+            let scale = |v: &Point2<f64>| Point2::new(snap(v.x / l), snap(v.y / l));
             o.object.vertices_as_written = o.object.vertices_as_written.iter().map(scale).collect();
             let stored: Vec<Point2<f64>> = o.object.polygon.vertices().iter().map(scale).collect();
             if let Ok(polygon) = Polygon::new(o.object.vertices_as_written.clone()) {
@@ -63,7 +69,7 @@ impl Scale {
             } else if let Ok(polygon) = Polygon::new(stored) {
                 o.object.polygon = polygon;
             }
-            o.pose = Pose::new(o.pose.x / l, o.pose.y / l, o.pose.theta);
+            o.pose = Pose::new(snap(o.pose.x / l), snap(o.pose.y / l), o.pose.theta);
         }
         p
     }
@@ -109,6 +115,17 @@ impl Scale {
 
 }
 
+/// `v` rounded to the internal grid `2^-36` (module docs); values too large for the grid to
+/// matter (above `2^16`) are kept.
+fn snap(v: f64) -> f64 {
+    const GRID: f64 = (1u64 << 36) as f64;
+    if v.abs() < 65536.0 {
+        (v * GRID).round() / GRID
+    } else {
+        v
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -151,10 +168,10 @@ contacts = [{{ edge = 3, jaw = 0 }}, {{ edge = 1, jaw = 1 }}]
             ia.objects[0].object.polygon.vertices(),
             ib.objects[0].object.polygon.vertices(),
         );
-        for (p, q) in va.iter().zip(vb) {
-            assert!((p - q).norm() < 1e-12);
-        }
-        assert!((ia.objects[0].pose.x - ib.objects[0].pose.x).abs() < 1e-12);
+        // On the internal grid the two are the same numbers, bit for bit.
+        assert_eq!(va, vb);
+        assert_eq!(ia.objects[0].pose, ib.objects[0].pose);
+        assert_eq!(ia.wrench, ib.wrench);
         assert!((max_diameter(&ia) - 1.0).abs() < 1e-12);
         let g = ObjectGrasp {
             effector: Pose::new(1.0, 2.0, 0.3),

@@ -209,14 +209,14 @@ impl<'p> GraspNlp<'p> {
             .map(|o| o.object.contacts.len())
             .max()
             .unwrap_or(0);
-        Ok(Self {
+        let mut nlp = Self {
             problem,
             layout,
             qps,
             terms,
             start,
             fix_gauge,
-            max_metric: settings.max_grasp_metric,
+            max_metric: f64::INFINITY,
             keepouts,
             opposite,
             t_of_global,
@@ -240,7 +240,16 @@ impl<'p> GraspNlp<'p> {
             best_x: Vec::with_capacity(n),
             best: BestFeasible::new(),
             stats: EvalStats::default(),
-        })
+        };
+        // The metric cap relative to the start (Sec. 3.4; see `GraspSettings::metric_cap`):
+        // no cap when some QP is infeasible at the start (it cannot be measured there).
+        let at_start = nlp.object_metrics(&nlp.start.clone());
+        nlp.max_metric = at_start
+            .iter()
+            .try_fold(0.0_f64, |m, q| q.map(|q| m.max(q)))
+            .filter(|m| *m > 0.0 && m.is_finite())
+            .map_or(f64::INFINITY, |m| settings.metric_cap * m);
+        Ok(nlp)
     }
 
     /// The variable layout.

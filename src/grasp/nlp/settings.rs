@@ -18,10 +18,11 @@ pub struct GraspSettings {
     /// Fix the gauge freedoms (module docs): `Some(true)` always, `Some(false)` never.
     /// Default `None`: only when there is no `J_P` term (then they are true symmetries).
     pub fix_gauge: Option<bool>,
-    /// A grasp metric above this counts as a failed evaluation (Ipopt backtracks), Sec. 3.4:
-    /// `J_G*` grows without bound towards infeasible grasps and its gradient with it, which
-    /// ruins the quasi-Newton model; good grasps have metrics of order 1. Default `1e3`.
-    pub max_grasp_metric: f64,
+    /// A grasp metric above this many times the largest object metric at the run's start
+    /// counts as a failed evaluation (Ipopt backtracks), Sec. 3.4: `J_G*` grows without bound
+    /// towards infeasible grasps and its gradient with it, which ruins the quasi-Newton model.
+    /// Relative to the start, so that no unit enters. Default `1e3`.
+    pub metric_cap: f64,
     /// Jaw-jaw interpenetration keep-outs (Sec. 3.5.3, [`super::keepout`]). Default `None` (off, as
     /// in the thesis's main examples).
     pub jaw_keepout: Option<KeepoutSettings>,
@@ -46,7 +47,7 @@ impl Default for GraspSettings {
             sweep_length: None,
             sweep_factor: 3.0,
             fix_gauge: None,
-            max_grasp_metric: 1e3,
+            metric_cap: 1e3,
             jaw_keepout: None,
             occlusion_offset: 1e-3,
             max_iterations: 500,
