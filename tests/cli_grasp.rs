@@ -130,7 +130,7 @@ fn a_grasp_solution_verifies_renders_and_exports() {
         .unwrap();
     let text = String::from_utf8_lossy(&v.stdout);
     assert!(
-        text.contains("gripper 1:") && text.contains("contact clearance"),
+        text.contains("gripper 1 (") && text.contains("contact clearance"),
         "{text}"
     );
     if o.status.code() == Some(0) {
@@ -232,7 +232,8 @@ fn a_killed_worker_counts_its_run_as_failed_and_the_others_carry_on() {
 }
 
 /// `--time-limit` on a multi-start: no run starts after the limit, the runs done are written,
-/// the summary says so and the exit status is 3.
+/// the summary and the file (`"stopped": "time_limit"`) say so, and the exit status is 0 only
+/// when the best design of the runs done is usable (a time limit is the user's own stop).
 #[test]
 fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
     let dir = tempfile::tempdir().unwrap();
@@ -246,10 +247,14 @@ fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("stopped early: time limit"), "{stderr}");
     let solution: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    assert_eq!(solution["stopped"], "time_limit", "{solution}");
+    let best = &solution["solutions"][0];
+    let usable = matches!(best["status"].as_str(), Some("solved" | "feasible"))
+        && best["complete"] == true;
+    assert_eq!(output.status.code(), Some(if usable { 0 } else { 3 }), "{stderr}");
     let runs = solution["runs"].as_u64().unwrap();
     assert!((1..195).contains(&runs), "{runs} runs done");
     assert!(
@@ -284,4 +289,147 @@ fn sigint_stops_the_multistart_and_keeps_the_runs_done() {
     let solution: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
     assert!(solution["runs"].as_u64().unwrap() < 195);
+}
+
+/// The first two objects of the compact example (fixed preload, no wrench), 3 runs, keep 3,
+/// with every length times `length` and the preload times `preload`.
+fn scaled_problem(dir: &Path, name: &str, length: f64, preload: f64) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("problems/grasp-compact.toml").unwrap();
+    let mut v: toml::Table = text.parse().unwrap();
+    v["restarts"] = toml::Value::Integer(3);
+    v["keep"] = toml::Value::Integer(3);
+    v["objects"].as_array_mut().unwrap().truncate(2);
+    let scale_point = |p: &mut toml::Value| {
+        for c in p.as_array_mut().unwrap().iter_mut().take(2) {
+            *c = toml::Value::Float(c.as_float().unwrap() * length);
+        }
+    };
+    let f = v["preload"].as_float().unwrap();
+    v["preload"] = toml::Value::Float(f * preload);
+    for o in v["objects"].as_array_mut().unwrap() {
+        for p in o["polygon"].as_array_mut().unwrap() {
+            scale_point(p);
+        }
+        scale_point(&mut o["pose"]);
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, toml::to_string(&v).unwrap()).unwrap();
+    path
+}
+
+fn solve_json(problem: &Path, out: &Path) -> (Option<i32>, Value) {
+    let o = effopt()
+        .arg("solve")
+        .arg(problem)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--no-figures", "--jobs", "1"])
+        .output()
+        .unwrap();
+    let v = serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap())
+        .unwrap();
+    (o.status.code(), v)
+}
+
+/// The same problem in two units (`length` apart) gives the same designs scaled: statuses,
+/// costs and runs equal, iterations within a few, poses and openings times `length`.
+fn assert_same_scaled(a: &Value, b: &Value, length: f64) {
+    let (da, db) = (
+        a["solutions"].as_array().unwrap(),
+        b["solutions"].as_array().unwrap(),
+    );
+    assert_eq!(da.len(), db.len(), "{a}\n{b}");
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-6 * x.abs().max(y.abs()) + 1e-9;
+    for (x, y) in da.iter().zip(db) {
+        assert_eq!(x["run"], y["run"]);
+        assert_eq!(x["status"], y["status"]);
+        assert_eq!(x["complete"], y["complete"]);
+        let (cx, cy) = (x["cost"].as_f64().unwrap(), y["cost"].as_f64().unwrap());
+        assert!(close(cx, cy), "cost {cx} vs {cy}");
+        let (ix, iy) = (
+            x["iterations"].as_i64().unwrap(),
+            y["iterations"].as_i64().unwrap(),
+        );
+        assert!((ix - iy).abs() <= 3, "iterations {ix} vs {iy}");
+        for (gx, gy) in x["grasps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(y["grasps"].as_array().unwrap())
+        {
+            let o = gx["opening"].as_f64().unwrap();
+            assert!(close(o * length, gy["opening"].as_f64().unwrap()));
+            for c in 0..2 {
+                let (px, py) = (
+                    gx["effector"][c].as_f64().unwrap(),
+                    gy["effector"][c].as_f64().unwrap(),
+                );
+                assert!((px * length - py).abs() <= 1e-6 * o * length, "{px} vs {py}");
+            }
+            let (tx, ty) = (
+                gx["effector"][2].as_f64().unwrap(),
+                gy["effector"][2].as_f64().unwrap(),
+            );
+            assert!((tx - ty).abs() <= 1e-6, "{tx} vs {ty}");
+        }
+    }
+}
+
+/// The same parts in cm and in mm give the same gripper, scaled (issue: cost 512 against
+/// 9.36 before the internal units).
+#[test]
+fn millimetres_and_centimetres_give_the_same_scaled_design() {
+    let dir = tempfile::tempdir().unwrap();
+    let cm = scaled_problem(dir.path(), "cm.toml", 1.0, 1.0);
+    let mm = scaled_problem(dir.path(), "mm.toml", 10.0, 1.0);
+    let (ca, a) = solve_json(&cm, &dir.path().join("cm"));
+    let (cb, b) = solve_json(&mm, &dir.path().join("mm"));
+    assert_eq!(ca, cb);
+    assert_same_scaled(&a, &b, 10.0);
+}
+
+/// Preload times 25 (the thesis: scaling the preload does not change feasibility) gives the
+/// same design.
+#[test]
+fn preload_times_25_gives_the_same_design() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = scaled_problem(dir.path(), "one.toml", 1.0, 1.0);
+    let many = scaled_problem(dir.path(), "many.toml", 1.0, 25.0);
+    let (ca, a) = solve_json(&one, &dir.path().join("one"));
+    let (cb, b) = solve_json(&many, &dir.path().join("many"));
+    assert_eq!(ca, cb);
+    assert_same_scaled(&a, &b, 1.0);
+}
+
+/// A run ended by the stall detector's plateau rule is `feasible` (a usable point that did
+/// not meet Ipopt's tolerance), never `solved`; only `Solve_Succeeded` is.
+#[test]
+fn a_grasp_run_stopped_by_the_plateau_rule_is_feasible_not_solved() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("problems/grasp-nonconvex.toml")
+        .unwrap()
+        .replace("restarts = 90", "restarts = 3")
+        .replace("keep = 5", "keep = 3");
+    let problem = dir.path().join("nonconvex.toml");
+    std::fs::write(&problem, text).unwrap();
+    let (_, v) = solve_json(&problem, &dir.path().join("out"));
+    let designs = v["solutions"].as_array().unwrap();
+    let plateau: Vec<&Value> = designs
+        .iter()
+        .filter(|d| d["termination"]["rule"] == "plateau")
+        .collect();
+    assert!(!plateau.is_empty(), "no run ended on a plateau: {v}");
+    for d in &plateau {
+        assert_eq!(d["termination"]["ipopt"], "User_Requested_Stop");
+        assert!(
+            matches!(d["status"].as_str(), Some("feasible" | "not_converged")),
+            "{d}"
+        );
+    }
+    assert!(plateau.iter().any(|d| d["status"] == "feasible"), "{v}");
+    for d in designs {
+        if d["status"] == "solved" {
+            assert_eq!(d["termination"]["ipopt"], "Solve_Succeeded", "{d}");
+        }
+    }
 }

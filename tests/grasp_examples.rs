@@ -6,13 +6,10 @@
 //! Run counts: Table 3.1's, 195, 20 and 90 NLP runs (about 90 s of single-core time in all; the
 //! runs of this test go one after the other in one process).
 
-use effopt::geometry::Pose;
-use effopt::grasp::config::ObjectGrasp;
-use effopt::grasp::jaws::JawSettings;
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome};
 use effopt::grasp::problem::GraspProblem;
+use effopt::grasp::recheck::recheck_design;
 use effopt::grasp::solution::GraspSolution;
-use effopt::grasp::verify::{verify_grasp_with, VerifySettings};
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::Status;
 
@@ -24,9 +21,8 @@ fn example(name: &str) -> GraspProblem {
     }
 }
 
-/// Solves `name` with its Table 3.1 run count and checks that the best solution is `solved`
-/// and that every feasible reported solution, jaws included, verifies to the NLP's constraint
-/// tolerance.
+/// Solves `name` with its Table 3.1 run count and checks that the best design is usable
+/// (`solved` or `feasible`, with jaws) and that every kept design passes the strict recheck.
 fn solve(name: &str) -> (GraspProblem, GraspSolution) {
     let p = example(name);
     let settings = MultistartSettings::default();
@@ -37,13 +33,11 @@ fn solve(name: &str) -> (GraspProblem, GraspSolution) {
     let geo: f64 = outcomes.iter().map(|o| o.geometry_seconds).sum();
     let mut per_run: Vec<f64> = outcomes.iter().map(|o| o.seconds).collect();
     per_run.sort_by(f64::total_cmp);
-    let solved = outcomes
-        .iter()
-        .filter(|o| o.status == Status::Solved)
-        .count();
+    let count = |w: Status| outcomes.iter().filter(|o| o.status == w).count();
+    let (solved, feasible) = (count(Status::Solved), count(Status::Feasible));
     eprintln!(
         "{name}: {n} runs in {secs:.1} s ({:.2} runs/s), median run {:.2} s, QP {:.0}%, \
-         geometry {:.0}%, solved {solved}/{n}",
+         geometry {:.0}%, solved {solved}/{n}, feasible {feasible}/{n}",
         n as f64 / secs,
         per_run[n / 2],
         100.0 * qp / secs,
@@ -51,58 +45,30 @@ fn solve(name: &str) -> (GraspProblem, GraspSolution) {
     );
     let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
     assert_eq!(infeasible_starts, 0, "{name}: starts not QP-feasible");
-    let tol = settings.nlp.constraint_tolerance;
-    let nlp_length = settings.nlp.sweep_factor * effopt::grasp::nlp::max_diameter(&p);
-    let mut sol = multistart::select(&outcomes, p.keep, tol);
-    let jaw_errors = multistart::attach_jaws(
-        &p,
-        &mut sol,
-        &JawSettings {
-            sweep_length: Some(nlp_length),
-            ..JawSettings::default()
-        },
-    );
+    let sol = multistart::select(&outcomes, p.keep);
     assert!(!sol.solutions.is_empty(), "{name}: no solution");
     let best = &sol.solutions[0];
-    assert_eq!(best.status, Status::Solved, "{name}: best run not solved");
     assert!(
-        best.max_violation <= tol,
-        "{name}: best violates (3.3) by {}",
-        best.max_violation
+        best.is_usable(),
+        "{name}: best design not usable: {} {:?}",
+        best.status,
+        best.reason
     );
-    for (s, err) in sol.solutions.iter().zip(&jaw_errors) {
-        assert!(s.status != Status::Solved || s.max_violation <= tol);
-        if s.max_violation > tol {
-            continue;
-        }
-        assert!(err.is_none(), "{name}: jaws not built: {err:?}");
-        let grasps = to_grasps(s);
-        let v = verify_grasp_with(
-            &p,
-            &grasps,
-            s.jaws.as_ref(),
-            &VerifySettings {
-                tolerance: tol.max(1e-5),
-                sweep_length: Some(nlp_length),
-            },
-        );
+    // Every kept design passes the strict recheck of `effopt verify`: its numbers match, and
+    // a usable word is never on a violated design.
+    for (rank, s) in sol.solutions.iter().enumerate() {
+        let check = recheck_design(&p, s, &settings.nlp).unwrap();
         assert!(
-            v.passed,
-            "{name}: a reported solution fails verification: {v:?}"
+            check.mismatches.is_empty(),
+            "{name}: design {}: {:?}",
+            rank + 1,
+            check.mismatches
         );
+        if s.is_usable() {
+            assert!(check.passed(), "{name}: design {}: {check:?}", rank + 1);
+        }
     }
     (p, sol)
-}
-
-fn to_grasps(s: &effopt::grasp::solution::GripperSolution) -> Vec<ObjectGrasp> {
-    s.grasps
-        .iter()
-        .map(|g| ObjectGrasp {
-            effector: Pose::from_array(g.effector),
-            opening: g.opening,
-            t: g.t.clone(),
-        })
-        .collect()
 }
 
 /// Per jaw, the distance between the extreme contacts of object `k` (object frame), summed

@@ -10,6 +10,7 @@ use effopt::grasp::multistart::{
 use effopt::grasp::nlp::keepout::KeepoutSettings;
 use effopt::grasp::nlp::points::VariableLayout;
 use effopt::grasp::nlp::{GraspNlp, GraspSettings};
+use effopt::grasp::scale::Scale;
 use effopt::grasp::problem::{
     DesignObject, EdgeContact, GraspObject, GraspProblem, GripperCost, Jaw,
 };
@@ -203,22 +204,26 @@ fn two_object_problem_solves() {
     let outcomes: Vec<RunOutcome> = (0..p.restarts)
         .map(|r| multistart::run(&p, r, &settings))
         .collect();
-    let sol = select(&outcomes, p.keep, settings.nlp.constraint_tolerance);
+    let sol = select(&outcomes, p.keep);
     assert_eq!(sol.runs, p.restarts);
     let best = &sol.solutions[0];
-    // A valid gripper: Eq. (3.3) holds exactly (the status may be not_converged: the problem
-    // is non-smooth and runs often stop at the iteration limit), never "solved" otherwise.
-    assert!(best.max_violation <= 1e-6, "{outcomes:#?}");
+    // A valid gripper: Eq. (3.3) holds exactly (in the file's units: the tolerance times the
+    // characteristic length), and no usable word on a point that fails it.
+    let scale = Scale::of(&p);
+    let tol = 1e-6 * scale.length;
+    assert!(best.status.is_usable(), "{outcomes:#?}");
+    assert!(best.max_violation <= tol, "{outcomes:#?}");
     for o in &outcomes {
-        if o.status == Status::Solved {
-            assert!(o.max_violation.unwrap() <= 1e-6);
+        if o.status.is_usable() {
+            assert!(o.max_violation.unwrap() <= tol);
         }
     }
-    // The QP is feasible at the solution, and the solution is better than its start.
+    // The QP is feasible at the solution, and the solution is better than its start (both
+    // in the internal units the runs work in).
     assert!(best.grasps.iter().all(|g| g.quality.is_some()));
-    let run = outcomes.iter().find(|o| o.cost == Some(best.cost)).unwrap();
-    let x0 = start_of(&p, run.run);
-    let mut nlp = GraspNlp::new(&p, &settings.nlp, x0.clone()).unwrap();
+    let internal = scale.to_internal(&p);
+    let x0 = start_of(&internal, best.run);
+    let mut nlp = GraspNlp::new(&internal, &settings.nlp, x0.clone()).unwrap();
     assert!(best.cost < nlp.objective(&x0).unwrap());
     // Sorted best first.
     for w in sol.solutions.windows(2) {
@@ -238,18 +243,17 @@ fn runs_are_deterministic_and_shards_merge_to_the_single_result() {
     let again = multistart::run(&p, 3, &settings);
     assert_eq!(again.grasps, all[3].grasps);
     assert_eq!(again.cost, all[3].cost);
-    let tol = settings.nlp.constraint_tolerance;
-    let single = select(&all, 2, tol);
+    let single = select(&all, 2);
     let mut shards = Vec::new();
     for index in 0..3 {
         let spec = ShardSpec { index, count: 3 };
         let outs: Vec<RunOutcome> = spec.runs(runs).map(|r| all[r].clone()).collect();
-        let shard = ShardOutcomes::from_outcomes(outs, 2, tol);
+        let shard = ShardOutcomes::from_outcomes(outs, 2);
         // Through JSON, as worker processes ship it.
         let text = serde_json::to_string(&shard).unwrap();
         shards.push(serde_json::from_str(&text).unwrap());
     }
-    let merged = multistart::select_merged(&ShardOutcomes::merge(shards, 2, tol));
+    let merged = multistart::select_merged(&ShardOutcomes::merge(shards, 2));
     assert_eq!(merged.runs, single.runs);
     assert_eq!(merged.solutions, single.solutions);
     let covered: Vec<usize> = (0..3)
@@ -314,9 +318,9 @@ fn keepouts_keep_contacts_out_of_the_other_jaw() {
     let outcomes: Vec<RunOutcome> = (0..p.restarts)
         .map(|r| multistart::run(&p, r, &settings))
         .collect();
-    let sol = select(&outcomes, 1, 1e-6);
+    let sol = select(&outcomes, 1);
     let best = &sol.solutions[0];
-    assert!(best.max_violation <= 1e-6, "{outcomes:#?}");
+    assert!(best.max_violation <= 1e-6 * Scale::of(&p).length, "{outcomes:#?}");
     let layout = VariableLayout::new(&p);
     let mut x = vec![0.0; layout.len()];
     let grasps: Vec<_> = best

@@ -1,11 +1,12 @@
 //! The internal units of the gripper design: lengths in units of the problem's characteristic
-//! length `l` (the largest object diameter), forces in units of the preload `F`.
+//! length `l` (the mean object radius: the mean over the objects of half their diameter),
+//! forces in units of the preload `F`.
 //!
 //! Units are arbitrary, and Problem (3.1)'s metric `(r'r + q'q) / L^2` with a unit spring
 //! constant mixes rotations and translations, and forces and lengths, so it is not invariant
 //! under a change of units by itself: the same three parts in mm and in cm would give different
 //! grippers. The NLP, the grasp QPs, the jaw construction and the verification therefore all
-//! work on the [`Scale::to_internal`] problem, whose largest object has diameter 1 and whose
+//! work on the [`Scale::to_internal`] problem, whose objects have mean radius 1 and whose
 //! preload is 1 (a wrench `[fx, fy, tau]` becomes `[fx / F, fy / F, tau / (F l)]`; the
 //! torque-robust Problem (3.5) at `w = [0, 0, +-1]` is the unit torque `F l` in the file's
 //! units). Multiplying every length by 10, or the preload and the wrench by 25, gives the same
@@ -17,6 +18,10 @@
 //! they are the same number (unless they straddle a grid midpoint), so a problem and its
 //! scaled copy run the same iterations.
 //!
+//! Why the mean radius: the metric's translations and rotations, and the torque-robust unit
+//! torque, weigh against `J_PC` by powers of `l`; objects of radius about 1 (the thesis's
+//! examples) then keep the balance of their own units.
+//!
 //! What is written: poses, openings, jaw polygons and `max_violation` in the file's units (the
 //! internal values times `l`); `t` as is; `quality` and `cost` are the internal (dimensionless)
 //! values: `J_G*` of each object computed in internal units, and `J_PC` of the internal contact
@@ -26,25 +31,36 @@ use nalgebra::Point2;
 
 use crate::geometry::{Polygon, Pose};
 use crate::grasp::config::ObjectGrasp;
-use crate::grasp::nlp::max_diameter;
 use crate::grasp::problem::GraspProblem;
 
 /// The characteristic length and force of a problem (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scale {
-    /// The characteristic length `l`: the largest object diameter.
+    /// The characteristic length `l`: the mean object radius.
     pub length: f64,
     /// The characteristic force: the preload `F`.
     pub force: f64,
 }
 
 impl Scale {
-    /// The scale of `problem`: `l` its largest object diameter, `F` its preload (each 1 when
-    /// not positive and finite, which validation does not let through).
+    /// The scale of `problem`: `l` its mean object radius, `F` its preload (each 1 when not
+    /// positive and finite, which validation does not let through).
     pub fn of(problem: &GraspProblem) -> Self {
         let usable = |v: f64| if v.is_finite() && v > 0.0 { v } else { 1.0 };
+        let radius = |o: &crate::grasp::problem::DesignObject| {
+            let v = o.object.polygon.vertices();
+            let mut d: f64 = 0.0;
+            for a in v {
+                for b in v {
+                    d = d.max((a - b).norm());
+                }
+            }
+            0.5 * d
+        };
+        let n = problem.objects.len().max(1) as f64;
+        let mean = problem.objects.iter().map(radius).sum::<f64>() / n;
         Self {
-            length: usable(max_diameter(problem)),
+            length: usable(mean),
             force: usable(problem.preload),
         }
     }
@@ -129,6 +145,7 @@ fn snap(v: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grasp::nlp::max_diameter;
     use crate::io::{parse_str, Format, Problem};
 
     fn problem(side: f64, preload: f64) -> GraspProblem {
@@ -172,7 +189,8 @@ contacts = [{{ edge = 3, jaw = 0 }}, {{ edge = 1, jaw = 1 }}]
         assert_eq!(va, vb);
         assert_eq!(ia.objects[0].pose, ib.objects[0].pose);
         assert_eq!(ia.wrench, ib.wrench);
-        assert!((max_diameter(&ia) - 1.0).abs() < 1e-12);
+        // One object: its radius is the unit.
+        assert!((max_diameter(&ia) - 2.0).abs() < 1e-9);
         let g = ObjectGrasp {
             effector: Pose::new(1.0, 2.0, 0.3),
             opening: 0.5,

@@ -52,6 +52,8 @@ pub struct GripperSolution {
     pub termination: Termination,
     /// The NLP's KKT residuals at the design (internal units).
     pub residuals: Residuals,
+    /// Ipopt iterations of the design's run.
+    pub iterations: usize,
     /// The largest violation `max(0, -phi)` of the non-penetration constraints (3.4b), in the
     /// file's length unit.
     pub max_violation: f64,

@@ -342,6 +342,7 @@ pub fn select_merged(shard: &ShardOutcomes) -> GraspSolution {
                 complete: o.jaws.is_some(),
                 termination: o.termination.clone(),
                 residuals: o.residuals.clone(),
+                iterations: o.iterations,
                 max_violation,
                 reason,
                 grasps: o.grasps.clone(),
