@@ -433,3 +433,64 @@ fn a_grasp_run_stopped_by_the_plateau_rule_is_feasible_not_solved() {
         }
     }
 }
+
+/// The jawless-best case, as a file states it: design 1 without jaws (`complete: false`). No
+/// command passes another design off as it: `export` (default `--rank 1`) refuses with the
+/// reason and writes nothing, `--rank 2` exports design 2, `render` draws no `grasp-N.svg`
+/// for a design that is not `solutions[N - 1]`, and `verify` names design 1 incomplete.
+#[test]
+fn a_jawless_best_design_is_never_replaced_by_another() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = small_problem(dir.path());
+    let out = dir.path().join("out");
+    let (_, mut v) = solve_json(&problem, &out);
+    assert!(v["solutions"].as_array().unwrap().len() >= 2, "{v}");
+    v["solutions"][0]["jaws"] = Value::Null;
+    v["solutions"][0]["complete"] = Value::from(false);
+    v["solutions"][0]["reason"] = Value::from("no jaw polygons: the jaw polygon is not simple");
+    let tampered = out.join("jawless.json");
+    std::fs::write(&tampered, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let e = effopt()
+        .arg("export")
+        .arg(&tampered)
+        .args(["--format", "dxf", "--problem"])
+        .arg(&problem)
+        .output()
+        .unwrap();
+    assert_ne!(e.status.code(), Some(0), "{e:?}");
+    let err = String::from_utf8_lossy(&e.stderr);
+    assert!(
+        err.contains("design 1 has no jaw polygons") && err.contains("not simple"),
+        "{err}"
+    );
+    assert!(!out.join("jaw-0.dxf").exists());
+    let e = effopt()
+        .arg("export")
+        .arg(&tampered)
+        .args(["--format", "dxf", "--rank", "2", "--problem"])
+        .arg(&problem)
+        .output()
+        .unwrap();
+    assert!(matches!(e.status.code(), Some(0) | Some(3)), "{e:?}");
+    assert!(out.join("jaw-0.dxf").exists() && out.join("jaw-1.dxf").exists());
+    let figures = dir.path().join("figures");
+    effopt()
+        .arg("render")
+        .arg(&problem)
+        .arg(&tampered)
+        .arg("--out")
+        .arg(&figures)
+        .output()
+        .unwrap();
+    assert!(!figures.join("grasp-1.svg").exists());
+    assert!(!figures.join("grasp-2.svg").exists());
+    let check = effopt()
+        .arg("verify")
+        .arg(&problem)
+        .arg(&tampered)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&check.stdout);
+    assert!(text.contains("gripper 1 (run") && text.contains("incomplete"), "{text}");
+    assert!(text.contains("no jaw polygons: the jaw polygon is not simple"), "{text}");
+}

@@ -302,8 +302,8 @@ proptest! {
                 serde_json::from_str(&std::fs::read_to_string(&solution).unwrap()).unwrap();
             prop_assert!(v["status"].is_string(), "{}", v);
             eprintln!("solved a mutated {}: {}", EXAMPLES[file], v["status"]);
-            // `solved` only for a point that the independent check accepts.
-            if v["status"] == "solved" {
+            // A usable word only for a point that the independent check accepts.
+            if v["status"] == "solved" || v["status"] == "feasible" {
                 let o = effopt().arg("verify").arg(&path).arg(&solution).output().unwrap();
                 prop_assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stdout));
             }
@@ -323,7 +323,7 @@ fn solved_examples_pass_verify() {
     for problem in [quick.as_path(), Path::new("problems/cam.toml")] {
         let out = dir.path().join(problem.file_stem().unwrap());
         let v = solve_without_seconds(problem, &out);
-        assert_eq!(v["status"], "solved", "{v}");
+        assert!(v["status"] == "solved" || v["status"] == "feasible", "{v}");
         effopt()
             .arg("verify")
             .arg(problem)

@@ -17,7 +17,8 @@ fn load(name: &str) -> ContactProblem {
     }
 }
 
-/// Loads, solves with the defaults, and asserts `solved` plus a passing `verify`.
+/// Loads, solves with the defaults, and asserts a usable status (`solved` or `feasible`) plus a
+/// passing `verify`.
 fn solve(name: &str) -> (ContactProblem, ContactOutcome) {
     solve_with(name, &SolveOptions::default())
 }
@@ -27,7 +28,7 @@ fn solve_with(name: &str, options: &SolveOptions) -> (ContactProblem, ContactOut
     let p = load(name);
     let out = contact::solve_with_costs(&p, options, vec![], None).unwrap();
     let s = &out.solution;
-    assert_eq!(s.status, Status::Solved, "{name}: {:?}", out.ipopt_status);
+    assert!(s.status.is_usable(), "{name}: {} {:?}", s.status, out.ipopt_status);
     let v = verify::verify(&p, s).unwrap();
     assert!(v.passed(p.solver.tolerance), "{name}: {v:?}");
     (p, out)

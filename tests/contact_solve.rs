@@ -22,11 +22,11 @@ fn solve(problem: &contact::ContactProblem, param: Parameterization) -> ContactO
 /// Solved, and the verifier (fresh composites, no NLP code) agrees with the NLP's violations.
 fn assert_solved_and_verified(problem: &contact::ContactProblem, out: &ContactOutcome) {
     let s = &out.solution;
-    assert_eq!(
-        s.status,
-        Status::Solved,
-        "{:?}: {:?}",
+    assert!(
+        s.status.is_usable(),
+        "{:?}: {} {:?}",
         problem.name,
+        s.status,
         out.ipopt_status
     );
     let v = verify::verify(problem, s).unwrap();
@@ -92,9 +92,11 @@ fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
             "max_violation",
             "objective",
             "path_length",
+            "residuals",
             "seconds",
             "status",
-            "surfaces"
+            "surfaces",
+            "termination"
         ]
     );
     assert_eq!(obj["kind"], "contact");

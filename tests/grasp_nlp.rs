@@ -16,7 +16,7 @@ use effopt::grasp::problem::{
 };
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::check::{check_gradient, check_jacobian, CheckOptions};
-use effopt::nlp::{NlpProblem, Status};
+use effopt::nlp::NlpProblem;
 use nalgebra::Point2;
 
 fn example(name: &str) -> GraspProblem {
