@@ -110,7 +110,8 @@ fn no_progress_output_when_stderr_is_not_a_terminal() {
         .stderr
         .clone();
     let err = String::from_utf8(out).unwrap();
-    assert!(err.contains("solved |") && err.contains("wrote"), "{err}");
+    // jar-1 ends by Ipopt's acceptable-level test: `feasible`.
+    assert!(err.contains("feasible |") && err.contains("wrote"), "{err}");
     assert!(
         !err.contains("inf_pr") && !err.contains('\r') && !err.contains("\u{1b}["),
         "{err}"

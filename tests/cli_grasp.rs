@@ -252,9 +252,13 @@ fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
     assert_eq!(solution["stopped"], "time_limit", "{solution}");
     let best = &solution["solutions"][0];
-    let usable = matches!(best["status"].as_str(), Some("solved" | "feasible"))
-        && best["complete"] == true;
-    assert_eq!(output.status.code(), Some(if usable { 0 } else { 3 }), "{stderr}");
+    let usable =
+        matches!(best["status"].as_str(), Some("solved" | "feasible")) && best["complete"] == true;
+    assert_eq!(
+        output.status.code(),
+        Some(if usable { 0 } else { 3 }),
+        "{stderr}"
+    );
     let runs = solution["runs"].as_u64().unwrap();
     assert!((1..195).contains(&runs), "{runs} runs done");
     assert!(
@@ -326,8 +330,8 @@ fn solve_json(problem: &Path, out: &Path) -> (Option<i32>, Value) {
         .args(["--quiet", "--no-figures", "--jobs", "1"])
         .output()
         .unwrap();
-    let v = serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap())
-        .unwrap();
+    let v =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
     (o.status.code(), v)
 }
 
@@ -364,7 +368,10 @@ fn assert_same_scaled(a: &Value, b: &Value, length: f64) {
                     gx["effector"][c].as_f64().unwrap(),
                     gy["effector"][c].as_f64().unwrap(),
                 );
-                assert!((px * length - py).abs() <= 1e-6 * o * length, "{px} vs {py}");
+                assert!(
+                    (px * length - py).abs() <= 1e-6 * o * length,
+                    "{px} vs {py}"
+                );
             }
             let (tx, ty) = (
                 gx["effector"][2].as_f64().unwrap(),
@@ -491,6 +498,43 @@ fn a_jawless_best_design_is_never_replaced_by_another() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&check.stdout);
-    assert!(text.contains("gripper 1 (run") && text.contains("incomplete"), "{text}");
-    assert!(text.contains("no jaw polygons: the jaw polygon is not simple"), "{text}");
+    assert!(
+        text.contains("gripper 1 (run") && text.contains("incomplete"),
+        "{text}"
+    );
+    assert!(
+        text.contains("no jaw polygons: the jaw polygon is not simple"),
+        "{text}"
+    );
+}
+
+/// A start rejected as not QP-feasible says whether any orientation could be feasible: both
+/// jaws on the same frictionless face can never hold the object, whatever the orientation.
+#[test]
+fn an_impossible_grasp_says_no_orientation_can_be_feasible() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = dir.path().join("same-face.toml");
+    std::fs::write(
+        &problem,
+        "kind = \"grasp\"\nfriction = 0.0\nrestarts = 2\nkeep = 2\n[[objects]]\n\
+         polygon = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]\n\
+         contacts = [{ edge = 0, jaw = 0 }, { edge = 0, jaw = 1 }]\n",
+    )
+    .unwrap();
+    let o = effopt()
+        .arg("solve")
+        .arg(&problem)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .args(["--no-figures", "--jobs", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(
+            "run 0 failed: no QP-feasible start: object 0: no orientation can be feasible"
+        ),
+        "{err}"
+    );
 }

@@ -28,7 +28,12 @@ fn solve_with(name: &str, options: &SolveOptions) -> (ContactProblem, ContactOut
     let p = load(name);
     let out = contact::solve_with_costs(&p, options, vec![], None).unwrap();
     let s = &out.solution;
-    assert!(s.status.is_usable(), "{name}: {} {:?}", s.status, out.ipopt_status);
+    assert!(
+        s.status.is_usable(),
+        "{name}: {} {:?}",
+        s.status,
+        out.ipopt_status
+    );
     let v = verify::verify(&p, s).unwrap();
     assert!(v.passed(p.solver.tolerance), "{name}: {v:?}");
     (p, out)

@@ -10,10 +10,10 @@ use effopt::grasp::multistart::{
 use effopt::grasp::nlp::keepout::KeepoutSettings;
 use effopt::grasp::nlp::points::VariableLayout;
 use effopt::grasp::nlp::{GraspNlp, GraspSettings};
-use effopt::grasp::scale::Scale;
 use effopt::grasp::problem::{
     DesignObject, EdgeContact, GraspObject, GraspProblem, GripperCost, Jaw,
 };
+use effopt::grasp::scale::Scale;
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::check::{check_gradient, check_jacobian, CheckOptions};
 use effopt::nlp::NlpProblem;
@@ -320,7 +320,10 @@ fn keepouts_keep_contacts_out_of_the_other_jaw() {
         .collect();
     let sol = select(&outcomes, 1);
     let best = &sol.solutions[0];
-    assert!(best.max_violation <= 1e-6 * Scale::of(&p).length, "{outcomes:#?}");
+    assert!(
+        best.max_violation <= 1e-6 * Scale::of(&p).length,
+        "{outcomes:#?}"
+    );
     let layout = VariableLayout::new(&p);
     let mut x = vec![0.0; layout.len()];
     let grasps: Vec<_> = best

@@ -516,5 +516,10 @@ pub fn merge(args: &MergeArgs) -> Outcome {
             eprintln!("  note: {n}");
         }
     }
-    Outcome::Success
+    // As `effopt solve`: 0 when the merged best design is usable, 3 otherwise.
+    if solution.usable_best().is_some() {
+        Outcome::Success
+    } else {
+        Outcome::NoSolution
+    }
 }

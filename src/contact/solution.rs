@@ -111,7 +111,10 @@ impl ContactSolution {
                     self.max_violation
                 )
             };
-            format!("{status}: Ipopt ended with {ipopt} ({:?}); {point}", termination.rule)
+            format!(
+                "{status}: Ipopt ended with {ipopt} ({:?}); {point}",
+                termination.rule
+            )
         });
         self.termination = termination;
     }

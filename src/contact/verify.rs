@@ -130,7 +130,11 @@ pub fn verify(
         let value = match &term.kind {
             CostKind::Proximity => proximity,
             CostKind::Motion { direction } => (1..=n_t)
-                .map(|k| (e[k].translation() - e[k - 1].translation()).dot(direction).powi(2))
+                .map(|k| {
+                    (e[k].translation() - e[k - 1].translation())
+                        .dot(direction)
+                        .powi(2)
+                })
                 .sum(),
             CostKind::PathLength { contacts } => (0..n_c)
                 .filter(|i| contacts.as_ref().is_none_or(|c| c.contains(i)))

@@ -162,7 +162,11 @@ pub fn recheck_design(
         mismatches.push(format!(
             "complete: {} written, but the jaw polygons are {}",
             design.complete,
-            if design.jaws.is_some() { "given" } else { "absent" }
+            if design.jaws.is_some() {
+                "given"
+            } else {
+                "absent"
+            }
         ));
     }
     Ok(DesignCheck {

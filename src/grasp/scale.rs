@@ -128,7 +128,6 @@ impl Scale {
     pub fn length_to_file(&self, v: f64) -> f64 {
         v * self.length
     }
-
 }
 
 /// `v` rounded to the internal grid `2^-36` (module docs); values too large for the grid to

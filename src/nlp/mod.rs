@@ -40,6 +40,6 @@ mod sys;
 
 pub use options::{OptionValue, SolverOptions};
 pub use problem::{EvalFailure, EvalResult, NlpProblem};
-pub use solver::{IterationInfo, Observer, ObserverAction, SolveResult, Solver, SolverError};
 pub use residuals::Residuals;
+pub use solver::{IterationInfo, Observer, ObserverAction, SolveResult, Solver, SolverError};
 pub use status::{classify, IpoptStatus, Status, StopRule, Termination};

@@ -329,7 +329,10 @@ mod tests {
         assert_eq!(IpoptStatus::from_code(42), IpoptStatus::Unknown(42));
         assert_eq!(Status::from(IpoptStatus::from_code(0)), Status::Solved);
         assert_eq!(Status::from(IpoptStatus::from_code(1)), Status::Feasible);
-        assert_eq!(IpoptStatus::from_code(-13).name(), "Invalid_Number_Detected");
+        assert_eq!(
+            IpoptStatus::from_code(-13).name(),
+            "Invalid_Number_Detected"
+        );
         assert_eq!(Status::from(IpoptStatus::from_code(5)), Status::Interrupted);
         assert_eq!(
             serde_json::to_string(&Status::TimeLimit).unwrap(),

@@ -177,10 +177,18 @@ fn run_internal(
                 let jaws = [a.vertices, b.vertices];
                 let v = verify_grasp_with(problem, &grasps, Some(&jaws), &check);
                 let failing = failing_families(&v, true);
-                let jaw_error = (!failing.is_empty())
-                    .then(|| format!("the jaw polygons built fail the check: {}", failing.join(", ")));
+                let jaw_error = (!failing.is_empty()).then(|| {
+                    format!(
+                        "the jaw polygons built fail the check: {}",
+                        failing.join(", ")
+                    )
+                });
                 let jaws = jaw_error.is_none().then_some(jaws);
-                (jaws, jaw_error, failing_families(&v, false).is_empty() && v.errors.is_empty())
+                (
+                    jaws,
+                    jaw_error,
+                    failing_families(&v, false).is_empty() && v.errors.is_empty(),
+                )
             }
             Err(e) => {
                 let v = verify_grasp_with(problem, &grasps, None, &check);
@@ -212,7 +220,14 @@ fn run_internal(
         )
     };
     let failure = (!status.is_usable()).then(|| {
-        failure_reason(status, &termination, cost, max_violation, tol, design_passes)
+        failure_reason(
+            status,
+            &termination,
+            cost,
+            max_violation,
+            tol,
+            design_passes,
+        )
     });
     let stats = nlp.stats();
     RunOutcome {
@@ -295,7 +310,10 @@ fn failure_reason(
         }
         _ => "the reported point passes the exact check".to_owned(),
     };
-    format!("{status}: Ipopt ended with {ipopt} ({:?}); {point}", termination.rule)
+    format!(
+        "{status}: Ipopt ended with {ipopt} ({:?}); {point}",
+        termination.rule
+    )
 }
 
 /// Why no QP-feasible start was found, per object: whether any orientation can be feasible at
@@ -312,7 +330,10 @@ fn start_failure(
         .iter()
         .map(|&k| {
             let t = grasps.get(k).map(|g| g.t.as_slice()).unwrap_or(&[]);
-            format!("object {k}: {}", super::start::orientation_diagnosis(problem, k, t, settings))
+            format!(
+                "object {k}: {}",
+                super::start::orientation_diagnosis(problem, k, t, settings)
+            )
         })
         .collect();
     format!("no QP-feasible start: {}", parts.join("; "))
@@ -352,7 +373,10 @@ mod tests {
         assert_eq!(plateau.rule, StopRule::Plateau);
         assert_eq!(plateau.ipopt.as_deref(), Some("User_Requested_Stop"));
         assert_eq!(point_status(plateau.rule, true, false), Status::Feasible);
-        assert_eq!(point_status(plateau.rule, false, true), Status::NotConverged);
+        assert_eq!(
+            point_status(plateau.rule, false, true),
+            Status::NotConverged
+        );
         let no_step = termination(IpoptStatus::UserRequestedStop, Some(Stall::NoStep));
         assert_eq!(point_status(no_step.rule, true, true), Status::Feasible);
         let tol = termination(IpoptStatus::SolveSucceeded, None);

@@ -194,9 +194,8 @@ pub fn orientation_diagnosis(
     };
     const SWEEP: usize = 720;
     let angle = |i: usize| -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / SWEEP as f64;
-    let fine = |i: usize| {
-        -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / (8 * SWEEP) as f64
-    };
+    let fine =
+        |i: usize| -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / (8 * SWEEP) as f64;
     if !(0..8 * SWEEP).any(|i| cones_allow(fine(i))) {
         return format!(
             "no orientation can be feasible: no closing direction lets the jaws push within the \
@@ -204,9 +203,9 @@ pub fn orientation_diagnosis(
         );
     }
     let mut qps = qps_of(problem, k, settings);
-    let feasible = (0..SWEEP).map(angle).find(|&phi| {
-        cones_allow(phi) && qps.iter_mut().all(|q| q.grasp_metric(phi, t).is_ok())
-    });
+    let feasible = (0..SWEEP)
+        .map(angle)
+        .find(|&phi| cones_allow(phi) && qps.iter_mut().all(|q| q.grasp_metric(phi, t).is_ok()));
     match feasible {
         Some(phi) => format!(
             "orientation {phi:.4} rad relative to the object is QP-feasible with this start's \

@@ -8,8 +8,9 @@ use crate::grasp::qp::{QpError, QpSettings};
 pub struct GraspSettings {
     /// The grasp QP solver's settings. Default: [`QpSettings::default`].
     pub qp: QpSettings,
-    /// Sweep length `L_s` of Eq. (3.3) in the jaw frames. Default `None`: `sweep_factor` times
-    /// the largest object diameter.
+    /// Sweep length `L_s` of Eq. (3.3) in the jaw frames, in the NLP's length unit (the
+    /// multi-start runs in internal units, [`crate::grasp::scale`]). Default `None`:
+    /// `sweep_factor` times the largest object diameter.
     pub sweep_length: Option<f64>,
     /// Default `3.0`: the swept object must reach past the fully open jaw; the opening is at
     /// most about one object diameter when the gripper closes on an object, plus the object's
@@ -35,8 +36,8 @@ pub struct GraspSettings {
     pub max_iterations: usize,
     /// Ipopt's `tol`. Default `1e-6`.
     pub tolerance: f64,
-    /// Largest constraint violation (`max(0, -phi)`) for a run to count as solved. Default
-    /// `1e-6`.
+    /// Largest constraint violation (`max(0, -phi)`) for a run's point to pass the exact check
+    /// (in the NLP's length unit: internal units in the multi-start). Default `1e-6`.
     pub constraint_tolerance: f64,
 }
 
