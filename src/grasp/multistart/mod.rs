@@ -216,7 +216,7 @@ impl RunOutcome {
     }
 
     /// The outcome of a run in internal units, in the file's units ([`crate::grasp::scale`]).
-    pub(crate) fn to_file_units(&mut self, scale: &Scale) {
+    pub(crate) fn convert_to_file_units(&mut self, scale: &Scale) {
         for g in &mut self.grasps {
             g.effector[0] = scale.length_to_file(g.effector[0]);
             g.effector[1] = scale.length_to_file(g.effector[1]);

@@ -59,7 +59,7 @@ pub fn run_with_terms(
     let scale = Scale::of(problem);
     let internal = scale.to_internal(problem);
     let mut outcome = run_internal(&internal, run, settings, terms);
-    outcome.to_file_units(&scale);
+    outcome.convert_to_file_units(&scale);
     outcome
 }
 
@@ -132,7 +132,9 @@ fn run_internal(
     let tol = settings.nlp.constraint_tolerance;
     let meets = |c: Option<f64>, v: Option<f64>| c.is_some() && v.is_some_and(|v| v <= tol);
     let rank = |c: Option<f64>, v: Option<f64>| (!meets(c, v), c.unwrap_or(f64::INFINITY));
-    let mut chosen: Option<(Vec<f64>, Option<f64>, Option<f64>, bool)> = None;
+    // (point, cost, violation, whether it is Ipopt's last iterate)
+    type Candidate = (Vec<f64>, Option<f64>, Option<f64>, bool);
+    let mut chosen: Option<Candidate> = None;
     for (index, mut x) in candidates.into_iter().enumerate() {
         for ((v, lo), hi) in x.iter_mut().zip(&lower).zip(&upper) {
             *v = v.clamp(*lo, *hi);
