@@ -28,8 +28,9 @@
 //!
 //! Layout: this module holds the settings, the outcome of a run and the selection of the best
 //! outcomes (shards and merge included); the `start` module builds a run's start
-//! ([`make_start`]); the `run` module solves one run (the stall detection, the choice of the
-//! reported point, the status: [`run_with_terms`], [`final_status`]).
+//! ([`make_start`], and [`orientation_diagnosis`] when it cannot); the `run` module solves one
+//! run (the stall detection, the choice of the reported point, its jaws, termination and
+//! status: [`run_with_terms`], [`termination`], [`point_status`]).
 
 mod run;
 mod start;
