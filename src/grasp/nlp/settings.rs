@@ -8,8 +8,9 @@ use crate::grasp::qp::{QpError, QpSettings};
 pub struct GraspSettings {
     /// The grasp QP solver's settings. Default: [`QpSettings::default`].
     pub qp: QpSettings,
-    /// Sweep length `L_s` of Eq. (3.3) in the jaw frames. Default `None`: `sweep_factor` times
-    /// the largest object diameter.
+    /// Sweep length `L_s` of Eq. (3.3) in the jaw frames, in the NLP's length unit (the
+    /// multi-start runs in internal units, [`crate::grasp::scale`]). Default `None`:
+    /// `sweep_factor` times the largest object diameter.
     pub sweep_length: Option<f64>,
     /// Default `3.0`: the swept object must reach past the fully open jaw; the opening is at
     /// most about one object diameter when the gripper closes on an object, plus the object's
@@ -18,10 +19,11 @@ pub struct GraspSettings {
     /// Fix the gauge freedoms (module docs): `Some(true)` always, `Some(false)` never.
     /// Default `None`: only when there is no `J_P` term (then they are true symmetries).
     pub fix_gauge: Option<bool>,
-    /// A grasp metric above this counts as a failed evaluation (Ipopt backtracks), Sec. 3.4:
-    /// `J_G*` grows without bound towards infeasible grasps and its gradient with it, which
-    /// ruins the quasi-Newton model; good grasps have metrics of order 1. Default `1e3`.
-    pub max_grasp_metric: f64,
+    /// A grasp metric above this many times the largest object metric at the run's start
+    /// counts as a failed evaluation (Ipopt backtracks), Sec. 3.4: `J_G*` grows without bound
+    /// towards infeasible grasps and its gradient with it, which ruins the quasi-Newton model.
+    /// Relative to the start, so that no unit enters. Default `1e3`.
+    pub metric_cap: f64,
     /// Jaw-jaw interpenetration keep-outs (Sec. 3.5.3, [`super::keepout`]). Default `None` (off, as
     /// in the thesis's main examples).
     pub jaw_keepout: Option<KeepoutSettings>,
@@ -34,8 +36,8 @@ pub struct GraspSettings {
     pub max_iterations: usize,
     /// Ipopt's `tol`. Default `1e-6`.
     pub tolerance: f64,
-    /// Largest constraint violation (`max(0, -phi)`) for a run to count as solved. Default
-    /// `1e-6`.
+    /// Largest constraint violation (`max(0, -phi)`) for a run's point to pass the exact check
+    /// (in the NLP's length unit: internal units in the multi-start). Default `1e-6`.
     pub constraint_tolerance: f64,
 }
 
@@ -46,7 +48,7 @@ impl Default for GraspSettings {
             sweep_length: None,
             sweep_factor: 3.0,
             fix_gauge: None,
-            max_grasp_metric: 1e3,
+            metric_cap: 1e3,
             jaw_keepout: None,
             occlusion_offset: 1e-3,
             max_iterations: 500,
