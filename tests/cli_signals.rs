@@ -1,6 +1,7 @@
-//! Interrupting `effopt solve` (issue 7): SIGINT stops cleanly with status `interrupted` and the
-//! best iterate, a second SIGINT exits at once with 130, `--time-limit` gives `time_limit`, and
-//! SIGKILL never leaves a partial solution.json.
+//! Interrupting `effopt solve` (issue 7): SIGINT, SIGTERM and SIGHUP stop cleanly with status
+//! `interrupted` and the best iterate, a second SIGINT exits at once with 130, `--time-limit`
+//! gives `time_limit`, and SIGKILL never leaves a partial solution.json nor an earlier
+//! problem's solution beside the new problem.
 //!
 //! The long solve is problems/square-slide.toml (N_t = 20): it does not converge within its
 //! 3000 iterations (about 30 s in release, minutes in debug), so it is still running when the
@@ -208,28 +209,54 @@ fn others(dir: &Path, keep: &[&str]) -> Vec<String> {
 }
 
 #[test]
-fn sigkill_mid_solve_keeps_the_previous_solution_intact() {
+fn sigkill_mid_solve_leaves_the_new_problem_alone_never_beside_an_old_solution() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     std::fs::create_dir(&out).unwrap();
-    // A complete previous result.
+    // An earlier problem's complete result, and a file that is not effopt's.
     let sentinel = "{\"kind\": \"contact\", \"status\": \"solved\", \"sentinel\": true}\n";
     std::fs::write(out.join("solution.json"), sentinel).unwrap();
+    std::fs::write(out.join("world.svg"), "<svg/>").unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
     let mut child = start(Path::new(SLOW), &out, &[]);
     wait_for(&out.join("problem.toml"), &mut child);
     std::thread::sleep(Duration::from_millis(500));
     signal(&child, "-KILL");
     let status = wait(&mut child);
     assert_eq!(status.code(), None, "killed by a signal");
+    // The earlier outputs were removed when the solve started: what is left is the new
+    // problem's copy (no solution yet), the user's file and the lock file.
+    assert!(!out.join("solution.json").exists());
+    assert!(!out.join("world.svg").exists());
     assert_eq!(
-        std::fs::read_to_string(out.join("solution.json")).unwrap(),
-        sentinel
+        std::fs::read_to_string(out.join("problem.toml")).unwrap(),
+        std::fs::read_to_string(SLOW).unwrap()
     );
     // Mid-solve nothing is being written, so no temporary file is left either.
     assert_eq!(
-        others(&out, &["solution.json", "problem.toml"]),
+        others(&out, &["problem.toml", "notes.txt", ".effopt.lock"]),
         Vec::<String>::new()
     );
+}
+
+#[test]
+fn sigterm_and_sighup_stop_the_solve_like_sigint() {
+    for sig in ["-TERM", "-HUP"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let mut child = start(Path::new(SLOW), &out, &[]);
+        wait_for(&out.join("problem.toml"), &mut child);
+        std::thread::sleep(Duration::from_millis(500));
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the solve ended too soon"
+        );
+        signal(&child, sig);
+        let status = wait(&mut child);
+        let err = stderr_of(&mut child);
+        assert_eq!(status.code(), Some(3), "{sig}: {err}");
+        check_square_slide_solution(&read_solution(&out.join("solution.json")), "interrupted");
+    }
 }
 
 /// A small contact problem that solves in well under a second.
@@ -269,8 +296,10 @@ fn sigkill_at_any_moment_leaves_the_old_or_a_complete_new_solution() {
         std::thread::sleep(Duration::from_millis(40 * i));
         let _ = child.kill();
         let _ = wait(&mut child);
-        let text = std::fs::read_to_string(out.join("solution.json")).unwrap();
-        if text != sentinel {
+        // The earlier solution is removed when the solve starts: absent, the sentinel (killed
+        // before the solve started) or a complete new one.
+        let text = std::fs::read_to_string(out.join("solution.json")).unwrap_or_default();
+        if !text.is_empty() && text != sentinel {
             let v: serde_json::Value = serde_json::from_str(&text)
                 .unwrap_or_else(|e| panic!("partial solution.json after a kill: {e}\n{text}"));
             assert_eq!(v["effector"].as_array().unwrap().len(), 2, "{v}");
@@ -285,6 +314,7 @@ fn sigkill_at_any_moment_leaves_the_old_or_a_complete_new_solution() {
                 "world.svg",
                 "effector.svg",
                 "motion.svg",
+                ".effopt.lock",
             ],
         ) {
             assert!(

@@ -36,7 +36,7 @@ pub fn describe(problem: &Problem) -> String {
             "contact problem{}: N_t = {}, N_c = {}, N_d = {}, {} obstacle(s), {} cost term(s)",
             p.name
                 .as_deref()
-                .map(|n| format!(" \"{n}\""))
+                .map(|n| format!(" \"{}\"", super::terminal_safe(n)))
                 .unwrap_or_default(),
             p.num_intervals(),
             p.num_contacts(),
@@ -51,7 +51,7 @@ pub fn describe(problem: &Problem) -> String {
             "grasp design problem{}: {} object(s), {} restart(s), keep {}",
             p.name
                 .as_deref()
-                .map(|n| format!(" \"{n}\""))
+                .map(|n| format!(" \"{}\"", super::terminal_safe(n)))
                 .unwrap_or_default(),
             p.objects.len(),
             p.restarts,

@@ -2,6 +2,7 @@
 //! `effopt export SOLUTION --format stl|dxf|svg`, and the figures `effopt solve` writes.
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use effopt::contact::solution::ContactSolution;
 use effopt::contact::ContactProblem;
@@ -9,19 +10,41 @@ use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
 use effopt::io::{load_problem, Problem};
 use effopt::render::{
-    self, check_jaws, effector_profile, jaw_profiles, ContactMotion, FigureOptions, GraspDesign,
-    Profile, ProfileOptions,
+    self, check_jaws, effector_profile_until, jaw_profiles, ContactMotion, FigureOptions,
+    GraspDesign, Profile, ProfileOptions, RenderError,
 };
 use nalgebra::Point2;
 
 use super::solve::write_bytes_atomic;
-use super::Outcome;
+use super::{outdir, usable, Outcome};
+
+/// When figure work must stop: on SIGINT, SIGTERM or SIGHUP, and past `--time-limit` counted
+/// from the start of the figures (the solve before them had its own limit).
+pub struct StopCheck {
+    deadline: Option<Instant>,
+}
+
+impl StopCheck {
+    /// A check for work that starts now, limited to `time_limit` if given.
+    pub fn new(time_limit: Option<Duration>) -> Self {
+        super::observe::interrupt_flag();
+        Self {
+            deadline: time_limit.map(|t| Instant::now() + t),
+        }
+    }
+
+    /// True once a stop signal came or the time is up.
+    pub fn stop(&self) -> bool {
+        super::observe::interrupted() || self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+}
 
 /// The effector profile of a contact solution and its check line.
 fn contact_profile(
     problem: &ContactProblem,
     solution: &ContactSolution,
     thickness: Option<f64>,
+    stop: &StopCheck,
 ) -> Result<(ContactMotion, Profile, String, bool), String> {
     let motion = ContactMotion::from_arrays(&solution.effector, &solution.surfaces);
     motion.validate(problem).map_err(|e| e.to_string())?;
@@ -29,18 +52,26 @@ fn contact_profile(
         thickness,
         ..ProfileOptions::default()
     };
-    let (profile, report) =
-        effector_profile(problem, &motion, &options).map_err(|e| e.to_string())?;
+    let (profile, report) = effector_profile_until(problem, &motion, &options, &|| stop.stop())
+        .map_err(|e| match e {
+            RenderError::Stopped(_) if super::observe::interrupted() => {
+                format!("{e} (interrupted)")
+            }
+            RenderError::Stopped(_) => format!("{e} (time limit)"),
+            e => e.to_string(),
+        })?;
     Ok((motion, profile, report.to_string(), report.passed()))
 }
 
-/// Writes `world.svg`, `effector.svg` and `motion.svg` of a contact solution into `out`.
+/// Writes `world.svg`, `effector.svg` and `motion.svg` of a contact solution into `out`,
+/// stopping as `stop` says.
 pub fn write_contact_figures(
     problem: &ContactProblem,
     solution: &ContactSolution,
     out: &Path,
+    stop: &StopCheck,
 ) -> Result<Vec<PathBuf>, String> {
-    let (motion, profile, _, _) = contact_profile(problem, solution, None)?;
+    let (motion, profile, _, _) = contact_profile(problem, solution, None, stop)?;
     let files =
         render::contact_figure_files(problem, &motion, Some(&profile), &FigureOptions::default())
             .map_err(|e| e.to_string())?;
@@ -121,21 +152,38 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
             return Outcome::InvalidInput;
         }
     };
-    if let Err(e) = std::fs::create_dir_all(&args.out) {
-        eprintln!("error: cannot create {}: {e}", args.out.display());
-        return Outcome::Error;
+    enum Read {
+        Contact(ContactSolution),
+        Grasp(GraspSolution),
     }
-    let written = match &problem {
-        Problem::Contact(p) => {
-            read_json(&args.solution).and_then(|s| write_contact_figures(p, &s, &args.out))
-        }
-        Problem::Grasp(p) => {
-            read_json(&args.solution).and_then(|s| write_grasp_figures(p, &s, &args.out))
-        }
+    let read = match &problem {
+        Problem::Contact(_) => read_json(&args.solution).map(Read::Contact),
+        Problem::Grasp(_) => read_json(&args.solution).map(Read::Grasp),
         Problem::GraspQuality(_) => Err(format!(
             "{}: kind: grasp-quality files have no solution to render",
             args.problem.display()
         )),
+    };
+    let read = match read {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    // The folder is held while the figures are written (as `effopt solve` holds its own).
+    let _lock = match outdir::claim(&args.out) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::Error;
+        }
+    };
+    let stop = StopCheck::new(None);
+    let written = match (&problem, &read) {
+        (Problem::Contact(p), Read::Contact(s)) => write_contact_figures(p, s, &args.out, &stop),
+        (Problem::Grasp(p), Read::Grasp(s)) => write_grasp_figures(p, s, &args.out),
+        _ => Ok(Vec::new()),
     };
     match written {
         Ok(paths) => {
@@ -145,8 +193,9 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
             Outcome::Success
         }
         Err(e) => {
+            // The solution was read: what failed is making or writing a figure.
             eprintln!("error: {e}");
-            Outcome::InvalidInput
+            Outcome::Error
         }
     }
 }
@@ -187,6 +236,10 @@ pub struct ExportArgs {
     /// uses, or `jaw-0.<ext>` and `jaw-1.<ext>`).
     #[arg(long, short)]
     out: Option<PathBuf>,
+    /// Export even when the solution's status (the best design's, for a gripper) is not
+    /// `solved` or `feasible`.
+    #[arg(long)]
+    force: bool,
 }
 
 fn encode(format: Format, profile: &Profile, depth: f64, title: &str) -> Result<Vec<u8>, String> {
@@ -203,6 +256,30 @@ fn extension(format: Format) -> &'static str {
         Format::Dxf => "dxf",
         Format::Svg => "svg",
     }
+}
+
+/// Why an export is not written, and the exit outcome that says so.
+struct ExportRefusal(String, Outcome);
+
+impl From<String> for ExportRefusal {
+    /// An input that cannot be used (exit status 2).
+    fn from(e: String) -> Self {
+        ExportRefusal(e, Outcome::InvalidInput)
+    }
+}
+
+/// Refuses a solution that is not usable (exit status 3) unless `--force`.
+fn refuse_unusable(args: &ExportArgs, status: effopt::nlp::Status) -> Result<(), ExportRefusal> {
+    if usable(status) || args.force {
+        return Ok(());
+    }
+    Err(ExportRefusal(
+        format!(
+            "{}: the solution's status is `{status}`, not `solved` or `feasible`: its design does not meet the problem's constraints; nothing exported (--force exports it anyway)",
+            args.solution.display()
+        ),
+        Outcome::NoSolution,
+    ))
 }
 
 /// Exports a manufacturable profile of a solution, after checking it against the object at
@@ -247,61 +324,79 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
         }
     };
     let ext = extension(args.format);
-    let result: Result<Vec<ExportFile>, String> = match &problem {
-        Problem::Contact(p) => read_json::<ContactSolution>(&args.solution).and_then(|s| {
-            let (_, profile, report, passed) = contact_profile(p, &s, args.thickness)?;
-            let title = p.name.clone().unwrap_or_else(|| "effector".into());
-            let path = args
-                .out
-                .clone()
-                .unwrap_or_else(|| dir.join(format!("profile.{ext}")));
-            Ok(vec![(
-                path,
-                encode(args.format, &profile, args.depth, &title)?,
-                report,
-                passed,
-            )])
-        }),
-        Problem::Grasp(p) => read_json::<GraspSolution>(&args.solution).and_then(|s| {
-            let design = designs(&s).into_iter().next().ok_or_else(|| {
-                format!(
-                    "{}: the solution has no gripper with jaw polygons",
-                    args.solution.display()
-                )
-            })?;
-            let profiles = jaw_profiles(&design).map_err(|e| e.to_string())?;
-            let reports = check_jaws(p, &design, None, 8).map_err(|e| e.to_string())?;
-            let base = args.out.clone().unwrap_or_else(|| dir.to_path_buf());
-            let mut files = Vec::new();
-            for (j, (profile, report)) in profiles.iter().zip(reports.iter()).enumerate() {
-                let path = base.join(format!("jaw-{j}.{ext}"));
-                files.push((
+    let result: Result<Vec<ExportFile>, ExportRefusal> = match &problem {
+        Problem::Contact(p) => read_json::<ContactSolution>(&args.solution)
+            .map_err(ExportRefusal::from)
+            .and_then(|s| {
+                refuse_unusable(args, s.status)?;
+                let stop = StopCheck::new(None);
+                let (_, profile, report, passed) = contact_profile(p, &s, args.thickness, &stop)?;
+                let title = p.name.clone().unwrap_or_else(|| "effector".into());
+                let path = args
+                    .out
+                    .clone()
+                    .unwrap_or_else(|| dir.join(format!("profile.{ext}")));
+                Ok(vec![(
                     path,
-                    encode(args.format, profile, args.depth, &format!("jaw {j}"))?,
-                    report.to_string(),
-                    report.passed(),
-                ));
-            }
-            Ok(files)
-        }),
-        Problem::GraspQuality(_) => Err(format!(
+                    encode(args.format, &profile, args.depth, &title)?,
+                    report,
+                    passed,
+                )])
+            }),
+        Problem::Grasp(p) => read_json::<GraspSolution>(&args.solution)
+            .map_err(ExportRefusal::from)
+            .and_then(|s| {
+                if let Some(best) = s.solutions.first() {
+                    refuse_unusable(args, best.status)?;
+                }
+                let design = designs(&s).into_iter().next().ok_or_else(|| {
+                    format!(
+                        "{}: the solution has no gripper with jaw polygons",
+                        args.solution.display()
+                    )
+                })?;
+                let profiles = jaw_profiles(&design).map_err(|e| e.to_string())?;
+                let reports = check_jaws(p, &design, None, 8).map_err(|e| e.to_string())?;
+                let base = args.out.clone().unwrap_or_else(|| dir.to_path_buf());
+                let mut files = Vec::new();
+                for (j, (profile, report)) in profiles.iter().zip(reports.iter()).enumerate() {
+                    let path = base.join(format!("jaw-{j}.{ext}"));
+                    files.push((
+                        path,
+                        encode(args.format, profile, args.depth, &format!("jaw {j}"))?,
+                        report.to_string(),
+                        report.passed(),
+                    ));
+                }
+                Ok(files)
+            }),
+        Problem::GraspQuality(_) => Err(ExportRefusal::from(format!(
             "{}: kind: grasp-quality files have nothing to export",
             problem_path.display()
-        )),
+        ))),
     };
     let files = match result {
         Ok(f) => f,
-        Err(e) => {
+        Err(ExportRefusal(e, outcome)) => {
             eprintln!("error: {e}");
-            return Outcome::InvalidInput;
+            return outcome;
         }
     };
     let mut outcome = Outcome::Success;
+    let mut locks = Vec::new();
     for (path, bytes, report, passed) in files {
-        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-            if let Err(e) = std::fs::create_dir_all(parent) {
-                eprintln!("error: cannot create {}: {e}", parent.display());
-                return Outcome::Error;
+        let parent = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        // The folder is held while the export is written (as `effopt solve` holds its own).
+        if locks.is_empty() {
+            match outdir::claim(parent) {
+                Ok(l) => locks.push(l),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return Outcome::Error;
+                }
             }
         }
         if let Err(e) = write_bytes_atomic(&path, &bytes) {

@@ -355,20 +355,23 @@ pub fn solve(
         eprintln!("error: {e}");
         return Outcome::Error;
     }
-    let written = if figures {
-        super::figures::write_grasp_figures(problem, &solution, out).unwrap_or_else(|e| {
-            eprintln!("warning: {}: no figures: {e}", problem_path.display());
-            Vec::new()
-        })
+    // A figure that cannot be written is an error (exit 1); solution.json is written.
+    let (written, figure_error) = if figures {
+        match super::figures::write_grasp_figures(problem, &solution, out) {
+            Ok(w) => (w, None),
+            Err(e) => (Vec::new(), Some(e)),
+        }
     } else {
-        Vec::new()
+        (Vec::new(), None)
     };
     let best = solution.solutions.first();
     if !quiet {
-        let label = problem
-            .name
-            .clone()
-            .unwrap_or_else(|| problem_path.display().to_string());
+        let label = super::terminal_safe(
+            &problem
+                .name
+                .clone()
+                .unwrap_or_else(|| problem_path.display().to_string()),
+        );
         eprintln!(
             "{label}: {} of {} runs done{}{} | {} failed, {} starts not QP-feasible | best {} | cost {} | max violation {} | {:.2} s\n  wrote {}",
             done,
@@ -401,6 +404,10 @@ pub fn solve(
                 "  note: no shard.json: a shard stopped early cannot be merged; run it again"
             );
         }
+    }
+    if let Some(e) = figure_error {
+        eprintln!("error: {}: no figures: {e}", problem_path.display());
+        return Outcome::Error;
     }
     if stopped.is_none() && best.is_some_and(|b| b.status == Status::Solved) {
         Outcome::Success

@@ -3,14 +3,16 @@
 //! observers.
 //!
 //! Exit statuses (also in docs/limits.md): 0 success; 1 an error outside the problem (an output
-//! file that cannot be written, a worker that died); 2 invalid input (nothing written; the
-//! message names the file, the field and the reason); 3 a solve ended without a solution (the
-//! solution file is still written, with its status).
+//! file or figure that cannot be written or made, an output folder in use by another effopt, a
+//! worker that died); 2 invalid input (nothing written; the message names the file, the field
+//! and the reason); 3 a solve ended without a usable solution (the solution file is still
+//! written, with its status), or `export` of a solution that is not usable.
 
 mod check;
 mod figures;
 mod grasp;
 mod observe;
+mod outdir;
 mod quality;
 mod solve;
 mod verify;
@@ -79,6 +81,28 @@ impl From<Outcome> for ExitCode {
     }
 }
 
+/// Whether a design with this status is usable (exit status 0): `solved`, or `feasible`
+/// (passes the exact check but stopped for another reason).
+pub fn usable(status: effopt::nlp::Status) -> bool {
+    // Compared by the file's word, so that a `feasible` status counts as soon as the
+    // termination model has it.
+    matches!(status.as_str(), "solved" | "feasible")
+}
+
+/// `s` with every control character shown escaped (`\u{1b}`, `\n`, ...), so that a problem's
+/// `name` cannot move the cursor, clear the screen or fake lines on a terminal.
+pub fn terminal_safe(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
 /// Parses the arguments and runs the command; returns the process's exit status.
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
@@ -96,4 +120,15 @@ pub fn run() -> ExitCode {
         } => worker::worker(&problem, jaw_keepout),
     };
     outcome.into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_shown_escaped_and_the_rest_kept() {
+        assert_eq!(terminal_safe("cam\u{1b}[2J\n<é>"), "cam\\u{1b}[2J\\n<é>");
+        assert_eq!(terminal_safe("plain name"), "plain name");
+    }
 }

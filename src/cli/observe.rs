@@ -1,8 +1,9 @@
 //! The CLI's solve observer: Ctrl-C, `--time-limit` and the terminal progress line.
 //!
-//! The first SIGINT sets a flag that the observer sees at the next Ipopt iteration: the solve
-//! stops cleanly and its best iterate is written with status `interrupted`. A second SIGINT
-//! exits at once (status 130), through signal-hook's conditional shutdown.
+//! The first SIGINT, SIGTERM or SIGHUP sets a flag that the observer sees at the next Ipopt
+//! iteration: the solve stops cleanly and its best iterate is written with status
+//! `interrupted`. A second one of them exits at once (status 128 + the signal's number: 130
+//! for SIGINT, 143 for SIGTERM, 129 for SIGHUP), through signal-hook's conditional shutdown.
 
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -12,28 +13,37 @@ use std::time::{Duration, Instant};
 use effopt::nlp::{IterationInfo, Observer, ObserverAction};
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// Set by the first SIGINT.
+/// Set by the first SIGINT, SIGTERM or SIGHUP.
 static INTERRUPTED: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
-/// Installs the SIGINT handlers (once per process) and returns the flag.
+/// The signals that stop a solve cleanly, with the exit status of a second one.
+const STOP_SIGNALS: [(i32, i32); 3] = [
+    (signal_hook::consts::SIGINT, 130),
+    (signal_hook::consts::SIGTERM, 143),
+    (signal_hook::consts::SIGHUP, 129),
+];
+
+/// Installs the SIGINT, SIGTERM and SIGHUP handlers (once per process) and returns the flag.
 pub fn interrupt_flag() -> Arc<AtomicBool> {
     INTERRUPTED
         .get_or_init(|| {
             let flag = Arc::new(AtomicBool::new(false));
-            // Order matters: the conditional shutdown runs first and exits when the flag is
-            // already set (a second Ctrl-C); then the flag is set.
-            let _ = signal_hook::flag::register_conditional_shutdown(
-                signal_hook::consts::SIGINT,
-                130,
-                Arc::clone(&flag),
-            );
-            let _ = signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&flag));
+            for (signal, status) in STOP_SIGNALS {
+                // Order matters: the conditional shutdown runs first and exits when the flag
+                // is already set (a second signal); then the flag is set.
+                let _ = signal_hook::flag::register_conditional_shutdown(
+                    signal,
+                    status,
+                    Arc::clone(&flag),
+                );
+                let _ = signal_hook::flag::register(signal, Arc::clone(&flag));
+            }
             flag
         })
         .clone()
 }
 
-/// True once SIGINT was received.
+/// True once SIGINT, SIGTERM or SIGHUP was received.
 pub fn interrupted() -> bool {
     INTERRUPTED.get().is_some_and(|f| f.load(Ordering::SeqCst))
 }
@@ -41,7 +51,7 @@ pub fn interrupted() -> bool {
 /// Why an observer stopped a solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StopReason {
-    /// Ctrl-C.
+    /// Ctrl-C, SIGTERM or SIGHUP.
     Interrupted,
     /// `--time-limit`.
     TimeLimit,

@@ -3,19 +3,23 @@
 //!
 //! Every file is read and validated before anything is solved: one invalid file stops the
 //! batch with exit status 2 and nothing written. With one problem the outputs go to `DIR/`;
-//! with several, to `DIR/<file stem>/`. A copy of the problem file is written beside its
-//! solution (`problem.toml` or `problem.json`), so that `effopt export` and `effopt render`
-//! find it.
+//! with several, to `DIR/<file stem>/`. Every output folder is locked before anything is
+//! solved (a folder another effopt is writing refuses the batch, exit status 1) and an earlier
+//! problem's outputs are removed from it before the new ones are written (`super::outdir`).
+//! A copy of the problem file, from the bytes read once (a FIFO is not opened twice), is
+//! written beside its solution (`problem.toml` or `problem.json`), so that `effopt export`
+//! and `effopt render` find it; grasp workers read that copy.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use effopt::contact::{self, ContactProblem, SolveOptions};
-use effopt::io::{load_problem, write_json_atomic, Problem};
+use effopt::io::{parse_str, read_problem_text, write_json_atomic, Format, Limits, Problem};
 use effopt::nlp::Status;
 
 use super::observe::{show_progress, SolveObserver, StopReason};
-use super::Outcome;
+use super::outdir::{self, OutputLock};
+use super::{terminal_safe, Outcome};
 
 /// Arguments of `effopt solve`.
 #[derive(Debug, clap::Args)]
@@ -55,6 +59,10 @@ pub struct Args {
     /// Write solution.json only, no figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Contact problems: read Ipopt options from this file (`name value` per line). No option
+    /// file is read otherwise, not even `./ipopt.opt`.
+    #[arg(long, value_name = "FILE")]
+    pub ipopt_options: Option<PathBuf>,
 }
 
 fn parse_radius(s: &str) -> Result<f64, String> {
@@ -79,11 +87,22 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
     }
 }
 
-/// One loaded problem and where its outputs go.
+/// One loaded problem, its file's text (read once) and where its outputs go.
 struct Job {
     path: PathBuf,
+    text: String,
     problem: Problem,
     out: PathBuf,
+}
+
+/// Reads the file once and validates it; the text is kept for the problem copy.
+fn load(path: &Path) -> Result<(Problem, String), effopt::io::LoadError> {
+    let format = Format::from_path(path).ok_or_else(|| effopt::io::LoadError::UnknownFormat {
+        file: path.to_owned(),
+    })?;
+    let text = read_problem_text(path, &Limits::default())?;
+    let problem = parse_str(&text, format, path)?;
+    Ok((problem, text))
 }
 
 /// Solves every problem; exit 2 when any file is invalid (nothing solved), 3 when any solve
@@ -92,8 +111,8 @@ pub fn run(args: &Args) -> Outcome {
     let mut jobs = Vec::with_capacity(args.problems.len());
     let mut invalid = false;
     for path in &args.problems {
-        match load_problem(path) {
-            Ok(problem) => {
+        match load(path) {
+            Ok((problem, text)) => {
                 let out = if args.problems.len() == 1 {
                     args.out.clone()
                 } else {
@@ -101,6 +120,7 @@ pub fn run(args: &Args) -> Outcome {
                 };
                 jobs.push(Job {
                     path: path.clone(),
+                    text,
                     problem,
                     out,
                 });
@@ -137,12 +157,33 @@ pub fn run(args: &Args) -> Outcome {
         );
         return Outcome::InvalidInput;
     }
-    let mut outcome = Outcome::Success;
+    if let Some(file) = &args.ipopt_options {
+        if let Err(e) = std::fs::File::open(file) {
+            eprintln!(
+                "error: --ipopt-options {}: cannot read: {e}",
+                file.display()
+            );
+            return Outcome::InvalidInput;
+        }
+    }
+    // Every folder is locked before anything is solved or written: a batch is refused as a
+    // whole when another effopt writes into one of its folders.
+    let mut locks = Vec::with_capacity(jobs.len());
     for job in &jobs {
+        match outdir::claim(&job.out) {
+            Ok(lock) => locks.push(lock),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Outcome::Error;
+            }
+        }
+    }
+    let mut outcome = Outcome::Success;
+    for (job, lock) in jobs.iter().zip(&locks) {
         let result = match &job.problem {
-            Problem::Contact(p) => solve_contact(args, job, p),
-            Problem::Grasp(p) => match prepare_output(job) {
-                Ok(()) => {
+            Problem::Contact(p) => solve_contact(args, job, lock, p),
+            Problem::Grasp(p) => match prepare_output(job, lock) {
+                Ok(copy) => {
                     let jobs = args.jobs.unwrap_or_else(|| {
                         std::thread::available_parallelism().map_or(1, |n| n.get())
                     });
@@ -154,7 +195,9 @@ pub fn run(args: &Args) -> Outcome {
                         jaw_keepout: args.jaw_keepout,
                         time_limit: args.time_limit,
                     };
-                    super::grasp::solve(&job.path, p, &job.out, &options)
+                    // The workers and the shard's fingerprint read the copy: the problem
+                    // file itself is read once (it may be a FIFO).
+                    super::grasp::solve(&copy, p, &job.out, &options)
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -187,10 +230,10 @@ fn worst(a: Outcome, b: Outcome) -> Outcome {
     }
 }
 
-/// Creates the output folder and copies the problem file into it.
-fn prepare_output(job: &Job) -> Result<(), String> {
-    std::fs::create_dir_all(&job.out)
-        .map_err(|e| format!("cannot create the output folder {}: {e}", job.out.display()))?;
+/// Removes the folder's earlier outputs and writes the copy of the problem file into it;
+/// returns the copy's path.
+fn prepare_output(job: &Job, lock: &OutputLock) -> Result<PathBuf, String> {
+    outdir::remove_earlier_outputs(&job.out, lock)?;
     let ext = job
         .path
         .extension()
@@ -198,9 +241,8 @@ fn prepare_output(job: &Job) -> Result<(), String> {
         .unwrap_or("toml")
         .to_ascii_lowercase();
     let copy = job.out.join(format!("problem.{ext}"));
-    let text = std::fs::read(&job.path)
-        .map_err(|e| format!("cannot re-read {}: {e}", job.path.display()))?;
-    write_bytes_atomic(&copy, &text)
+    write_bytes_atomic(&copy, job.text.as_bytes())?;
+    Ok(copy)
 }
 
 /// Writes bytes atomically (see [`effopt::io::write_bytes_atomic`]), the error as text.
@@ -208,15 +250,17 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     effopt::io::write_bytes_atomic(path, bytes).map_err(|e| e.to_string())
 }
 
-fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
-    if let Err(e) = prepare_output(job) {
+fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactProblem) -> Outcome {
+    if let Err(e) = prepare_output(job, lock) {
         eprintln!("error: {e}");
         return Outcome::Error;
     }
-    let label = problem
-        .name
-        .clone()
-        .unwrap_or_else(|| job.path.display().to_string());
+    let label = terminal_safe(
+        &problem
+            .name
+            .clone()
+            .unwrap_or_else(|| job.path.display().to_string()),
+    );
     let started = Instant::now();
     let mut observer =
         SolveObserver::new(&label, started, args.time_limit, show_progress(args.quiet));
@@ -225,6 +269,7 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
         smoothed_first: args
             .smoothed_first
             .map(|radius| effopt::geometry::composite::Smoothing::SoftMin { radius }),
+        ipopt_option_file: args.ipopt_options.clone(),
         ..SolveOptions::default()
     };
     let result = contact::solve(problem, &options, Some(&mut observer));
@@ -246,16 +291,14 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
         eprintln!("error: {e}");
         return Outcome::Error;
     }
-    let figures = if args.no_figures {
-        Vec::new()
+    // The figures stop on the same signals as the solve and within `--time-limit` of their
+    // own start; after a solve stopped by a signal none are made (the user asked to stop).
+    let interrupted = super::observe::interrupted();
+    let figures = if args.no_figures || interrupted {
+        Ok(Vec::new())
     } else {
-        match super::figures::write_contact_figures(problem, &solution, &job.out) {
-            Ok(f) => f,
-            Err(e) => {
-                eprintln!("warning: {}: no figures: {e}", job.path.display());
-                Vec::new()
-            }
-        }
+        let stop = super::figures::StopCheck::new(args.time_limit);
+        super::figures::write_contact_figures(problem, &solution, &job.out, &stop)
     };
     if !args.quiet {
         eprintln!(
@@ -267,11 +310,19 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
             solution.max_violation,
             path.display()
         );
-        for f in &figures {
+        for f in figures.iter().flatten() {
             eprintln!("  wrote {}", f.display());
         }
+        if interrupted && !args.no_figures {
+            eprintln!("  no figures: interrupted");
+        }
     }
-    if solution.status == Status::Solved {
+    if let Err(e) = figures {
+        // solution.json is written; the figures are not: a failed write is an error.
+        eprintln!("error: {}: no figures: {e}", job.path.display());
+        return Outcome::Error;
+    }
+    if super::usable(solution.status) {
         Outcome::Success
     } else {
         Outcome::NoSolution

@@ -140,6 +140,10 @@ pub struct SolveOptions {
     pub acceptance: Option<Acceptance>,
     /// Extra Ipopt options, applied last. Default none.
     pub ipopt: Vec<(String, OptionValue)>,
+    /// An Ipopt option file read on purpose (see [`crate::nlp::SolverOptions::option_file`]);
+    /// its options are set after every other. Default `None`: no option file is read (not
+    /// even `./ipopt.opt`).
+    pub ipopt_option_file: Option<std::path::PathBuf>,
     /// A continuation: when set, first solve with the non-penetration and obstacle signed
     /// distances smoothed this way (C1 across the SDF's ridges, Sec. 2.7; see
     /// [`crate::geometry::composite::Smoothing`]), then re-solve with the exact SDF from that
@@ -191,6 +195,7 @@ impl Default for SolveOptions {
             verbose: false,
             acceptance: Some(Acceptance::default()),
             ipopt: Vec::new(),
+            ipopt_option_file: None,
             smoothed_first: None,
         }
     }
@@ -442,12 +447,16 @@ fn solve_once<'o>(
             OptionValue::Int(v) => opts.integer(name, *v),
         };
     }
+    if let Some(path) = &options.ipopt_option_file {
+        opts = opts.option_file(path);
+    }
     let observer = observer.map(|o| o as &mut dyn Observer);
     let result = crate::nlp::Solver::new(opts).solve(&mut nlp, observer)?;
+    let mut written = result.x.clone();
     if nlp.evaluate(&result.x).is_err() {
         // The final iterate cannot be evaluated (a failed solve): report the start instead.
-        let x0 = nlp.initial_x().to_vec();
-        nlp.evaluate(&x0).map_err(|e| {
+        written = nlp.initial_x().to_vec();
+        nlp.evaluate(&written).map_err(|e| {
             ContactError::Layout(LayoutError::Propagation {
                 step: 0,
                 reason: e.reason,
@@ -457,7 +466,9 @@ fn solve_once<'o>(
     let violations = nlp.violations();
     let kin = kinematics::Kinematics::new(problem);
     let mut solution = ContactSolution::from_state(&kin, nlp.state());
-    solution.objective = result.objective;
+    // The objective at the written point: Ipopt leaves its output at 0 when it fails before
+    // its last iterate (an invalid option, an exception), and the point may be the start.
+    solution.objective = nlp.objective(&written).unwrap_or(f64::NAN);
     solution.iterations = result.iterations;
     solution.max_violation = violations.max();
     solution.status = match result.status {

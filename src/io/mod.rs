@@ -35,10 +35,9 @@ mod validate;
 mod write;
 
 pub use error::{FieldPath, LoadError, Location, Segment};
-pub use write::{write_bytes_atomic, write_json_atomic, IoError};
-
-use std::io::Read;
+pub use source::{read_problem_text, MAX_MAGNITUDE};
 use std::path::Path;
+pub use write::{write_bytes_atomic, write_json_atomic, IoError};
 
 use crate::contact::ContactProblem;
 use crate::grasp::problem::{GraspProblem, GraspQualityProblem};
@@ -179,38 +178,10 @@ pub fn load_problem_with(
     options: &LoadOptions,
 ) -> Result<Problem, LoadError> {
     let path = path.as_ref();
-    let read_err = |source| LoadError::Read {
-        file: path.to_owned(),
-        source,
-    };
     let format = Format::from_path(path).ok_or_else(|| LoadError::UnknownFormat {
         file: path.to_owned(),
     })?;
-    let file = std::fs::File::open(path).map_err(read_err)?;
-    let limit = options.limits.max_file_bytes;
-    let size = file.metadata().map_err(read_err)?.len();
-    let too_large = |size| LoadError::FileTooLarge {
-        file: path.to_owned(),
-        size,
-        limit,
-    };
-    if size > limit {
-        return Err(too_large(size));
-    }
-    // The file may grow between the size check and the read: read at most limit + 1 bytes.
-    let mut bytes = Vec::with_capacity(size as usize);
-    file.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(read_err)?;
-    if bytes.len() as u64 > limit {
-        return Err(too_large(bytes.len() as u64));
-    }
-    let text = String::from_utf8(bytes).map_err(|e| {
-        read_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("the file is not UTF-8 text ({e})"),
-        ))
-    })?;
+    let text = read_problem_text(path, &options.limits)?;
     parse_str_with(&text, format, path, options)
 }
 

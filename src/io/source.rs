@@ -14,6 +14,70 @@ use super::error::{one_of, FieldPath, Issue, LoadError, Location, Segment};
 use super::raw::KindProbe;
 use super::Format;
 
+/// Reads a problem file's text, opening it once and reading it once: a FIFO (a named pipe, a
+/// shell's `<(...)`) is read to its end like a file, and its text is all there is, so a caller
+/// that needs the bytes again (the CLI's problem copy) keeps this text instead of reopening the
+/// path. Character and block devices and sockets are refused before any byte is read.
+///
+/// The size limit is checked from the metadata before reading (a regular file) and again while
+/// reading: at most `limits.max_file_bytes + 1` bytes are read, in case the file grows or has no
+/// size (a FIFO).
+///
+/// # Errors
+/// [`LoadError::Read`] for a missing, unreadable, non-UTF-8 or device file;
+/// [`LoadError::FileTooLarge`] over the limit.
+pub fn read_problem_text(path: &Path, limits: &super::Limits) -> Result<String, LoadError> {
+    use std::io::Read;
+    let read_err = |source| LoadError::Read {
+        file: path.to_owned(),
+        source,
+    };
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        // Refused before opening: opening some devices has effects (a tape rewinds, a
+        // terminal becomes the controlling one).
+        if let Ok(m) = std::fs::metadata(path) {
+            let t = m.file_type();
+            if t.is_char_device() || t.is_block_device() || t.is_socket() {
+                return Err(read_err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidInput,
+                    "not a regular file (a device or a socket); pass a problem file",
+                )));
+            }
+        }
+    }
+    let file = std::fs::File::open(path).map_err(read_err)?;
+    let limit = limits.max_file_bytes;
+    let metadata = file.metadata().map_err(read_err)?;
+    let too_large = |size| LoadError::FileTooLarge {
+        file: path.to_owned(),
+        size,
+        limit,
+    };
+    let size = if metadata.is_file() {
+        metadata.len()
+    } else {
+        0
+    };
+    if size > limit {
+        return Err(too_large(size));
+    }
+    let mut bytes = Vec::with_capacity(size as usize);
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(read_err)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        read_err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("the file is not UTF-8 text ({e})"),
+        ))
+    })
+}
+
 /// The three problem kinds, as written in `kind`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Kind {
@@ -48,15 +112,8 @@ impl<'a> Source<'a> {
                     location: e.span().map(|s| Location::from_offset(self.text, s.start)),
                     message: e.message().trim().to_owned(),
                 })?;
-                if let Some((path, span)) = first_non_finite(table.get_ref()) {
-                    return Err(self.at_offset(
-                        Issue::new(
-                            &path,
-                            "the number is NaN or infinite",
-                            "a finite number (TOML's nan and inf are not accepted)",
-                        ),
-                        Some(span),
-                    ));
+                if let Some((path, span, finite)) = first_out_of_range(table.get_ref()) {
+                    return Err(self.at_offset(out_of_range_issue(&path, finite), Some(span)));
                 }
                 let kind = match table.get_ref().get("kind") {
                     None => Err(None),
@@ -122,7 +179,13 @@ impl<'a> Source<'a> {
                     Some(serde_json::Value::Array(_)) => Err(Some("array")),
                     Some(serde_json::Value::Object(_)) => Err(Some("object")),
                 };
-                Ok((Document::Json, self.kind(kind)?))
+                let kind = self.kind(kind)?;
+                if let Ok(value) = serde_json::from_str::<serde_json::Value>(self.text) {
+                    if let Some(path) = json_out_of_range(&value, &FieldPath::root()) {
+                        return Err(self.error(out_of_range_issue(&path, true)));
+                    }
+                }
+                Ok((Document::Json, kind))
             }
         }
     }
@@ -308,14 +371,39 @@ fn backticked(s: &str) -> Vec<&str> {
     s.split('`').skip(1).step_by(2).collect()
 }
 
-/// The first float that is NaN or infinite (depth first, in key order), with its path and
-/// byte offset.
-fn first_non_finite(table: &DeTable<'_>) -> Option<(FieldPath, usize)> {
-    fn walk(v: &Spanned<DeValue<'_>>, path: &FieldPath) -> Option<(FieldPath, usize)> {
+/// The largest magnitude a number in a problem file may have. Coordinates are squared and
+/// summed (distances, norms, areas); below `1e150` those stay far from `f64`'s overflow at
+/// `1.8e308`, so that every figure computed from a valid file is finite. Larger numbers are
+/// refused with the field's path, like NaN and infinities.
+pub const MAX_MAGNITUDE: f64 = 1e150;
+
+/// The issue for a number that is not finite (`finite == false`) or above [`MAX_MAGNITUDE`].
+fn out_of_range_issue(path: &FieldPath, finite: bool) -> Issue {
+    if finite {
+        Issue::new(
+            path,
+            format!("the number's magnitude is above {MAX_MAGNITUDE:e}, where squares and sums of coordinates overflow"),
+            format!("a number between -{MAX_MAGNITUDE:e} and {MAX_MAGNITUDE:e} (units are arbitrary: rescale the problem)"),
+        )
+    } else {
+        Issue::new(
+            path,
+            "the number is NaN or infinite",
+            "a finite number (TOML's nan and inf are not accepted)",
+        )
+    }
+}
+
+/// The first float that is NaN, infinite or above [`MAX_MAGNITUDE`] (depth first, in key
+/// order), with its path, byte offset and whether it is finite.
+fn first_out_of_range(table: &DeTable<'_>) -> Option<(FieldPath, usize, bool)> {
+    fn walk(v: &Spanned<DeValue<'_>>, path: &FieldPath) -> Option<(FieldPath, usize, bool)> {
         match v.get_ref() {
             DeValue::Float(f) => {
-                let finite = f.as_str().parse::<f64>().is_ok_and(f64::is_finite);
-                (!finite).then(|| (path.clone(), v.span().start))
+                let x = f.as_str().parse::<f64>();
+                let finite = x.as_ref().is_ok_and(|x| x.is_finite());
+                let in_range = x.is_ok_and(|x| x.abs() <= MAX_MAGNITUDE);
+                (!in_range).then(|| (path.clone(), v.span().start, finite))
             }
             DeValue::Array(a) => a
                 .iter()
@@ -325,10 +413,29 @@ fn first_non_finite(table: &DeTable<'_>) -> Option<(FieldPath, usize)> {
             _ => None,
         }
     }
-    fn table_walk(t: &DeTable<'_>, path: &FieldPath) -> Option<(FieldPath, usize)> {
+    fn table_walk(t: &DeTable<'_>, path: &FieldPath) -> Option<(FieldPath, usize, bool)> {
         t.iter().find_map(|(k, v)| walk(v, &path.key(k.get_ref())))
     }
     table_walk(table, &FieldPath::root())
+}
+
+/// The path of the first JSON number above [`MAX_MAGNITUDE`] (JSON has no NaN or infinity,
+/// and a number beyond `f64` is a syntax error already).
+fn json_out_of_range(v: &serde_json::Value, path: &FieldPath) -> Option<FieldPath> {
+    match v {
+        serde_json::Value::Number(n) => n
+            .as_f64()
+            .is_some_and(|x| x.abs() > MAX_MAGNITUDE)
+            .then(|| path.clone()),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, e)| json_out_of_range(e, &path.index(i))),
+        serde_json::Value::Object(o) => o
+            .iter()
+            .find_map(|(k, e)| json_out_of_range(e, &path.key(k))),
+        _ => None,
+    }
 }
 
 /// The byte offset of the value at `path` in a TOML text, or of the deepest enclosing value

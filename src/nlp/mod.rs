@@ -28,6 +28,7 @@
 //! assert!((result.x[0] - 3.0).abs() < 1e-6);
 //! ```
 
+mod capture;
 pub mod check;
 pub mod options;
 pub mod problem;

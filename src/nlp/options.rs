@@ -16,8 +16,12 @@ pub enum OptionValue {
 /// unknown option or a bad value makes the solve fail with an error that names it.
 ///
 /// Defaults (set before the user's options, so the user's win):
+/// - `option_file_name = ""`: Ipopt never reads an option file on its own (3.11 would read
+///   `ipopt.opt` from the working directory); [`SolverOptions::option_file`] names one on
+///   purpose;
 /// - `print_level = 0` and `sb = yes`: Ipopt prints nothing unless asked
-///   ([`SolverOptions::verbose`]);
+///   ([`SolverOptions::verbose`]); what it says about a rejected option is captured and comes
+///   back in the error, never on stdout;
 /// - `hessian_approximation = limited-memory` when the problem gives no Hessian.
 ///
 /// ```
@@ -29,6 +33,7 @@ pub enum OptionValue {
 pub struct SolverOptions {
     entries: Vec<(String, OptionValue)>,
     verbose: bool,
+    option_file: Option<std::path::PathBuf>,
 }
 
 impl SolverOptions {
@@ -89,10 +94,26 @@ impl SolverOptions {
             )
     }
 
-    /// Lets Ipopt print its iteration table to stdout (`print_level = 5`).
+    /// Lets Ipopt print its iteration table to C's stdout (`print_level = 5`): the only case
+    /// in which Ipopt writes to the process's standard output.
     pub fn verbose(mut self, on: bool) -> Self {
         self.verbose = on;
         self
+    }
+
+    /// Reads Ipopt options from `path` at every solve, in Ipopt's option-file format (one
+    /// `name value` pair per line, `#` starts a comment). The file is read by effopt, not by
+    /// Ipopt: its options are set after every other option (so they win), each value as an
+    /// integer, a number or a string, whichever Ipopt accepts; a missing file or a rejected
+    /// line fails the solve with an error naming the file and the line.
+    pub fn option_file(mut self, path: impl Into<std::path::PathBuf>) -> Self {
+        self.option_file = Some(path.into());
+        self
+    }
+
+    /// The option file named by [`SolverOptions::option_file`].
+    pub fn option_file_path(&self) -> Option<&std::path::Path> {
+        self.option_file.as_deref()
     }
 
     /// Whether Ipopt's console output is on.

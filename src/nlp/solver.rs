@@ -22,6 +22,7 @@ use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
+use crate::nlp::capture::StdoutCapture;
 use crate::nlp::options::{OptionValue, SolverOptions};
 use crate::nlp::problem::NlpProblem;
 use crate::nlp::status::{IpoptStatus, Status};
@@ -35,12 +36,25 @@ static SOLVE_LOCK: Mutex<()> = Mutex::new(());
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SolverError {
     /// Ipopt rejected an option name or value.
-    #[error("Ipopt rejected the option `{name}` = {value} (unknown option or value out of range)")]
+    #[error("Ipopt rejected the option `{name}` = {value}{}: {message}", origin.as_deref().map(|o| format!(" ({o})")).unwrap_or_default())]
     InvalidOption {
         /// The option's name.
         name: String,
         /// Its value, as text.
         value: String,
+        /// Where it was set: `FILE:LINE` of an option file, or `None` (set in code).
+        origin: Option<String>,
+        /// Ipopt's own words (its first line), or a summary when it said nothing.
+        message: String,
+    },
+    /// The option file named by [`SolverOptions::option_file`] cannot be read or has a line
+    /// that is not `name value`.
+    #[error("{}: {reason}", path.display())]
+    OptionFile {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why (with the line number where it applies).
+        reason: String,
     },
     /// An option name or value contains a NUL byte.
     #[error("the option `{0}` contains a NUL byte")]
@@ -203,6 +217,9 @@ impl Solver {
         let nele_hess = to_index(hessian_structure.len(), "Hessian size")?;
 
         let mut options: Vec<(String, OptionValue)> = vec![
+            // Never read ./ipopt.opt implicitly (Ipopt 3.11: "Setting this option to an empty
+            // string disables reading of an options file").
+            ("option_file_name".into(), OptionValue::Str(String::new())),
             ("sb".into(), OptionValue::Str("yes".into())),
             (
                 "print_level".into(),
@@ -216,13 +233,22 @@ impl Solver {
             ));
         }
         options.extend(self.options.entries().iter().cloned());
+        let file_entries = match self.options.option_file_path() {
+            Some(path) => read_option_file(path)?,
+            None => Vec::new(),
+        };
         let options = options
             .into_iter()
             .map(|(k, v)| {
                 let key =
                     CString::new(k.clone()).map_err(|_| SolverError::NulInOption(k.clone()))?;
-                Ok((k, key, v))
+                Ok((k, key, vec![v], None))
             })
+            .chain(file_entries.into_iter().map(|e| {
+                let key = CString::new(e.name.clone())
+                    .map_err(|_| SolverError::NulInOption(e.name.clone()))?;
+                Ok((e.name, key, e.candidates, Some(e.origin)))
+            }))
             .collect::<Result<Vec<_>, SolverError>>()?;
 
         let mut ctx = Context {
@@ -267,39 +293,42 @@ impl Solver {
             return Err(SolverError::CreateFailed);
         }
         let problem_handle = ProblemHandle(handle);
-        for (name, key, value) in &options {
-            // SAFETY: the handle is live; the strings are NUL-terminated and outlive the call
-            // (Ipopt copies them). Ipopt does not write through the `char*` arguments.
-            let ok = unsafe {
-                match value {
-                    OptionValue::Str(s) => {
-                        let val = CString::new(s.as_str())
-                            .map_err(|_| SolverError::NulInOption(name.clone()))?;
-                        sys::AddIpoptStrOption(
-                            problem_handle.0,
-                            key.as_ptr() as *mut _,
-                            val.as_ptr() as *mut _,
-                        )
-                    }
-                    OptionValue::Num(v) => {
-                        sys::AddIpoptNumOption(problem_handle.0, key.as_ptr() as *mut _, *v)
-                    }
-                    OptionValue::Int(v) => {
-                        sys::AddIpoptIntOption(problem_handle.0, key.as_ptr() as *mut _, *v)
-                    }
+        // What Ipopt prints about a rejected option goes into the error, not onto stdout
+        // (each attempt is captured on its own: an option file's value is tried as an
+        // integer, a number, then a string, and the last refusal is the one reported).
+        let mut rejected = None;
+        'options: for (name, key, candidates, origin) in &options {
+            let mut said = String::new();
+            for value in candidates {
+                let capture = StdoutCapture::start();
+                let ok = set_option(&problem_handle, name, key, value);
+                said = capture.finish();
+                if ok? {
+                    continue 'options;
                 }
-            };
-            if ok == 0 {
-                let value = match value {
-                    OptionValue::Str(s) => format!("\"{s}\""),
-                    OptionValue::Num(v) => format!("{v}"),
-                    OptionValue::Int(v) => format!("{v}"),
-                };
-                return Err(SolverError::InvalidOption {
-                    name: name.clone(),
-                    value,
-                });
             }
+            rejected = Some((name, candidates.last(), origin, said));
+            break;
+        }
+        if let Some((name, value, origin, said)) = rejected {
+            let value = match value {
+                Some(OptionValue::Str(s)) => format!("\"{s}\""),
+                Some(OptionValue::Num(v)) => format!("{v}"),
+                Some(OptionValue::Int(v)) => format!("{v}"),
+                None => String::new(),
+            };
+            let message = said
+                .lines()
+                .map(str::trim)
+                .find(|l| !l.is_empty())
+                .unwrap_or("unknown option or value out of range")
+                .to_owned();
+            return Err(SolverError::InvalidOption {
+                name: name.clone(),
+                value,
+                origin: origin.clone(),
+                message,
+            });
         }
         let user_data = &mut ctx as *mut Context<'_, '_, P> as *mut c_void;
         // SAFETY: the handle is live; `intermediate::<P>` only receives `user_data`, which
@@ -338,6 +367,75 @@ impl Solver {
             callback_seconds: ctx.callback_time.as_secs_f64(),
         })
     }
+}
+
+/// Sets one option; `Ok(false)` when Ipopt rejects it.
+fn set_option(
+    handle: &ProblemHandle,
+    name: &str,
+    key: &CString,
+    value: &OptionValue,
+) -> Result<bool, SolverError> {
+    // SAFETY: the handle is live; the strings are NUL-terminated and outlive the call (Ipopt
+    // copies them). Ipopt does not write through the `char*` arguments.
+    let ok = unsafe {
+        match value {
+            OptionValue::Str(s) => {
+                let val = CString::new(s.as_str())
+                    .map_err(|_| SolverError::NulInOption(name.to_owned()))?;
+                sys::AddIpoptStrOption(handle.0, key.as_ptr() as *mut _, val.as_ptr() as *mut _)
+            }
+            OptionValue::Num(v) => sys::AddIpoptNumOption(handle.0, key.as_ptr() as *mut _, *v),
+            OptionValue::Int(v) => sys::AddIpoptIntOption(handle.0, key.as_ptr() as *mut _, *v),
+        }
+    };
+    Ok(ok != 0)
+}
+
+/// One line of an option file: the name, the values to try in order (an integer, a number, a
+/// string: the file does not say the type, Ipopt accepts one), and `FILE:LINE`.
+struct FileOption {
+    name: String,
+    candidates: Vec<OptionValue>,
+    origin: String,
+}
+
+/// Reads an option file in Ipopt's format: `name value` per line, `#` to the end of a line is
+/// a comment, blank lines are skipped.
+fn read_option_file(path: &std::path::Path) -> Result<Vec<FileOption>, SolverError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SolverError::OptionFile {
+        path: path.to_owned(),
+        reason: format!("cannot read the Ipopt option file: {e}"),
+    })?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let mut words = line.split_whitespace();
+        let (Some(name), Some(value), None) = (words.next(), words.next(), words.next()) else {
+            return Err(SolverError::OptionFile {
+                path: path.to_owned(),
+                reason: format!("line {}: expected `name value`, got `{line}`", i + 1),
+            });
+        };
+        let value = value.trim_matches('"');
+        let mut candidates = Vec::new();
+        if let Ok(v) = value.parse::<i32>() {
+            candidates.push(OptionValue::Int(v));
+        }
+        if let Ok(v) = value.parse::<f64>() {
+            candidates.push(OptionValue::Num(v));
+        }
+        candidates.push(OptionValue::Str(value.to_owned()));
+        out.push(FileOption {
+            name: name.to_owned(),
+            candidates,
+            origin: format!("{}:{}", path.display(), i + 1),
+        });
+    }
+    Ok(out)
 }
 
 /// Frees the Ipopt problem on every path out of `solve`.

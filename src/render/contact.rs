@@ -3,7 +3,7 @@
 
 use nalgebra::{Point2, Vector2};
 
-use super::geom::{bounds_of, intersection, posed, rectangle, union, Region};
+use super::geom::{bounds_of, clip_to_box, posed, union, Region};
 use super::profile::Profile;
 use super::svg::{compose, palette, Figure, Item, Panel, Rgb, Swatch};
 use super::{title_of, ContactMotion, FigureOptions, RenderError};
@@ -106,10 +106,14 @@ pub(crate) fn cropped_obstacles(
         return Vec::new();
     };
     let g = Vector2::new(grow, grow);
-    let window = rectangle(&(lo - g), &(hi + g));
+    let (lo, hi) = (lo - g, hi + g);
+    // Clipped in floating point first (a wall far longer than the scene would otherwise
+    // cost the Boolean engine its whole length), then made regions.
     obstacles
         .iter()
-        .flat_map(|o| intersection(std::slice::from_ref(o), std::slice::from_ref(&window)))
+        .map(|o| clip_to_box(o, &lo, &hi))
+        .filter(|c| c.len() >= 3)
+        .flat_map(|c| union(std::slice::from_ref(&c)))
         .collect()
 }
 

@@ -137,6 +137,60 @@ pub fn clean_region(r: &Region, eps: f64) -> Option<Region> {
     })
 }
 
+/// The part of the loop `l` inside the box `[lo, hi]` (Sutherland-Hodgman: clipped against
+/// each side in turn, in floating point, no Boolean engine). A concave loop may come back with
+/// zero-width bridges along the box's sides, which the booleans' non-zero fill ignores; an
+/// empty result (fewer than 3 vertices) means the loop misses the box.
+///
+/// Used before any Boolean operation so that a long obstacle (a wall, a floor) costs the
+/// engine only the part near the figure, not its full length and the coarse grid its extent
+/// would force.
+pub fn clip_to_box(l: &[Point2<f64>], lo: &Point2<f64>, hi: &Point2<f64>) -> Vec<Point2<f64>> {
+    // Each side: (axis, bound, keep the side where coordinate >= bound when `lower`).
+    let sides = [
+        (0, lo.x, true),
+        (0, hi.x, false),
+        (1, lo.y, true),
+        (1, hi.y, false),
+    ];
+    let mut out: Vec<Point2<f64>> = l.to_vec();
+    for (axis, bound, lower) in sides {
+        if out.is_empty() {
+            break;
+        }
+        let inside = |p: &Point2<f64>| {
+            if lower {
+                p[axis] >= bound
+            } else {
+                p[axis] <= bound
+            }
+        };
+        let meet = |a: &Point2<f64>, b: &Point2<f64>| {
+            let u = (bound - a[axis]) / (b[axis] - a[axis]);
+            let mut q = a + (b - a) * u;
+            q[axis] = bound;
+            q
+        };
+        let input = std::mem::take(&mut out);
+        for (j, b) in input.iter().enumerate() {
+            let a = &input[(j + input.len() - 1) % input.len()];
+            match (inside(a), inside(b)) {
+                (true, true) => out.push(*b),
+                (true, false) => out.push(meet(a, b)),
+                (false, true) => {
+                    out.push(meet(a, b));
+                    out.push(*b);
+                }
+                (false, false) => {}
+            }
+        }
+    }
+    if out.len() < 3 {
+        out.clear();
+    }
+    out
+}
+
 /// The rectangle `[lo, hi]` as a counter-clockwise loop.
 pub fn rectangle(lo: &Point2<f64>, hi: &Point2<f64>) -> Vec<Point2<f64>> {
     vec![
@@ -189,6 +243,44 @@ mod tests {
         let h = convex_hull(&pts);
         assert_eq!(h.len(), 4);
         assert!(signed_area2(&h) > 0.0);
+    }
+
+    #[test]
+    fn clipping_to_a_box_keeps_the_inside_of_a_long_wall_and_drops_what_misses() {
+        let wall = vec![
+            Point2::new(0.0, -1e6),
+            Point2::new(0.2, -1e6),
+            Point2::new(0.2, 1e6),
+            Point2::new(0.0, 1e6),
+        ];
+        let (lo, hi) = (Point2::new(-1.0, -1.0), Point2::new(1.0, 1.0));
+        let c = clip_to_box(&wall, &lo, &hi);
+        let area: f64 = union(&[c.clone()]).iter().map(Region::area).sum();
+        assert!((area - 0.4).abs() < 1e-12, "{area} {c:?}");
+        assert!(c
+            .iter()
+            .all(|p| p.y.abs() <= 1.0 && p.x >= 0.0 && p.x <= 0.2));
+        let far = vec![
+            Point2::new(5.0, 5.0),
+            Point2::new(6.0, 5.0),
+            Point2::new(6.0, 6.0),
+        ];
+        assert!(clip_to_box(&far, &lo, &hi).is_empty());
+        // A concave loop (a U) clipped through both arms: the area is still exact.
+        let u = vec![
+            Point2::new(-2.0, -2.0),
+            Point2::new(2.0, -2.0),
+            Point2::new(2.0, 2.0),
+            Point2::new(0.5, 2.0),
+            Point2::new(0.5, -0.5),
+            Point2::new(-0.5, -0.5),
+            Point2::new(-0.5, 2.0),
+            Point2::new(-2.0, 2.0),
+        ];
+        let c = clip_to_box(&u, &lo, &hi);
+        let area: f64 = union(&[c]).iter().map(Region::area).sum();
+        // The box (4) minus the U's notch inside it (1 x 1.5).
+        assert!((area - (4.0 - 1.5)).abs() < 1e-9, "{area}");
     }
 
     #[test]

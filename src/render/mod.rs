@@ -31,7 +31,9 @@ pub use export::{dxf, stl_binary, svg_outline};
 pub use geom::Region;
 pub use grasp::{check_jaws, grasp_figure, jaw_profiles};
 pub use motion::contact_motion_figure;
-pub use profile::{check_profile, effector_profile, Profile, ProfileOptions, ProfileReport};
+pub use profile::{
+    check_profile, effector_profile, effector_profile_until, Profile, ProfileOptions, ProfileReport,
+};
 pub use svg::{Figure, PanelFrame};
 
 /// Why a figure or an export could not be made.
@@ -57,6 +59,9 @@ pub enum RenderError {
     /// A polygon to export or triangulate is degenerate.
     #[error("cannot triangulate the profile: {0}")]
     Triangulation(String),
+    /// The caller's stop check said stop (Ctrl-C, a time limit) before the work was done.
+    #[error("stopped before the {0} was done")]
+    Stopped(&'static str),
 }
 
 /// A contact-trajectory solution as rendering needs it (thesis Chapter 2).

@@ -27,12 +27,19 @@
 //!
 //! The checks ([`check_profile`]) do not trust the construction: they sample the profile's
 //! boundary and test it against every snapshot.
+//!
+//! Bounded work: before any Boolean operation the shapes to subtract (snapshots, and obstacles
+//! that may be far larger than the scene, a wall or a floor) are clipped to the box that the
+//! bands and every bridge of step 6 can reach (the bands and snapshots grown by `9 T`); only
+//! that part can touch the body. [`effector_profile_until`] also polls a stop check between
+//! the Boolean operations and the checks.
 
 use nalgebra::{Point2, Vector2};
 
 use super::contact::{contact_world, size_of, snapshot_effector};
 use super::geom::{
-    boundary_distance, clean_region, convex_hull, difference, posed, signed_distance, Region,
+    boundary_distance, bounds_of, clean_region, clip_to_box, convex_hull, difference, posed,
+    signed_distance, Region,
 };
 use super::{ContactMotion, RenderError};
 use crate::contact::ContactProblem;
@@ -176,6 +183,27 @@ pub fn effector_profile(
     motion: &ContactMotion,
     options: &ProfileOptions,
 ) -> Result<(Profile, ProfileReport), RenderError> {
+    effector_profile_until(problem, motion, options, &|| false)
+}
+
+/// [`effector_profile`] that gives up when `stop` returns true (it is asked between the
+/// Boolean operations and before the checks: Ctrl-C, a time limit).
+///
+/// # Errors
+/// As [`effector_profile`], and [`RenderError::Stopped`] when `stop` said so.
+pub fn effector_profile_until(
+    problem: &ContactProblem,
+    motion: &ContactMotion,
+    options: &ProfileOptions,
+    stop: &dyn Fn() -> bool,
+) -> Result<(Profile, ProfileReport), RenderError> {
+    let check_stop = || {
+        if stop() {
+            Err(RenderError::Stopped("effector profile"))
+        } else {
+            Ok(())
+        }
+    };
     motion.validate(problem)?;
     let n = problem.steps.len();
     let snaps: Vec<_> = (0..n)
@@ -240,13 +268,33 @@ pub fn effector_profile(
             pieces.push(hull);
         }
     }
-    let mut remove = snaps.clone();
+    // Every piece and bridge below lies within the bands and snapshots grown by 8 T (the
+    // largest bridge); clip what is subtracted to that box grown by one T more.
+    let reach = 9.0 * t;
+    let (lo, hi) = bounds_of(band_points.iter().chain(snaps.iter().flatten()))
+        .ok_or_else(|| RenderError::EmptyProfile("no contact points".to_string()))?;
+    let (lo, hi) = (
+        lo - Vector2::new(reach, reach),
+        hi + Vector2::new(reach, reach),
+    );
+    let mut remove: Vec<Vec<Point2<f64>>> = Vec::new();
+    let mut subtract = |l: Vec<Point2<f64>>| {
+        let c = clip_to_box(&l, &lo, &hi);
+        if c.len() >= 3 {
+            remove.push(c);
+        }
+    };
+    snaps.iter().cloned().for_each(&mut subtract);
     if options.subtract_obstacles {
         for e_k in &motion.effector {
             let inv = e_k.inverse();
-            remove.extend(problem.obstacles.iter().map(|o| posed(o, &inv)));
+            problem
+                .obstacles
+                .iter()
+                .for_each(|o| subtract(posed(o, &inv)));
         }
     }
+    check_stop()?;
     let mut kept = carve(&pieces, &remove, &motion.surfaces, size, tol)?;
     if kept.len() > 1 {
         // The object separates the surfaces inside the bridge hull (it lies between them and
@@ -271,6 +319,7 @@ pub fn effector_profile(
             .into_iter()
             .chain(std::iter::once(grown(&all_pts, t)));
         for bridge in bridges {
+            check_stop()?;
             let mut with = pieces.clone();
             with.push(bridge);
             let candidate = carve(&with, &remove, &motion.surfaces, size, tol)?;
@@ -282,6 +331,7 @@ pub fn effector_profile(
             }
         }
     }
+    check_stop()?;
     let profile = Profile { regions: kept };
     let mut report = check_profile(problem, motion, &profile, tol, options.edge_samples)?;
     report.thickness = t;

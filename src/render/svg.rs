@@ -201,12 +201,25 @@ impl Num {
     }
 }
 
-/// Escapes text for XML content and attributes.
+/// Escapes text for XML content and attributes: `&`, `<`, `>`, `"` and `'` as entities, and
+/// every character XML 1.0 does not allow even as a reference (control characters, U+FFFE,
+/// U+FFFF) shown as its escape text (`\u{1b}`), so that any `name` gives a well-formed file.
 pub(crate) fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c if c.is_control() || c == '\u{fffe}' || c == '\u{ffff}' => {
+                out.extend(c.escape_default())
+            }
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// The SVG path data of closed loops, mapped by `map`.
@@ -565,6 +578,19 @@ mod tests {
         assert_eq!(n.f(-2.5), "-2.500");
         assert_eq!(Num::for_scale(3.0).0, 5);
         assert_eq!(Num::for_scale(300.0).0, 3);
+    }
+
+    #[test]
+    fn escaped_text_is_well_formed_xml_whatever_the_name() {
+        let name = "cam \u{1b}[31m<b>&\"'\u{0}\u{7f}\u{fffe}";
+        let e = escape(name);
+        assert_eq!(
+            e,
+            "cam \\u{1b}[31m&lt;b&gt;&amp;&quot;&apos;\\u{0}\\u{7f}\\u{fffe}"
+        );
+        let doc = format!("<svg xmlns=\"http://www.w3.org/2000/svg\"><title>{e}</title></svg>");
+        let parsed = roxmltree::Document::parse(&doc).unwrap();
+        assert!(parsed.root_element().has_children());
     }
 
     #[test]
