@@ -303,7 +303,7 @@ fn a_figure_that_cannot_be_written_exits_1_and_solution_json_is_still_written() 
 }
 
 /// A square held still while two contacts slide along its right and top edges (N_t = 80), and
-/// a wall 1e7 long beside it.
+/// a wall 1e7 long across the effector's backing.
 fn tall_wall_problem() -> String {
     let n = 80;
     let mut s = String::from(
@@ -321,7 +321,7 @@ fn tall_wall_problem() -> String {
             0.4 - 0.8 * u
         ));
     }
-    s.push_str("[[obstacles]]\npolygon = [[0.9, -5e6], [0.95, -5e6], [0.95, 5e6], [0.9, 5e6]]\n");
+    s.push_str("[[obstacles]]\npolygon = [[0.7, -5e6], [0.75, -5e6], [0.75, 5e6], [0.7, 5e6]]\n");
     s
 }
 
@@ -346,11 +346,19 @@ fn figures_and_exports_against_a_very_long_wall_end_in_bounded_time() {
     let theta: Vec<f64> = (0..=n)
         .map(|k| 1e-6 * (((k * 7919) % 13) as f64 - 6.0))
         .collect();
-    let to_e = |k: usize, p: [f64; 2]| {
+    // And moves by up to 6e-7 along the wall: p_E[k] = R(theta_k) [0, dy_k].
+    let dy: Vec<f64> = (0..=n).map(|k| 1e-7 * ((k * 31) % 7) as f64).collect();
+    let pose = |k: usize| {
         let (c, s) = (theta[k].cos(), theta[k].sin());
-        [c * p[0] + s * p[1], -s * p[0] + c * p[1]]
+        [-s * dy[k], c * dy[k], theta[k]]
     };
-    v["effector"] = serde_json::json!(theta.iter().map(|t| [0.0, 0.0, *t]).collect::<Vec<_>>());
+    let to_e = |k: usize, p: [f64; 2]| {
+        let [x, y, t] = pose(k);
+        let (c, s) = (t.cos(), t.sin());
+        let (wx, wy) = (p[0] - x, p[1] - y);
+        [c * wx + s * wy, -s * wx + c * wy]
+    };
+    v["effector"] = serde_json::json!((0..=n).map(pose).collect::<Vec<_>>());
     v["surfaces"] = serde_json::json!([
         (0..=n)
             .map(|k| to_e(k, [0.5, -0.4 + 0.8 * k as f64 / n as f64]))

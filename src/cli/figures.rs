@@ -18,16 +18,18 @@ use nalgebra::Point2;
 use super::solve::write_bytes_atomic;
 use super::{outdir, usable, Outcome};
 
-/// When figure work must stop: on SIGINT, SIGTERM or SIGHUP, and past `--time-limit` counted
-/// from the start of the figures (the solve before them had its own limit).
+/// When figure work must stop: on SIGINT, SIGTERM or SIGHUP once the solve's handlers are
+/// installed, and past `--time-limit` counted from the start of the figures (the solve before
+/// them had its own limit).
 pub struct StopCheck {
     deadline: Option<Instant>,
 }
 
 impl StopCheck {
-    /// A check for work that starts now, limited to `time_limit` if given.
+    /// A check for work that starts now, limited to `time_limit` if given. It installs no
+    /// signal handler: in `render` and `export` a signal keeps its default action and ends
+    /// the process (every write is atomic); after a solve, the solve's handlers are in place.
     pub fn new(time_limit: Option<Duration>) -> Self {
-        super::observe::interrupt_flag();
         Self {
             deadline: time_limit.map(|t| Instant::now() + t),
         }
