@@ -255,7 +255,10 @@ mod tests {
         ];
         let (lo, hi) = (Point2::new(-1.0, -1.0), Point2::new(1.0, 1.0));
         let c = clip_to_box(&wall, &lo, &hi);
-        let area: f64 = union(&[c.clone()]).iter().map(Region::area).sum();
+        let area: f64 = union(std::slice::from_ref(&c))
+            .iter()
+            .map(Region::area)
+            .sum();
         assert!((area - 0.4).abs() < 1e-12, "{area} {c:?}");
         assert!(c
             .iter()
