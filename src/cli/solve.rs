@@ -158,6 +158,13 @@ pub fn run(args: &Args) -> Outcome {
         return Outcome::InvalidInput;
     }
     if let Some(file) = &args.ipopt_options {
+        if let Some(job) = jobs.iter().find(|j| matches!(j.problem, Problem::Grasp(_))) {
+            eprintln!(
+                "error: {}: --ipopt-options applies to contact problems only (a grasp multi-start sets its own options)",
+                job.path.display()
+            );
+            return Outcome::InvalidInput;
+        }
         if let Err(e) = std::fs::File::open(file) {
             eprintln!(
                 "error: --ipopt-options {}: cannot read: {e}",
