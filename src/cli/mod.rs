@@ -3,15 +3,17 @@
 //! observers.
 //!
 //! Exit statuses (also in docs/limits.md): 0 success; 1 an error outside the problem (an output
-//! file that cannot be written, a worker that died); 2 invalid input (nothing written; the
-//! message names the file, the field and the reason); 3 a solve ended without a solution (the
-//! solution file is still written, with its status).
+//! file or figure that cannot be written or made, an output folder in use by another effopt, a
+//! worker that died); 2 invalid input (nothing written; the message names the file, the field
+//! and the reason); 3 a solve ended without a usable solution (the solution file is still
+//! written, with its status), or `export` of a solution that is not usable.
 
 mod check;
 mod expand;
 mod figures;
 mod grasp;
 mod observe;
+mod outdir;
 mod quality;
 mod shard;
 mod solve;
@@ -83,6 +85,20 @@ impl From<Outcome> for ExitCode {
     }
 }
 
+/// `s` with every control character shown escaped (`\u{1b}`, `\n`, ...), so that a problem's
+/// `name` cannot move the cursor, clear the screen or fake lines on a terminal.
+pub fn terminal_safe(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
 /// Parses the arguments and runs the command; returns the process's exit status.
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
@@ -101,4 +117,15 @@ pub fn run() -> ExitCode {
         } => worker::worker(&problem, jaw_keepout),
     };
     outcome.into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_are_shown_escaped_and_the_rest_kept() {
+        assert_eq!(terminal_safe("cam\u{1b}[2J\n<é>"), "cam\\u{1b}[2J\\n<é>");
+        assert_eq!(terminal_safe("plain name"), "plain name");
+    }
 }

@@ -27,7 +27,9 @@ use effopt::contact::{
     SolverSpec, Step,
 };
 use effopt::geometry::Polygon;
-use effopt::nlp::{IpoptStatus, IterationInfo, Observer, ObserverAction, Status};
+use effopt::nlp::{
+    IpoptStatus, IterationInfo, Observer, ObserverAction, Residuals, Status, Termination,
+};
 use nalgebra::{Point2, Vector2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -374,6 +376,9 @@ fn finish(
     let known = ContactSolution {
         kind: ContactKind::Contact,
         status: Status::Solved,
+        termination: Termination::not_run(),
+        residuals: Residuals::unknown("a known motion, built forward"),
+        reason: None,
         objective: f64::NAN,
         iterations: 0,
         seconds: 0.0,
