@@ -103,6 +103,13 @@ impl Residuals {
             }
             r.complementarity = Some(compl);
         }
+        if r.dual.is_some_and(|d| !d.is_finite())
+            || r.complementarity.is_some_and(|c| !c.is_finite())
+        {
+            r.dual = r.dual.filter(|d| d.is_finite());
+            r.complementarity = r.complementarity.filter(|c| c.is_finite());
+            r.note = Some("a residual overflowed at the reported point".to_owned());
+        }
         r
     }
 
