@@ -30,12 +30,14 @@
 
 mod error;
 mod raw;
+mod read;
 mod source;
 mod validate;
 mod write;
 
 pub use error::{FieldPath, LoadError, Location, Segment};
-pub use source::{read_problem_text, MAX_MAGNITUDE};
+pub use read::read_problem_text;
+pub use source::MAX_MAGNITUDE;
 use std::path::Path;
 pub use write::{write_bytes_atomic, write_json_atomic, IoError};
 

@@ -1,4 +1,6 @@
-//! Typed Ipopt options with effopt's defaults.
+//! Typed Ipopt options with effopt's defaults, and the reading of an option file.
+
+use crate::nlp::solver::SolverError;
 
 /// One option value, passed to Ipopt's typed setter.
 #[derive(Debug, Clone, PartialEq)]
@@ -124,5 +126,89 @@ impl SolverOptions {
     /// The user's options in the order they were set.
     pub fn entries(&self) -> &[(String, OptionValue)] {
         &self.entries
+    }
+}
+
+/// One line of an option file: the name, the values to try in order (an integer, a number, a
+/// string: the file does not say the type, Ipopt accepts one), and `FILE:LINE`.
+#[derive(Debug)]
+pub(crate) struct FileOption {
+    pub(crate) name: String,
+    pub(crate) candidates: Vec<OptionValue>,
+    pub(crate) origin: String,
+}
+
+/// Reads an option file in Ipopt's format: `name value` per line, `#` to the end of a line is
+/// a comment, blank lines are skipped.
+pub(crate) fn read_option_file(path: &std::path::Path) -> Result<Vec<FileOption>, SolverError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SolverError::OptionFile {
+        path: path.to_owned(),
+        reason: format!("cannot read the Ipopt option file: {e}"),
+    })?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let mut words = line.split_whitespace();
+        let (Some(name), Some(value), None) = (words.next(), words.next(), words.next()) else {
+            return Err(SolverError::OptionFile {
+                path: path.to_owned(),
+                reason: format!("line {}: expected `name value`, got `{line}`", i + 1),
+            });
+        };
+        let value = value.trim_matches('"');
+        let mut candidates = Vec::new();
+        if let Ok(v) = value.parse::<i32>() {
+            candidates.push(OptionValue::Int(v));
+        }
+        if let Ok(v) = value.parse::<f64>() {
+            candidates.push(OptionValue::Num(v));
+        }
+        candidates.push(OptionValue::Str(value.to_owned()));
+        out.push(FileOption {
+            name: name.to_owned(),
+            candidates,
+            origin: format!("{}:{}", path.display(), i + 1),
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_option_file_gives_each_value_as_integer_number_and_string_with_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("o.opt");
+        std::fs::write(
+            &path,
+            "# comment\n\nmax_iter 5   # trailing\ntol 1e-9\nmu_strategy \"adaptive\"\n",
+        )
+        .unwrap();
+        let got = read_option_file(&path).unwrap();
+        assert_eq!(got.len(), 3);
+        assert_eq!(got[0].name, "max_iter");
+        assert_eq!(
+            got[0].candidates,
+            [
+                OptionValue::Int(5),
+                OptionValue::Num(5.0),
+                OptionValue::Str("5".into())
+            ]
+        );
+        assert!(got[0].origin.ends_with("o.opt:3"), "{}", got[0].origin);
+        assert_eq!(
+            got[1].candidates,
+            [OptionValue::Num(1e-9), OptionValue::Str("1e-9".into())]
+        );
+        assert_eq!(got[2].candidates, [OptionValue::Str("adaptive".into())]);
+        std::fs::write(&path, "max_iter\n").unwrap();
+        let e = read_option_file(&path).unwrap_err();
+        assert!(e.to_string().contains("line 1"), "{e}");
+        assert!(read_option_file(&dir.path().join("missing.opt")).is_err());
     }
 }

@@ -23,7 +23,7 @@ use std::time::{Duration, Instant};
 use thiserror::Error;
 
 use crate::nlp::capture::StdoutCapture;
-use crate::nlp::options::{OptionValue, SolverOptions};
+use crate::nlp::options::{read_option_file, OptionValue, SolverOptions};
 use crate::nlp::problem::NlpProblem;
 use crate::nlp::status::{IpoptStatus, Status};
 use crate::nlp::sys;
@@ -390,52 +390,6 @@ fn set_option(
         }
     };
     Ok(ok != 0)
-}
-
-/// One line of an option file: the name, the values to try in order (an integer, a number, a
-/// string: the file does not say the type, Ipopt accepts one), and `FILE:LINE`.
-struct FileOption {
-    name: String,
-    candidates: Vec<OptionValue>,
-    origin: String,
-}
-
-/// Reads an option file in Ipopt's format: `name value` per line, `#` to the end of a line is
-/// a comment, blank lines are skipped.
-fn read_option_file(path: &std::path::Path) -> Result<Vec<FileOption>, SolverError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SolverError::OptionFile {
-        path: path.to_owned(),
-        reason: format!("cannot read the Ipopt option file: {e}"),
-    })?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let mut words = line.split_whitespace();
-        let (Some(name), Some(value), None) = (words.next(), words.next(), words.next()) else {
-            return Err(SolverError::OptionFile {
-                path: path.to_owned(),
-                reason: format!("line {}: expected `name value`, got `{line}`", i + 1),
-            });
-        };
-        let value = value.trim_matches('"');
-        let mut candidates = Vec::new();
-        if let Ok(v) = value.parse::<i32>() {
-            candidates.push(OptionValue::Int(v));
-        }
-        if let Ok(v) = value.parse::<f64>() {
-            candidates.push(OptionValue::Num(v));
-        }
-        candidates.push(OptionValue::Str(value.to_owned()));
-        out.push(FileOption {
-            name: name.to_owned(),
-            candidates,
-            origin: format!("{}:{}", path.display(), i + 1),
-        });
-    }
-    Ok(out)
 }
 
 /// Frees the Ipopt problem on every path out of `solve`.
