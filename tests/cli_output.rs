@@ -199,7 +199,8 @@ fn a_stray_ipopt_opt_in_the_working_directory_is_not_read() {
 #[test]
 fn an_option_file_is_applied_and_its_rejected_lines_named_with_stdout_clean() {
     let dir = tempfile::tempdir().unwrap();
-    // max_iter 0: Ipopt stops at the start, after 0 iterations, not converged.
+    // max_iter 0: Ipopt stops at the start, after 0 iterations, by its iteration cap; the
+    // start passes the exact check, so the written point is `feasible` (not `solved`).
     let opts = file(dir.path(), "few.opt", "max_iter 0  # stop at once\n");
     let o = run(effopt()
         .args([
@@ -211,9 +212,11 @@ fn an_option_file_is_applied_and_its_rejected_lines_named_with_stdout_clean() {
         .arg(dir.path().join("few"))
         .arg("--ipopt-options")
         .arg(&opts));
-    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v = read_json(&dir.path().join("few/solution.json"));
-    assert_eq!(v["status"], "not_converged", "{v}");
+    assert_eq!(v["status"], "feasible", "{v}");
+    assert_eq!(v["iterations"], 0, "{v}");
+    assert_eq!(v["termination"]["rule"], "iteration_limit", "{v}");
     assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
     for (name, line) in [
         ("bad-type.opt", "max_iter many\n"),

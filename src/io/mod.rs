@@ -32,6 +32,7 @@
 
 mod error;
 mod raw;
+mod read;
 mod serialize;
 mod shorthand;
 mod source;
@@ -39,8 +40,9 @@ mod validate;
 mod write;
 
 pub use error::{FieldPath, LoadError, Location, Segment};
+pub use read::read_problem_text;
 pub use serialize::{expand_problem, write_problem, ExpandError, WriteProblemError};
-pub use source::{read_problem_text, MAX_MAGNITUDE};
+pub use source::MAX_MAGNITUDE;
 
 use std::path::Path;
 pub use write::{write_bytes_atomic, write_json_atomic, IoError};

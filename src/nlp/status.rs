@@ -223,7 +223,8 @@ pub enum StopRule {
     RestorationFailed,
     /// Ipopt stopped with an error (invalid numbers, step computation, exceptions, ...).
     SolverError,
-    /// No solve ran (no start, a set-up error, a dead worker).
+    /// No solve ran (no start, a set-up error such as an invalid option or too few degrees of
+    /// freedom, a dead worker).
     NotRun,
 }
 
@@ -241,14 +242,15 @@ impl StopRule {
             MaximumIterationsExceeded => StopRule::IterationLimit,
             RestorationFailed => StopRule::RestorationFailed,
             MaximumCpuTimeExceeded => StopRule::TimeLimit,
-            ErrorInStepComputation
-            | NotEnoughDegreesOfFreedom
+            // Ipopt refused to start: the point written is the caller's start, never an answer.
+            NotEnoughDegreesOfFreedom
             | InvalidProblemDefinition
             | InvalidOption
+            | InsufficientMemory => StopRule::NotRun,
+            ErrorInStepComputation
             | InvalidNumberDetected
             | UnrecoverableException
             | NonIpoptExceptionThrown
-            | InsufficientMemory
             | InternalError
             | Unknown(_) => StopRule::SolverError,
         }
