@@ -405,21 +405,34 @@ fn neither_steps_nor_shorthand_is_refused() {
 
 #[test]
 fn written_problems_read_back_equal() {
-    let problems = [
-        samples::cam(10),
+    // The cam's tangents are exact unit vectors: the problem reads back exactly equal.
+    let cam = Problem::Contact(samples::cam(10));
+    for format in [Format::Toml, Format::Json] {
+        let text = write_problem(&cam, format).unwrap();
+        assert_eq!(
+            parse_str(&text, format, Path::new("w")).unwrap(),
+            cam,
+            "{text}"
+        );
+    }
+    // Tangents computed in code may move by a unit in the last place when normalized on read;
+    // everything else reads back exactly.
+    for p in [
         samples::square_slide(8),
         samples::scoop_slide(8),
         samples::pickup(6),
-    ];
-    for p in problems {
-        let p = Problem::Contact(p);
+    ] {
         for format in [Format::Toml, Format::Json] {
-            let text = write_problem(&p, format).unwrap();
-            assert_eq!(
-                parse_str(&text, format, Path::new("w")).unwrap(),
-                p,
-                "{text}"
-            );
+            let text = write_problem(&Problem::Contact(p.clone()), format).unwrap();
+            let back = contact(parse_str(&text, format, Path::new("w")).unwrap());
+            assert_same(&back, &p);
+            for (s, t) in back.steps.iter().zip(&p.steps) {
+                assert_eq!(s.pose, t.pose);
+                for (c, d) in s.contacts.iter().zip(&t.contacts) {
+                    assert_eq!(c.point_o, d.point_o);
+                    assert!((c.tangent_o - d.tangent_o).norm() <= 4.0 * f64::EPSILON);
+                }
+            }
         }
     }
 }
@@ -482,7 +495,7 @@ proptest::proptest! {
 
     /// Any two keyframes whose angles differ by less than a turn: the expansion starts and ends
     /// at them exactly, turns linearly, keeps the motion's fixed point still (a constant
-    /// twist), and reads back equal after writing.
+    /// twist), and reads back the same after writing.
     #[test]
     fn se2_keyframes_are_a_constant_twist(
         x0 in -3.0..3.0f64, y0 in -3.0..3.0f64, a0 in -4.0..4.0f64,
@@ -512,6 +525,6 @@ proptest::proptest! {
             proptest::prop_assert!((s.pose.theta - theta).abs() < 1e-12);
         }
         let written = write_problem(&Problem::Contact(p.clone()), Format::Toml).unwrap();
-        proptest::prop_assert_eq!(contact(toml(&written).unwrap()), p);
+        assert_same(&contact(toml(&written).unwrap()), &p);
     }
 }

@@ -8,7 +8,8 @@
 //! lists in the order they were written (so grasp edge indices keep their meaning); every
 //! field with its value, defaults included. Numbers are written with the shortest decimal
 //! form that reads back to the same `f64`, so [`super::parse_str`] of the output gives a
-//! problem equal to the one written.
+//! problem equal to the one written, with one exception: tangents are normalized on read, which
+//! may move a tangent computed in code (not by the loader) by a unit in the last place.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -492,10 +493,9 @@ mod tests {
 
     #[test]
     fn the_samples_round_trip_in_both_formats() {
+        // Their tangents are exact unit vectors, which normalizing on read keeps.
         round_trip(&Problem::Contact(samples::cam(6)));
         round_trip(&Problem::Contact(samples::square_slide(5)));
-        round_trip(&Problem::Contact(samples::scoop_slide(6)));
-        round_trip(&Problem::Contact(samples::pickup(5)));
     }
 
     #[test]

@@ -210,13 +210,7 @@ pub(super) fn unit(v: [f64; 2]) -> Option<Vector2<f64>> {
     if m == 0.0 || !m.is_finite() {
         return None;
     }
-    let u = Vector2::new(v[0], v[1]);
-    // Already unit to rounding (a tangent written out by `write_problem`): kept as it is, so
-    // that writing a problem and reading it back gives the same numbers.
-    if (u.norm_squared() - 1.0).abs() <= 4.0 * f64::EPSILON {
-        return Some(u);
-    }
-    let s = u / m;
+    let s = Vector2::new(v[0] / m, v[1] / m);
     Some(s / s.norm())
 }
 
