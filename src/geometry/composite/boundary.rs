@@ -2,17 +2,23 @@
 //! composite state and shared by every exclusion.
 //!
 //! Every member edge is split at its crossings with other members' edges. A piece between two
-//! consecutive cuts lies either outside every other member (then it is on the boundary of the
-//! union of any subset that contains its own member) or inside some others. The piece is on the
-//! boundary of the union of the members whose owner is not `k` exactly when its own owner is not
-//! `k` and every member covering it has owner `k`. So each piece keeps one tag: `Free` (covered
-//! by nobody) or `Single(o)` (covered only by members of owner `o`); pieces covered by two owners
-//! are never on the boundary of a one-owner-excluded union and are dropped. One build answers
-//! the composite at every time `k` (Eq. (2.2)'s `phi[k]`), with no union per `k`.
+//! consecutive cuts has its outer side either uncovered by every other member (then it is on the
+//! boundary of the union of any subset that contains its own member) or covered by some others.
+//! The piece is on the boundary of the union of the members whose owner is not `k` exactly when
+//! its own owner is not `k` and every member covering its outer side has owner `k`. So each
+//! piece keeps one tag: `Free` (covered by nobody) or `Single(o)` (covered only by members of
+//! owner `o`); pieces covered by two owners are never on the boundary of a one-owner-excluded
+//! union and are dropped. One build answers the composite at every time `k` (Eq. (2.2)'s
+//! `phi[k]`), with no union per `k`.
 //!
-//! Degenerate input (collinear overlapping edges of two members, three edges through one
-//! point) is a measure-zero case that this classification does not resolve exactly; random
-//! poses never produce it.
+//! Degenerate layouts (coincident members, collinear overlapping edges, touching vertices, three
+//! edges through one point), within the frame's touch tolerance: an edge touching another
+//! member's boundary is also cut at the other members' vertices on it and its pieces are
+//! classified directly ([`Frame::covers_outward`]): a member with the piece's midpoint on its
+//! boundary covers the piece's outer side only along an edge running the other way (abutting
+//! members), not along one running the same way (coincident or collinear overlapping edges,
+//! whose pieces all stay on the boundary). The walk, exact for proper crossings, handles the
+//! other edges.
 
 use super::frame::{closest_on_segment, meet, Frame, Meeting, WorldEdge};
 use super::smooth::Window;
@@ -21,6 +27,9 @@ use crate::geometry::polygon::cross;
 use nalgebra::Point2;
 
 pub(crate) const NO_EDGE: u32 = u32::MAX;
+
+/// A cut along an edge: `(parameter, global index of the other edge, proper crossing)`.
+type Cut = (f64, u32, bool);
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Cover {
@@ -196,7 +205,7 @@ pub(crate) struct Boundary {
 impl Boundary {
     pub fn build(frame: &Frame) -> Self {
         let mut pieces = Vec::with_capacity(frame.edges.len() * 2);
-        let mut cuts: Vec<(f64, u32)> = Vec::with_capacity(32);
+        let mut cuts: Vec<Cut> = Vec::with_capacity(32);
         let mut cover = CoverSet::new(frame);
         let mut end_cover: Vec<u32> = Vec::with_capacity(16);
         for m in 0..frame.owners.len() {
@@ -204,9 +213,10 @@ impl Boundary {
             let before = pieces.len();
             // Walk the member's loop: the cover at each edge's end is the next edge's start.
             // An edge that touches another member's boundary (shared or touching vertices,
-            // collinear overlaps, concurrent crossings) has its pieces classified directly;
-            // the walk then restarts from a direct inside test at the next clean edge's start
-            // (which is no nearer than the touch tolerance to any other member's boundary).
+            // collinear overlaps, concurrent crossings) has its pieces after each touching
+            // point classified directly (see `classify_edge`); the walk then restarts from a
+            // direct inside test at the next clean edge's start (which is no nearer than the
+            // touch tolerance to any other member's boundary).
             let mut cover_valid = false;
             let mut first_clean = false;
             for g in edges.clone() {
@@ -226,7 +236,7 @@ impl Boundary {
                     }
                     pieces.truncate(mark);
                 }
-                Self::classify_edge(frame, g, &cuts, &mut cover, &mut pieces);
+                Self::classify_edge(frame, g, &cuts, &mut cover, &mut pieces, true);
                 cover_valid = false;
             }
             let mut consistent = true;
@@ -243,7 +253,7 @@ impl Boundary {
                 pieces.truncate(before);
                 for g in edges {
                     Self::crossings(frame, g, &mut cuts);
-                    Self::classify_edge(frame, g, &cuts, &mut cover, &mut pieces);
+                    Self::classify_edge(frame, g, &cuts, &mut cover, &mut pieces, false);
                 }
             }
         }
@@ -259,9 +269,11 @@ impl Boundary {
 
     /// The crossings of edge `g` with other members' edges, sorted along `g`; true when the edge
     /// touches another member's boundary (see [`Meeting::Touching`]) or two crossings are within
-    /// the touch tolerance of each other: the walk's enter/leave rule does not apply, and `cuts`
-    /// also holds where other members' vertices lie on the edge, merged within the tolerance.
-    fn crossings(frame: &Frame, g: usize, cuts: &mut Vec<(f64, u32)>) -> bool {
+    /// the touch tolerance of each other: the walk's enter/leave rule does not apply there, and
+    /// `cuts` also holds where other members' vertices lie on the edge, each group of cuts
+    /// within the tolerance of each other merged into one that is not a proper crossing, and
+    /// none within the tolerance of the edge's start or end.
+    fn crossings(frame: &Frame, g: usize, cuts: &mut Vec<Cut>) -> bool {
         let e = &frame.edges[g];
         let tol = frame.tol;
         cuts.clear();
@@ -276,10 +288,10 @@ impl Boundary {
             }
             match meet(e, o, tol) {
                 Meeting::Apart => {}
-                Meeting::Crossing(t) => cuts.push((t, h)),
+                Meeting::Crossing(t) => cuts.push((t, h, true)),
                 Meeting::Touching { cuts: ts } => {
                     degenerate = true;
-                    cuts.extend(ts.iter().filter(|t| !t.is_nan()).map(|&t| (t, h)));
+                    cuts.extend(ts.iter().filter(|t| !t.is_nan()).map(|&t| (t, h, false)));
                 }
             }
         });
@@ -289,27 +301,48 @@ impl Boundary {
             degenerate = true;
         }
         if degenerate {
-            // One cut per touching point; none within the tolerance of the edge's ends.
-            let mut last = 0.0;
-            cuts.retain(|&(t, _)| {
-                let keep = t - last > te && t < 1.0 - te;
-                if keep {
-                    last = t;
+            // Chains of cuts with gaps within the tolerance form one touching point.
+            let (mut kept, mut prev, mut at_start) = (0, 0.0, true);
+            for i in 0..cuts.len() {
+                let c = cuts[i];
+                if c.0 - prev <= te {
+                    if !at_start {
+                        cuts[kept - 1].2 = false;
+                    }
+                } else {
+                    at_start = false;
+                    cuts[kept] = c;
+                    kept += 1;
                 }
-                keep
-            });
+                prev = c.0;
+            }
+            cuts.truncate(kept);
+            while cuts.last().is_some_and(|c| c.0 >= 1.0 - te) {
+                cuts.pop();
+            }
         }
         degenerate
     }
 
-    /// Walks edge `g` through its sorted crossings, starting with `cover` (the members covering
-    /// its start vertex) and leaving in it the members covering its end: crossing an edge of a
-    /// counter-clockwise member from its right to its left enters it, the other way leaves it.
+    /// Enters or leaves the member of edge `h` at its proper crossing with an edge along `r`:
+    /// crossing an edge of a counter-clockwise member from its right to its left enters it, the
+    /// other way leaves it. False when that member was already entered / not entered.
+    fn step(frame: &Frame, r: &nalgebra::Vector2<f64>, h: u32, cover: &mut CoverSet) -> bool {
+        let o = &frame.edges[h as usize];
+        if cross(&(o.b - o.a), r) > 0.0 {
+            cover.insert(o.member)
+        } else {
+            cover.remove(o.member)
+        }
+    }
+
+    /// Walks edge `g` through its sorted crossings (all proper), starting with `cover` (the
+    /// members covering its start vertex) and leaving in it the members covering its end.
     /// Returns false when a crossing enters a member already entered or leaves one not entered.
     fn walk_edge(
         frame: &Frame,
         g: usize,
-        cuts: &[(f64, u32)],
+        cuts: &[Cut],
         cover: &mut CoverSet,
         pieces: &mut Vec<Piece>,
     ) -> bool {
@@ -318,23 +351,14 @@ impl Boundary {
         let owner = frame.owners[own];
         let r = e.b - e.a;
         let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
-        for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
+        for &(t, h, _) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE, false))) {
             if t > t_prev {
                 if let Some(tag) = cover.tag(owner) {
                     pieces.push(Piece::on_edge(e, g, (t_prev, c_prev), (t, h), tag, owner));
                 }
             }
-            if h != NO_EDGE {
-                let o = &frame.edges[h as usize];
-                let entering = cross(&(o.b - o.a), &r) > 0.0;
-                let ok = if entering {
-                    cover.insert(o.member)
-                } else {
-                    cover.remove(o.member)
-                };
-                if !ok {
-                    return false;
-                }
+            if h != NO_EDGE && !Self::step(frame, &r, h, cover) {
+                return false;
             }
             t_prev = t;
             c_prev = h;
@@ -342,30 +366,41 @@ impl Boundary {
         true
     }
 
-    /// Classifies every piece of edge `g` by a direct test at its midpoint of which members
+    /// Classifies the pieces of edge `g` by a direct test at the midpoint of which members
     /// cover its outer side ([`Frame::covers_outward`]: inside them, or on an edge of theirs
-    /// running the other way).
+    /// running the other way): the first piece and every piece after a cut that is not a
+    /// proper crossing; with `walk`, the cover is carried across proper crossings as in
+    /// `walk_edge` (the only places where it changes between touching points), otherwise every
+    /// piece is tested.
     fn classify_edge(
         frame: &Frame,
         g: usize,
-        cuts: &[(f64, u32)],
+        cuts: &[Cut],
         cover: &mut CoverSet,
         pieces: &mut Vec<Piece>,
+        walk: bool,
     ) {
         let e = &frame.edges[g];
         let own = e.member as usize;
         let owner = frame.owners[own];
         let r = e.b - e.a;
         let (mut t_prev, mut c_prev) = (0.0, NO_EDGE);
-        for &(t, h) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE))) {
+        let mut valid = false;
+        for &(t, h, proper) in cuts.iter().chain(std::iter::once(&(1.0, NO_EDGE, false))) {
             if t > t_prev {
-                cover.clear();
-                frame.covers_outward(&(e.a + r * (0.5 * (t_prev + t))), &r, own, |j| {
-                    cover.insert(j as u32);
-                });
+                if !valid {
+                    cover.clear();
+                    frame.covers_outward(&(e.a + r * (0.5 * (t_prev + t))), &r, own, |j| {
+                        cover.insert(j as u32);
+                    });
+                    valid = walk;
+                }
                 if let Some(tag) = cover.tag(owner) {
                     pieces.push(Piece::on_edge(e, g, (t_prev, c_prev), (t, h), tag, owner));
                 }
+            }
+            if h != NO_EDGE {
+                valid = valid && proper && Self::step(frame, &r, h, cover);
             }
             t_prev = t;
             c_prev = h;
@@ -452,7 +487,7 @@ mod tests {
             for (h, o) in frame.edges.iter().enumerate() {
                 if o.member != e.member {
                     match meet(e, o, frame.tol) {
-                        Meeting::Crossing(t) => brute.push((t, h as u32)),
+                        Meeting::Crossing(t) => brute.push((t, h as u32, true)),
                         Meeting::Touching { .. } => panic!("random poses do not touch"),
                         Meeting::Apart => {}
                     }
@@ -469,7 +504,7 @@ mod tests {
             if Boundary::walk_edge(&frame, g, &cuts, &mut cover, &mut a) {
                 walked += 1;
                 let mut walked_cover = cover.list.clone();
-                Boundary::classify_edge(&frame, g, &cuts, &mut cover, &mut b);
+                Boundary::classify_edge(&frame, g, &cuts, &mut cover, &mut b, false);
                 assert_eq!(a.len(), b.len());
                 for (x, y) in a.iter().zip(&b) {
                     assert_eq!((x.t0, x.t1, x.cover), (y.t0, y.t1, y.cover));
