@@ -5,7 +5,7 @@ use super::Composite;
 use nalgebra::{Point2, Vector2};
 
 /// The closest boundary feature of a member's polygon (indices in the stored counter-clockwise
-/// order of [`Polygon::vertices`]).
+/// order of [`Polygon::vertices`](crate::geometry::Polygon::vertices)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Feature {
     /// The interior of edge `e` (from vertex `e` to vertex `e + 1`).
@@ -51,12 +51,12 @@ pub struct Crossing {
 /// parallel edges (`|det| <= 1e-9` of their unit normals) no [`Crossing`] is reported: the
 /// derivatives are the one-sided ones of this member's edge.
 ///
-/// Smoothed queries ([`Smoothing::SoftMin`]): `distance` is the smoothed value, the gradients are
+/// Smoothed queries ([`Smoothing::SoftMin`](super::Smoothing::SoftMin)): `distance` is the smoothed value, the gradients are
 /// exact for it, and it can depend on the poses of several members (up to
-/// [`MAX_BLEND_FEATURES`] features, two members each): use [`SdfQuery::pose_gradients_all`] or
+/// [`MAX_BLEND_FEATURES`](super::MAX_BLEND_FEATURES) features, two members each): use [`SdfQuery::pose_gradients_all`] or
 /// [`SdfQuery::for_each_pose_gradient`]. `member`, `feature`, `closest_local`, `closest` and
 /// `crossing` still describe the single nearest feature; [`SdfQuery::exact_distance`] is the
-/// exact SDF. With [`Smoothing::Rounded`], `distance` is the exact value minus the radius and
+/// exact SDF. With [`Smoothing::Rounded`](super::Smoothing::Rounded), `distance` is the exact value minus the radius and
 /// every derivative is the exact one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SdfQuery {
