@@ -182,7 +182,10 @@ impl Composite {
         self.boundary.get_or_init(|| Boundary::build(self.frame()))
     }
 
-    /// True when `p` (composite frame) is inside some member whose owner is not `exclude`.
+    /// True when `p` (composite frame) is inside some member whose owner is not `exclude`, by
+    /// each member's crossing-number test: a point on a member's boundary may go either way
+    /// (on a seam where members abut it can be `false` although the point is inside the union;
+    /// [`Composite::signed_distance`] classifies such points exactly).
     pub fn contains(&self, p: &Point2<f64>, exclude: Option<usize>) -> bool {
         self.frame().contains(p, exclude)
     }
