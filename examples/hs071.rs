@@ -3,6 +3,7 @@
 //!
 //! Run with `cargo run --release --example hs071`.
 
+use effopt::nlp::linear_solver::Choice;
 use effopt::nlp::{EvalResult, NlpProblem, Solver, SolverOptions};
 
 /// `min x1 x4 (x1 + x2 + x3) + x3  s.t.  x1 x2 x3 x4 >= 25,  sum x_i^2 = 40,  1 <= x <= 5`.
@@ -88,12 +89,19 @@ impl NlpProblem for Hs071 {
 }
 
 fn main() {
-    for exact_hessian in [true, false] {
+    for (exact_hessian, choice) in [true, false]
+        .into_iter()
+        .flat_map(|h| [(h, Choice::Mumps), (h, Choice::Ldl)])
+    {
         let mut problem = Hs071 { exact_hessian };
-        match Solver::new(SolverOptions::default().verbose(std::env::var_os("HS071_VERBOSE").is_some())).solve(&mut problem, None) {
+        let options = SolverOptions::default()
+            .verbose(std::env::var_os("HS071_VERBOSE").is_some())
+            .linear_solver(choice);
+        match Solver::new(options).solve(&mut problem, None) {
             Ok(r) => println!(
-                "HS071 ({}): status {}, f* = {:.7}, x* = [{:.6}, {:.6}, {:.6}, {:.6}], {} iterations, {:.4} s",
+                "HS071 ({}, {}): status {}, f* = {:.7}, x* = [{:.6}, {:.6}, {:.6}, {:.6}], {} iterations, {:.4} s",
                 if exact_hessian { "exact Hessian" } else { "limited-memory" },
+                r.linear_solver.name(),
                 r.status,
                 r.objective,
                 r.x[0],

@@ -4,6 +4,7 @@
 //! - [`solver`]: [`Solver`], which runs Ipopt on it (one solve at a time per process: Ipopt 3.11
 //!   with MUMPS is not thread-safe, so a process-wide lock is held during each solve);
 //! - [`options`], [`status`]: typed options and statuses;
+//! - [`linear_solver`]: MUMPS or effopt's LDLᵀ (`ffi/ldl/`, loaded as Ipopt's `libhsl.so`);
 //! - [`stall`]: an observer that ends solves whose line search no longer moves the iterate;
 //! - [`check`]: the finite-difference derivative checker every constraint and cost is tested with.
 //!
@@ -29,6 +30,7 @@
 //! ```
 
 pub mod check;
+pub mod linear_solver;
 pub mod options;
 pub mod problem;
 pub mod solver;

@@ -1,5 +1,7 @@
 //! Typed Ipopt options with effopt's defaults.
 
+use crate::nlp::linear_solver::Choice;
+
 /// One option value, passed to Ipopt's typed setter.
 #[derive(Debug, Clone, PartialEq)]
 pub enum OptionValue {
@@ -29,6 +31,7 @@ pub enum OptionValue {
 pub struct SolverOptions {
     entries: Vec<(String, OptionValue)>,
     verbose: bool,
+    linear_solver: Option<Choice>,
 }
 
 impl SolverOptions {
@@ -98,6 +101,18 @@ impl SolverOptions {
     /// Whether Ipopt's console output is on.
     pub fn is_verbose(&self) -> bool {
         self.verbose
+    }
+
+    /// The linear solver (see [`crate::nlp::linear_solver`]); without it, the process-wide
+    /// [`crate::nlp::linear_solver::default_choice`].
+    pub fn linear_solver(mut self, choice: Choice) -> Self {
+        self.linear_solver = Some(choice);
+        self
+    }
+
+    /// The linear solver chosen with [`SolverOptions::linear_solver`], if any.
+    pub fn linear_solver_choice(&self) -> Option<Choice> {
+        self.linear_solver
     }
 
     /// The user's options in the order they were set.

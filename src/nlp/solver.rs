@@ -22,6 +22,7 @@ use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
+use crate::nlp::linear_solver::{self, LinearSolver};
 use crate::nlp::options::{OptionValue, SolverOptions};
 use crate::nlp::problem::NlpProblem;
 use crate::nlp::status::{IpoptStatus, Status};
@@ -127,6 +128,8 @@ pub struct SolveResult {
     pub seconds: f64,
     /// Wall time spent inside the problem's callbacks, seconds.
     pub callback_seconds: f64,
+    /// The linear solver Ipopt factorized the KKT systems with.
+    pub linear_solver: LinearSolver,
 }
 
 /// Solves [`NlpProblem`]s with Ipopt. Cheap to create; holds only options.
@@ -215,6 +218,8 @@ impl Solver {
                 OptionValue::Str("limited-memory".into()),
             ));
         }
+        let selection = linear_solver::resolve(&self.options, linear_solver::kkt_rows(n, m));
+        options.extend(linear_solver::ipopt_options(selection.solver));
         options.extend(self.options.entries().iter().cloned());
         let options = options
             .into_iter()
@@ -336,6 +341,7 @@ impl Solver {
             iterations: ctx.iterations,
             seconds,
             callback_seconds: ctx.callback_time.as_secs_f64(),
+            linear_solver: selection.solver,
         })
     }
 }

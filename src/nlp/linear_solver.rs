@@ -1,0 +1,281 @@
+//! Which sparse symmetric indefinite solver Ipopt factorizes its KKT systems with.
+//!
+//! Debian's Ipopt 3.11 ships MUMPS and a run-time loader for the HSL routines: with
+//! `linear_solver = ma27` it opens `libhsl.so` and looks up MA27's entry points. effopt builds
+//! its own `libhsl.so` (the `effopt-ldl` crate, `ffi/ldl/`): MA27's interface over a
+//! Bunch–Kaufman LDLᵀ that keeps the factors of one dense front, which on the small KKT
+//! systems of the Chapter-2 examples costs a fraction of MUMPS's fixed per-call overhead.
+//!
+//! Before the first solve that wants it, [`select`] loads that library by its path with
+//! `RTLD_GLOBAL` (its SONAME is `libhsl.so`, so Ipopt's own `dlopen("libhsl.so")` then finds
+//! the library already in the process). Where it looks, in order: the file named by
+//! `EFFOPT_LIBHSL` when that variable is set (and nowhere else then); else `libhsl.so` in the
+//! `deps/` folder beside the executable, beside it, and the same in its parent folder (cargo's `target/release/`
+//! layout for binaries, tests and examples). When it cannot be loaded, the solve falls back to
+//! MUMPS and [`Selection::fallback`] says why.
+//!
+//! [`Choice::Auto`], the default, takes the LDLᵀ for KKT systems of at most [`AUTO_MAX_ROWS`]
+//! rows (where it measures faster, docs/benchmarks.md) and MUMPS above.
+
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_int, c_void};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::OnceLock;
+
+use crate::nlp::options::{OptionValue, SolverOptions};
+
+/// The linear solver a solve runs with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearSolver {
+    /// MUMPS, Ipopt's built-in solver in Debian's package.
+    Mumps,
+    /// effopt's Bunch–Kaufman LDLᵀ through Ipopt's MA27 interface (`ffi/ldl/`).
+    Ldl,
+}
+
+impl LinearSolver {
+    /// The name written in outputs: `mumps` or `ldl`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Mumps => "mumps",
+            Self::Ldl => "ldl",
+        }
+    }
+}
+
+/// What the user asked for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Choice {
+    /// The LDLᵀ for KKT systems of at most [`AUTO_MAX_ROWS`] rows, MUMPS above.
+    #[default]
+    Auto,
+    /// MUMPS always.
+    Mumps,
+    /// The LDLᵀ always (MUMPS only when the library cannot be loaded).
+    Ldl,
+}
+
+impl std::str::FromStr for Choice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(Self::Auto),
+            "mumps" => Ok(Self::Mumps),
+            "ldl" => Ok(Self::Ldl),
+            _ => Err(format!(
+                "unknown linear solver `{s}` (expected auto, mumps or ldl)"
+            )),
+        }
+    }
+}
+
+/// Largest KKT system (rows) [`Choice::Auto`] gives the LDLᵀ: its space and time grow as n²
+/// and up to n³ where MUMPS's grow with the fill; see docs/benchmarks.md for the crossover.
+pub const AUTO_MAX_ROWS: usize = 600;
+
+static DEFAULT: AtomicU8 = AtomicU8::new(0);
+
+/// Sets the process-wide choice used by solves whose options name none (the CLI's
+/// `--linear-solver`).
+pub fn set_default(choice: Choice) {
+    DEFAULT.store(
+        match choice {
+            Choice::Auto => 0,
+            Choice::Mumps => 1,
+            Choice::Ldl => 2,
+        },
+        Ordering::Relaxed,
+    );
+}
+
+/// The process-wide choice ([`set_default`]).
+pub fn default_choice() -> Choice {
+    match DEFAULT.load(Ordering::Relaxed) {
+        1 => Choice::Mumps,
+        2 => Choice::Ldl,
+        _ => Choice::Auto,
+    }
+}
+
+/// The outcome of [`select`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Selection {
+    /// The solver the solve runs with.
+    pub solver: LinearSolver,
+    /// Why the LDLᵀ was wanted but MUMPS is used (the library could not be loaded).
+    pub fallback: Option<String>,
+}
+
+/// Rows of Ipopt's full-space KKT system for `n` variables and `m` constraints, at most:
+/// x, the slacks of inequalities and the multipliers of all constraints (n + 2m).
+pub fn kkt_rows(n: usize, m: usize) -> usize {
+    n + 2 * m
+}
+
+/// Chooses the linear solver for a KKT system of `rows` rows, loading the LDLᵀ library the
+/// first time it is wanted.
+pub fn select(choice: Choice, rows: usize) -> Selection {
+    let wanted = match choice {
+        Choice::Mumps => false,
+        Choice::Ldl => true,
+        Choice::Auto => rows <= AUTO_MAX_ROWS,
+    };
+    if !wanted {
+        return Selection {
+            solver: LinearSolver::Mumps,
+            fallback: None,
+        };
+    }
+    match load() {
+        Ok(_) => Selection {
+            solver: LinearSolver::Ldl,
+            fallback: None,
+        },
+        Err(e) => Selection {
+            solver: LinearSolver::Mumps,
+            fallback: Some(e.clone()),
+        },
+    }
+}
+
+/// The selection for a solve with `options` of a KKT system of `rows` rows: an Ipopt option
+/// `linear_solver` among the user's entries decides (`ma27` loads the library, anything else is
+/// reported as MUMPS); else [`SolverOptions::linear_solver_choice`], else [`default_choice`].
+pub fn resolve(options: &SolverOptions, rows: usize) -> Selection {
+    let explicit = options.entries().iter().rev().find_map(|(k, v)| match v {
+        OptionValue::Str(s) if k == "linear_solver" => Some(s.as_str()),
+        _ => None,
+    });
+    match explicit {
+        Some("ma27") => select(Choice::Ldl, rows),
+        Some(_) => select(Choice::Mumps, rows),
+        None => select(
+            options.linear_solver_choice().unwrap_or_else(default_choice),
+            rows,
+        ),
+    }
+}
+
+/// The Ipopt options that select `solver`. With MA27, `linear_system_scaling = none`: Ipopt's
+/// default there is MC19, which the library does not provide.
+pub fn ipopt_options(solver: LinearSolver) -> Vec<(String, OptionValue)> {
+    match solver {
+        LinearSolver::Mumps => vec![("linear_solver".into(), OptionValue::Str("mumps".into()))],
+        LinearSolver::Ldl => vec![
+            ("linear_solver".into(), OptionValue::Str("ma27".into())),
+            (
+                "linear_system_scaling".into(),
+                OptionValue::Str("none".into()),
+            ),
+        ],
+    }
+}
+
+/// Where [`load`] looks for the library, in order.
+pub fn candidates() -> Vec<PathBuf> {
+    if let Some(path) = std::env::var_os("EFFOPT_LIBHSL") {
+        return vec![PathBuf::from(path)];
+    }
+    let Ok(exe) = std::env::current_exe() else {
+        return Vec::new();
+    };
+    let Some(dir) = exe.parent() else {
+        return Vec::new();
+    };
+    let mut dirs: Vec<&Path> = vec![dir];
+    if let Some(parent) = dir.parent() {
+        dirs.push(parent);
+    }
+    let mut out = Vec::new();
+    for d in dirs {
+        // deps/ first: cargo rebuilds it there on every build, while the copy beside the
+        // executable is refreshed only when the library crate itself is built.
+        out.push(d.join("deps").join("libhsl.so"));
+        out.push(d.join("libhsl.so"));
+    }
+    out
+}
+
+extern "C" {
+    fn dlopen(filename: *const c_char, flags: c_int) -> *mut c_void;
+    fn dlerror() -> *mut c_char;
+}
+const RTLD_NOW: c_int = 0x2;
+const RTLD_GLOBAL: c_int = 0x100;
+
+/// Loads the LDLᵀ library once per process; the path it was loaded from, or why it could not
+/// be. The library stays loaded for the life of the process (Ipopt keeps its own handle).
+pub fn load() -> &'static Result<PathBuf, String> {
+    static LOADED: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+    LOADED.get_or_init(|| {
+        let mut errors = Vec::new();
+        for path in candidates() {
+            if !path.is_file() {
+                errors.push(format!("{}: no such file", path.display()));
+                continue;
+            }
+            let Some(c_path) = path.to_str().and_then(|s| CString::new(s).ok()) else {
+                errors.push(format!("{}: not a valid C string", path.display()));
+                continue;
+            };
+            // SAFETY: a NUL-terminated path; dlopen runs the library's initializers, and the
+            // library (ffi/ldl) has none beyond Rust's. The handle is deliberately never
+            // closed: Ipopt's loader holds its own, and Ipopt may call into it at any time.
+            let handle = unsafe { dlopen(c_path.as_ptr(), RTLD_NOW | RTLD_GLOBAL) };
+            if handle.is_null() {
+                // SAFETY: dlerror returns a NUL-terminated string owned by libc, or NULL.
+                let msg = unsafe {
+                    let e = dlerror();
+                    if e.is_null() {
+                        "unknown error".to_owned()
+                    } else {
+                        CStr::from_ptr(e).to_string_lossy().into_owned()
+                    }
+                };
+                errors.push(msg);
+                continue;
+            }
+            return Ok(path);
+        }
+        Err(format!(
+            "the LDL^T library libhsl.so could not be loaded ({}); using MUMPS",
+            if errors.is_empty() {
+                "no place to look".to_owned()
+            } else {
+                errors.join("; ")
+            }
+        ))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_takes_the_ldl_for_small_systems_only() {
+        assert_eq!(
+            select(Choice::Mumps, 10),
+            Selection {
+                solver: LinearSolver::Mumps,
+                fallback: None
+            }
+        );
+        assert_eq!(
+            select(Choice::Auto, AUTO_MAX_ROWS + 1).solver,
+            LinearSolver::Mumps
+        );
+        let s = select(Choice::Auto, 10);
+        // Either the library loaded or the fallback says why.
+        assert_eq!(s.solver == LinearSolver::Ldl, s.fallback.is_none());
+    }
+
+    #[test]
+    fn choices_parse() {
+        assert_eq!("ldl".parse::<Choice>(), Ok(Choice::Ldl));
+        assert_eq!("mumps".parse::<Choice>(), Ok(Choice::Mumps));
+        assert_eq!("auto".parse::<Choice>(), Ok(Choice::Auto));
+        assert!("ma57".parse::<Choice>().is_err());
+    }
+}
