@@ -79,9 +79,30 @@ impl From<Outcome> for ExitCode {
     }
 }
 
+/// The variable through which `effopt solve --linear-solver` reaches its worker processes.
+const LINEAR_SOLVER_VAR: &str = "EFFOPT_LINEAR_SOLVER";
+
+/// Makes `choice` the process's linear solver and hands it to worker processes; with
+/// `verbose`, says once when the LDLᵀ library cannot be loaded and MUMPS is used instead.
+fn use_linear_solver(choice: effopt::nlp::linear_solver::Choice, verbose: bool) {
+    effopt::nlp::linear_solver::set_default(choice);
+    std::env::set_var(LINEAR_SOLVER_VAR, choice.name());
+    if verbose {
+        if let Some(note) = effopt::nlp::linear_solver::fallback_note(choice) {
+            eprintln!("note: {note}");
+        }
+    }
+}
+
 /// Parses the arguments and runs the command; returns the process's exit status.
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(choice) = std::env::var(LINEAR_SOLVER_VAR)
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        effopt::nlp::linear_solver::set_default(choice);
+    }
     let outcome = match cli.command {
         Command::Check(args) => check::run(&args),
         Command::GraspQuality(args) => quality::run(&args),

@@ -55,6 +55,10 @@ pub struct Args {
     /// Write solution.json only, no figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Linear solver of Ipopt's KKT systems: `auto` (effopt's LDLᵀ for small systems, MUMPS
+    /// above), `mumps` or `ldl` (docs/linear-solver.md).
+    #[arg(long, value_name = "SOLVER", default_value = "auto")]
+    pub linear_solver: effopt::nlp::linear_solver::Choice,
 }
 
 fn parse_radius(s: &str) -> Result<f64, String> {
@@ -89,6 +93,7 @@ struct Job {
 /// Solves every problem; exit 2 when any file is invalid (nothing solved), 3 when any solve
 /// ended without a solution, 1 when an output could not be written.
 pub fn run(args: &Args) -> Outcome {
+    super::use_linear_solver(args.linear_solver, args.verbose);
     let mut jobs = Vec::with_capacity(args.problems.len());
     let mut invalid = false;
     for path in &args.problems {

@@ -56,6 +56,17 @@ pub enum Choice {
     Ldl,
 }
 
+impl Choice {
+    /// The name `--linear-solver` takes: `auto`, `mumps` or `ldl`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Mumps => "mumps",
+            Self::Ldl => "ldl",
+        }
+    }
+}
+
 impl std::str::FromStr for Choice {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -169,6 +180,15 @@ pub fn ipopt_options(solver: LinearSolver) -> Vec<(String, OptionValue)> {
                 OptionValue::Str("none".into()),
             ),
         ],
+    }
+}
+
+/// Why MUMPS stands in for the LDLᵀ that `choice` may want (the library could not be
+/// loaded), or `None` when nothing stands in.
+pub fn fallback_note(choice: Choice) -> Option<String> {
+    match choice {
+        Choice::Mumps => None,
+        Choice::Auto | Choice::Ldl => load().as_ref().err().cloned(),
     }
 }
 

@@ -1,0 +1,111 @@
+//! Per-iteration time of the contact examples with each linear solver, in the same run: MUMPS
+//! and effopt's LDLᵀ (`ffi/ldl/`, through Ipopt's MA27 interface). One row per problem and
+//! solver: N_t, NLP size, status, iterations, wall seconds, seconds per iteration, cost; then
+//! the per-iteration ratio MUMPS / LDLᵀ. Run by `scripts/bench` in release mode, one solve at a
+//! time. Each example is solved `--repeat R` times (default 3) and the fastest kept; the
+//! square slide at the N_t of `--scaling A,B,..` (default 50,100,200) once.
+
+use std::path::Path;
+use std::time::Instant;
+
+use effopt::contact::{samples, solve_with_costs, ContactProblem, SolveOptions};
+use effopt::io::{load_problem, Problem};
+use effopt::nlp::linear_solver::{self, Choice};
+
+/// One timed solve.
+struct Timing {
+    status: String,
+    iterations: usize,
+    wall: f64,
+    /// Inside Ipopt less inside our callbacks: the linear algebra and Ipopt's own work.
+    ipopt_only: f64,
+    cost: f64,
+    kkt_rows: usize,
+}
+
+/// Fastest of `repeat` solves.
+fn time(problem: &ContactProblem, choice: Choice, repeat: usize) -> Option<Timing> {
+    linear_solver::set_default(choice);
+    let mut best: Option<Timing> = None;
+    for _ in 0..repeat {
+        let started = Instant::now();
+        let o = match solve_with_costs(problem, &SolveOptions::default(), Vec::new(), None) {
+            Ok(o) => o,
+            Err(e) => {
+                println!("| error: {e} |");
+                return None;
+            }
+        };
+        let wall = started.elapsed().as_secs_f64();
+        let s = &o.solution;
+        if best.as_ref().is_none_or(|b| wall < b.wall) {
+            best = Some(Timing {
+                status: s.status.to_string(),
+                iterations: s.iterations,
+                wall,
+                ipopt_only: o.ipopt_seconds - o.callback_seconds,
+                cost: s.objective,
+                kkt_rows: linear_solver::kkt_rows(o.variables, o.constraints),
+            });
+        }
+    }
+    best
+}
+
+fn row(name: &str, problem: &ContactProblem, repeat: usize) {
+    let mut per_iter = Vec::new();
+    for choice in [Choice::Mumps, Choice::Ldl] {
+        let Some(t) = time(problem, choice, repeat) else {
+            return;
+        };
+        let its = t.iterations.max(1) as f64;
+        per_iter.push((t.wall / its, t.ipopt_only / its));
+        println!(
+            "| {name} | {} | {} | {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.6} |",
+            problem.num_intervals(),
+            t.kkt_rows,
+            format!("{choice:?}").to_lowercase(),
+            t.status,
+            t.iterations,
+            t.wall,
+            t.wall / its,
+            t.ipopt_only / its,
+            t.cost,
+        );
+    }
+    println!(
+        "| {name} | {} | | MUMPS / LDLᵀ | | | | {:.1}x | {:.1}x | |",
+        problem.num_intervals(),
+        per_iter[0].0 / per_iter[1].0,
+        per_iter[0].1 / per_iter[1].1,
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let repeat = args
+        .iter()
+        .position(|a| a == "--repeat")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    println!("| problem | N_t | KKT rows | linear solver | status | iterations | wall s | s / iteration | Ipopt less callbacks, s / iteration | cost |");
+    println!("|---|---:|---:|---|---|---:|---:|---:|---:|---:|");
+    for name in ["square-slide", "cam", "pickup-1", "jar-1", "screwdriver"] {
+        let path = Path::new("problems").join(format!("{name}.toml"));
+        match load_problem(&path) {
+            Ok(Problem::Contact(p)) => row(name, &p, repeat),
+            Ok(_) => println!("| {name} | not a contact problem |"),
+            Err(e) => println!("| {name} | {e} |"),
+        }
+    }
+    let sizes: Vec<usize> = args
+        .iter()
+        .position(|a| a == "--scaling")
+        .and_then(|i| args.get(i + 1))
+        .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_else(|| vec![50, 100, 200]);
+    for n_t in sizes {
+        row("square slide (scaling)", &samples::square_slide(n_t), 1);
+    }
+}
