@@ -322,3 +322,30 @@ fn solves_from_two_threads_at_once_are_both_right() {
         }
     }
 }
+
+/// HS071 with MUMPS and with effopt's LDLᵀ (Ipopt's MA27 interface): same iterate, same
+/// iterations, and the result names the solver used.
+#[test]
+fn hs071_agrees_between_linear_solvers() {
+    use effopt::nlp::linear_solver::{Choice, LinearSolver};
+    for exact_hessian in [true, false] {
+        let solve = |choice| {
+            let mut p = Hs071 {
+                exact_hessian,
+                ..Default::default()
+            };
+            Solver::new(SolverOptions::default().linear_solver(choice))
+                .solve(&mut p, None)
+                .unwrap()
+        };
+        let (mumps, ldl) = (solve(Choice::Mumps), solve(Choice::Ldl));
+        assert_eq!(mumps.linear_solver, LinearSolver::Mumps);
+        assert_eq!(ldl.linear_solver, LinearSolver::Ldl);
+        assert_eq!(ldl.status, Status::Solved);
+        assert_hs071_optimum(ldl.objective);
+        assert_eq!(mumps.iterations, ldl.iterations);
+        for (a, b) in mumps.x.iter().zip(&ldl.x) {
+            assert!((a - b).abs() < 1e-8, "{:?} vs {:?}", mumps.x, ldl.x);
+        }
+    }
+}

@@ -55,9 +55,9 @@ pub struct Args {
     /// Write solution.json only, no figures.
     #[arg(long)]
     pub no_figures: bool,
-    /// Linear solver of Ipopt's KKT systems: `auto` (effopt's LDLᵀ for small systems, MUMPS
-    /// above), `mumps` or `ldl` (docs/linear-solver.md).
-    #[arg(long, value_name = "SOLVER", default_value = "auto")]
+    /// Linear solver of Ipopt's KKT systems: `mumps`, `ldl` (effopt's LDLᵀ) or `auto` (the
+    /// LDLᵀ for small systems, MUMPS above); see docs/linear-solver.md.
+    #[arg(long, value_name = "SOLVER", default_value = "mumps")]
     pub linear_solver: effopt::nlp::linear_solver::Choice,
 }
 

@@ -14,8 +14,9 @@
 //! layout for binaries, tests and examples). When it cannot be loaded, the solve falls back to
 //! MUMPS and [`Selection::fallback`] says why.
 //!
-//! [`Choice::Auto`], the default, takes the LDLᵀ for KKT systems of at most [`AUTO_MAX_ROWS`]
-//! rows (where it measures faster, docs/benchmarks.md) and MUMPS above.
+//! [`Choice::Mumps`] is the default; [`Choice::Ldl`] asks for the LDLᵀ, and [`Choice::Auto`]
+//! takes it for KKT systems of at most [`AUTO_MAX_ROWS`] rows (where it measures faster per
+//! iteration, docs/benchmarks.md) and MUMPS above.
 
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
@@ -44,13 +45,15 @@ impl LinearSolver {
     }
 }
 
-/// What the user asked for.
+/// What the user asked for. The default is MUMPS: the LDLᵀ is faster per iteration on every
+/// example, but on the non-smooth contact problems the two solvers' rounding sends Ipopt down
+/// different paths, and the iteration counts differ both ways (docs/benchmarks.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Choice {
     /// The LDLᵀ for KKT systems of at most [`AUTO_MAX_ROWS`] rows, MUMPS above.
-    #[default]
     Auto,
     /// MUMPS always.
+    #[default]
     Mumps,
     /// The LDLᵀ always (MUMPS only when the library cannot be loaded).
     Ldl,
@@ -92,8 +95,8 @@ static DEFAULT: AtomicU8 = AtomicU8::new(0);
 pub fn set_default(choice: Choice) {
     DEFAULT.store(
         match choice {
-            Choice::Auto => 0,
-            Choice::Mumps => 1,
+            Choice::Mumps => 0,
+            Choice::Auto => 1,
             Choice::Ldl => 2,
         },
         Ordering::Relaxed,
@@ -103,9 +106,9 @@ pub fn set_default(choice: Choice) {
 /// The process-wide choice ([`set_default`]).
 pub fn default_choice() -> Choice {
     match DEFAULT.load(Ordering::Relaxed) {
-        1 => Choice::Mumps,
+        1 => Choice::Auto,
         2 => Choice::Ldl,
-        _ => Choice::Auto,
+        _ => Choice::Mumps,
     }
 }
 

@@ -1,0 +1,464 @@
+//! The MA27 interface of `ffi/ldl` (libhsl.so) on its own: inertia of random symmetric
+//! indefinite matrices, singular and nearly singular ones, and every error path Ipopt's
+//! Ma27TSolverInterface relies on; then the built library loaded the way effopt loads it, and
+//! Ipopt solving with both linear solvers to the same answers.
+
+use assert_cmd::Command;
+use hsl::{ma27ad_, ma27bd_, ma27cd_, ma27id_, Int};
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A symmetric matrix as 1-based triplets (any triangle, duplicates allowed).
+struct Triplets {
+    n: usize,
+    irn: Vec<Int>,
+    icn: Vec<Int>,
+    val: Vec<f64>,
+}
+
+impl Triplets {
+    fn lower_of(m: &[Vec<f64>]) -> Self {
+        let n = m.len();
+        let (mut irn, mut icn, mut val) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, row) in m.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate().take(i + 1) {
+                if v != 0.0 || i == j {
+                    irn.push(i as Int + 1);
+                    icn.push(j as Int + 1);
+                    val.push(v);
+                }
+            }
+        }
+        Self { n, irn, icn, val }
+    }
+}
+
+/// Ipopt's use of the four routines: defaults, analysis, arrays sized from INFO(5)/INFO(6)
+/// times `factor`, factorization (growing on -3/-4), then solves.
+struct Ma27 {
+    icntl: [Int; 30],
+    cntl: [f64; 5],
+    ikeep: Vec<Int>,
+    nsteps: Int,
+    maxfrt: Int,
+    a: Vec<f64>,
+    iw: Vec<Int>,
+    info: [Int; 20],
+    grew: usize,
+}
+
+impl Ma27 {
+    fn analyse(t: &Triplets, factor: f64) -> Self {
+        let mut s = Self {
+            icntl: [0; 30],
+            cntl: [0.0; 5],
+            ikeep: vec![0; 3 * t.n],
+            nsteps: 0,
+            maxfrt: 0,
+            a: Vec::new(),
+            iw: Vec::new(),
+            info: [0; 20],
+            grew: 0,
+        };
+        let (n, nz) = (t.n as Int, t.irn.len() as Int);
+        let mut iw = vec![0; 2 * t.irn.len() + 3 * t.n + 1];
+        let liw = iw.len() as Int;
+        let mut iw1 = vec![0; 2 * t.n];
+        let (iflag, mut ops) = (0, 0.0);
+        // SAFETY: every array has the size the MA27 specification asks for.
+        unsafe {
+            ma27id_(s.icntl.as_mut_ptr(), s.cntl.as_mut_ptr());
+            ma27ad_(
+                &n,
+                &nz,
+                t.irn.as_ptr(),
+                t.icn.as_ptr(),
+                iw.as_mut_ptr(),
+                &liw,
+                s.ikeep.as_mut_ptr(),
+                iw1.as_mut_ptr(),
+                &mut s.nsteps,
+                &iflag,
+                s.icntl.as_ptr(),
+                s.cntl.as_ptr(),
+                s.info.as_mut_ptr(),
+                &mut ops,
+            );
+        }
+        s.a = vec![0.0; ((factor * f64::from(s.info[4])) as usize).max(t.val.len())];
+        s.iw = vec![0; (factor * f64::from(s.info[5])) as usize];
+        s
+    }
+
+    /// One MA27BD call with the values copied in; INFO(1).
+    fn factor_once(&mut self, t: &Triplets) -> Int {
+        self.a[..t.val.len()].copy_from_slice(&t.val);
+        let (n, nz) = (t.n as Int, t.irn.len() as Int);
+        let (la, liw) = (self.a.len() as Int, self.iw.len() as Int);
+        let mut iw1 = vec![0; t.n];
+        // SAFETY: sizes as the specification asks; LA and LIW are the arrays' lengths.
+        unsafe {
+            ma27bd_(
+                &n,
+                &nz,
+                t.irn.as_ptr(),
+                t.icn.as_ptr(),
+                self.a.as_mut_ptr(),
+                &la,
+                self.iw.as_mut_ptr(),
+                &liw,
+                self.ikeep.as_ptr(),
+                &self.nsteps,
+                &mut self.maxfrt,
+                iw1.as_mut_ptr(),
+                self.icntl.as_ptr(),
+                self.cntl.as_ptr(),
+                self.info.as_mut_ptr(),
+            );
+        }
+        self.info[0]
+    }
+
+    /// Factorizes, growing the arrays to twice INFO(2) as Ipopt does on -3 / -4.
+    fn factor(&mut self, t: &Triplets) -> Int {
+        loop {
+            match self.factor_once(t) {
+                -3 => self.iw = vec![0; 2 * self.info[1] as usize],
+                -4 => self.a = vec![0.0; 2 * self.info[1] as usize],
+                flag => return flag,
+            }
+            self.grew += 1;
+        }
+    }
+
+    /// MA27CD with a 20-entry INFO whose entries 2..20 must stay untouched.
+    fn solve(&self, n: usize, rhs: &mut [f64]) -> Int {
+        let mut w = vec![0.0; self.maxfrt.max(0) as usize];
+        let mut iw1 = vec![0; self.nsteps.max(1) as usize];
+        let mut info = [77; 20];
+        let (n, la, liw) = (n as Int, self.a.len() as Int, self.iw.len() as Int);
+        // SAFETY: sizes as the specification asks.
+        unsafe {
+            ma27cd_(
+                &n,
+                self.a.as_ptr(),
+                &la,
+                self.iw.as_ptr(),
+                &liw,
+                w.as_mut_ptr(),
+                &self.maxfrt,
+                rhs.as_mut_ptr(),
+                iw1.as_mut_ptr(),
+                &self.nsteps,
+                self.icntl.as_ptr(),
+                info.as_mut_ptr(),
+            );
+        }
+        assert!(info[1..].iter().all(|&v| v == 77), "MA27CD wrote past INFO(1)");
+        info[0]
+    }
+}
+
+fn mul(m: &[Vec<f64>], x: &[f64]) -> Vec<f64> {
+    m.iter()
+        .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
+        .collect()
+}
+
+/// `Q diag(eigenvalues) Qᵀ` with `Q` a product of random Householder reflections, with entries
+/// below `drop` zeroed symmetrically afterwards only when `drop` > 0 (then the inertia is not
+/// known; used for the residual tests).
+fn random_symmetric(eigenvalues: &[f64], rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+    let n = eigenvalues.len();
+    let mut m: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| if i == j { eigenvalues[i] } else { 0.0 }).collect())
+        .collect();
+    for _ in 0..3 {
+        let v: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let vv: f64 = v.iter().map(|x| x * x).sum();
+        if vv < 1e-3 {
+            continue;
+        }
+        // M <- H M H with H = I - 2 v vᵀ / vᵀv.
+        let mv = mul(&m, &v);
+        let vmv: f64 = v.iter().zip(&mv).map(|(a, b)| a * b).sum();
+        for i in 0..n {
+            for j in 0..n {
+                m[i][j] += -2.0 * (v[i] * mv[j] + mv[i] * v[j]) / vv
+                    + 4.0 * vmv * v[i] * v[j] / (vv * vv);
+            }
+        }
+    }
+    m
+}
+
+fn residual(m: &[Vec<f64>], x: &[f64], b: &[f64]) -> f64 {
+    let scale = m
+        .iter()
+        .flatten()
+        .fold(0.0_f64, |a, v| a.max(v.abs()))
+        .max(1.0);
+    mul(m, x)
+        .iter()
+        .zip(b)
+        .fold(0.0_f64, |a, (p, q)| a.max((p - q).abs()))
+        / scale
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// INFO(15) is the number of negative eigenvalues, and the solve is accurate.
+    #[test]
+    fn inertia_and_solution_of_random_indefinite_matrices(
+        pos in 0usize..12, neg in 0usize..12, seed in any::<u64>()
+    ) {
+        prop_assume!(pos + neg > 0);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let eig: Vec<f64> = (0..pos + neg)
+            .map(|i| if i < pos { 1.0 } else { -1.0 } * rng.random_range(0.1..10.0))
+            .collect();
+        let m = random_symmetric(&eig, &mut rng);
+        let t = Triplets::lower_of(&m);
+        let mut s = Ma27::analyse(&t, 5.0);
+        prop_assert_eq!(s.factor(&t), 0);
+        prop_assert_eq!(s.info[14] as usize, neg);
+        let b: Vec<f64> = (0..t.n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut x = b.clone();
+        prop_assert_eq!(s.solve(t.n, &mut x), 0);
+        prop_assert!(residual(&m, &x, &b) < 1e-10, "residual {}", residual(&m, &x, &b));
+    }
+}
+
+/// A KKT matrix [H Jᵀ; J 0] with H positive definite and J of full row rank has n positive
+/// and m negative eigenvalues; its zero diagonal block needs 2 × 2 pivots.
+#[test]
+fn kkt_matrix_with_zero_block() {
+    let (n, m) = (6, 3);
+    let mut k = vec![vec![0.0; n + m]; n + m];
+    for i in 0..n {
+        k[i][i] = 2.0 + i as f64;
+        if i + 1 < n {
+            k[i][i + 1] = 0.5;
+            k[i + 1][i] = 0.5;
+        }
+    }
+    for r in 0..m {
+        for c in [2 * r, 2 * r + 1] {
+            k[n + r][c] = 1.0 + c as f64;
+            k[c][n + r] = 1.0 + c as f64;
+        }
+    }
+    let t = Triplets::lower_of(&k);
+    let mut s = Ma27::analyse(&t, 5.0);
+    assert_eq!(s.factor(&t), 0);
+    assert_eq!(s.info[14], m as Int);
+    let b: Vec<f64> = (0..n + m).map(|i| i as f64 - 3.0).collect();
+    let mut x = b.clone();
+    s.solve(n + m, &mut x);
+    assert!(residual(&k, &x, &b) < 1e-12);
+}
+
+/// A rank-deficient matrix: INFO(1) = 3 and the rank in INFO(2) (what makes Ipopt report a
+/// singular system), and the solve still right for a consistent right-hand side.
+#[test]
+fn rank_deficient_matrix_is_reported_with_its_rank() {
+    // [I Jᵀ; J 0] with two equal rows of J: rank 3 of 4, exactly (integer arithmetic).
+    let k = vec![
+        vec![1.0, 0.0, 1.0, 1.0],
+        vec![0.0, 1.0, 1.0, 1.0],
+        vec![1.0, 1.0, 0.0, 0.0],
+        vec![1.0, 1.0, 0.0, 0.0],
+    ];
+    let t = Triplets::lower_of(&k);
+    let mut s = Ma27::analyse(&t, 5.0);
+    assert_eq!(s.factor(&t), 3);
+    assert_eq!(s.info[1], 3);
+    // A consistent right-hand side: K (1, 2, 0.5, 0).
+    let x_true = [1.0, 2.0, 0.5, 0.0];
+    let b = mul(&k, &x_true);
+    let mut x = b.clone();
+    s.solve(4, &mut x);
+    assert!(residual(&k, &x, &b) < 1e-12);
+    // A null matrix: rank 0.
+    let z = Triplets::lower_of(&[vec![0.0, 0.0], vec![0.0, 0.0]]);
+    let mut s = Ma27::analyse(&z, 5.0);
+    assert_eq!(s.factor(&z), 3);
+    assert_eq!(s.info[1], 0);
+    assert_eq!(s.info[14], 0);
+}
+
+/// Nearly singular but not exactly: no flag (MA27's `CNTL(3) = 0`), the tiny pivot's sign
+/// counted, the solution exact.
+#[test]
+fn nearly_singular_matrix_is_factorized() {
+    let k = vec![vec![1.0, 0.0], vec![0.0, -1e-300]];
+    let t = Triplets::lower_of(&k);
+    let mut s = Ma27::analyse(&t, 5.0);
+    assert_eq!(s.factor(&t), 0);
+    assert_eq!(s.info[14], 1);
+    let mut x = vec![3.0, -1e-300];
+    s.solve(2, &mut x);
+    assert_eq!(x, vec![3.0, 1.0]);
+}
+
+/// Too small `IW` (-3) and `A` (-4): INFO(2) says how much is needed, nothing is written, and
+/// after growing (Ipopt's factor 2) the factorization succeeds. Then new values on the same
+/// analysis (Ipopt's re-factorization) and repeated solves.
+#[test]
+fn space_errors_and_refactorization() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let m1 = random_symmetric(&[3.0, -2.0, 1.0, -0.5, 4.0], &mut rng);
+    let t1 = Triplets::lower_of(&m1);
+    let mut s = Ma27::analyse(&t1, 5.0);
+    s.iw = vec![-5; 3];
+    let a_before = s.a.clone();
+    assert_eq!(s.factor_once(&t1), -3);
+    assert!(s.info[1] > 3);
+    assert_eq!(s.iw, vec![-5; 3]);
+    s.iw = vec![0; s.info[1] as usize];
+    s.a = vec![0.0; t1.val.len() + 1];
+    assert_eq!(s.factor_once(&t1), -4);
+    assert!(s.info[1] as usize > t1.val.len() + 1);
+    assert_eq!(&s.a[..t1.val.len()], &t1.val[..]);
+    s.a = a_before;
+    assert_eq!(s.factor(&t1), 0);
+    assert_eq!(s.info[14], 2);
+
+    // The same structure, new values with other inertia.
+    let m2: Vec<Vec<f64>> = m1
+        .iter()
+        .enumerate()
+        .map(|(i, r)| r.iter().enumerate().map(|(j, &v)| if i == j { v - 10.0 } else { v }).collect())
+        .collect();
+    let t2 = Triplets::lower_of(&m2);
+    assert_eq!(t2.irn, t1.irn);
+    assert_eq!(s.factor(&t2), 0);
+    assert_eq!(s.info[14], 5);
+    for k in 0..3 {
+        let b: Vec<f64> = (0..5).map(|i| (i * k) as f64 - 1.0).collect();
+        let mut x = b.clone();
+        assert_eq!(s.solve(5, &mut x), 0);
+        assert!(residual(&m2, &x, &b) < 1e-12);
+    }
+
+    // Growing from tiny arrays, as from a poor first estimate.
+    let mut s = Ma27::analyse(&t1, 0.01);
+    assert_eq!(s.factor(&t1), 0);
+    assert!(s.grew >= 2);
+}
+
+/// Argument errors: N < 1 is -1, NZ < 0 is -2; entries out of range are ignored with the
+/// warning INFO(1) = 1 and their count; duplicates are summed, either triangle accepted.
+#[test]
+fn argument_errors_and_warnings() {
+    let mut info = [0; 20];
+    let (mut icntl, mut cntl) = ([0; 30], [0.0; 5]);
+    let mut ikeep = [0; 3];
+    let (mut nsteps, mut ops) = (0, 0.0);
+    let mut iw = [0; 8];
+    let mut iw1 = [0; 2];
+    for (n, nz, code) in [(0, 0, -1), (1, -1, -2)] {
+        // SAFETY: NZ <= 0 entries are read; the other arrays are large enough for N <= 1.
+        unsafe {
+            ma27id_(icntl.as_mut_ptr(), cntl.as_mut_ptr());
+            ma27ad_(
+                &n,
+                &nz,
+                [1].as_ptr(),
+                [1].as_ptr(),
+                iw.as_mut_ptr(),
+                &8,
+                ikeep.as_mut_ptr(),
+                iw1.as_mut_ptr(),
+                &mut nsteps,
+                &0,
+                icntl.as_ptr(),
+                cntl.as_ptr(),
+                info.as_mut_ptr(),
+                &mut ops,
+            );
+        }
+        assert_eq!(info[0], code);
+    }
+    // 2 × 2: (1,1) given twice (summed to 4), (1,2) given as (2,1), one entry out of range.
+    let t = Triplets {
+        n: 2,
+        irn: vec![1, 1, 2, 3, 2],
+        icn: vec![1, 1, 1, 1, 2],
+        val: vec![1.0, 3.0, 2.0, 99.0, -1.0],
+    };
+    let mut s = Ma27::analyse(&t, 5.0);
+    assert_eq!((s.info[0], s.info[1]), (1, 1));
+    assert_eq!(s.factor(&t), 1);
+    assert_eq!(s.info[1], 1);
+    // [[4, 2], [2, -1]]: det -8, one negative eigenvalue.
+    assert_eq!(s.info[14], 1);
+    let mut x = vec![6.0, 1.0];
+    s.solve(2, &mut x);
+    assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 1.0).abs() < 1e-15);
+}
+
+/// MA27CD on arrays that hold no factorization: INFO(1) = -8, RHS untouched.
+#[test]
+fn solve_without_factorization_is_refused() {
+    let t = Triplets::lower_of(&[vec![1.0, 0.0], vec![0.0, 2.0]]);
+    let mut s = Ma27::analyse(&t, 5.0);
+    s.maxfrt = 2;
+    let mut x = vec![1.0, 2.0];
+    assert_eq!(s.solve(2, &mut x), -8);
+    assert_eq!(x, vec![1.0, 2.0]);
+}
+
+/// The library as effopt builds and loads it: found by its path, SONAME libhsl.so.
+#[test]
+fn built_library_loads_by_path() {
+    let path = effopt::nlp::linear_solver::load()
+        .as_ref()
+        .expect("libhsl.so is built with the crate");
+    let bytes = std::fs::read(path).unwrap();
+    let soname = b"libhsl.so\0";
+    assert!(bytes.windows(soname.len()).any(|w| w == soname));
+}
+
+/// The CLI falls back to MUMPS when the library cannot be loaded, says so under --verbose,
+/// and still solves.
+#[test]
+fn cli_falls_back_to_mumps_without_the_library() {
+    let out = tempfile::tempdir().unwrap();
+    let run = Command::cargo_bin("effopt")
+        .unwrap()
+        .env("EFFOPT_LIBHSL", "/nonexistent/libhsl.so")
+        .args(["solve", "problems/jar-1.toml", "--no-figures", "--verbose", "--linear-solver", "ldl", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(stderr.matches("could not be loaded").count(), 1, "{stderr}");
+    let solution: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.path().join("solution.json")).unwrap()).unwrap();
+    assert_eq!(solution["status"], "solved");
+}
+
+/// The CLI with each linear solver gives the same answer on the jar example.
+#[test]
+fn cli_solves_agree_between_linear_solvers() {
+    let mut objectives = Vec::new();
+    for choice in ["mumps", "ldl"] {
+        let out = tempfile::tempdir().unwrap();
+        Command::cargo_bin("effopt")
+            .unwrap()
+            .args(["solve", "problems/jar-1.toml", "--no-figures", "--quiet", "--linear-solver", choice, "--out"])
+            .arg(out.path())
+            .assert()
+            .success();
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.path().join("solution.json")).unwrap())
+                .unwrap();
+        assert_eq!(s["status"], "solved");
+        objectives.push(s["objective"].as_f64().unwrap());
+    }
+    assert!((objectives[0] - objectives[1]).abs() < 1e-6, "{objectives:?}");
+}
