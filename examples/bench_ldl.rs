@@ -8,7 +8,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use effopt::contact::{samples, solve_with_costs, ContactProblem, SolveOptions};
+use effopt::contact::{samples, solve_with_costs, ContactProblem, Parameterization, SolveOptions};
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::linear_solver::{self, Choice};
 
@@ -24,12 +24,17 @@ struct Timing {
 }
 
 /// Fastest of `repeat` solves.
-fn time(problem: &ContactProblem, choice: Choice, repeat: usize) -> Option<Timing> {
+fn time(
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    choice: Choice,
+    repeat: usize,
+) -> Option<Timing> {
     linear_solver::set_default(choice);
     let mut best: Option<Timing> = None;
     for _ in 0..repeat {
         let started = Instant::now();
-        let o = match solve_with_costs(problem, &SolveOptions::default(), Vec::new(), None) {
+        let o = match solve_with_costs(problem, options, Vec::new(), None) {
             Ok(o) => o,
             Err(e) => {
                 println!("| error: {e} |");
@@ -52,10 +57,10 @@ fn time(problem: &ContactProblem, choice: Choice, repeat: usize) -> Option<Timin
     best
 }
 
-fn row(name: &str, problem: &ContactProblem, repeat: usize) {
+fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usize) {
     let mut per_iter = Vec::new();
     for choice in [Choice::Mumps, Choice::Ldl] {
-        let Some(t) = time(problem, choice, repeat) else {
+        let Some(t) = time(problem, options, choice, repeat) else {
             return;
         };
         let its = t.iterations.max(1) as f64;
@@ -94,10 +99,22 @@ fn main() {
     for name in ["square-slide", "cam", "pickup-1", "jar-1", "screwdriver"] {
         let path = Path::new("problems").join(format!("{name}.toml"));
         match load_problem(&path) {
-            Ok(Problem::Contact(p)) => row(name, &p, repeat),
+            Ok(Problem::Contact(p)) => row(name, &p, &SolveOptions::default(), repeat),
             Ok(_) => println!("| {name} | not a contact problem |"),
             Err(e) => println!("| {name} | {e} |"),
         }
+    }
+    // The square slide with each parameterization fixed, so that both solvers factorize the
+    // same KKT systems.
+    for (label, par) in [
+        ("square slide (full)", Parameterization::Full),
+        ("square slide (reduced)", Parameterization::Reduced),
+    ] {
+        let options = SolveOptions {
+            parameterization: Some(par),
+            ..SolveOptions::default()
+        };
+        row(label, &samples::square_slide(20), &options, repeat);
     }
     let sizes: Vec<usize> = args
         .iter()
@@ -106,6 +123,12 @@ fn main() {
         .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or_else(|| vec![50, 100, 200]);
     for n_t in sizes {
-        row("square slide (scaling)", &samples::square_slide(n_t), 1);
+        let options = SolveOptions::default();
+        row(
+            "square slide (scaling)",
+            &samples::square_slide(n_t),
+            &options,
+            1,
+        );
     }
 }

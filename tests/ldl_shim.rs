@@ -155,7 +155,10 @@ impl Ma27 {
                 info.as_mut_ptr(),
             );
         }
-        assert!(info[1..].iter().all(|&v| v == 77), "MA27CD wrote past INFO(1)");
+        assert!(
+            info[1..].iter().all(|&v| v == 77),
+            "MA27CD wrote past INFO(1)"
+        );
         info[0]
     }
 }
@@ -172,7 +175,11 @@ fn mul(m: &[Vec<f64>], x: &[f64]) -> Vec<f64> {
 fn random_symmetric(eigenvalues: &[f64], rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     let n = eigenvalues.len();
     let mut m: Vec<Vec<f64>> = (0..n)
-        .map(|i| (0..n).map(|j| if i == j { eigenvalues[i] } else { 0.0 }).collect())
+        .map(|i| {
+            (0..n)
+                .map(|j| if i == j { eigenvalues[i] } else { 0.0 })
+                .collect()
+        })
         .collect();
     for _ in 0..3 {
         let v: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
@@ -185,8 +192,8 @@ fn random_symmetric(eigenvalues: &[f64], rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> 
         let vmv: f64 = v.iter().zip(&mv).map(|(a, b)| a * b).sum();
         for i in 0..n {
             for j in 0..n {
-                m[i][j] += -2.0 * (v[i] * mv[j] + mv[i] * v[j]) / vv
-                    + 4.0 * vmv * v[i] * v[j] / (vv * vv);
+                m[i][j] +=
+                    -2.0 * (v[i] * mv[j] + mv[i] * v[j]) / vv + 4.0 * vmv * v[i] * v[j] / (vv * vv);
             }
         }
     }
@@ -330,7 +337,12 @@ fn space_errors_and_refactorization() {
     let m2: Vec<Vec<f64>> = m1
         .iter()
         .enumerate()
-        .map(|(i, r)| r.iter().enumerate().map(|(j, &v)| if i == j { v - 10.0 } else { v }).collect())
+        .map(|(i, r)| {
+            r.iter()
+                .enumerate()
+                .map(|(j, &v)| if i == j { v - 10.0 } else { v })
+                .collect()
+        })
         .collect();
     let t2 = Triplets::lower_of(&m2);
     assert_eq!(t2.irn, t1.irn);
@@ -430,7 +442,15 @@ fn cli_falls_back_to_mumps_without_the_library() {
     let run = Command::cargo_bin("effopt")
         .unwrap()
         .env("EFFOPT_LIBHSL", "/nonexistent/libhsl.so")
-        .args(["solve", "problems/jar-1.toml", "--no-figures", "--verbose", "--linear-solver", "ldl", "--out"])
+        .args([
+            "solve",
+            "problems/jar-1.toml",
+            "--no-figures",
+            "--verbose",
+            "--linear-solver",
+            "ldl",
+            "--out",
+        ])
         .arg(out.path())
         .output()
         .unwrap();
@@ -450,7 +470,15 @@ fn cli_solves_agree_between_linear_solvers() {
         let out = tempfile::tempdir().unwrap();
         Command::cargo_bin("effopt")
             .unwrap()
-            .args(["solve", "problems/jar-1.toml", "--no-figures", "--quiet", "--linear-solver", choice, "--out"])
+            .args([
+                "solve",
+                "problems/jar-1.toml",
+                "--no-figures",
+                "--quiet",
+                "--linear-solver",
+                choice,
+                "--out",
+            ])
             .arg(out.path())
             .assert()
             .success();
@@ -460,5 +488,8 @@ fn cli_solves_agree_between_linear_solvers() {
         assert_eq!(s["status"], "solved");
         objectives.push(s["objective"].as_f64().unwrap());
     }
-    assert!((objectives[0] - objectives[1]).abs() < 1e-6, "{objectives:?}");
+    assert!(
+        (objectives[0] - objectives[1]).abs() < 1e-6,
+        "{objectives:?}"
+    );
 }

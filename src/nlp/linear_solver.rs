@@ -86,7 +86,7 @@ impl std::str::FromStr for Choice {
 
 /// Largest KKT system (rows) [`Choice::Auto`] gives the LDLᵀ: its space and time grow as n²
 /// and up to n³ where MUMPS's grow with the fill; see docs/benchmarks.md for the crossover.
-pub const AUTO_MAX_ROWS: usize = 600;
+pub const AUTO_MAX_ROWS: usize = 1000;
 
 static DEFAULT: AtomicU8 = AtomicU8::new(0);
 
@@ -165,7 +165,9 @@ pub fn resolve(options: &SolverOptions, rows: usize) -> Selection {
         Some("ma27") => select(Choice::Ldl, rows),
         Some(_) => select(Choice::Mumps, rows),
         None => select(
-            options.linear_solver_choice().unwrap_or_else(default_choice),
+            options
+                .linear_solver_choice()
+                .unwrap_or_else(default_choice),
             rows,
         ),
     }

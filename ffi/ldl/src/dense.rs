@@ -57,6 +57,14 @@ pub struct Inertia {
     pub two_by_two: usize,
 }
 
+/// `y += alpha x`.
+#[inline]
+fn axpy(y: &mut [f64], alpha: f64, x: &[f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
 /// Swaps positions `p < r` of the symmetric matrix being factorized (rows of `L` included).
 fn swap(a: &mut [f64], n: usize, p: usize, r: usize) {
     debug_assert!(p < r);
@@ -153,11 +161,21 @@ pub fn factorize(
             nz.extend((k + 1..n).filter(|&i| a[at(n, i, k)] != 0.0));
             // A22 -= c cᵀ / d, with c the column below the pivot; then L(:, k) = c / d.
             let ck = col(n, k);
-            for (jj, &j) in nz.iter().enumerate() {
-                let f = a[ck + j] / d;
-                let cj = col(n, j);
-                for &i in &nz[jj..] {
-                    a[cj + i] -= a[ck + i] * f;
+            if nz.len() == n - k - 1 {
+                // A full column: contiguous slices, which the compiler vectorizes.
+                for j in k + 1..n {
+                    let cj = col(n, j);
+                    let (head, tail) = a.split_at_mut(cj + j);
+                    let f = head[ck + j] / d;
+                    axpy(&mut tail[..n - j], -f, &head[ck + j..ck + n]);
+                }
+            } else {
+                for (jj, &j) in nz.iter().enumerate() {
+                    let f = a[ck + j] / d;
+                    let cj = col(n, j);
+                    for &i in &nz[jj..] {
+                        a[cj + i] -= a[ck + i] * f;
+                    }
                 }
             }
             for &i in nz.iter() {
@@ -178,20 +196,25 @@ pub fn factorize(
             kind[k] = PIVOT_2X2_FIRST;
             kind[k + 1] = PIVOT_2X2_SECOND;
             nz.clear();
-            nz.extend(
-                (k + 2..n).filter(|&i| a[at(n, i, k)] != 0.0 || a[at(n, i, k + 1)] != 0.0),
-            );
+            nz.extend((k + 2..n).filter(|&i| a[at(n, i, k)] != 0.0 || a[at(n, i, k + 1)] != 0.0));
             // [L1 L2] = [C1 C2] D⁻¹ with D⁻¹ = [d22 -d21; -d21 d11] / det;
             // A22 -= L1 C1ᵀ + L2 C2ᵀ.
             let (ck1, ck2) = (col(n, k), col(n, k + 1));
+            let full = nz.len() == n - k - 2;
             for (jj, &j) in nz.iter().enumerate() {
                 let c1j = a[ck1 + j];
                 let c2j = a[ck2 + j];
                 let l1j = (c1j * d22 - c2j * d21) / det;
                 let l2j = (c2j * d11 - c1j * d21) / det;
                 let cj = col(n, j);
-                for &i in &nz[jj..] {
-                    a[cj + i] -= a[ck1 + i] * l1j + a[ck2 + i] * l2j;
+                if full {
+                    let (head, tail) = a.split_at_mut(cj + j);
+                    axpy(&mut tail[..n - j], -l1j, &head[ck1 + j..ck1 + n]);
+                    axpy(&mut tail[..n - j], -l2j, &head[ck2 + j..ck2 + n]);
+                } else {
+                    for &i in &nz[jj..] {
+                        a[cj + i] -= a[ck1 + i] * l1j + a[ck2 + i] * l2j;
+                    }
                 }
             }
             for &i in nz.iter() {

@@ -66,7 +66,12 @@ fn to_int(v: usize) -> Int {
 #[no_mangle]
 pub unsafe extern "C" fn ma27id_(icntl: *mut Int, cntl: *mut f64) {
     // SAFETY: sizes as the MA27 specification fixes them, the caller's contract.
-    let (icntl, cntl) = unsafe { (slice::from_raw_parts_mut(icntl, 30), slice::from_raw_parts_mut(cntl, 5)) };
+    let (icntl, cntl) = unsafe {
+        (
+            slice::from_raw_parts_mut(icntl, 30),
+            slice::from_raw_parts_mut(cntl, 5),
+        )
+    };
     icntl.fill(0);
     icntl[0] = 6;
     icntl[1] = 6;
@@ -270,7 +275,10 @@ pub unsafe extern "C" fn ma27bd_(
             out_of_range += 1;
             continue;
         }
-        let (i, j) = (ikeep[r as usize - 1] as usize - 1, ikeep[c as usize - 1] as usize - 1);
+        let (i, j) = (
+            ikeep[r as usize - 1] as usize - 1,
+            ikeep[c as usize - 1] as usize - 1,
+        );
         factors[dense::at(n, i.max(j), i.min(j))] += v;
     }
     let mut perm = vec![0usize; n];
@@ -282,7 +290,14 @@ pub unsafe extern "C" fn ma27bd_(
         negative,
         zero,
         two_by_two,
-    } = dense::factorize(factors, n, &mut perm, &mut kind, zero_tol, &mut Vec::with_capacity(n));
+    } = dense::factorize(
+        factors,
+        n,
+        &mut perm,
+        &mut kind,
+        zero_tol,
+        &mut Vec::with_capacity(n),
+    );
     let rank = n - zero;
     iw[..HEADER].copy_from_slice(&[MAGIC, to_int(n), to_int(nz), to_int(rank), to_int(negative)]);
     for (k, &p) in perm.iter().enumerate() {
