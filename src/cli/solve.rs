@@ -64,6 +64,11 @@ pub struct Args {
     /// file is read otherwise, not even `./ipopt.opt`.
     #[arg(long, value_name = "FILE")]
     pub ipopt_options: Option<PathBuf>,
+
+    /// Linear solver of Ipopt's KKT systems: `mumps`, `ldl` (effopt's LDLᵀ) or `auto` (the
+    /// LDLᵀ for small systems, MUMPS above); see docs/linear-solver.md.
+    #[arg(long, value_name = "SOLVER", default_value = "mumps")]
+    pub linear_solver: effopt::nlp::linear_solver::Choice,
 }
 
 fn parse_radius(s: &str) -> Result<f64, String> {
@@ -109,6 +114,7 @@ fn load(path: &Path) -> Result<(Problem, String), effopt::io::LoadError> {
 /// Solves every problem; exit 2 when any file is invalid (nothing solved), 3 when any solve
 /// ended without a solution, 1 when an output could not be written.
 pub fn run(args: &Args) -> Outcome {
+    super::use_linear_solver(args.linear_solver, args.verbose);
     let mut jobs = Vec::with_capacity(args.problems.len());
     let mut invalid = false;
     for path in &args.problems {

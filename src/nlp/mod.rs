@@ -5,6 +5,7 @@
 //!   with MUMPS is not thread-safe, so a process-wide lock is held during each solve);
 //! - [`options`], [`status`]: typed options, statuses and the termination model;
 //! - [`residuals`]: the KKT residuals at a reported point;
+//! - [`linear_solver`]: MUMPS or effopt's LDLᵀ (`ffi/ldl/`, loaded as Ipopt's `libhsl.so`);
 //! - [`stall`]: an observer that ends solves whose line search no longer moves the iterate;
 //! - [`check`]: the finite-difference derivative checker every constraint and cost is tested with.
 //!
@@ -31,6 +32,7 @@
 
 mod capture;
 pub mod check;
+pub mod linear_solver;
 pub mod options;
 pub mod problem;
 pub mod residuals;
