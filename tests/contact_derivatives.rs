@@ -145,7 +145,11 @@ fn scoop_slide_full() {
 fn scoop_slide_reduced_smooth_rows() {
     let mut p = with_all_costs(samples::scoop_slide(8));
     p.cost.retain(|t| t.kind != CostKind::Proximity);
-    let mut nlp = ContactNlp::new(&p, &NlpSettings::default(), vec![]).unwrap();
+    let settings = NlpSettings {
+        parameterization: Parameterization::Reduced,
+        ..NlpSettings::default()
+    };
+    let mut nlp = ContactNlp::new(&p, &settings, vec![]).unwrap();
     assert!(!nlp.layout().is_full());
     let x0 = nlp.initial_x().to_vec();
     // (Seed 8 lands within 1e-6 of an SDF ridge of a corner contact: a true kink, left out.)
@@ -218,9 +222,13 @@ fn pickup_both_with_obstacles_and_rates() {
 fn reduced_switches_free_variable_where_tangents_are_parallel() {
     let n_t = 8;
     let p = samples::scoop_slide(n_t);
-    let nlp = ContactNlp::new(&p, &NlpSettings::default(), vec![]).unwrap();
+    let settings = NlpSettings {
+        parameterization: Parameterization::Reduced,
+        ..NlpSettings::default()
+    };
+    let nlp = ContactNlp::new(&p, &settings, vec![]).unwrap();
     let Layout::Reduced(l) = nlp.layout() else {
-        panic!("auto picks reduced for N_d = 3, N_c = 2")
+        panic!("the reduced layout was requested")
     };
     // Up to step n_t / 2 the corner tangent turns (it is parallel to contact 0's from n_t / 2
     // on): theta is free.

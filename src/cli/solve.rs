@@ -208,6 +208,34 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     effopt::io::write_bytes_atomic(path, bytes).map_err(|e| e.to_string())
 }
 
+/// The solve's formulation in one line: parameterization, Hessian, rows, rounds, and why the
+/// status is what it is when that is not obvious.
+fn contact_detail(o: &contact::ContactOutcome) -> String {
+    let mut s = format!(
+        "{:?} parameterization, {} Hessian, {} variables, {} constraints ({} pair rows), {} round(s)",
+        o.parameterization,
+        if o.exact_hessian { "exact" } else { "limited-memory" },
+        o.variables,
+        o.constraints,
+        o.pairs,
+        o.rounds
+    )
+    .to_lowercase();
+    if o.dropped_continuity > 0 {
+        s.push_str(&format!(
+            ", {} redundant continuity rows left out",
+            o.dropped_continuity
+        ));
+    }
+    if o.best_feasible {
+        s.push_str(", the best feasible point evaluated reported");
+    }
+    if let Some(r) = &o.reason {
+        s.push_str(&format!("; {r}"));
+    }
+    s
+}
+
 fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
     if let Err(e) = prepare_output(job) {
         eprintln!("error: {e}");
@@ -227,10 +255,13 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
             .map(|radius| effopt::geometry::composite::Smoothing::SoftMin { radius }),
         ..SolveOptions::default()
     };
-    let result = contact::solve(problem, &options, Some(&mut observer));
+    let result = contact::solve_with_costs(problem, &options, Vec::new(), Some(&mut observer));
     observer.finish();
-    let mut solution = match result {
-        Ok(s) => s,
+    let (mut solution, detail) = match result {
+        Ok(o) => {
+            let detail = contact_detail(&o);
+            (o.solution, detail)
+        }
         Err(e) => {
             eprintln!("error: {}: {e}", job.path.display());
             return Outcome::Error;
@@ -259,7 +290,7 @@ fn solve_contact(args: &Args, job: &Job, problem: &ContactProblem) -> Outcome {
     };
     if !args.quiet {
         eprintln!(
-            "{label}: {} | objective {:.6e} | {} iterations | {:.3} s | max violation {:.2e}\n  wrote {}",
+            "{label}: {} | objective {:.6e} | {} iterations | {:.3} s | max violation {:.2e}\n  {detail}\n  wrote {}",
             solution.status,
             solution.objective,
             solution.iterations,

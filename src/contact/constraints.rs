@@ -4,23 +4,22 @@
 //! Rows, in this order:
 //! 1. continuity (Eq. (2.1), (2.3b)), full parameterization only: for `k = 1..=N_t`, for each
 //!    contact `i`, the two components of `p_i^E[k] - p_i^E[k-1] - s_i[k]/2 (d_i^E[k-1] +
-//!    d_i^E[k]) = 0` (effector frame);
-//! 2. non-penetration (Eq. (2.2), (2.3c)): for `k = 0..=N_t`, for each `i`, `phi[k](p_i^E[k]) >=
-//!    0`, the exact signed distance to the composite `U_{j != k} Psi^E[j]` (one composite member
-//!    per step `j`, posed `E[j]^{-1} O[j]`, queried without owner `k`);
-//! 3. obstacles (Eq. (2.3d)), when there are any: for each `k`, `i`, the signed distance of
-//!    `p_i^E[k]` to `U_j Omega^E[j]` (members obstacle x step, posed `E[j]^{-1}`) `>= 0`;
-//! 4. speed (Eq. (2.3e)), when `max_speed` is set and `x` or `y` may move, in the smooth squared
-//!    form `|p_E[k] - p_E[k-1]|^2 <= (h[k] max_speed)^2` (same feasible set; the square has an
-//!    exact derivative everywhere, the norm has none at zero motion);
-//! 5. turn rate (Eq. (2.3f)), when `max_turn_rate` is set and theta may move, as the linear
+//!    d_i^E[k]) = 0` (effector frame). Only a linearly independent subset of each step's rows
+//!    is kept (chosen once, at the initial guess, see `crate::contact::nlp`): with more
+//!    contacts than DOFs (`N_c > N_d`) the others are redundant where the problem is
+//!    consistent, and every row is still checked on the result;
+//! 2. non-penetration (Eq. (2.2), (2.3c)) and obstacles (Eq. (2.3d)), one of two forms:
+//!    - per pair (the default, `crate::contact::pairs`): `phi_m(p_i^E[k]) >= 0` for the chosen
+//!      (point, member) pairs, each row depending on two poses only; with the proximity cost,
+//!      `phi_m(p_i^E[k]) - t_i[k] >= 0` with the epigraph variable `t_i[k] >= 0` (Sec. 2.5.2's
+//!      `J_d` written as `-sum t_i[k]`, smooth);
+//!    - per point (the union form, for the smoothed first solve): `phi[k](p_i^E[k]) >= 0`, the
+//!      signed distance to the composite `U_{j != k} Psi^E[j]`, and likewise for obstacles;
+//!      declared dense in the poses;
+//! 3. speed (Eq. (2.3e)), when `max_speed` is set and `x` or `y` may move, in the smooth squared
+//!    form `|p_E[k] - p_E[k-1]|^2 <= (h[k] max_speed)^2`;
+//! 4. turn rate (Eq. (2.3f)), when `max_turn_rate` is set and theta may move, as the linear
 //!    two-sided row `-h[k] w <= theta_E[k] - theta_E[k-1] <= h[k] w`.
-//!
-//! Declared sparsity: continuity, speed and turn rows touch two consecutive poses (and
-//! `s_i[k]`). A signed-distance row depends on `E[k]` through the query point and on the pose
-//! of whichever step's snapshot owns the closest feature (two at a crossing of the union's
-//! boundary). Any step can own it as the motion changes, so these rows are declared dense in
-//! every pose (what is true); the values have at most three non-zero pose blocks.
 
 use std::sync::Arc;
 
@@ -28,21 +27,24 @@ use nalgebra::{Matrix2x3, Point2};
 
 use crate::contact::kinematics::{continuity, Kinematics};
 use crate::contact::layout::{pose_z, s_z, State};
+use crate::contact::pairs::{pair_eval, Pair, PairMember};
 use crate::contact::problem::ContactProblem;
 use crate::geometry::composite::{Composite, Member, SdfQuery, SdfSettings};
 use crate::geometry::Pose;
 
 /// Pose blocks one row can carry: the query point's step plus every member a smoothed query
-/// blends (`2 * MAX_BLEND_FEATURES`); exact queries use at most three.
+/// blends (`2 * MAX_BLEND_FEATURES`); other rows use at most two.
 const MAX_POSE_BLOCKS: usize = 1 + 2 * crate::geometry::composite::MAX_BLEND_FEATURES;
 
 /// The non-zero partial derivatives of one row over the state: up to [`MAX_POSE_BLOCKS`] pose
-/// blocks `(step, d/d(x, y, theta))` (steps may repeat; blocks add) and one path length.
+/// blocks `(step, d/d(x, y, theta))` (steps may repeat; blocks add), one path length, and the
+/// epigraph variable (coefficient -1).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Partials {
     pub poses: [(usize, [f64; 3]); MAX_POSE_BLOCKS],
     pub n_pose: usize,
     pub s: Option<(usize, f64)>,
+    pub epi: Option<usize>,
 }
 
 impl Default for Partials {
@@ -51,6 +53,7 @@ impl Default for Partials {
             poses: [(0, [0.0; 3]); MAX_POSE_BLOCKS],
             n_pose: 0,
             s: None,
+            epi: None,
         }
     }
 }
@@ -70,7 +73,7 @@ impl Partials {
         }
     }
 
-    /// Calls `f(z, d/dz)` for every non-zero entry.
+    /// Calls `f(z, d/dz)` for every non-zero state entry (not the epigraph variable).
     #[inline]
     pub fn for_each(&self, mut f: impl FnMut(usize, f64)) {
         for &(k, g) in &self.poses[..self.n_pose] {
@@ -86,36 +89,56 @@ impl Partials {
     }
 }
 
-/// Row offsets of each family.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Offsets {
-    pub continuity: usize,
-    pub non_penetration: usize,
-    pub obstacles: usize,
-    pub speed: usize,
-    pub turn: usize,
-    pub total: usize,
+/// One row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Row {
+    /// Component `r` of contact `i`'s continuity residual between steps `k - 1` and `k`.
+    Continuity { k: usize, i: usize, r: usize },
+    /// A (point, member) pair, with the epigraph variable of `(k, i)` when `epi`.
+    Pair { pair: Pair, epi: bool },
+    /// The union form: contact `i` at step `k` against all other snapshots, or all obstacles.
+    Union { k: usize, i: usize, obstacle: bool },
+    /// The squared speed between steps `k - 1` and `k`.
+    Speed { k: usize },
+    /// The turn between steps `k - 1` and `k`.
+    Turn { k: usize },
 }
 
-/// Every constraint family of one problem, with the composites and the cached values and
-/// partials of the last evaluation.
+/// Which rows to build.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct RowSet {
+    /// The kept continuity rows `(k, i, r)` (empty for the reduced parameterization).
+    pub continuity: Vec<(usize, usize, usize)>,
+    /// The pairs; `None` selects the union form with these settings.
+    pub pairs: Result<Vec<Pair>, SdfSettings>,
+    /// Whether pair rows of object members carry the epigraph variable of `J_d`.
+    pub epigraph: bool,
+}
+
+/// Every constraint row of one problem, with the cached values and partials of the last
+/// evaluation.
 #[derive(Debug)]
 pub(crate) struct Constraints {
-    kin: Arc<Kinematics>,
+    pub kin: Arc<Kinematics>,
     n_t: usize,
     n_c: usize,
-    with_continuity: bool,
     max_speed: Option<f64>,
     max_turn: Option<f64>,
     h: Vec<f64>,
-    objects: Composite,
+    pub members: Vec<PairMember>,
+    objects: Option<Composite>,
     obstacles: Option<Composite>,
     n_obs: usize,
-    pub offsets: Offsets,
+    pub rows: Vec<Row>,
     /// `g` of the last evaluation.
     pub values: Vec<f64>,
     /// Row partials of the last evaluation.
     pub partials: Vec<Partials>,
+    /// Per `(k, i)` (`k * N_c + i`): `phi[k](p_i^E[k])` of the last evaluation (the smallest
+    /// object-pair value in the pair form) and the row it comes from.
+    phi: Vec<(f64, usize)>,
+    /// The epigraph variables of the last evaluation.
+    t: Vec<f64>,
 }
 
 /// `d (E^{-1} O) / d E` for the member pose of a snapshot: position rows from
@@ -130,146 +153,207 @@ fn member_pose_chain(e: &Pose, o_origin: &Point2<f64>, g: &[f64; 3]) -> [f64; 3]
     ]
 }
 
+/// The union-form composites of `problem` (object snapshots, then obstacle x step), posed at
+/// the identity until [`set_union_poses`].
+pub(crate) fn union_composites(
+    problem: &ContactProblem,
+    sdf: SdfSettings,
+) -> (Composite, Option<Composite>) {
+    let members = problem
+        .steps
+        .iter()
+        .enumerate()
+        .map(|(j, s)| Member {
+            polygon: s.object.clone(),
+            pose: s.pose,
+            owner: j,
+        })
+        .collect();
+    let n_obs = problem.obstacles.len();
+    let obstacles = (n_obs > 0).then(|| {
+        let polys: Vec<_> = problem
+            .obstacles
+            .iter()
+            .map(|p| Arc::new(p.clone()))
+            .collect();
+        let mut members = Vec::with_capacity(n_obs * problem.steps.len());
+        for j in 0..problem.steps.len() {
+            for p in &polys {
+                members.push(Member {
+                    polygon: p.clone(),
+                    pose: Pose::identity(),
+                    owner: j,
+                });
+            }
+        }
+        Composite::with_settings(members, sdf)
+    });
+    (Composite::with_settings(members, sdf), obstacles)
+}
+
+/// Poses the union composites for the effector poses of `state`: snapshot `j` at
+/// `E[j]^{-1} O[j]`, obstacles at `E[j]^{-1}`.
+pub(crate) fn set_union_poses(
+    kin: &Kinematics,
+    state: &State,
+    objects: &mut Composite,
+    obstacles: Option<&mut Composite>,
+    n_obs: usize,
+) {
+    objects.set_poses(
+        state
+            .poses
+            .iter()
+            .zip(&kin.object_poses)
+            .map(|(e, ob)| e.inverse().compose(ob)),
+    );
+    if let Some(obs) = obstacles {
+        obs.set_poses(
+            state
+                .poses
+                .iter()
+                .flat_map(|e| std::iter::repeat_n(e.inverse(), n_obs)),
+        );
+    }
+}
+
 impl Constraints {
-    /// The families of `problem`; `with_continuity` for the full parameterization.
-    /// `sdf` sets the signed-distance settings of both composites (exact by default).
-    pub fn new(
-        problem: &ContactProblem,
-        kin: Arc<Kinematics>,
-        with_continuity: bool,
-        sdf: SdfSettings,
-    ) -> Self {
+    /// The rows `set` of `problem`.
+    pub fn new(problem: &ContactProblem, kin: Arc<Kinematics>, set: &RowSet) -> Self {
         let n_t = problem.num_intervals();
         let n_c = problem.num_contacts();
         let dofs = problem.effector.dofs;
         let max_speed = problem.effector.max_speed.filter(|_| dofs.x || dofs.y);
         let max_turn = problem.effector.max_turn_rate.filter(|_| dofs.theta);
-        let members = problem
-            .steps
-            .iter()
-            .enumerate()
-            .map(|(j, s)| Member {
-                polygon: s.object.clone(),
-                pose: s.pose,
-                owner: j,
-            })
-            .collect();
         let n_obs = problem.obstacles.len();
-        let obstacles = (n_obs > 0).then(|| {
-            let polys: Vec<_> = problem
-                .obstacles
-                .iter()
-                .map(|p| Arc::new(p.clone()))
-                .collect();
-            let mut members = Vec::with_capacity(n_obs * (n_t + 1));
-            for j in 0..=n_t {
-                for p in &polys {
-                    members.push(Member {
-                        polygon: p.clone(),
-                        pose: Pose::identity(),
-                        owner: j,
-                    });
-                }
+        let members = crate::contact::pairs::members(problem);
+        let mut rows: Vec<Row> = set
+            .continuity
+            .iter()
+            .map(|&(k, i, r)| Row::Continuity { k, i, r })
+            .collect();
+        let (objects, obstacles) = match &set.pairs {
+            Ok(pairs) => {
+                rows.extend(pairs.iter().map(|&pair| Row::Pair {
+                    pair,
+                    epi: set.epigraph && members[pair.m as usize].object,
+                }));
+                (None, None)
             }
-            Composite::with_settings(members, sdf)
-        });
-        let rows_c = if with_continuity { 2 * n_c * n_t } else { 0 };
-        let rows_p = n_c * (n_t + 1);
-        let rows_o = if n_obs > 0 { rows_p } else { 0 };
-        let rows_s = if max_speed.is_some() { n_t } else { 0 };
-        let rows_t = if max_turn.is_some() { n_t } else { 0 };
-        let offsets = Offsets {
-            continuity: 0,
-            non_penetration: rows_c,
-            obstacles: rows_c + rows_p,
-            speed: rows_c + rows_p + rows_o,
-            turn: rows_c + rows_p + rows_o + rows_s,
-            total: rows_c + rows_p + rows_o + rows_s + rows_t,
+            Err(sdf) => {
+                for obstacle in [false, true] {
+                    if obstacle && n_obs == 0 {
+                        continue;
+                    }
+                    for k in 0..=n_t {
+                        for i in 0..n_c {
+                            rows.push(Row::Union { k, i, obstacle });
+                        }
+                    }
+                }
+                let (o, b) = union_composites(problem, *sdf);
+                (Some(o), b)
+            }
         };
+        if max_speed.is_some() {
+            rows.extend((1..=n_t).map(|k| Row::Speed { k }));
+        }
+        if max_turn.is_some() {
+            rows.extend((1..=n_t).map(|k| Row::Turn { k }));
+        }
+        let m = rows.len();
         Self {
             kin,
             n_t,
             n_c,
-            with_continuity,
             max_speed,
             max_turn,
             h: problem.steps.iter().map(|s| s.h).collect(),
-            objects: Composite::with_settings(members, sdf),
+            members,
+            objects,
             obstacles,
             n_obs,
-            offsets,
-            values: vec![0.0; offsets.total],
-            partials: vec![Partials::default(); offsets.total],
+            rows,
+            values: vec![0.0; m],
+            partials: vec![Partials::default(); m],
+            phi: vec![(f64::INFINITY, usize::MAX); (n_t + 1) * n_c],
+            t: Vec::new(),
         }
     }
 
     /// The number of rows.
     pub fn len(&self) -> usize {
-        self.offsets.total
+        self.rows.len()
     }
 
     /// Row bounds.
     pub fn bounds(&self, lo: &mut [f64], hi: &mut [f64]) {
-        let o = self.offsets;
-        for r in 0..o.non_penetration {
-            lo[r] = 0.0;
-            hi[r] = 0.0;
-        }
-        for r in o.non_penetration..o.speed {
-            lo[r] = 0.0;
-            hi[r] = f64::INFINITY;
-        }
-        for k in 1..=self.n_t {
-            if let Some(v) = self.max_speed {
-                lo[o.speed + k - 1] = f64::NEG_INFINITY;
-                hi[o.speed + k - 1] = (self.h[k] * v).powi(2);
-            }
-            if let Some(w) = self.max_turn {
-                lo[o.turn + k - 1] = -self.h[k] * w;
-                hi[o.turn + k - 1] = self.h[k] * w;
-            }
+        for (r, row) in self.rows.iter().enumerate() {
+            let (l, u) = match *row {
+                Row::Continuity { .. } => (0.0, 0.0),
+                Row::Pair { .. } | Row::Union { .. } => (0.0, f64::INFINITY),
+                Row::Speed { k } => (
+                    f64::NEG_INFINITY,
+                    (self.h[k] * self.max_speed.unwrap_or(f64::INFINITY)).powi(2),
+                ),
+                Row::Turn { k } => {
+                    let w = self.h[k] * self.max_turn.unwrap_or(f64::INFINITY);
+                    (-w, w)
+                }
+            };
+            lo[r] = l;
+            hi[r] = u;
         }
     }
 
     /// Calls `f(z)` for every state entry row `r` can depend on anywhere (setup time).
     pub fn structure_z(&self, r: usize, mut f: impl FnMut(usize)) {
-        let o = self.offsets;
-        let n_c = self.n_c;
-        if r < o.non_penetration {
-            let k = r / (2 * n_c) + 1;
-            let i = (r % (2 * n_c)) / 2;
-            for c in 0..3 {
-                f(pose_z(k - 1, c));
-                f(pose_z(k, c));
+        let both = |f: &mut dyn FnMut(usize), a: usize, b: usize, cs: std::ops::Range<usize>| {
+            for c in cs {
+                f(pose_z(a, c));
+                f(pose_z(b, c));
             }
-            f(s_z(self.n_t, i, k));
-        } else if r < o.speed {
-            for k in 0..=self.n_t {
-                for c in 0..3 {
-                    f(pose_z(k, c));
+        };
+        match self.rows[r] {
+            Row::Continuity { k, i, .. } => {
+                both(&mut f, k - 1, k, 0..3);
+                f(s_z(self.n_t, i, k));
+            }
+            Row::Pair { pair, .. } => both(
+                &mut f,
+                pair.k as usize,
+                self.members[pair.m as usize].step,
+                0..3,
+            ),
+            Row::Union { .. } => {
+                for k in 0..=self.n_t {
+                    for c in 0..3 {
+                        f(pose_z(k, c));
+                    }
                 }
             }
-        } else {
-            let (k, coords) = if r < o.turn {
-                (r - o.speed + 1, 0..2)
-            } else {
-                (r - o.turn + 1, 2..3)
-            };
-            for c in coords {
-                f(pose_z(k - 1, c));
-                f(pose_z(k, c));
-            }
+            Row::Speed { k } => both(&mut f, k - 1, k, 0..2),
+            Row::Turn { k } => both(&mut f, k - 1, k, 2..3),
         }
     }
 
-    /// Evaluates every row and its partials at `state`.
-    pub fn eval(&mut self, state: &State) {
-        let o = self.offsets;
-        let (n_t, n_c) = (self.n_t, self.n_c);
+    /// Evaluates every row and its partials at `state`; `t` are the epigraph variables
+    /// (`k * N_c + i`), empty without them.
+    pub fn eval(&mut self, state: &State, t: &[f64]) {
+        let n_c = self.n_c;
         let kin = &*self.kin;
-        if self.with_continuity {
-            for k in 1..=n_t {
-                for i in 0..n_c {
+        if let Some(objects) = self.objects.as_mut() {
+            set_union_poses(kin, state, objects, self.obstacles.as_mut(), self.n_obs);
+        }
+        self.phi.fill((f64::INFINITY, usize::MAX));
+        self.t.clear();
+        self.t.extend_from_slice(t);
+        for (r, row) in self.rows.iter().enumerate() {
+            let p = &mut self.partials[r];
+            p.clear();
+            p.epi = None;
+            let value = match *row {
+                Row::Continuity { k, i, r: c } => {
                     let ev = continuity(
                         kin,
                         &state.poses[k - 1],
@@ -278,143 +362,155 @@ impl Constraints {
                         i,
                         k,
                     );
-                    for r in 0..2 {
-                        let row = o.continuity + 2 * (n_c * (k - 1) + i) + r;
-                        self.values[row] = ev.residual[r];
-                        let p = &mut self.partials[row];
-                        p.clear();
-                        p.push_pose(
-                            k - 1,
-                            [ev.d_prev[(r, 0)], ev.d_prev[(r, 1)], ev.d_prev[(r, 2)]],
-                        );
-                        p.push_pose(k, [ev.d_cur[(r, 0)], ev.d_cur[(r, 1)], ev.d_cur[(r, 2)]]);
-                        p.s = Some((s_z(n_t, i, k), ev.d_s[r]));
+                    p.push_pose(
+                        k - 1,
+                        [ev.d_prev[(c, 0)], ev.d_prev[(c, 1)], ev.d_prev[(c, 2)]],
+                    );
+                    p.push_pose(k, [ev.d_cur[(c, 0)], ev.d_cur[(c, 1)], ev.d_cur[(c, 2)]]);
+                    p.s = Some((s_z(self.n_t, i, k), ev.d_s[c]));
+                    ev.residual[c]
+                }
+                Row::Pair { pair, epi } => {
+                    let member = &self.members[pair.m as usize];
+                    let ev = pair_eval(kin, member, pair, &state.poses, false);
+                    p.push_pose(member.step, ev.d_j);
+                    p.push_pose(pair.k as usize, ev.d_k);
+                    let ki = pair.k as usize * n_c + pair.i as usize;
+                    if member.object && ev.value < self.phi[ki].0 {
+                        self.phi[ki] = (ev.value, r);
+                    }
+                    if epi {
+                        p.epi = Some(ki);
+                        ev.value - t[ki]
+                    } else {
+                        ev.value
                     }
                 }
-            }
-        }
-        // Non-penetration: the snapshots Psi^E[j] posed E[j]^{-1} O[j].
-        self.objects.set_poses(
-            state
-                .poses
-                .iter()
-                .zip(&kin.object_poses)
-                .map(|(e, ob)| e.inverse().compose(ob)),
-        );
-        for k in 0..=n_t {
-            let e = &state.poses[k];
-            for i in 0..n_c {
-                let q = kin.point_e(e, i, k);
-                let sdf = self.objects.signed_distance(&q, Some(k));
-                let row = o.non_penetration + k * n_c + i;
-                self.values[row] = sdf.distance;
-                let p = &mut self.partials[row];
-                p.clear();
-                push_query_point(p, kin, e, i, k, &sdf);
-                sdf.for_each_pose_gradient(&self.objects, |m, g| {
-                    let ob = kin.object_poses[m];
-                    let g_e = member_pose_chain(&state.poses[m], &Point2::new(ob.x, ob.y), &g);
-                    p.push_pose(m, g_e);
-                });
-            }
-        }
-        if let Some(obs) = self.obstacles.as_mut() {
-            let n_obs = self.n_obs;
-            obs.set_poses(
-                state
-                    .poses
-                    .iter()
-                    .flat_map(|e| std::iter::repeat_n(e.inverse(), n_obs)),
-            );
-            for k in 0..=n_t {
-                let e = &state.poses[k];
-                for i in 0..n_c {
+                Row::Union { k, i, obstacle } => {
+                    let e = &state.poses[k];
                     let q = kin.point_e(e, i, k);
-                    let sdf = obs.signed_distance(&q, None);
-                    let row = o.obstacles + k * n_c + i;
-                    self.values[row] = sdf.distance;
-                    let p = &mut self.partials[row];
-                    p.clear();
+                    let composite = if obstacle {
+                        self.obstacles.as_ref()
+                    } else {
+                        self.objects.as_ref()
+                    };
+                    let Some(composite) = composite else {
+                        continue;
+                    };
+                    let sdf = composite.signed_distance(&q, (!obstacle).then_some(k));
                     push_query_point(p, kin, e, i, k, &sdf);
-                    sdf.for_each_pose_gradient(obs, |m, g| {
-                        let j = m / n_obs;
-                        let g_e = member_pose_chain(&state.poses[j], &Point2::origin(), &g);
-                        p.push_pose(j, g_e);
+                    let n_obs = self.n_obs;
+                    sdf.for_each_pose_gradient(composite, |m, g| {
+                        if obstacle {
+                            let j = m / n_obs;
+                            p.push_pose(
+                                j,
+                                member_pose_chain(&state.poses[j], &Point2::origin(), &g),
+                            );
+                        } else {
+                            let ob = kin.object_poses[m];
+                            p.push_pose(
+                                m,
+                                member_pose_chain(&state.poses[m], &Point2::new(ob.x, ob.y), &g),
+                            );
+                        }
                     });
+                    if !obstacle {
+                        self.phi[k * n_c + i] = (sdf.distance, r);
+                    }
+                    sdf.distance
                 }
-            }
-        }
-        for k in 1..=n_t {
-            let (a, b) = (&state.poses[k - 1], &state.poses[k]);
-            if self.max_speed.is_some() {
-                let (dx, dy) = (b.x - a.x, b.y - a.y);
-                let row = o.speed + k - 1;
-                self.values[row] = dx * dx + dy * dy;
-                let p = &mut self.partials[row];
-                p.clear();
-                p.push_pose(k, [2.0 * dx, 2.0 * dy, 0.0]);
-                p.push_pose(k - 1, [-2.0 * dx, -2.0 * dy, 0.0]);
-            }
-            if self.max_turn.is_some() {
-                let row = o.turn + k - 1;
-                self.values[row] = b.theta - a.theta;
-                let p = &mut self.partials[row];
-                p.clear();
-                p.push_pose(k, [0.0, 0.0, 1.0]);
-                p.push_pose(k - 1, [0.0, 0.0, -1.0]);
-            }
+                Row::Speed { k } => {
+                    let (a, b) = (&state.poses[k - 1], &state.poses[k]);
+                    let (dx, dy) = (b.x - a.x, b.y - a.y);
+                    p.push_pose(k, [2.0 * dx, 2.0 * dy, 0.0]);
+                    p.push_pose(k - 1, [-2.0 * dx, -2.0 * dy, 0.0]);
+                    dx * dx + dy * dy
+                }
+                Row::Turn { k } => {
+                    p.push_pose(k, [0.0, 0.0, 1.0]);
+                    p.push_pose(k - 1, [0.0, 0.0, -1.0]);
+                    state.poses[k].theta - state.poses[k - 1].theta
+                }
+            };
+            self.values[r] = value;
         }
     }
 
-    /// The worst violation of each family at the last evaluation (continuity from `state`,
-    /// whatever the parameterization).
+    /// The worst violation of each family over these rows at the last evaluation, continuity
+    /// over every contact and step from `state` whatever the rows. (Non-penetration and
+    /// obstacles cover only the rows present: the exact check is
+    /// `crate::contact::exact`.)
     pub fn violations(&self, state: &State) -> Violations {
-        let o = self.offsets;
-        let mut v = Violations::default();
-        for k in 1..=self.n_t {
-            for i in 0..self.n_c {
-                let ev = continuity(
-                    &self.kin,
-                    &state.poses[k - 1],
-                    &state.poses[k],
-                    state.s(i, k),
-                    i,
-                    k,
-                );
-                v.continuity = v.continuity.max(ev.residual.norm());
-            }
-        }
-        for r in o.non_penetration..o.obstacles {
-            v.non_penetration = v.non_penetration.max(-self.values[r]);
-        }
-        for r in o.obstacles..o.speed {
-            v.obstacles = v.obstacles.max(-self.values[r]);
-        }
-        for k in 1..=self.n_t {
-            if let Some(s) = self.max_speed {
-                let d = self.values[o.speed + k - 1].sqrt();
-                v.rates = v.rates.max(d - self.h[k] * s);
-            }
-            if let Some(w) = self.max_turn {
-                v.rates = v
-                    .rates
-                    .max(self.values[o.turn + k - 1].abs() - self.h[k] * w);
+        let mut v = Violations {
+            continuity: continuity_violation(&self.kin, state),
+            ..Violations::default()
+        };
+        for (r, row) in self.rows.iter().enumerate() {
+            let x = self.values[r];
+            match *row {
+                Row::Pair { pair, epi } => {
+                    // The row with the epigraph variable says phi >= t >= 0; phi alone counts.
+                    let ki = pair.k as usize * self.n_c + pair.i as usize;
+                    let phi = if epi { x + self.t[ki] } else { x };
+                    if self.members[pair.m as usize].object {
+                        v.non_penetration = v.non_penetration.max(-phi);
+                    } else {
+                        v.obstacles = v.obstacles.max(-phi);
+                    }
+                }
+                Row::Union { obstacle, .. } => {
+                    if obstacle {
+                        v.obstacles = v.obstacles.max(-x);
+                    } else {
+                        v.non_penetration = v.non_penetration.max(-x);
+                    }
+                }
+                Row::Speed { k } => {
+                    let s = self.max_speed.unwrap_or(f64::INFINITY);
+                    v.rates = v.rates.max(x.max(0.0).sqrt() - self.h[k] * s);
+                }
+                Row::Turn { k } => {
+                    let w = self.max_turn.unwrap_or(f64::INFINITY);
+                    v.rates = v.rates.max(x.abs() - self.h[k] * w);
+                }
+                Row::Continuity { .. } => {}
             }
         }
         v
     }
 
-    /// `phi[k](p_i^E[k])` of the last evaluation.
+    /// `phi[k](p_i^E[k])` of the last evaluation (`+inf` when no row covers the point).
     #[inline]
     pub fn phi(&self, i: usize, k: usize) -> f64 {
-        self.values[self.offsets.non_penetration + k * self.n_c + i]
+        self.phi[k * self.n_c + i].0
     }
 
-    /// The partials of `phi[k](p_i^E[k])` of the last evaluation.
+    /// The partials of `phi[k](p_i^E[k])` of the last evaluation (those of its row).
     #[inline]
-    pub fn phi_partials(&self, i: usize, k: usize) -> &Partials {
-        &self.partials[self.offsets.non_penetration + k * self.n_c + i]
+    pub fn phi_partials(&self, i: usize, k: usize) -> Option<&Partials> {
+        let r = self.phi[k * self.n_c + i].1;
+        (r != usize::MAX).then(|| &self.partials[r])
     }
+}
+
+/// The largest continuity residual norm over every contact and step of `state`.
+pub(crate) fn continuity_violation(kin: &Kinematics, state: &State) -> f64 {
+    let mut worst = 0.0f64;
+    for k in 1..=kin.n_t {
+        for i in 0..kin.n_c {
+            let ev = continuity(
+                kin,
+                &state.poses[k - 1],
+                &state.poses[k],
+                state.s(i, k),
+                i,
+                k,
+            );
+            worst = worst.max(ev.residual.norm());
+        }
+    }
+    worst
 }
 
 /// `d phi / d E[k]` through the query point `p_i^E[k]`.

@@ -34,6 +34,7 @@ pub struct CostContext<'a> {
     problem: &'a ContactProblem,
     state: &'a State,
     constraints: &'a Constraints,
+    exact_phi: Option<&'a [f64]>,
 }
 
 impl<'a> CostContext<'a> {
@@ -46,7 +47,15 @@ impl<'a> CostContext<'a> {
             problem,
             state,
             constraints,
+            exact_phi: None,
         }
+    }
+
+    /// The same context reading `phi` from `exact` (`k * N_c + i`, the exact union values of
+    /// the point being reported) instead of the NLP's rows; gradients are not available then.
+    pub(crate) fn with_exact_phi(mut self, exact: &'a [f64]) -> Self {
+        self.exact_phi = Some(exact);
+        self
     }
 
     /// The problem being solved.
@@ -75,17 +84,24 @@ impl<'a> CostContext<'a> {
     }
 
     /// `phi[k](p_i^E[k])`, the signed distance of contact `i`'s point at step `k` to the
-    /// composite of the other steps' object snapshots (Eq. (2.2)).
+    /// composite of the other steps' object snapshots (Eq. (2.2)). During a solve it is the
+    /// smallest signed distance to the snapshots the NLP has rows for (equal to the union's
+    /// wherever the point is outside and its nearest snapshot has a row); for the reported
+    /// point it is the exact union value.
     pub fn phi(&self, i: usize, k: usize) -> f64 {
-        self.constraints.phi(i, k)
+        match self.exact_phi {
+            Some(phi) => phi[k * self.num_contacts() + i],
+            None => self.constraints.phi(i, k),
+        }
     }
 
-    /// Adds `coeff * d phi[k](p_i^E[k]) / d state` to `grad` (undefined on the SDF's ridges,
-    /// where a one-sided derivative is used).
+    /// Adds `coeff * d phi[k](p_i^E[k]) / d state` to `grad`: the derivative of the nearest
+    /// member's signed distance (where two members are equally near, one of them: a one-sided
+    /// derivative).
     pub fn add_phi_gradient(&self, i: usize, k: usize, coeff: f64, grad: &mut StateGradient<'_>) {
-        self.constraints
-            .phi_partials(i, k)
-            .for_each(|z, v| grad.buf[z] += grad.scale * coeff * v);
+        if let Some(p) = self.constraints.phi_partials(i, k) {
+            p.for_each(|z, v| grad.buf[z] += grad.scale * coeff * v);
+        }
     }
 }
 

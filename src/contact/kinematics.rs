@@ -110,3 +110,99 @@ pub(crate) fn continuity(
         d_s: -0.5 * (d_prev + d_cur),
     }
 }
+
+/// The second derivatives of the continuity residual [`continuity`] (both components) over
+/// `(x, y, theta)_E[k-1], (x, y, theta)_E[k], s` (7 x 7, symmetric). With
+/// `p = R(-theta)(w - t)` and `d = R(-theta) delta`: `d^2 p / d theta^2 = -p`,
+/// `d^2 p / d theta d t_c = perp(R(-theta) e_c)`, `d^2 d / d theta^2 = -d`; the residual is
+/// `p_k - p_{k-1} - s/2 (d_{k-1} + d_k)`.
+pub(crate) fn continuity_hessian(
+    kin: &Kinematics,
+    e_prev: &Pose,
+    e_cur: &Pose,
+    s: f64,
+    i: usize,
+    k: usize,
+) -> [[Vector2<f64>; 7]; 7] {
+    let mut h = [[Vector2::zeros(); 7]; 7];
+    let p_prev = kin.point_e(e_prev, i, k - 1).coords;
+    let p_cur = kin.point_e(e_cur, i, k).coords;
+    let d_prev = kin.tangent_e(e_prev, i, k - 1);
+    let d_cur = kin.tangent_e(e_cur, i, k);
+    h[2][2] = p_prev + 0.5 * s * d_prev;
+    h[5][5] = -p_cur + 0.5 * s * d_cur;
+    let r_prev = crate::geometry::rotation(-e_prev.theta);
+    let r_cur = crate::geometry::rotation(-e_cur.theta);
+    for c in 0..2 {
+        let a = -perp(&r_prev.column(c).into_owned());
+        h[2][c] = a;
+        h[c][2] = a;
+        let b = perp(&r_cur.column(c).into_owned());
+        h[5][3 + c] = b;
+        h[3 + c][5] = b;
+    }
+    let sp = 0.5 * perp(&d_prev);
+    let sc = 0.5 * perp(&d_cur);
+    h[6][2] = sp;
+    h[2][6] = sp;
+    h[6][5] = sc;
+    h[5][6] = sc;
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::samples;
+
+    #[test]
+    fn continuity_hessian_matches_differences() {
+        let problem = samples::pickup(4);
+        let kin = Kinematics::new(&problem);
+        let base = [0.1, -0.4, 0.3, 0.15, -0.35, 0.2, 0.07];
+        let eval = |v: &[f64; 7]| {
+            continuity(
+                &kin,
+                &Pose::new(v[0], v[1], v[2]),
+                &Pose::new(v[3], v[4], v[5]),
+                v[6],
+                0,
+                2,
+            )
+        };
+        let grad = |v: &[f64; 7]| {
+            let e = eval(v);
+            let mut g = [Vector2::zeros(); 7];
+            for c in 0..3 {
+                g[c] = e.d_prev.column(c).into_owned();
+                g[3 + c] = e.d_cur.column(c).into_owned();
+            }
+            g[6] = e.d_s;
+            g
+        };
+        let h = continuity_hessian(
+            &kin,
+            &Pose::new(base[0], base[1], base[2]),
+            &Pose::new(base[3], base[4], base[5]),
+            base[6],
+            0,
+            2,
+        );
+        let step = 1e-6;
+        for a in 0..7 {
+            let mut p = base;
+            let mut m = base;
+            p[a] += step;
+            m[a] -= step;
+            let (gp, gm) = (grad(&p), grad(&m));
+            for b in 0..7 {
+                let fd = (gp[b] - gm[b]) / (2.0 * step);
+                assert!(
+                    (fd - h[b][a]).norm() < 1e-6,
+                    "({b}, {a}): {fd} vs {}",
+                    h[b][a]
+                );
+            }
+        }
+    }
+}

@@ -64,16 +64,19 @@
 
 pub mod constraints;
 pub mod costs;
+mod driver;
+pub(crate) mod exact;
 pub(crate) mod guess;
+mod hessian;
 pub(crate) mod kinematics;
 pub mod layout;
+pub(crate) mod member_sdf;
 pub mod nlp;
+pub(crate) mod pairs;
 pub mod problem;
 pub mod samples;
 pub mod solution;
 pub mod verify;
-
-use std::time::Instant;
 
 use thiserror::Error;
 
@@ -83,12 +86,11 @@ pub use problem::{
 };
 pub use solution::ContactSolution;
 
-use crate::geometry::composite::{SdfSettings, Smoothing};
-use crate::nlp::{IpoptStatus, Observer, OptionValue, SolverError, SolverOptions, Status};
+use crate::geometry::composite::Smoothing;
+use crate::nlp::{IpoptStatus, Observer, OptionValue, SolverError};
 use constraints::Violations;
 use costs::CostFunction;
 use layout::{LayoutError, ReducedOptions};
-use nlp::{ContactNlp, NlpSettings};
 
 /// Errors of the contact module.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -146,6 +148,10 @@ pub struct SolveOptions {
     /// motion. The reported solution, its status and `verify` always use the exact SDF; the
     /// iterations of both solves are summed. Default `None` (exact only).
     pub smoothed_first: Option<Smoothing>,
+    /// Give Ipopt the exact Hessian of the Lagrangian where it is available (the full
+    /// parameterization, built-in cost terms); `false` uses limited-memory quasi-Newton
+    /// everywhere. Default `true`.
+    pub exact_hessian: bool,
 }
 
 /// Termination at a stalled feasible point.
@@ -192,6 +198,7 @@ impl Default for SolveOptions {
             acceptance: Some(Acceptance::default()),
             ipopt: Vec::new(),
             smoothed_first: None,
+            exact_hessian: true,
         }
     }
 }
@@ -218,6 +225,20 @@ pub struct ContactOutcome {
     pub ipopt_seconds: f64,
     /// Wall time inside our callbacks, seconds.
     pub callback_seconds: f64,
+    /// Whether the exact Hessian was given to Ipopt (else limited-memory quasi-Newton).
+    pub exact_hessian: bool,
+    /// Constraint-generation rounds (Ipopt solves of the pair form, see `pairs.rs`).
+    pub rounds: usize,
+    /// (point, member) pair rows of the last round.
+    pub pairs: usize,
+    /// Continuity rows left out as redundant (more contacts than DOFs).
+    pub dropped_continuity: usize,
+    /// Why the status is what it is, when the status alone does not say (for example the
+    /// continuity equations that cannot all hold).
+    pub reason: Option<String>,
+    /// True when the reported point is the best feasible point evaluated, not Ipopt's last
+    /// iterate.
+    pub best_feasible: bool,
 }
 
 /// Solves `problem` (Problem (2.3)) and returns the contract's solution.
@@ -277,202 +298,8 @@ pub fn solve_with_costs(
     problem: &ContactProblem,
     options: &SolveOptions,
     extra: Vec<(f64, &dyn CostFunction)>,
-    mut observer: Option<&mut dyn Observer>,
+    observer: Option<&mut dyn Observer>,
 ) -> Result<ContactOutcome, ContactError> {
-    let started = Instant::now();
     validate(problem)?;
-    // The options' smoothing wins over the file's `[solver] smoothing`.
-    let smoothed_first = options.smoothed_first.or(problem
-        .solver
-        .smoothing
-        .map(|radius| Smoothing::SoftMin { radius }));
-    if let Some(smoothing) = smoothed_first {
-        // The smoothed solve's motion (whatever its status: its feasibility is the exact
-        // solve's business) warm-starts the exact one.
-        let smooth_opts = SolveOptions {
-            smoothed_first: None,
-            ..options.clone()
-        };
-        let first = solve_sdf(
-            problem,
-            &smooth_opts,
-            SdfSettings { smoothing },
-            extra.clone(),
-            observer.as_deref_mut(),
-        )?;
-        let mut warm = problem.clone();
-        warm.solver.initial_guess = Some(
-            first
-                .solution
-                .effector
-                .iter()
-                .map(|a| crate::geometry::Pose::from_array(*a))
-                .collect(),
-        );
-        let mut out = solve_sdf(&warm, &smooth_opts, SdfSettings::default(), extra, observer)?;
-        out.solution.iterations += first.solution.iterations;
-        out.solution.seconds = started.elapsed().as_secs_f64();
-        return Ok(out);
-    }
-    let mut out = solve_sdf(problem, options, SdfSettings::default(), extra, observer)?;
-    out.solution.seconds = started.elapsed().as_secs_f64();
-    Ok(out)
-}
-
-/// [`solve_with_costs`] with the given signed-distance settings (one or two Ipopt solves: see
-/// the `Auto` retry).
-fn solve_sdf<'o>(
-    problem: &ContactProblem,
-    options: &SolveOptions,
-    sdf: SdfSettings,
-    extra: Vec<(f64, &dyn CostFunction)>,
-    mut observer: Option<&mut (dyn Observer + 'o)>,
-) -> Result<ContactOutcome, ContactError> {
-    let requested = options
-        .parameterization
-        .unwrap_or(problem.solver.parameterization);
-    let first_param = nlp::resolve_parameterization(problem, requested);
-    let first = solve_once(
-        problem,
-        options,
-        first_param,
-        sdf,
-        extra.clone(),
-        observer.as_deref_mut(),
-    )?;
-    let n_d = problem.effector.dofs.count();
-    let n_c = problem.num_contacts();
-    let other = match first_param {
-        Parameterization::Reduced => Some(Parameterization::Full),
-        _ if n_d > n_c || (n_d == n_c && !problem.effector.fix_start) => {
-            Some(Parameterization::Reduced)
-        }
-        _ => None,
-    };
-    let retry = requested == Parameterization::Auto
-        && !matches!(
-            first.solution.status,
-            Status::Solved | Status::Interrupted | Status::TimeLimit
-        );
-    let mut best = first;
-    if let (true, Some(second_param)) = (retry, other) {
-        // Warm start: the first attempt's motion as the initial guess.
-        let mut warm = problem.clone();
-        warm.solver.initial_guess = Some(
-            best.solution
-                .effector
-                .iter()
-                .map(|a| crate::geometry::Pose::from_array(*a))
-                .collect(),
-        );
-        if let Ok(second) = solve_once(&warm, options, second_param, sdf, extra, observer) {
-            let iterations = best.solution.iterations + second.solution.iterations;
-            let better = second.solution.status == Status::Solved
-                || (best.solution.status != Status::Solved
-                    && second.solution.max_violation < best.solution.max_violation);
-            if better {
-                best = second;
-            }
-            best.solution.iterations = iterations;
-        }
-    }
-    Ok(best)
-}
-
-/// One Ipopt solve of `problem` in `parameterization` (a retry passes a copy of the problem
-/// whose `initial_guess` is the first attempt's motion).
-fn solve_once<'o>(
-    problem: &ContactProblem,
-    options: &SolveOptions,
-    parameterization: Parameterization,
-    sdf: SdfSettings,
-    extra: Vec<(f64, &dyn CostFunction)>,
-    observer: Option<&mut (dyn Observer + 'o)>,
-) -> Result<ContactOutcome, ContactError> {
-    let extra_is_empty = extra.is_empty();
-    let settings = NlpSettings {
-        parameterization,
-        reduced: options.reduced.clone(),
-        project_initial_guess: options.project_initial_guess,
-        sdf,
-    };
-    let mut nlp = ContactNlp::new(problem, &settings, extra)?;
-    use crate::nlp::NlpProblem;
-    let (variables, constraints) = (nlp.num_variables(), nlp.num_constraints());
-    let jacobian_nonzeros = nlp.jacobian_structure().len();
-    let tol = problem.solver.tolerance;
-    // Ipopt's `tol` bounds the scaled optimality error; the contract's max_violation is
-    // unscaled, so the constraint tolerance is set to the same value, and inequality bounds
-    // are not relaxed (a relaxed bound would let phi end slightly negative).
-    let mut opts = SolverOptions::default()
-        .max_iterations(problem.solver.max_iterations)
-        .tolerance(tol)
-        .number("constr_viol_tol", tol)
-        .number("bound_relax_factor", 0.0)
-        .string("mu_strategy", "adaptive")
-        .verbose(options.verbose);
-    // With a constant cost every feasible point is optimal: complementarity is irrelevant and
-    // the solve may stop at the first feasible iterate.
-    let feasibility_only = extra_is_empty
-        && problem
-            .cost
-            .iter()
-            .all(|t| t.weight == 0.0 || matches!(t.kind, CostKind::Constant));
-    if let Some(a) = options.acceptance {
-        let compl = if feasibility_only {
-            1e20
-        } else {
-            a.complementarity
-        };
-        opts = opts
-            .number("acceptable_tol", 1e20)
-            .number("acceptable_dual_inf_tol", 1e20)
-            .number("acceptable_constr_viol_tol", tol)
-            .number("acceptable_compl_inf_tol", compl)
-            .number("acceptable_obj_change_tol", a.objective_change)
-            .integer(
-                "acceptable_iter",
-                i32::try_from(a.iterations).unwrap_or(i32::MAX),
-            );
-    }
-    for (name, value) in &options.ipopt {
-        opts = match value {
-            OptionValue::Str(s) => opts.string(name, s),
-            OptionValue::Num(v) => opts.number(name, *v),
-            OptionValue::Int(v) => opts.integer(name, *v),
-        };
-    }
-    let observer = observer.map(|o| o as &mut dyn Observer);
-    let result = crate::nlp::Solver::new(opts).solve(&mut nlp, observer)?;
-    if nlp.evaluate(&result.x).is_err() {
-        // The final iterate cannot be evaluated (a failed solve): report the start instead.
-        let x0 = nlp.initial_x().to_vec();
-        nlp.evaluate(&x0).map_err(|e| {
-            ContactError::Layout(LayoutError::Propagation {
-                step: 0,
-                reason: e.reason,
-            })
-        })?;
-    }
-    let violations = nlp.violations();
-    let kin = kinematics::Kinematics::new(problem);
-    let mut solution = ContactSolution::from_state(&kin, nlp.state());
-    solution.objective = result.objective;
-    solution.iterations = result.iterations;
-    solution.max_violation = violations.max();
-    solution.status = match result.status {
-        Status::Solved if solution.max_violation > tol => Status::NotConverged,
-        s => s,
-    };
-    Ok(ContactOutcome {
-        solution,
-        violations,
-        parameterization,
-        ipopt_status: result.ipopt_status,
-        variables,
-        constraints,
-        jacobian_nonzeros,
-        ipopt_seconds: result.seconds,
-        callback_seconds: result.callback_seconds,
-    })
+    driver::solve_problem(problem, options, extra, observer)
 }

@@ -1,24 +1,34 @@
 //! Problem (2.3) assembled as an [`NlpProblem`] for either parameterization.
 //!
-//! One evaluation per distinct `x`: the layout maps `x` to the state, then every constraint
-//! family (including all signed-distance queries against the composites) is evaluated with its
-//! partials and cached; `f`, `grad f`, `g` and the Jacobian at that `x` all read the cache.
-//! The Jacobian is assembled row by row in a preallocated dense scratch row (only the row's
-//! declared columns are touched), so evaluation allocates nothing. No Hessian is provided:
-//! Ipopt uses its limited-memory quasi-Newton approximation.
+//! Variables: the layout's (see [`crate::contact::layout`]), then, when the cost has the
+//! proximity term `J_d` and non-penetration is written per pair, the epigraph variables
+//! `t_i[k] >= 0` (`k * N_c + i`): `J_d = -sum phi[k](p_i^E[k])` becomes `-sum t_i[k]` with
+//! `t_i[k] <= phi_m(p_i^E[k])` for every pair row of that point (Sec. 2.5.2), a linear cost.
+//!
+//! One evaluation per distinct `x`: the layout maps `x` to the state, then every row is
+//! evaluated with its partials and cached; `f`, `grad f`, `g` and the Jacobian at that `x` all
+//! read the cache. The Jacobian is assembled row by row in a preallocated dense scratch row
+//! (only the row's declared columns are touched), so evaluation allocates nothing.
+//!
+//! Second derivatives (`crate::contact::hessian`): in the full parameterization, with the pair
+//! rows and only built-in cost terms, the exact Hessian of the Lagrangian is provided; else
+//! (the reduced map, the union form, a user [`CostFunction`]) Ipopt's limited-memory
+//! quasi-Newton approximation is used.
 
 use std::sync::Arc;
 
-use crate::contact::constraints::{Constraints, Violations};
+use crate::contact::constraints::{Constraints, Row, RowSet, Violations};
 use crate::contact::costs::{builtin, CostContext, CostFunction, StateGradient};
 use crate::contact::guess::{dof_list, initial_poses, with_path_lengths};
-use crate::contact::kinematics::Kinematics;
+use crate::contact::hessian::HessianMap;
+use crate::contact::kinematics::{continuity, Kinematics};
 use crate::contact::layout::{
     num_state, FullLayout, Layout, LayoutError, ReducedLayout, ReducedOptions, State,
 };
-use crate::contact::problem::{ContactProblem, Parameterization};
+use crate::contact::pairs::{self, Pair};
+use crate::contact::problem::{ContactProblem, CostKind, Parameterization};
 use crate::contact::ContactError;
-use crate::geometry::composite::SdfSettings;
+use crate::geometry::composite::{SdfSettings, Smoothing};
 use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
 
 /// How to build the NLP.
@@ -30,9 +40,18 @@ pub struct NlpSettings {
     pub reduced: ReducedOptions,
     /// Make the initial guess continuity-feasible (see the `contact::guess` module).
     pub project_initial_guess: bool,
-    /// Signed-distance settings of the non-penetration and obstacle rows. Default exact
-    /// ([`SdfSettings::default`]).
+    /// Signed-distance settings: exact (the default) writes non-penetration and obstacles per
+    /// (point, member) pair; a smoothing writes them in the union form with the smoothed
+    /// composite SDF (one row per point, dense in the poses).
     pub sdf: SdfSettings,
+    /// The pairs of the pair form; `None` chooses them at the initial point (every pair within
+    /// [`pair_margin`] of the problem, and each point's nearest snapshot).
+    pub pairs: Option<Vec<(usize, usize, usize)>>,
+    /// Provide the exact Hessian when it is available (see the module docs). Default `true`.
+    pub exact_hessian: bool,
+    /// Write non-penetration in the union form even with the exact SDF (the formulation
+    /// before the pair rows; the solve's last fallback). Default `false`.
+    pub union_form: bool,
 }
 
 impl Default for NlpSettings {
@@ -42,47 +61,124 @@ impl Default for NlpSettings {
             reduced: ReducedOptions::default(),
             project_initial_guess: true,
             sdf: SdfSettings::default(),
+            pairs: None,
+            exact_hessian: true,
+            union_form: false,
         }
     }
 }
 
-/// The parameterization `Auto` means for a problem (chosen from solves of the nine example
-/// runs in `problems/`, N_t = 20, default settings):
-///
-/// - reduced when `N_d > N_c >= 2` (the thesis's choice for `N_d = 3, N_c = 2`): two or more
-///   contacts make a continuity-feasible motion hard to find, and the reduced parameterization
-///   satisfies continuity exactly at every iterate (the jar openers solve in ~65 iterations
-///   reduced and do not converge in 1000 full; the screwdriver solves either way);
-/// - full otherwise: with one contact continuity is easy to meet, and the full
-///   parameterization keeps the Jacobian sparse and the steps decoupled (direct collocation),
-///   where the reduced one couples every step to all earlier ones (single shooting): pickup 1
-///   solves in 554 iterations full and not in 3000 reduced, pickup 2 in 539 full against
-///   2196 reduced. `N_d = N_c` leaves the reduced
-///   problem without free variables, and `N_d < N_c` cannot be reduced at all.
-///
-/// [`crate::contact::solve`] additionally retries an `Auto` solve that did not end `solved`
-/// in the other parameterization, warm-started from the first attempt's motion.
-pub fn resolve_parameterization(problem: &ContactProblem, p: Parameterization) -> Parameterization {
+/// The parameterization `Auto` means for a problem: full, whose exact Hessian makes it
+/// converge in the fewest iterations on every example (see docs/contact-solver.md; the
+/// reduced map couples every step to all earlier ones and has no exact Hessian here).
+pub fn resolve_parameterization(
+    _problem: &ContactProblem,
+    p: Parameterization,
+) -> Parameterization {
     match p {
-        Parameterization::Auto => {
-            let n_c = problem.num_contacts();
-            if problem.effector.dofs.count() > n_c && n_c >= 2 {
-                Parameterization::Reduced
-            } else {
-                Parameterization::Full
-            }
-        }
+        Parameterization::Auto => Parameterization::Full,
         other => other,
     }
+}
+
+/// The margin within which a (point, member) pair becomes a row: a fifth of the largest
+/// object's enclosing radius (a length of the problem's own, no hidden scale).
+pub fn pair_margin(problem: &ContactProblem) -> f64 {
+    let r = problem
+        .steps
+        .iter()
+        .map(|s| crate::contact::member_sdf::bounding_circle(&s.object).1)
+        .fold(0.0, f64::max);
+    0.2 * r
+}
+
+/// The pairs within `margin` at `poses`, plus every point's nearest object snapshot, sorted.
+pub(crate) fn select_pairs(
+    kin: &Kinematics,
+    members: &[pairs::PairMember],
+    poses: &[crate::geometry::Pose],
+    margin: f64,
+) -> Vec<Pair> {
+    let mut out = Vec::new();
+    pairs::scan(kin, members, poses, margin, |p, _| out.push(p));
+    for k in 0..=kin.n_t {
+        for i in 0..kin.n_c {
+            if let Some((m, _)) = pairs::nearest_object(kin, members, poses, k, i) {
+                out.push(Pair {
+                    k: k as u32,
+                    i: i as u32,
+                    m: m as u32,
+                });
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The continuity rows `(k, i, r)` to keep: per step, a linearly independent subset of the
+/// `2 N_c` rows' derivatives with respect to that step's own unknowns (the allowed DOFs of
+/// `E[k]` and `s_i[k]`), chosen greedily in row order by Gram-Schmidt at `state`. The kept rows
+/// of all steps are then independent (the Jacobian is block lower-bidiagonal), so Ipopt is
+/// never given more equalities than it can satisfy; a dropped row is redundant at `state` and
+/// checked on every reported point.
+pub(crate) fn independent_continuity_rows(
+    kin: &Kinematics,
+    dofs: &[usize],
+    state: &State,
+) -> Vec<(usize, usize, usize)> {
+    let n_c = kin.n_c;
+    let n_u = dofs.len() + n_c;
+    let mut kept = Vec::with_capacity(2 * n_c * kin.n_t);
+    let mut basis: Vec<Vec<f64>> = Vec::with_capacity(n_u);
+    let mut v = vec![0.0; n_u];
+    for k in 1..=kin.n_t {
+        basis.clear();
+        for i in 0..n_c {
+            let ev = continuity(
+                kin,
+                &state.poses[k - 1],
+                &state.poses[k],
+                state.s(i, k),
+                i,
+                k,
+            );
+            for r in 0..2 {
+                v.fill(0.0);
+                for (t, &c) in dofs.iter().enumerate() {
+                    v[t] = ev.d_cur[(r, c)];
+                }
+                v[dofs.len() + i] = ev.d_s[r];
+                let norm0 = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+                for b in &basis {
+                    let d: f64 = v.iter().zip(b).map(|(a, b)| a * b).sum();
+                    for (a, bb) in v.iter_mut().zip(b) {
+                        *a -= d * bb;
+                    }
+                }
+                let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+                if norm > 1e-9 * norm0.max(1e-300) && basis.len() < n_u {
+                    basis.push(v.iter().map(|a| a / norm).collect());
+                    kept.push((k, i, r));
+                }
+            }
+        }
+    }
+    kept
 }
 
 /// The contact-trajectory NLP.
 pub struct ContactNlp<'p> {
     problem: &'p ContactProblem,
     layout: Layout,
-    constraints: Constraints,
+    pub(crate) constraints: Constraints,
     costs: Vec<(f64, Box<dyn CostFunction>)>,
     extra: Vec<(f64, &'p dyn CostFunction)>,
+    /// The weight of `J_d` carried by the epigraph variables (0 without them).
+    epi_weight: f64,
+    n_layout: usize,
+    n_epi: usize,
     x0: Vec<f64>,
     cached_x: Vec<f64>,
     valid: bool,
@@ -90,6 +186,13 @@ pub struct ContactNlp<'p> {
     row_start: Vec<usize>,
     cols: Vec<usize>,
     row_buf: Vec<f64>,
+    hessian: Option<HessianMap>,
+    dropped_continuity: usize,
+    /// When set, the tolerance within which every evaluated point is tested against the
+    /// NLP's rows, the feasible one of lowest cost kept in `best_x` (preallocated).
+    track: Option<f64>,
+    best_x: Vec<f64>,
+    best_f: f64,
 }
 
 impl<'p> ContactNlp<'p> {
@@ -152,15 +255,68 @@ impl<'p> ContactNlp<'p> {
                 (Layout::Full(l), x)
             }
         };
-        let constraints = Constraints::new(problem, kin, layout.is_full(), settings.sdf);
+        let state0 = layout.state().clone();
+        let pair_form = settings.sdf.smoothing == Smoothing::None && !settings.union_form;
+        let epi_weight: f64 = if pair_form {
+            problem
+                .cost
+                .iter()
+                .filter(|t| matches!(t.kind, CostKind::Proximity))
+                .map(|t| t.weight)
+                .sum()
+        } else {
+            0.0
+        };
+        let epigraph = epi_weight > 0.0;
+        let continuity_rows = if layout.is_full() {
+            independent_continuity_rows(&kin, &dofs, &state0)
+        } else {
+            Vec::new()
+        };
+        let dropped_continuity = if layout.is_full() {
+            2 * n_c * n_t - continuity_rows.len()
+        } else {
+            0
+        };
+        let members = pairs::members(problem);
+        let pair_list = pair_form.then(|| match &settings.pairs {
+            Some(list) => list
+                .iter()
+                .map(|&(k, i, m)| Pair {
+                    k: k as u32,
+                    i: i as u32,
+                    m: m as u32,
+                })
+                .collect(),
+            None => select_pairs(&kin, &members, &state0.poses, pair_margin(problem)),
+        });
+        let set = RowSet {
+            continuity: continuity_rows,
+            pairs: pair_list.ok_or(settings.sdf),
+            epigraph,
+        };
+        let mut constraints = Constraints::new(problem, kin, &set);
         let costs = problem
             .cost
             .iter()
+            .filter(|t| !(epigraph && matches!(t.kind, CostKind::Proximity)))
             .map(|t| (t.weight, builtin(&t.kind)))
             .collect();
+        let n_layout = layout.num_variables();
+        let n_epi = if epigraph { (n_t + 1) * n_c } else { 0 };
+        let nx = n_layout + n_epi;
+        let mut x0 = x0;
+        if epigraph {
+            // t_i[k] starts at its point's smallest pair value (0 when inside).
+            constraints.eval(&state0, &vec![0.0; n_epi]);
+            for ki in 0..n_epi {
+                let (k, i) = (ki / n_c, ki % n_c);
+                let phi = constraints.phi(i, k);
+                x0.push(if phi.is_finite() { phi.max(0.0) } else { 0.0 });
+            }
+        }
         // The Jacobian's structure: per row, the union of the columns of every state entry
-        // it can depend on.
-        let nx = layout.num_variables();
+        // it can depend on, and the row's epigraph variable.
         let mut mark = vec![usize::MAX; nx];
         let mut row_start = Vec::with_capacity(constraints.len() + 1);
         let mut cols = Vec::new();
@@ -177,10 +333,19 @@ impl<'p> ContactNlp<'p> {
                     }
                 }
             });
+            if let Row::Pair { pair, epi: true } = constraints.rows[r] {
+                cols.push(n_layout + pair.k as usize * n_c + pair.i as usize);
+            }
             let start = *row_start.last().unwrap_or(&0);
             cols[start..].sort_unstable();
         }
         row_start.push(cols.len());
+        let hessian = match &layout {
+            Layout::Full(l) if settings.exact_hessian && extra.is_empty() && pair_form => {
+                Some(HessianMap::new(problem, &constraints, l))
+            }
+            _ => None,
+        };
         let nz = num_state(n_t, n_c);
         Ok(Self {
             problem,
@@ -188,6 +353,9 @@ impl<'p> ContactNlp<'p> {
             constraints,
             costs,
             extra,
+            epi_weight,
+            n_layout,
+            n_epi,
             x0,
             cached_x: Vec::new(),
             valid: false,
@@ -195,6 +363,11 @@ impl<'p> ContactNlp<'p> {
             row_start,
             cols,
             row_buf: vec![0.0; nx],
+            hessian,
+            dropped_continuity,
+            track: None,
+            best_x: Vec::with_capacity(nx),
+            best_f: f64::INFINITY,
         })
     }
 
@@ -208,6 +381,17 @@ impl<'p> ContactNlp<'p> {
         &self.x0
     }
 
+    /// Continuity rows left out as redundant at the initial guess (see the constraints
+    /// module); they are still checked on the result.
+    pub fn dropped_continuity_rows(&self) -> usize {
+        self.dropped_continuity
+    }
+
+    /// Whether the exact Hessian is provided.
+    pub fn has_exact_hessian(&self) -> bool {
+        self.hessian.is_some()
+    }
+
     /// Evaluates everything at `x` unless it is cached.
     ///
     /// # Errors
@@ -218,13 +402,35 @@ impl<'p> ContactNlp<'p> {
         }
         self.valid = false;
         self.layout
-            .set_x(x)
+            .set_x(&x[..self.n_layout])
             .map_err(|e| EvalFailure::new(e.to_string()))?;
-        self.constraints.eval(self.layout.state());
+        self.constraints
+            .eval(self.layout.state(), &x[self.n_layout..]);
         self.cached_x.clear();
         self.cached_x.extend_from_slice(x);
         self.valid = true;
+        if let Some(tol) = self.track {
+            if self.violations().max() <= tol {
+                let f = self.cost_at(None);
+                if f < self.best_f {
+                    self.best_f = f;
+                    self.best_x.clear();
+                    self.best_x.extend_from_slice(x);
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// Keeps the lowest-cost evaluated point whose rows hold within `tol` (see
+    /// [`ContactNlp::best_feasible`]).
+    pub(crate) fn track_feasible(&mut self, tol: f64) {
+        self.track = Some(tol);
+    }
+
+    /// The lowest-cost evaluated point whose rows held (when tracking), with its cost.
+    pub(crate) fn best_feasible(&self) -> Option<(f64, &[f64])> {
+        (!self.best_x.is_empty()).then_some((self.best_f, self.best_x.as_slice()))
     }
 
     /// The state at the last evaluated `x`.
@@ -232,13 +438,19 @@ impl<'p> ContactNlp<'p> {
         self.layout.state()
     }
 
-    /// The worst violation of each family at the last evaluated `x`.
+    /// The worst violation of each family over the NLP's rows at the last evaluated `x`
+    /// (continuity over every row, kept or not).
     pub fn violations(&self) -> Violations {
         self.constraints.violations(self.layout.state())
     }
 
-    fn cost_value(&self) -> f64 {
-        let ctx = CostContext::new(self.problem, self.layout.state(), &self.constraints);
+    /// The cost at the last evaluated `x`, with the NLP's own `phi` (or, with `exact_phi`, the
+    /// exact union values `k * N_c + i`).
+    pub(crate) fn cost_at(&self, exact_phi: Option<&[f64]>) -> f64 {
+        let mut ctx = CostContext::new(self.problem, self.layout.state(), &self.constraints);
+        if let Some(phi) = exact_phi {
+            ctx = ctx.with_exact_phi(phi);
+        }
         let mut v = 0.0;
         for (w, t) in &self.costs {
             v += w * t.value(&ctx);
@@ -246,13 +458,37 @@ impl<'p> ContactNlp<'p> {
         for (w, t) in &self.extra {
             v += w * t.value(&ctx);
         }
+        if self.epi_weight > 0.0 {
+            match exact_phi {
+                // The reported J_d: the exact union values.
+                Some(phi) => v -= self.epi_weight * phi.iter().sum::<f64>(),
+                None => v -= self.epi_weight * self.cached_x[self.n_layout..].iter().sum::<f64>(),
+            }
+        }
         v
+    }
+
+    /// Whether `J_d` is carried by epigraph variables.
+    pub(crate) fn has_epigraph(&self) -> bool {
+        self.n_epi > 0
+    }
+
+    /// Replaces the starting point.
+    pub(crate) fn set_initial_x(&mut self, x: Vec<f64>) {
+        if x.len() == self.x0.len() {
+            self.x0 = x;
+        }
+    }
+
+    /// The number of layout variables (before the epigraph variables).
+    pub(crate) fn num_layout_variables(&self) -> usize {
+        self.n_layout
     }
 }
 
 impl NlpProblem for ContactNlp<'_> {
     fn num_variables(&self) -> usize {
-        self.layout.num_variables()
+        self.n_layout + self.n_epi
     }
 
     fn num_constraints(&self) -> usize {
@@ -262,6 +498,7 @@ impl NlpProblem for ContactNlp<'_> {
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         lower.fill(f64::NEG_INFINITY);
         upper.fill(f64::INFINITY);
+        lower[self.n_layout..].fill(0.0);
     }
 
     fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
@@ -274,7 +511,7 @@ impl NlpProblem for ContactNlp<'_> {
 
     fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
         self.evaluate(x)?;
-        Ok(self.cost_value())
+        Ok(self.cost_at(None))
     }
 
     fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> EvalResult<()> {
@@ -290,7 +527,9 @@ impl NlpProblem for ContactNlp<'_> {
                 t.gradient(&ctx, &mut StateGradient::new(&mut self.grad_z, n_t, *w));
             }
         }
-        self.layout.pullback(&self.grad_z, grad);
+        let (gl, ge) = grad.split_at_mut(self.n_layout);
+        self.layout.pullback(&self.grad_z, gl);
+        ge.fill(-self.epi_weight);
         Ok(())
     }
 
@@ -320,11 +559,40 @@ impl NlpProblem for ContactNlp<'_> {
             }
             let layout = &self.layout;
             let buf = &mut self.row_buf;
-            self.constraints.partials[r].for_each(|z, v| layout.add_z(z, v, buf));
+            let p = &self.constraints.partials[r];
+            p.for_each(|z, v| layout.add_z(z, v, buf));
+            if let Some(ki) = p.epi {
+                buf[self.n_layout + ki] = -1.0;
+            }
             for (out, &c) in values[a..b].iter_mut().zip(cols) {
                 *out = self.row_buf[c];
             }
         }
+        Ok(())
+    }
+
+    fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
+        self.hessian.as_ref().map(|h| h.structure())
+    }
+
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> EvalResult<()> {
+        self.evaluate(x)?;
+        let Some(h) = self.hessian.as_ref() else {
+            return Err(EvalFailure::new("this problem provides no Hessian"));
+        };
+        h.values(
+            &self.constraints,
+            self.layout.state(),
+            sigma,
+            lambda,
+            values,
+        );
         Ok(())
     }
 }

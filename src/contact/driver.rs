@@ -1,0 +1,456 @@
+//! The solve loop of [`crate::contact::solve_with_costs`]: an optional smoothed first solve,
+//! then constraint generation over (point, member) pairs, and the choice of the point to
+//! report.
+//!
+//! 1. With `smoothing` (the file's `[solver] smoothing` or [`SolveOptions::smoothed_first`]),
+//!    a first solve in the union form with the soft-min SDF; its motion warm-starts the rest.
+//! 2. Rounds: solve with the current pairs (first those within [`pair_margin`] of the initial
+//!    guess); at the round's final point check every pair exactly (bounding circles first);
+//!    when a pair not among the rows is violated (or, for `J_d`, lower than its point's
+//!    epigraph variable), add every pair within the margin there and solve again from that
+//!    point. `max_iterations` caps the iterations of all solves together.
+//! 3. The reported point: Ipopt's last iterate when it converged and passes the exact check
+//!    (the exact union SDF of Eq. (2.2), `crate::contact::exact`); otherwise the feasible
+//!    point of lowest cost among every point evaluated, when there is one (never an
+//!    infeasible last iterate after a feasible point was seen).
+
+use std::collections::HashSet;
+use std::time::Instant;
+
+use crate::contact::costs::CostFunction;
+use crate::contact::exact::exact_check;
+use crate::contact::kinematics::Kinematics;
+use crate::contact::layout::State;
+use crate::contact::nlp::{pair_margin, select_pairs, ContactNlp, NlpSettings};
+use crate::contact::pairs::{self, Pair};
+use crate::contact::problem::{ContactProblem, CostKind, Parameterization};
+use crate::contact::solution::ContactSolution;
+use crate::contact::{ContactError, ContactOutcome, SolveOptions};
+use crate::geometry::composite::{SdfSettings, Smoothing};
+use crate::nlp::{NlpProblem, Observer, OptionValue, SolveResult, SolverOptions, Status};
+
+/// The most constraint-generation rounds.
+const MAX_ROUNDS: usize = 12;
+
+/// A candidate point to report.
+struct Candidate {
+    state: State,
+    objective: f64,
+    max_violation: f64,
+    violations: crate::contact::constraints::Violations,
+}
+
+/// One Ipopt solve of `nlp` with the problem's tolerance and the remaining iteration budget.
+fn run_ipopt<'o>(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    feasibility_only: bool,
+    budget: usize,
+    observer: Option<&mut (dyn Observer + 'o)>,
+) -> Result<SolveResult, ContactError> {
+    let observer = observer.map(|o| o as &mut dyn Observer);
+    let tol = problem.solver.tolerance;
+    // Ipopt's `tol` bounds the scaled optimality error; the contract's max_violation is
+    // unscaled, so the constraint tolerance is set to the same value, and inequality bounds
+    // are not relaxed (a relaxed bound would let phi end slightly negative).
+    let mut opts = SolverOptions::default()
+        .max_iterations(budget)
+        .tolerance(tol)
+        .number("constr_viol_tol", tol)
+        .number("bound_relax_factor", 0.0)
+        .string("mu_strategy", "adaptive")
+        .verbose(options.verbose);
+    if let Some(a) = options.acceptance {
+        // With a constant cost every feasible point is optimal: complementarity is
+        // irrelevant and the solve may stop at the first feasible iterate.
+        let compl = if feasibility_only {
+            1e20
+        } else {
+            a.complementarity
+        };
+        opts = opts
+            .number("acceptable_tol", 1e20)
+            .number("acceptable_dual_inf_tol", 1e20)
+            .number("acceptable_constr_viol_tol", tol)
+            .number("acceptable_compl_inf_tol", compl)
+            .number("acceptable_obj_change_tol", a.objective_change)
+            .integer(
+                "acceptable_iter",
+                i32::try_from(a.iterations).unwrap_or(i32::MAX),
+            );
+    }
+    for (name, value) in &options.ipopt {
+        opts = match value {
+            OptionValue::Str(s) => opts.string(name, s),
+            OptionValue::Num(v) => opts.number(name, *v),
+            OptionValue::Int(v) => opts.integer(name, *v),
+        };
+    }
+    Ok(crate::nlp::Solver::new(opts).solve(nlp, observer)?)
+}
+
+/// Evaluates `nlp` at `x` (or, if that fails, its start) and checks the state exactly.
+fn candidate_at(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    x: &[f64],
+) -> Result<Candidate, ContactError> {
+    if nlp.evaluate(x).is_err() {
+        let x0 = nlp.initial_x().to_vec();
+        nlp.evaluate(&x0).map_err(|e| {
+            ContactError::Layout(crate::contact::layout::LayoutError::Propagation {
+                step: 0,
+                reason: e.reason,
+            })
+        })?;
+    }
+    let exact = exact_check(problem, kin, nlp.state());
+    Ok(Candidate {
+        state: nlp.state().clone(),
+        objective: nlp.cost_at(Some(&exact.phi)),
+        max_violation: exact.violations.max(),
+        violations: exact.violations,
+    })
+}
+
+/// The pairs to add after a round: `None` when no pair outside `rows` is violated at `state`
+/// (with `t` the epigraph variables, when `J_d` has them), else every pair within `margin`.
+fn pairs_to_add(
+    kin: &Kinematics,
+    members: &[pairs::PairMember],
+    state: &State,
+    rows: &HashSet<Pair>,
+    t: Option<&[f64]>,
+    tol: f64,
+    margin: f64,
+) -> Option<Vec<Pair>> {
+    let mut violated = false;
+    let mut near = Vec::new();
+    let cutoff = t.map_or(0.0, |t| t.iter().fold(0.0, |a: f64, &b| a.max(b))) + margin;
+    pairs::scan(kin, members, &state.poses, cutoff, |p, v| {
+        let ki = p.k as usize * kin.n_c + p.i as usize;
+        let bound = match t {
+            Some(t) if members[p.m as usize].object => t[ki],
+            _ => 0.0,
+        };
+        if v <= bound + margin {
+            near.push(p);
+        }
+        if v < bound - tol && !rows.contains(&p) {
+            violated = true;
+        }
+    });
+    violated.then_some(near)
+}
+
+/// See the module docs.
+pub(crate) fn solve_problem<'o>(
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    extra: Vec<(f64, &dyn CostFunction)>,
+    mut observer: Option<&mut (dyn Observer + 'o)>,
+) -> Result<ContactOutcome, ContactError> {
+    let started = Instant::now();
+    let tol = problem.solver.tolerance;
+    let budget = problem.solver.max_iterations;
+    let kin = Kinematics::new(problem);
+    let feasibility_only = extra.is_empty()
+        && problem
+            .cost
+            .iter()
+            .all(|t| t.weight == 0.0 || matches!(t.kind, CostKind::Constant));
+    let requested = options
+        .parameterization
+        .unwrap_or(problem.solver.parameterization);
+    let parameterization = crate::contact::nlp::resolve_parameterization(problem, requested);
+    let mut current = problem.clone();
+    let mut used = 0usize;
+    let mut ipopt_seconds = 0.0;
+    let mut callback_seconds = 0.0;
+    let mut best: Option<Candidate> = None;
+    let consider = |best: &mut Option<Candidate>, c: Candidate| {
+        if c.max_violation <= tol && best.as_ref().is_none_or(|b| c.objective < b.objective) {
+            *best = Some(c);
+        }
+    };
+    // 1. The smoothed first solve.
+    let smoothing = options.smoothed_first.or(problem
+        .solver
+        .smoothing
+        .map(|radius| Smoothing::SoftMin { radius }));
+    if let Some(smoothing) = smoothing {
+        let settings = NlpSettings {
+            parameterization,
+            reduced: options.reduced.clone(),
+            project_initial_guess: options.project_initial_guess,
+            sdf: SdfSettings { smoothing },
+            pairs: None,
+            exact_hessian: false,
+            union_form: true,
+        };
+        let mut nlp = ContactNlp::new(problem, &settings, extra.clone())?;
+        let result = run_ipopt(
+            &mut nlp,
+            problem,
+            options,
+            feasibility_only,
+            budget,
+            observer.as_deref_mut(),
+        )?;
+        used += result.iterations;
+        ipopt_seconds += result.seconds;
+        callback_seconds += result.callback_seconds;
+        let c = candidate_at(&mut nlp, problem, &kin, &result.x)?;
+        current.solver.initial_guess = Some(c.state.poses.clone());
+        consider(&mut best, c);
+        if matches!(result.status, Status::Interrupted | Status::TimeLimit) {
+            let c = best
+                .take()
+                .map_or_else(|| candidate_at(&mut nlp, problem, &kin, &result.x), Ok)?;
+            return Ok(finish(
+                problem,
+                &kin,
+                c,
+                &result,
+                used,
+                0,
+                0,
+                0,
+                false,
+                parameterization,
+                ipopt_seconds,
+                callback_seconds,
+                started,
+                None,
+                true,
+                sizes(&nlp),
+            ));
+        }
+    }
+    // 2. Constraint generation over pairs.
+    let members = pairs::members(problem);
+    let mut margin = pair_margin(problem);
+    let mut narrowed = false;
+    let mut union_form = false;
+    let mut pair_rows: Option<Vec<(usize, usize, usize)>> = None;
+    let mut start_poses: Vec<crate::geometry::Pose> = Vec::new();
+    let mut warm_x: Option<Vec<f64>> = None;
+    let mut rounds = 0;
+    loop {
+        rounds += 1;
+        let settings = NlpSettings {
+            parameterization,
+            reduced: options.reduced.clone(),
+            project_initial_guess: options.project_initial_guess,
+            sdf: SdfSettings::default(),
+            pairs: pair_rows.clone(),
+            exact_hessian: options.exact_hessian,
+            union_form,
+        };
+        let mut nlp = ContactNlp::new(&current, &settings, extra.clone())?;
+        if let Some(x) = warm_x.take() {
+            nlp.set_initial_x(x);
+        }
+        nlp.track_feasible(tol);
+        let x0 = nlp.initial_x().to_vec();
+        let start = candidate_at(&mut nlp, problem, &kin, &x0)?;
+        if rounds == 1 {
+            start_poses = start.state.poses.clone();
+        }
+        consider(&mut best, start);
+        let result = run_ipopt(
+            &mut nlp,
+            problem,
+            options,
+            feasibility_only,
+            budget.saturating_sub(used),
+            observer.as_deref_mut(),
+        )?;
+        used += result.iterations;
+        ipopt_seconds += result.seconds;
+        callback_seconds += result.callback_seconds;
+        let best_seen = nlp.best_feasible().map(|(_, x)| x.to_vec());
+        if let Some(x) = best_seen {
+            let c = candidate_at(&mut nlp, problem, &kin, &x)?;
+            consider(&mut best, c);
+        }
+        let last = candidate_at(&mut nlp, problem, &kin, &result.x)?;
+        let n_layout = nlp.num_layout_variables();
+        let t = nlp.has_epigraph().then(|| result.x[n_layout..].to_vec());
+        let rows: HashSet<Pair> = nlp
+            .constraints
+            .rows
+            .iter()
+            .filter_map(|r| match *r {
+                crate::contact::constraints::Row::Pair { pair, .. } => Some(pair),
+                _ => None,
+            })
+            .collect();
+        let n_pairs = rows.len();
+        let stopped = matches!(result.status, Status::Interrupted | Status::TimeLimit)
+            || used >= budget
+            || rounds >= MAX_ROUNDS;
+        let add = if stopped || union_form {
+            None
+        } else {
+            pairs_to_add(
+                &kin,
+                &members,
+                &last.state,
+                &rows,
+                t.as_deref(),
+                tol,
+                margin,
+            )
+        };
+        let failed = !stopped
+            && add.is_none()
+            && !(result.status == Status::Solved && last.max_violation <= tol);
+        if failed && narrowed && !union_form {
+            // Last: the union form (one exact-SDF row per point, limited-memory), from the
+            // initial guess.
+            union_form = true;
+            current = problem.clone();
+            consider(&mut best, last);
+            continue;
+        }
+        if failed && !narrowed {
+            // Many nearly active pairs at a degenerate start (coinciding snapshots) can leave
+            // Ipopt's linearizations inconsistent: once, start again from the initial guess with
+            // a tenth of the margin (fewer rows; constraint generation adds what is needed).
+            narrowed = true;
+            margin *= 0.1;
+            pair_rows = Some(
+                select_pairs(&kin, &members, &start_poses, margin)
+                    .iter()
+                    .map(|p| (p.k as usize, p.i as usize, p.m as usize))
+                    .collect(),
+            );
+            current = problem.clone();
+            consider(&mut best, last);
+            continue;
+        }
+        match add {
+            Some(near) => {
+                let mut all: Vec<Pair> = rows.into_iter().chain(near).collect();
+                all.sort_unstable();
+                all.dedup();
+                pair_rows = Some(
+                    all.iter()
+                        .map(|p| (p.k as usize, p.i as usize, p.m as usize))
+                        .collect(),
+                );
+                current.solver.initial_guess = Some(last.state.poses.clone());
+                if parameterization == Parameterization::Full {
+                    warm_x = Some(result.x.clone());
+                }
+                consider(&mut best, last);
+            }
+            None => {
+                let converged = result.status == Status::Solved && last.max_violation <= tol;
+                let dropped = nlp.dropped_continuity_rows();
+                let hessian = nlp.has_exact_hessian();
+                let (chosen, from_best) = if converged {
+                    (last, false)
+                } else {
+                    match best.take() {
+                        Some(b) if b.max_violation <= tol => (b, true),
+                        _ => (last, false),
+                    }
+                };
+                let reason = (!converged
+                    && chosen.max_violation > tol
+                    && dropped > 0
+                    && chosen.violations.continuity > tol)
+                    .then(|| {
+                        format!(
+                            "continuity over-determined (N_c = {} > N_d = {}) and not satisfiable \
+                             here: residual {:.2e}",
+                            problem.num_contacts(),
+                            problem.effector.dofs.count(),
+                            chosen.violations.continuity
+                        )
+                    });
+                return Ok(finish(
+                    problem,
+                    &kin,
+                    chosen,
+                    &result,
+                    used,
+                    rounds,
+                    n_pairs,
+                    dropped,
+                    hessian,
+                    parameterization,
+                    ipopt_seconds,
+                    callback_seconds,
+                    started,
+                    reason,
+                    from_best,
+                    sizes(&nlp),
+                ));
+            }
+        }
+    }
+}
+
+/// Variables, constraints and Jacobian non-zeros of an NLP.
+fn sizes(nlp: &ContactNlp<'_>) -> (usize, usize, usize) {
+    (
+        nlp.num_variables(),
+        nlp.num_constraints(),
+        nlp.jacobian_structure().len(),
+    )
+}
+
+/// The outcome of the chosen candidate.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    c: Candidate,
+    result: &SolveResult,
+    iterations: usize,
+    rounds: usize,
+    pairs: usize,
+    dropped_continuity: usize,
+    exact_hessian: bool,
+    parameterization: Parameterization,
+    ipopt_seconds: f64,
+    callback_seconds: f64,
+    started: Instant,
+    reason: Option<String>,
+    best_feasible: bool,
+    sizes: (usize, usize, usize),
+) -> ContactOutcome {
+    let tol = problem.solver.tolerance;
+    let mut solution = ContactSolution::from_state(kin, &c.state);
+    solution.objective = c.objective;
+    solution.iterations = iterations;
+    solution.max_violation = c.max_violation;
+    solution.status = match result.status {
+        _ if reason.is_some() => Status::Infeasible,
+        Status::Solved if best_feasible || c.max_violation > tol => Status::NotConverged,
+        s => s,
+    };
+    solution.seconds = started.elapsed().as_secs_f64();
+    ContactOutcome {
+        solution,
+        violations: c.violations,
+        parameterization,
+        ipopt_status: result.ipopt_status,
+        variables: sizes.0,
+        constraints: sizes.1,
+        jacobian_nonzeros: sizes.2,
+        ipopt_seconds,
+        callback_seconds,
+        exact_hessian,
+        rounds,
+        pairs,
+        dropped_continuity,
+        reason,
+        best_feasible,
+    }
+}

@@ -1,0 +1,57 @@
+//! The exact check of a motion: every family's worst violation with the exact union signed
+//! distance of Eq. (2.2) (`geometry::composite`), whatever rows the NLP used, and the exact
+//! `phi[k](p_i^E[k])` values the costs are reported with.
+
+use crate::contact::constraints::{
+    continuity_violation, set_union_poses, union_composites, Violations,
+};
+use crate::contact::kinematics::Kinematics;
+use crate::contact::layout::State;
+use crate::contact::problem::ContactProblem;
+use crate::geometry::composite::SdfSettings;
+
+/// The exact check of one state.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ExactCheck {
+    /// The worst violation of each family.
+    pub violations: Violations,
+    /// `phi[k](p_i^E[k])` at `k * N_c + i`.
+    pub phi: Vec<f64>,
+}
+
+/// Checks `state` against every row of Problem (2.3) with the exact union SDF.
+pub(crate) fn exact_check(problem: &ContactProblem, kin: &Kinematics, state: &State) -> ExactCheck {
+    let n_t = problem.num_intervals();
+    let n_c = problem.num_contacts();
+    let n_obs = problem.obstacles.len();
+    let (mut objects, mut obstacles) = union_composites(problem, SdfSettings::default());
+    set_union_poses(kin, state, &mut objects, obstacles.as_mut(), n_obs);
+    let mut v = Violations {
+        continuity: continuity_violation(kin, state),
+        ..Violations::default()
+    };
+    let mut phi = Vec::with_capacity((n_t + 1) * n_c);
+    for k in 0..=n_t {
+        for i in 0..n_c {
+            let q = kin.point_e(&state.poses[k], i, k);
+            let d = objects.signed_distance(&q, Some(k)).distance;
+            v.non_penetration = v.non_penetration.max(-d);
+            phi.push(d);
+            if let Some(obs) = obstacles.as_ref() {
+                v.obstacles = v.obstacles.max(-obs.signed_distance(&q, None).distance);
+            }
+        }
+    }
+    let dofs = problem.effector.dofs;
+    for k in 1..=n_t {
+        let (a, b) = (&state.poses[k - 1], &state.poses[k]);
+        let h = problem.steps[k].h;
+        if let Some(s) = problem.effector.max_speed.filter(|_| dofs.x || dofs.y) {
+            v.rates = v.rates.max((b.x - a.x).hypot(b.y - a.y) - h * s);
+        }
+        if let Some(w) = problem.effector.max_turn_rate.filter(|_| dofs.theta) {
+            v.rates = v.rates.max((b.theta - a.theta).abs() - h * w);
+        }
+    }
+    ExactCheck { violations: v, phi }
+}

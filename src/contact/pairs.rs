@@ -1,0 +1,298 @@
+//! Non-penetration written per (contact point, member) pair (Eq. (2.2) through the union's
+//! members): the union `U_{j != k} Psi^E[j]` contains no point exactly when no member does,
+//! so `phi[k](p_i^E[k]) >= 0` holds exactly when `phi_m(p_i^E[k]) >= 0` for every member `m`.
+//!
+//! A member `m` is a polygon fixed in a world frame `F_m` at step `j_m`: an object snapshot
+//! (`Psi^O[j]` at `O[j]`) or an obstacle (at the identity) seen at step `j`. Seen from the
+//! effector it is posed `E[j]^{-1} F_m`. The pair row of contact `i` at step `k` with member `m`
+//! is, written in the world frame of step `j`,
+//!
+//! `phi_m(y)`, `y = E[j] E[k]^{-1} w_i[k] = R(theta_j - theta_k) (w_i[k] - t_k) + t_j`,
+//!
+//! the exact signed distance of the member polygon at `F_m^{-1} y`: it depends on `E[k]` and
+//! `E[j]` only (a sparse Jacobian row), and is C1 outside a convex member.
+//!
+//! Which pairs become rows is decided by constraint generation (see `crate::contact`): every
+//! pair is bounded below by the member's enclosing circle, and only pairs whose exact value is
+//! within a margin become rows; after a solve every pair is checked again.
+
+use std::sync::Arc;
+
+use nalgebra::{Matrix2, Point2, Vector2};
+
+use crate::contact::kinematics::Kinematics;
+use crate::contact::member_sdf::{bounding_circle, member_sdf};
+use crate::contact::problem::ContactProblem;
+use crate::geometry::{perp, rotation, Polygon, Pose};
+
+/// One member of the non-penetration or obstacle composites.
+#[derive(Debug, Clone)]
+pub(crate) struct PairMember {
+    pub polygon: Arc<Polygon>,
+    /// `F_m`, the member's world frame.
+    pub frame: Pose,
+    /// The step `j` whose effector pose sees it.
+    pub step: usize,
+    /// True for an object snapshot (counts in `J_d`), false for an obstacle.
+    pub object: bool,
+    /// The enclosing circle, polygon frame.
+    pub circle: (Point2<f64>, f64),
+}
+
+/// Every member of a problem: object snapshots `0..=N_t` (member `j` is step `j`), then the
+/// obstacles at every step (`N_t + 1 + j N_obs + o`).
+pub(crate) fn members(problem: &ContactProblem) -> Vec<PairMember> {
+    let mut out = Vec::new();
+    for (j, s) in problem.steps.iter().enumerate() {
+        out.push(PairMember {
+            circle: bounding_circle(&s.object),
+            polygon: s.object.clone(),
+            frame: s.pose,
+            step: j,
+            object: true,
+        });
+    }
+    let obstacles: Vec<Arc<Polygon>> = problem
+        .obstacles
+        .iter()
+        .map(|p| Arc::new(p.clone()))
+        .collect();
+    for j in 0..problem.steps.len() {
+        for p in &obstacles {
+            out.push(PairMember {
+                circle: bounding_circle(p),
+                polygon: p.clone(),
+                frame: Pose::identity(),
+                step: j,
+                object: false,
+            });
+        }
+    }
+    out
+}
+
+/// A pair row: contact `i` at step `k` against member `m`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(crate) struct Pair {
+    pub k: u32,
+    pub i: u32,
+    pub m: u32,
+}
+
+/// The value and first and second derivatives of one pair row with respect to
+/// `(E[j], E[k])` (six coordinates `x_j, y_j, theta_j, x_k, y_k, theta_k`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PairEval {
+    pub value: f64,
+    pub d_j: [f64; 3],
+    pub d_k: [f64; 3],
+    /// Lower triangle not needed by callers: the full symmetric 6 x 6.
+    pub hessian: [[f64; 6]; 6],
+}
+
+/// `y = E[j] E[k]^{-1} w` and the member's query point `F_m^{-1} y`.
+#[inline]
+fn pair_point(w: &Point2<f64>, ek: &Pose, ej: &Pose) -> (Point2<f64>, Vector2<f64>) {
+    let u = rotation(ej.theta - ek.theta) * (w - Point2::new(ek.x, ek.y));
+    (Point2::new(ej.x, ej.y) + u, u)
+}
+
+/// The member's signed distance at `y` (world), a cheap lower bound first: `None` when the
+/// bound exceeds `cutoff`.
+#[inline]
+pub(crate) fn pair_value_within(member: &PairMember, y: &Point2<f64>, cutoff: f64) -> Option<f64> {
+    let q = member.frame.inverse_transform_point(y);
+    let (c, r) = member.circle;
+    if (q - c).norm() - r > cutoff {
+        return None;
+    }
+    let v = member_sdf(&member.polygon, &q).value;
+    (v <= cutoff).then_some(v)
+}
+
+/// The pair row's value, and its derivatives when `second` (the Hessian) or always the
+/// gradient.
+pub(crate) fn pair_eval(
+    kin: &Kinematics,
+    member: &PairMember,
+    pair: Pair,
+    poses: &[Pose],
+    second: bool,
+) -> PairEval {
+    let (k, i) = (pair.k as usize, pair.i as usize);
+    let ek = &poses[k];
+    let ej = &poses[member.step];
+    let w = kin.w[k * kin.n_c + i];
+    let (y, u) = pair_point(&w, ek, ej);
+    let q = member.frame.inverse_transform_point(&y);
+    let s = member_sdf(&member.polygon, &q);
+    let rf = rotation(member.frame.theta);
+    let g = rf * s.gradient; // d phi / d y
+    let ra = rotation(ej.theta - ek.theta);
+    let pu = perp(&u);
+    // dy / d(E_j, E_k), 2 x 6: [I | perp(u) | -R(alpha) | -perp(u)].
+    let mut jy = nalgebra::SMatrix::<f64, 2, 6>::zeros();
+    jy[(0, 0)] = 1.0;
+    jy[(1, 1)] = 1.0;
+    jy[(0, 2)] = pu.x;
+    jy[(1, 2)] = pu.y;
+    let mra: Matrix2<f64> = -ra;
+    jy.fixed_view_mut::<2, 2>(0, 3).copy_from(&mra);
+    jy[(0, 5)] = -pu.x;
+    jy[(1, 5)] = -pu.y;
+    let grad = jy.transpose() * g;
+    let mut hessian = [[0.0; 6]; 6];
+    if second {
+        let hy = rf * s.hessian * rf.transpose();
+        let h = jy.transpose() * hy * jy;
+        for a in 0..6 {
+            for b in 0..6 {
+                hessian[a][b] = h[(a, b)];
+            }
+        }
+        // sum_c g_c d^2 y_c: theta-theta terms (-u, -u, +u) and theta-t_k terms.
+        let gu = g.dot(&u);
+        hessian[2][2] -= gu;
+        hessian[5][5] -= gu;
+        hessian[2][5] += gu;
+        hessian[5][2] += gu;
+        for c in 0..2 {
+            let col = perp(&ra.column(c).into_owned());
+            let v = g.dot(&col);
+            hessian[2][3 + c] -= v;
+            hessian[3 + c][2] -= v;
+            hessian[5][3 + c] += v;
+            hessian[3 + c][5] += v;
+        }
+    }
+    PairEval {
+        value: s.value,
+        d_j: [grad[0], grad[1], grad[2]],
+        d_k: [grad[3], grad[4], grad[5]],
+        hessian,
+    }
+}
+
+/// The world position `y` the effector-attached point of contact `i` at step `k` has at step
+/// `j`, for the candidate scan.
+#[inline]
+pub(crate) fn seen_at(
+    kin: &Kinematics,
+    poses: &[Pose],
+    k: usize,
+    i: usize,
+    j: usize,
+) -> Point2<f64> {
+    pair_point(&kin.w[k * kin.n_c + i], &poses[k], &poses[j]).0
+}
+
+/// Calls `f(pair, value)` for every pair whose exact value is at most `cutoff` (bounding
+/// circles first). Object snapshot `k` is never paired with its own step; obstacles are not
+/// paired with their own step either (that value does not depend on the motion: the world
+/// contact point itself, checked by the exact union check).
+pub(crate) fn scan(
+    kin: &Kinematics,
+    members: &[PairMember],
+    poses: &[Pose],
+    cutoff: f64,
+    mut f: impl FnMut(Pair, f64),
+) {
+    for k in 0..=kin.n_t {
+        for i in 0..kin.n_c {
+            for (m, member) in members.iter().enumerate() {
+                if member.step == k {
+                    continue;
+                }
+                let y = seen_at(kin, poses, k, i, member.step);
+                if let Some(v) = pair_value_within(member, &y, cutoff) {
+                    f(
+                        Pair {
+                            k: k as u32,
+                            i: i as u32,
+                            m: m as u32,
+                        },
+                        v,
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The nearest object member of contact `i` at step `k` (for the epigraph of `J_d`, which
+/// needs at least one row per point).
+pub(crate) fn nearest_object(
+    kin: &Kinematics,
+    members: &[PairMember],
+    poses: &[Pose],
+    k: usize,
+    i: usize,
+) -> Option<(usize, f64)> {
+    let mut best: Option<(usize, f64)> = None;
+    for (m, member) in members.iter().enumerate() {
+        if !member.object || member.step == k {
+            continue;
+        }
+        let y = seen_at(kin, poses, k, i, member.step);
+        let cutoff = best.map_or(f64::INFINITY, |b| b.1);
+        if let Some(v) = pair_value_within(member, &y, cutoff) {
+            if best.is_none_or(|b| v < b.1) {
+                best = Some((m, v));
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::samples;
+
+    /// The pair row's gradient and Hessian against central differences over the six pose
+    /// coordinates.
+    #[test]
+    fn pair_derivatives_match_differences() {
+        let problem = samples::pickup(6);
+        let kin = Kinematics::new(&problem);
+        let members = members(&problem);
+        let mut poses: Vec<Pose> = (0..=6)
+            .map(|k| {
+                Pose::new(
+                    0.1 * k as f64,
+                    -0.3 + 0.05 * k as f64,
+                    0.2 - 0.07 * k as f64,
+                )
+            })
+            .collect();
+        let pair = Pair { k: 4, i: 0, m: 1 };
+        let base = pair_eval(&kin, &members[1], pair, &poses, true);
+        let h = 1e-6;
+        for a in 0..6 {
+            let (step, c) = if a < 3 { (1, a) } else { (4, a - 3) };
+            let set = |p: &mut Pose, v: f64| match c {
+                0 => p.x += v,
+                1 => p.y += v,
+                _ => p.theta += v,
+            };
+            set(&mut poses[step], h);
+            let plus = pair_eval(&kin, &members[1], pair, &poses, false);
+            set(&mut poses[step], -2.0 * h);
+            let minus = pair_eval(&kin, &members[1], pair, &poses, false);
+            set(&mut poses[step], h);
+            let fd = (plus.value - minus.value) / (2.0 * h);
+            let an = if a < 3 { base.d_j[a] } else { base.d_k[a - 3] };
+            assert!((fd - an).abs() < 1e-6, "d/d{a}: {fd} vs {an}");
+            let gp: Vec<f64> = plus.d_j.iter().chain(&plus.d_k).copied().collect();
+            let gm: Vec<f64> = minus.d_j.iter().chain(&minus.d_k).copied().collect();
+            for b in 0..6 {
+                let fd2 = (gp[b] - gm[b]) / (2.0 * h);
+                assert!(
+                    (fd2 - base.hessian[b][a]).abs() < 1e-5,
+                    "d2/d{b}d{a}: {fd2} vs {}",
+                    base.hessian[b][a]
+                );
+            }
+        }
+    }
+}
