@@ -33,7 +33,7 @@ pub fn run(args: &Args) -> Outcome {
 pub fn describe(problem: &Problem) -> String {
     match problem {
         Problem::Contact(p) => format!(
-            "contact problem{}: N_t = {}, N_c = {}, N_d = {}, {} obstacle(s), {} cost term(s)",
+            "contact problem{}: N_t = {}, N_c = {}, N_d = {}, {} obstacle(s), {} cost term(s){}",
             p.name
                 .as_deref()
                 .map(|n| format!(" \"{n}\""))
@@ -42,7 +42,14 @@ pub fn describe(problem: &Problem) -> String {
             p.num_contacts(),
             p.effector.dofs.count(),
             p.obstacles.len(),
-            p.cost.len()
+            p.cost.len(),
+            if p.num_contacts() > p.effector.dofs.count() {
+                "; over-determined continuity (N_c > N_d): solvable only where the contacts \
+                 move consistently (e.g. the effector following them rigidly); redundant rows \
+                 are left out and every row is checked on the result"
+            } else {
+                ""
+            }
         ),
         Problem::GraspQuality(p) => {
             format!("grasp-quality evaluation of {} object(s)", p.objects.len())
