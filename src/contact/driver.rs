@@ -323,7 +323,7 @@ pub(crate) fn solve_problem<'o>(
             narrowed = true;
             margin *= 0.1;
             pair_rows = Some(
-                select_pairs(&kin, &members, &start_poses, margin)
+                select_pairs(&kin, &members, &start_poses, margin)?
                     .iter()
                     .map(|p| (p.k as usize, p.i as usize, p.m as usize))
                     .collect(),

@@ -115,6 +115,16 @@ pub enum ContactError {
     /// Ipopt could not be run.
     #[error(transparent)]
     Solver(#[from] SolverError),
+    /// The NLP would be larger than the solver accepts (refused before it is allocated).
+    #[error("the problem is too large: {what} would be {size}, the limit is {limit}")]
+    TooLarge {
+        /// What is counted.
+        what: &'static str,
+        /// Its size.
+        size: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// A solution's lists do not match the problem's sizes.
     #[error("the solution does not fit the problem: {reason}")]
     SolutionShape {

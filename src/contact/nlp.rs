@@ -92,15 +92,38 @@ pub fn pair_margin(problem: &ContactProblem) -> f64 {
     0.2 * r
 }
 
+/// The most (point, member) pair rows an NLP may have (about 1 GB of rows, Jacobian and
+/// Hessian slots).
+pub const MAX_PAIR_ROWS: usize = 4_000_000;
+
+/// The most entries of the reduced parameterization's dense `dz/dx` (8 bytes each).
+pub const MAX_REDUCED_ENTRIES: usize = 50_000_000;
+
 /// The pairs within `margin` at `poses`, plus every point's nearest object snapshot, sorted.
+///
+/// # Errors
+/// [`ContactError::TooLarge`] past [`MAX_PAIR_ROWS`] (counted before they are stored).
 pub(crate) fn select_pairs(
     kin: &Kinematics,
     members: &[pairs::PairMember],
     poses: &[crate::geometry::Pose],
     margin: f64,
-) -> Vec<Pair> {
+) -> Result<Vec<Pair>, ContactError> {
     let mut out = Vec::new();
-    pairs::scan(kin, members, poses, margin, |p, _| out.push(p));
+    let mut count = 0usize;
+    pairs::scan(kin, members, poses, margin, |p, _| {
+        count += 1;
+        if count <= MAX_PAIR_ROWS {
+            out.push(p);
+        }
+    });
+    if count > MAX_PAIR_ROWS {
+        return Err(ContactError::TooLarge {
+            what: "the number of (point, member) pair rows",
+            size: count,
+            limit: MAX_PAIR_ROWS,
+        });
+    }
     for k in 0..=kin.n_t {
         for i in 0..kin.n_c {
             if let Some((m, _)) = pairs::nearest_object(kin, members, poses, k, i) {
@@ -114,7 +137,7 @@ pub(crate) fn select_pairs(
     }
     out.sort_unstable();
     out.dedup();
-    out
+    Ok(out)
 }
 
 /// The continuity rows `(k, i, r)` to keep: per step, a linearly independent subset of the
@@ -220,6 +243,16 @@ impl<'p> ContactNlp<'p> {
         let param = resolve_parameterization(problem, settings.parameterization);
         let (layout, x0) = match param {
             Parameterization::Reduced => {
+                let nx =
+                    if fix_start { 0 } else { dofs.len() } + n_t * dofs.len().saturating_sub(n_c);
+                let entries = num_state(n_t, n_c).saturating_mul(nx);
+                if entries > MAX_REDUCED_ENTRIES {
+                    return Err(ContactError::TooLarge {
+                        what: "the reduced parameterization's dense dz/dx (entries)",
+                        size: entries,
+                        limit: MAX_REDUCED_ENTRIES,
+                    });
+                }
                 if dofs.len() == n_c && fix_start {
                     return Err(ContactError::Layout(LayoutError::NoFreeVariables {
                         n_d: dofs.len(),
@@ -279,17 +312,21 @@ impl<'p> ContactNlp<'p> {
             0
         };
         let members = pairs::members(problem);
-        let pair_list = pair_form.then(|| match &settings.pairs {
-            Some(list) => list
-                .iter()
-                .map(|&(k, i, m)| Pair {
-                    k: k as u32,
-                    i: i as u32,
-                    m: m as u32,
-                })
-                .collect(),
-            None => select_pairs(&kin, &members, &state0.poses, pair_margin(problem)),
-        });
+        let pair_list = if !pair_form {
+            None
+        } else {
+            Some(match &settings.pairs {
+                Some(list) => list
+                    .iter()
+                    .map(|&(k, i, m)| Pair {
+                        k: k as u32,
+                        i: i as u32,
+                        m: m as u32,
+                    })
+                    .collect(),
+                None => select_pairs(&kin, &members, &state0.poses, pair_margin(problem))?,
+            })
+        };
         let set = RowSet {
             continuity: continuity_rows,
             pairs: pair_list.ok_or(settings.sdf),
