@@ -44,5 +44,7 @@ fn cam_from_an_unprojected_guess() {
     let (projected, _) = solve_cam(20, &SolveOptions::default());
     let (raw, iterations) = solve_cam(20, &opts);
     assert!(iterations > 1, "{iterations}");
-    assert!((raw - projected).abs() < 1e-9, "{raw} vs {projected}");
+    // Both motions meet continuity within the problem's tolerance (1e-8), so their errors
+    // against the exact spiral agree to about that.
+    assert!((raw - projected).abs() < 1e-8, "{raw} vs {projected}");
 }

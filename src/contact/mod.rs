@@ -10,9 +10,10 @@
 //! - [`solution`], [`verify`]: the contract's `solution.json` and its independent check.
 //!
 //! # Constraint families
-//! See `constraints.rs`: continuity rows (full parameterization only), signed-distance rows
-//! (declared dense in the poses: any step's snapshot can own the closest feature), squared
-//! speed rows, linear turn-rate rows.
+//! See `constraints.rs`: continuity rows (full parameterization only; redundant ones left out
+//! when `N_c > N_d`), one signed-distance row per (contact point, member) pair chosen by
+//! constraint generation (`pairs.rs`, `driver.rs`; each depends on two poses), squared speed
+//! rows, linear turn-rate rows. docs/contact-solver.md explains the formulation.
 //!
 //! # Solving a problem built in code
 //! A wall translating away from a pivot; the effector may only rotate about the pivot and must
