@@ -5,7 +5,7 @@
 //! 1. continuity (Eq. (2.1), (2.3b)), full parameterization only: for `k = 1..=N_t`, for each
 //!    contact `i`, the two components of `p_i^E[k] - p_i^E[k-1] - s_i[k]/2 (d_i^E[k-1] +
 //!    d_i^E[k]) = 0` (effector frame). Only a linearly independent subset of each step's rows
-//!    is kept (chosen once, at the initial guess, see `crate::contact::nlp`): with more
+//!    is kept (chosen once, at the initial guess, see `kinematics::independent_continuity_rows`): with more
 //!    contacts than DOFs (`N_c > N_d`) the others are redundant where the problem is
 //!    consistent, and every row is still checked on the result;
 //! 2. non-penetration (Eq. (2.2), (2.3c)) and obstacles (Eq. (2.3d)), one of two forms:

@@ -8,6 +8,7 @@
 
 use nalgebra::{Matrix2x3, Point2, Vector2};
 
+use crate::contact::layout::State;
 use crate::contact::problem::ContactProblem;
 use crate::geometry::{perp, Pose};
 
@@ -148,6 +149,57 @@ pub(crate) fn continuity_hessian(
     h[6][5] = sc;
     h[5][6] = sc;
     h
+}
+
+/// The continuity rows `(k, i, r)` to keep: per step, a linearly independent subset of the
+/// `2 N_c` rows' derivatives with respect to that step's own unknowns (the allowed DOFs of
+/// `E[k]` and `s_i[k]`), chosen greedily in row order by Gram-Schmidt at `state`. The kept rows
+/// of all steps are then independent (the Jacobian is block lower-bidiagonal), so Ipopt is
+/// never given more equalities than it can satisfy; a dropped row is redundant at `state` and
+/// checked on every reported point.
+pub(crate) fn independent_continuity_rows(
+    kin: &Kinematics,
+    dofs: &[usize],
+    state: &State,
+) -> Vec<(usize, usize, usize)> {
+    let n_c = kin.n_c;
+    let n_u = dofs.len() + n_c;
+    let mut kept = Vec::with_capacity(2 * n_c * kin.n_t);
+    let mut basis: Vec<Vec<f64>> = Vec::with_capacity(n_u);
+    let mut v = vec![0.0; n_u];
+    for k in 1..=kin.n_t {
+        basis.clear();
+        for i in 0..n_c {
+            let ev = continuity(
+                kin,
+                &state.poses[k - 1],
+                &state.poses[k],
+                state.s(i, k),
+                i,
+                k,
+            );
+            for r in 0..2 {
+                v.fill(0.0);
+                for (t, &c) in dofs.iter().enumerate() {
+                    v[t] = ev.d_cur[(r, c)];
+                }
+                v[dofs.len() + i] = ev.d_s[r];
+                let norm0 = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+                for b in &basis {
+                    let d: f64 = v.iter().zip(b).map(|(a, b)| a * b).sum();
+                    for (a, bb) in v.iter_mut().zip(b) {
+                        *a -= d * bb;
+                    }
+                }
+                let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+                if norm > 1e-9 * norm0.max(1e-300) && basis.len() < n_u {
+                    basis.push(v.iter().map(|a| a / norm).collect());
+                    kept.push((k, i, r));
+                }
+            }
+        }
+    }
+    kept
 }
 
 #[cfg(test)]
