@@ -57,8 +57,9 @@ fn file(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-/// An option file that makes every Ipopt 3.11 solve fail here: MA27 is not in Debian's build.
-const MA27: &str = "# not available in this Ipopt build\nlinear_solver ma27\n";
+/// An option file that makes every Ipopt 3.11 solve fail here: PARDISO is not in Debian's build.
+const PARDISO: &str =
+    "# not in this Ipopt build (ma27 is: effopt loads its own libhsl.so)\nlinear_solver pardiso\n";
 
 fn wait_until(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
     let t = Instant::now();
@@ -164,7 +165,7 @@ fn an_earlier_problems_outputs_are_removed_and_other_files_kept() {
 #[test]
 fn a_stray_ipopt_opt_in_the_working_directory_is_not_read() {
     let dir = tempfile::tempdir().unwrap();
-    file(dir.path(), "ipopt.opt", MA27);
+    file(dir.path(), "ipopt.opt", PARDISO);
     let problem = file(dir.path(), "quick.toml", &quick(1.0, "quick"));
     let o = run(effopt().current_dir(dir.path()).args([
         "solve",
@@ -252,7 +253,7 @@ fn an_option_file_is_applied_and_its_rejected_lines_named_with_stdout_clean() {
 fn a_failed_solve_writes_the_objective_at_the_written_point_and_export_refuses_it() {
     let dir = tempfile::tempdir().unwrap();
     let problem = file(dir.path(), "quick.toml", &quick(2.5, "quick"));
-    let opts = file(dir.path(), "ma27.opt", MA27);
+    let opts = file(dir.path(), "pardiso.opt", PARDISO);
     let out = dir.path().join("out");
     let o = run(effopt()
         .arg("solve")

@@ -156,8 +156,16 @@ fn time_limit_stops_the_solve_with_status_time_limit() {
     let mut child = start(Path::new(SLOW), &out, &["--time-limit", "0.5"]);
     let status = wait(&mut child);
     let err = stderr_of(&mut child);
-    assert_eq!(status.code(), Some(3), "{err}");
-    check_square_slide_solution(&read_solution(&out.join("solution.json")), "time_limit");
+    let v = read_solution(&out.join("solution.json"));
+    // Stopped by the limit: `feasible` (exit 0) when the point written passes the exact check,
+    // `time_limit` (exit 3) otherwise; the rule says which limit ended it either way.
+    if status.code() == Some(0) {
+        check_square_slide_solution(&v, "feasible");
+    } else {
+        assert_eq!(status.code(), Some(3), "{err}");
+        check_square_slide_solution(&v, "time_limit");
+    }
+    assert_eq!(v["termination"]["rule"], "time_limit", "{v}");
 }
 
 #[test]

@@ -27,9 +27,12 @@ pub struct ContactSolution {
     /// tolerance *and* `max_violation` is within the problem's tolerance; `feasible` when the
     /// latter holds and the solve ended by another rule.
     pub status: Status,
-    /// Ipopt's status and the stopping rule that ended the solve.
+    /// Ipopt's status and the stopping rule that ended the solve (a file without it reads as
+    /// "not run": `verify` recomputes the rest and does not depend on it).
+    #[serde(default = "Termination::not_run")]
     pub termination: Termination,
-    /// The NLP's KKT residuals at the written point.
+    /// The NLP's KKT residuals at the written point (a file without them reads as unknown).
+    #[serde(default)]
     pub residuals: Residuals,
     /// Why the written point is not usable (any status but `solved` and `feasible`), in words.
     #[serde(default, skip_serializing_if = "Option::is_none")]
