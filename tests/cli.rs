@@ -110,8 +110,11 @@ fn no_progress_output_when_stderr_is_not_a_terminal() {
         .stderr
         .clone();
     let err = String::from_utf8(out).unwrap();
-    // jar-1 ends by Ipopt's acceptable-level test: `feasible`.
-    assert!(err.contains("feasible |") && err.contains("wrote"), "{err}");
+    // The summary line names the status (jar-1 converges: `solved`).
+    assert!(
+        err.contains("jar opener 1: solved |") && err.contains("wrote"),
+        "{err}"
+    );
     assert!(
         !err.contains("inf_pr") && !err.contains('\r') && !err.contains("\u{1b}["),
         "{err}"

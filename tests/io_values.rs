@@ -486,7 +486,13 @@ fn initial_guess_length() {
 
 #[test]
 fn solver_smoothing_must_be_positive_and_is_read() {
-    let base = std::fs::read_to_string("problems/square-slide.toml").unwrap();
+    // The examples solve without smoothing; the field stays an option.
+    let file = std::fs::read_to_string("problems/square-slide.toml").unwrap();
+    let base = if file.contains("[solver]\n") {
+        file.replacen("[solver]\n", "[solver]\nsmoothing = 0.05\n", 1)
+    } else {
+        format!("{file}\n[solver]\nsmoothing = 0.05\n")
+    };
     let path = std::path::Path::new("s.toml");
     match effopt::io::parse_str(&base, effopt::io::Format::Toml, path).unwrap() {
         effopt::io::Problem::Contact(p) => assert_eq!(p.solver.smoothing, Some(0.05)),
