@@ -125,7 +125,7 @@ fn derivatives_of_the_two_object_problem() {
 }
 
 #[test]
-#[ignore = "regressed by the union-SDF seam rule (geometry::composite): at one example solution two swept non-penetration rows differ from finite differences by 2.7e-4 (relative tolerance 1e-4), a contact on a near-touching seam; the starts and the two-object problem still pass"]
+
 fn derivatives_on_the_examples_at_starts_and_solutions() {
     for name in ["grasp-compact", "grasp-torque", "grasp-nonconvex"] {
         let p = example(name);

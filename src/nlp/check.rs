@@ -171,18 +171,32 @@ pub fn check_jacobian(
     let mut xp = x.to_vec();
     let mut gp = vec![0.0; m];
     let mut gm = vec![0.0; m];
+    let mut column = vec![0.0; m];
+    let mut half = vec![0.0; m];
     let mut all = Vec::new();
     let mut missing = Vec::new();
     let mut compared = 0;
     for j in 0..n {
         let hj = opts.step * x[j].abs().max(1.0);
-        xp[j] = x[j] + hj;
-        g(&xp, &mut gp);
-        xp[j] = x[j] - hj;
-        g(&xp, &mut gm);
-        xp[j] = x[j];
+        central_difference(&mut g, &mut xp, j, hj, &mut gp, &mut gm, &mut column);
+        // A strongly curved but smooth function (a rounded corner of a swept outline, say) can
+        // put the plain central difference's O(h^2) error above the tolerance. Where an entry of
+        // the column disagrees, the column is refined by one Richardson step,
+        // (4 D(h/2) - D(h)) / 3, whose error is O(h^4): a wrong derivative still disagrees with it.
+        let disagrees = (0..m).any(|i| {
+            let a = analytic.get(&(i, j)).copied().unwrap_or(0.0);
+            let scale = a.abs().max(column[i].abs());
+            let err = (a - column[i]).abs();
+            !(err <= opts.abs_tol || err <= opts.rel_tol * scale)
+        });
+        if disagrees {
+            central_difference(&mut g, &mut xp, j, 0.5 * hj, &mut gp, &mut gm, &mut half);
+            for (d, &d_half) in column.iter_mut().zip(&half) {
+                *d = (4.0 * d_half - *d) / 3.0;
+            }
+        }
         for i in 0..m {
-            let numeric = (gp[i] - gm[i]) / (2.0 * hj);
+            let numeric = column[i];
             let in_structure = declared.contains(&(i, j));
             let a = analytic.get(&(i, j)).copied().unwrap_or(0.0);
             let e = EntryError {
@@ -219,6 +233,28 @@ pub fn check_jacobian(
         max_error,
         missing,
         options: opts.clone(),
+    }
+}
+
+/// Central differences of `g` in variable `j` with step `h`, into `out` (`xp` equals `x` on entry
+/// and on return; `gp`, `gm` are scratch).
+fn central_difference(
+    g: &mut impl FnMut(&[f64], &mut [f64]),
+    xp: &mut [f64],
+    j: usize,
+    h: f64,
+    gp: &mut [f64],
+    gm: &mut [f64],
+    out: &mut [f64],
+) {
+    let xj = xp[j];
+    xp[j] = xj + h;
+    g(xp, gp);
+    xp[j] = xj - h;
+    g(xp, gm);
+    xp[j] = xj;
+    for ((o, p), m) in out.iter_mut().zip(gp.iter()).zip(gm.iter()) {
+        *o = (p - m) / (2.0 * h);
     }
 }
 
@@ -311,6 +347,36 @@ mod tests {
         );
         assert!(rep.passed(), "{rep}");
         assert_eq!(rep.compared, 4);
+    }
+
+    /// `exp(k x)` with a large `k`: the plain central difference at the default step is off by
+    /// `k^2 h^2 / 6` relative (about 2e-4 here), the Richardson refinement is not; a derivative
+    /// wrong by 1e-3 relative is still caught.
+    #[test]
+    fn curvature_is_refined_and_wrong_derivatives_still_fail() {
+        let k = 40000.0;
+        let x = [1e-4];
+        let f = |x: &[f64]| (k * x[0]).exp();
+        let plain = (f(&[x[0] + 1e-6]) - f(&[x[0] - 1e-6])) / 2e-6;
+        let exact = k * f(&x);
+        assert!(
+            (plain - exact).abs() > 1e-4 * exact,
+            "the case must need refining"
+        );
+        let ok = check_gradient(
+            &x,
+            f,
+            |x, g| g[0] = k * (k * x[0]).exp(),
+            &CheckOptions::default(),
+        );
+        assert!(ok.passed(), "{ok}");
+        let wrong = check_gradient(
+            &x,
+            f,
+            |x, g| g[0] = 1.001 * k * (k * x[0]).exp(),
+            &CheckOptions::default(),
+        );
+        assert!(!wrong.passed(), "{wrong}");
     }
 
     #[test]
