@@ -158,7 +158,6 @@ pub fn check_jacobian(
     mut jac: impl FnMut(&[f64], &mut [f64]),
     opts: &CheckOptions,
 ) -> DerivativeReport {
-    let n = x.len();
     let mut values = vec![0.0; structure.len()];
     jac(x, &mut values);
     // Sum duplicates into a map keyed by (row, col).
@@ -176,8 +175,8 @@ pub fn check_jacobian(
     let mut all = Vec::new();
     let mut missing = Vec::new();
     let mut compared = 0;
-    for j in 0..n {
-        let hj = opts.step * x[j].abs().max(1.0);
+    for (j, &xj) in x.iter().enumerate() {
+        let hj = opts.step * xj.abs().max(1.0);
         central_difference(&mut g, &mut xp, j, hj, &mut gp, &mut gm, &mut column);
         // A strongly curved but smooth function (a rounded corner of a swept outline, say) can
         // put the plain central difference's O(h^2) error above the tolerance. Where an entry of
@@ -195,8 +194,7 @@ pub fn check_jacobian(
                 *d = (4.0 * d_half - *d) / 3.0;
             }
         }
-        for i in 0..m {
-            let numeric = column[i];
+        for (i, &numeric) in column.iter().enumerate() {
             let in_structure = declared.contains(&(i, j));
             let a = analytic.get(&(i, j)).copied().unwrap_or(0.0);
             let e = EntryError {
