@@ -115,6 +115,10 @@ fn load(path: &Path) -> Result<(Problem, String), effopt::io::LoadError> {
 /// ended without a solution, 1 when an output could not be written.
 pub fn run(args: &Args) -> Outcome {
     super::use_linear_solver(args.linear_solver, args.verbose);
+    if args.verbose {
+        // Ipopt's banner and iteration table, which the library keeps off stdout.
+        effopt::nlp::set_log_sink(Some(std::sync::Arc::new(|line: &str| eprintln!("{line}"))));
+    }
     let mut jobs = Vec::with_capacity(args.problems.len());
     let mut invalid = false;
     for path in &args.problems {

@@ -1,15 +1,22 @@
 //! The worker side of the grasp multi-start: `effopt worker PROBLEM` (hidden), and the parent's
-//! handle on one worker process. The parent writes one run index per line on the worker's
-//! stdin; the worker answers one JSON `RunOutcome` per line on its stdout, after the tag
-//! [`TAG`]. A reader thread per worker forwards the answers to the parent's channel, and `None`
-//! when the worker's output ends (it died or was closed) or a tagged line does not parse.
-//! Anything else on the worker's stdout (text a library might print there) is not the protocol:
-//! it is shown on stderr and does not break the exchange, even when it precedes a tagged
-//! answer on the same line.
+//! handle on one worker process.
+//!
+//! The protocol runs on its own channel, not on the worker's stdout: the worker's stdin is one
+//! end of a Unix socket pair (`UnixStream::pair`), the parent holds the other. The parent
+//! writes one run index per line into it; the worker answers on the same socket (fd 0, which is
+//! bidirectional) with one JSON `RunOutcome` per line after the tag [`TAG`]. A reader thread
+//! per worker forwards the answers to the parent's channel, and `None` when the socket's
+//! stream ends (the worker died or was closed) or a line is not a tagged outcome. The worker's
+//! stdout carries nothing of the protocol: whatever is printed there (text a library might
+//! print) is read by a second thread and shown on the parent's stderr, and cannot break the
+//! exchange.
 
 use std::io::{BufRead, BufReader, Write};
+use std::net::Shutdown;
+use std::os::fd::{AsFd, OwnedFd};
+use std::os::unix::net::UnixStream;
 use std::path::Path;
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 
 use effopt::grasp::multistart::RunOutcome;
@@ -20,7 +27,8 @@ use super::Outcome;
 /// A worker process and the run it is doing.
 pub(super) struct Worker {
     child: Child,
-    stdin: Option<ChildStdin>,
+    /// The parent's end of the protocol socket (`None` once closed).
+    channel: Option<UnixStream>,
     pub(super) current: Option<usize>,
 }
 
@@ -32,28 +40,30 @@ impl Worker {
         id: usize,
         tx: mpsc::Sender<(usize, Option<RunOutcome>)>,
     ) -> Result<Self, String> {
+        let cannot = |e: std::io::Error| format!("cannot start a worker process: {e}");
+        let (channel, worker_end) = UnixStream::pair().map_err(cannot)?;
+        let answers = channel.try_clone().map_err(cannot)?;
+        // The worker's end is moved into the command and closed here once the child has it,
+        // so that the parent sees the stream end when the worker dies.
         let mut child = Command::new(exe)
             .arg("worker")
             .arg(problem)
             .args(jaw_keepout.then_some("--jaw-keepout"))
-            .stdin(Stdio::piped())
+            .stdin(Stdio::from(OwnedFd::from(worker_end)))
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
-            .map_err(|e| format!("cannot start a worker process: {e}"))?;
+            .map_err(cannot)?;
         let stdout = child.stdout.take().ok_or("a worker has no stdout")?;
-        let stdin = child.stdin.take();
         std::thread::spawn(move || {
             for line in BufReader::new(stdout).lines() {
                 let Ok(line) = line else { break };
-                let outcome = match read_answer(&line) {
-                    Answer::Outcome(o) => Some(*o),
-                    Answer::Stray(text) => {
-                        eprintln!("worker {id} printed: {}", super::terminal_safe(text));
-                        continue;
-                    }
-                    Answer::Broken => None,
-                };
+                eprintln!("worker {id} printed: {}", super::terminal_safe(&line));
+            }
+        });
+        std::thread::spawn(move || {
+            for line in BufReader::new(answers).lines() {
+                let outcome = line.ok().and_then(|l| read_answer(&l));
                 let dead = outcome.is_none();
                 if tx.send((id, outcome)).is_err() || dead {
                     return;
@@ -63,7 +73,7 @@ impl Worker {
         });
         Ok(Self {
             child,
-            stdin,
+            channel: Some(channel),
             current: None,
         })
     }
@@ -72,56 +82,53 @@ impl Worker {
     /// then reports the death, and the run is counted failed there.
     pub(super) fn assign(&mut self, run: usize) {
         self.current = Some(run);
-        if let Some(stdin) = self.stdin.as_mut() {
-            let _ = writeln!(stdin, "{run}").and_then(|_| stdin.flush());
+        if let Some(channel) = self.channel.as_mut() {
+            let _ = writeln!(channel, "{run}").and_then(|_| channel.flush());
+        }
+    }
+
+    /// Ends the worker's input (the reader thread holds a clone of the socket, so the write
+    /// side is shut down rather than merely dropped) and waits for it to exit.
+    fn end_input(&mut self) {
+        if let Some(channel) = self.channel.take() {
+            let _ = channel.shutdown(Shutdown::Write);
         }
     }
 
     pub(super) fn close(&mut self) {
-        self.stdin = None;
+        self.end_input();
         let _ = self.child.wait();
     }
 
     pub(super) fn reap(&mut self) {
-        self.stdin = None;
+        self.end_input();
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
 }
 
-/// The tag before every answer on a worker's stdout.
+/// The tag before every answer on the protocol socket.
 pub(super) const TAG: &str = "effopt-run-outcome ";
 
-/// One line of a worker's stdout, read.
-enum Answer<'a> {
-    /// A tagged answer.
-    Outcome(Box<RunOutcome>),
-    /// Text without the tag (with any text before a tag, shown and skipped).
-    Stray(&'a str),
-    /// A tagged line that does not parse: the exchange is broken.
-    Broken,
+/// One line of the protocol socket, read: `None` when it is not a tagged outcome (the
+/// exchange is broken).
+fn read_answer(line: &str) -> Option<RunOutcome> {
+    serde_json::from_str::<RunOutcome>(line.strip_prefix(TAG)?).ok()
 }
 
-fn read_answer(line: &str) -> Answer<'_> {
-    match line.find(TAG) {
-        Some(i) if i > 0 => {
-            // Stray text before the answer on the same line: the answer still counts.
-            match serde_json::from_str::<RunOutcome>(&line[i + TAG.len()..]) {
-                Ok(o) => Answer::Outcome(Box::new(o)),
-                Err(_) => Answer::Broken,
-            }
-        }
-        Some(_) => match serde_json::from_str::<RunOutcome>(&line[TAG.len()..]) {
-            Ok(o) => Answer::Outcome(Box::new(o)),
-            Err(_) => Answer::Broken,
-        },
-        None => Answer::Stray(line),
-    }
-}
-
-/// `effopt worker PROBLEM`: reads run indices on stdin, writes one tagged JSON outcome per
-/// line.
+/// `effopt worker PROBLEM`: reads run indices from the protocol socket on its stdin and
+/// answers one tagged JSON outcome per line on the same socket.
 pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
+    let channel = std::io::stdin()
+        .as_fd()
+        .try_clone_to_owned()
+        .map(UnixStream::from)
+        .ok()
+        .filter(|s| s.peer_addr().is_ok());
+    let Some(mut channel) = channel else {
+        eprintln!("error: `effopt worker` is started by `effopt solve --jobs N`, with a socket on its stdin");
+        return Outcome::Error;
+    };
     let problem = match load_grasp_problem(problem, "a worker runs grasp design problems only") {
         Ok(p) => p,
         Err(outcome) => return outcome,
@@ -129,9 +136,10 @@ pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
     // A worker ignores Ctrl-C: the parent stops handing out runs and lets the current ones end.
     super::observe::interrupt_flag();
     let settings = settings(jaw_keepout);
-    let stdin = std::io::stdin();
-    let mut stdout = std::io::stdout().lock();
-    for line in stdin.lock().lines() {
+    let Ok(input) = channel.try_clone() else {
+        return Outcome::Error;
+    };
+    for line in BufReader::new(input).lines() {
         let Ok(line) = line else { break };
         let Ok(run) = line.trim().parse::<usize>() else {
             continue;
@@ -140,8 +148,8 @@ pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
         let Ok(text) = serde_json::to_string(&outcome) else {
             return Outcome::Error;
         };
-        if writeln!(stdout, "{TAG}{text}")
-            .and_then(|_| stdout.flush())
+        if writeln!(channel, "{TAG}{text}")
+            .and_then(|_| channel.flush())
             .is_err()
         {
             return Outcome::Error;
@@ -154,29 +162,61 @@ pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
 mod tests {
     use super::*;
 
-    #[test]
-    fn stray_text_on_a_workers_stdout_does_not_break_the_exchange() {
+    fn grasp_problem() -> effopt::grasp::problem::GraspProblem {
         let text = include_str!("../../problems/grasp-torque.toml");
         let Ok(effopt::io::Problem::Grasp(problem)) =
             effopt::io::parse_str(text, effopt::io::Format::Toml, "g.toml".as_ref())
         else {
             panic!("problems/grasp-torque.toml is a grasp problem");
         };
-        let o = RunOutcome::failed(&problem, 3, "a reason");
+        problem
+    }
+
+    #[test]
+    fn only_a_tagged_outcome_is_an_answer() {
+        let o = RunOutcome::failed(&grasp_problem(), 3, "a reason");
         let json = serde_json::to_string(&o).unwrap();
-        assert!(matches!(read_answer(&format!("{TAG}{json}")), Answer::Outcome(a) if a.run == 3));
-        assert!(matches!(
-            read_answer(&format!("Tried to set Option: x{TAG}{json}")),
-            Answer::Outcome(a) if a.run == 3
-        ));
-        assert!(matches!(
-            read_answer("Tried to set Option: x"),
-            Answer::Stray(_)
-        ));
-        assert!(matches!(read_answer(&json), Answer::Stray(_)));
-        assert!(matches!(
-            read_answer(&format!("{TAG}{{not json")),
-            Answer::Broken
-        ));
+        assert!(matches!(read_answer(&format!("{TAG}{json}")), Some(a) if a.run == 3));
+        assert!(read_answer(&json).is_none());
+        assert!(read_answer(&format!("{TAG}{{not json")).is_none());
+    }
+
+    /// A "worker" (a shell script standing in for `effopt worker`) that prints junk on its
+    /// stdout, among it a tagged line that does not parse, before and after answering on the
+    /// protocol socket: the answer arrives, and the junk does not break the exchange.
+    #[test]
+    fn a_worker_printing_junk_on_stdout_still_answers() {
+        let o = RunOutcome::failed(&grasp_problem(), 7, "a reason");
+        let json = serde_json::to_string(&o).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let script = dir.path().join("worker.sh");
+        std::fs::write(
+            &script,
+            format!(
+                "#!/bin/sh\n\
+                 echo 'Tried to set Option: junk'\n\
+                 echo '{TAG}{{not json'\n\
+                 read run\n\
+                 echo \"junk for run $run\"\n\
+                 printf '%s\\n' '{TAG}{json}' >&0\n\
+                 echo 'more junk'\n\
+                 read end\n"
+            ),
+        )
+        .unwrap();
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+        let (tx, rx) = mpsc::channel();
+        let mut w = Worker::spawn(&script, "unused.toml".as_ref(), false, 4, tx).unwrap();
+        w.assign(7);
+        let (id, answer) = rx.recv_timeout(std::time::Duration::from_secs(30)).unwrap();
+        assert_eq!(id, 4);
+        let answer = answer.expect("the answer arrives despite the junk");
+        assert_eq!(answer.run, 7);
+        assert_eq!(answer, o);
+        // Closing ends the script's last `read`; the stream's end is then reported.
+        w.close();
+        let (_, end) = rx.recv_timeout(std::time::Duration::from_secs(30)).unwrap();
+        assert!(end.is_none());
     }
 }

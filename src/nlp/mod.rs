@@ -30,8 +30,11 @@
 //! assert!((result.x[0] - 3.0).abs() < 1e-6);
 //! ```
 
+mod callbacks;
 mod capture;
 pub mod check;
+mod definition;
+mod error;
 pub mod linear_solver;
 pub mod options;
 pub mod problem;
@@ -41,8 +44,10 @@ pub mod stall;
 pub mod status;
 mod sys;
 
+pub use capture::{set_log_sink, LogSink};
+pub use error::{BoundKind, ProblemError, SolverError};
 pub use options::{OptionValue, SolverOptions};
 pub use problem::{EvalFailure, EvalResult, NlpProblem};
 pub use residuals::Residuals;
-pub use solver::{IterationInfo, Observer, ObserverAction, SolveResult, Solver, SolverError};
+pub use solver::{IterationInfo, Observer, ObserverAction, SolveResult, Solver};
 pub use status::{classify, IpoptStatus, Status, StopRule, Termination};

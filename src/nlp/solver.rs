@@ -12,17 +12,27 @@
 //! recorded, every later callback fails at once, the intermediate callback stops the solve, and
 //! [`Solver::solve`] returns [`SolverError::CallbackPanicked`]. A NaN or an infinity in any
 //! evaluation is reported to Ipopt as a failed evaluation, so that Ipopt backtracks; so is an
-//! [`crate::nlp::EvalFailure`].
+//! [`crate::nlp::EvalFailure`]. The buffers Ipopt hands to a callback are zeroed before the
+//! problem sees them (see `callbacks`), and a solve started from inside a callback on the same
+//! thread is refused with [`SolverError::NestedSolve`] (the lock is this thread's).
+//!
+//! # Checks and output
+//! The problem's definition is checked before Ipopt sees it ([`ProblemError`]). Nothing Ipopt
+//! prints reaches stdout: a rejected option's text goes into [`SolverError::InvalidOption`],
+//! and at a `print_level` above 0 the solve's output goes to a [`LogSink`].
 
+use std::cell::Cell;
 use std::ffi::CString;
-use std::os::raw::{c_int, c_void};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::os::raw::c_void;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use thiserror::Error;
-
-use crate::nlp::capture::StdoutCapture;
+use crate::nlp::callbacks::{
+    eval_f, eval_g, eval_grad_f, eval_h, eval_jac_g, intermediate, Context,
+};
+use crate::nlp::capture::{global_log_sink, LogSink, SolveCapture, StdoutCapture};
+use crate::nlp::definition::Definition;
+pub use crate::nlp::error::{BoundKind, ProblemError, SolverError};
 use crate::nlp::linear_solver::{self, LinearSolver};
 use crate::nlp::options::{read_option_file, OptionValue, SolverOptions};
 use crate::nlp::problem::NlpProblem;
@@ -32,43 +42,28 @@ use crate::nlp::sys;
 /// Held for the whole of every solve (see the module docs).
 static SOLVE_LOCK: Mutex<()> = Mutex::new(());
 
-/// What went wrong before or around a solve (a solve that merely fails to converge is not an
-/// error: it is a [`SolveResult`] with its status).
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum SolverError {
-    /// Ipopt rejected an option name or value.
-    #[error("Ipopt rejected the option `{name}` = {value}{}: {message}", origin.as_deref().map(|o| format!(" ({o})")).unwrap_or_default())]
-    InvalidOption {
-        /// The option's name.
-        name: String,
-        /// Its value, as text.
-        value: String,
-        /// Where it was set: `FILE:LINE` of an option file, or `None` (set in code).
-        origin: Option<String>,
-        /// Ipopt's own words (its first line), or a summary when it said nothing.
-        message: String,
-    },
-    /// The option file named by [`SolverOptions::option_file`] cannot be read or has a line
-    /// that is not `name value`.
-    #[error("{}: {reason}", path.display())]
-    OptionFile {
-        /// The file.
-        path: std::path::PathBuf,
-        /// Why (with the line number where it applies).
-        reason: String,
-    },
-    /// An option name or value contains a NUL byte.
-    #[error("the option `{0}` contains a NUL byte")]
-    NulInOption(String),
-    /// The problem's sizes or structure are inconsistent.
-    #[error("invalid problem definition: {0}")]
-    InvalidProblem(String),
-    /// Ipopt could not create the problem.
-    #[error("Ipopt could not create the problem")]
-    CreateFailed,
-    /// A callback panicked; the solve was stopped.
-    #[error("a problem callback panicked: {0}")]
-    CallbackPanicked(String),
+thread_local! {
+    /// True while this thread runs a solve: a solve started from one of its callbacks would
+    /// wait for ever on [`SOLVE_LOCK`], which this thread holds.
+    static IN_SOLVE: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Marks this thread as inside a solve until dropped.
+struct InSolve;
+
+impl InSolve {
+    fn enter() -> Result<Self, SolverError> {
+        if IN_SOLVE.with(|f| f.replace(true)) {
+            return Err(SolverError::NestedSolve);
+        }
+        Ok(Self)
+    }
+}
+
+impl Drop for InSolve {
+    fn drop(&mut self) {
+        IN_SOLVE.with(|f| f.set(false));
+    }
 }
 
 /// The figures of one Ipopt iteration, as passed to its intermediate callback.
@@ -146,27 +141,38 @@ pub struct SolveResult {
     pub linear_solver: LinearSolver,
 }
 
-/// Solves [`NlpProblem`]s with Ipopt. Cheap to create; holds only options.
-#[derive(Debug, Clone, Default)]
+/// Solves [`NlpProblem`]s with Ipopt. Cheap to create; holds options and an optional
+/// [`LogSink`] for what Ipopt prints.
+#[derive(Clone, Default)]
 pub struct Solver {
     options: SolverOptions,
+    log_sink: Option<LogSink>,
 }
 
-/// Everything the C callbacks reach through `user_data`.
-struct Context<'a, 'o, P: ?Sized> {
-    problem: &'a mut P,
-    observer: Option<&'o mut dyn Observer>,
-    jacobian_structure: Vec<(usize, usize)>,
-    hessian_structure: Vec<(usize, usize)>,
-    panic: Option<String>,
-    iterations: usize,
-    callback_time: Duration,
+impl std::fmt::Debug for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Solver")
+            .field("options", &self.options)
+            .field("log_sink", &self.log_sink.as_ref().map(|_| "LogSink"))
+            .finish()
+    }
 }
 
 impl Solver {
     /// A solver with these options.
     pub fn new(options: SolverOptions) -> Self {
-        Self { options }
+        Self {
+            options,
+            log_sink: None,
+        }
+    }
+
+    /// Sends what Ipopt prints during this solver's solves (at a `print_level` above 0, for
+    /// example under [`SolverOptions::verbose`]) to `sink`, one line per call, instead of the
+    /// process-wide sink of [`crate::nlp::set_log_sink`]. Nothing ever goes to stdout.
+    pub fn with_log_sink(mut self, sink: LogSink) -> Self {
+        self.log_sink = Some(sink);
+        self
     }
 
     /// The options.
@@ -185,40 +191,25 @@ impl Solver {
         problem: &mut P,
         observer: Option<&mut dyn Observer>,
     ) -> Result<SolveResult, SolverError> {
-        let n = problem.num_variables();
-        let m = problem.num_constraints();
-        let to_index = |v: usize, what: &str| {
-            c_int::try_from(v).map_err(|_| SolverError::InvalidProblem(format!("{what} too large")))
-        };
-        let n_c = to_index(n, "variable count")?;
-        let m_c = to_index(m, "constraint count")?;
-        let mut x_l = vec![0.0; n];
-        let mut x_u = vec![0.0; n];
-        problem.variable_bounds(&mut x_l, &mut x_u);
-        let mut g_l = vec![0.0; m];
-        let mut g_u = vec![0.0; m];
-        problem.constraint_bounds(&mut g_l, &mut g_u);
-        let mut x = vec![0.0; n];
-        problem.initial_point(&mut x);
-        let jacobian_structure = problem.jacobian_structure();
-        if let Some(&(r, c)) = jacobian_structure.iter().find(|&&(r, c)| r >= m || c >= n) {
-            return Err(SolverError::InvalidProblem(format!(
-                "Jacobian entry ({r}, {c}) outside {m} x {n}"
-            )));
-        }
-        let hessian = problem.hessian_structure();
-        if let Some(h) = &hessian {
-            if let Some(&(r, c)) = h.iter().find(|&&(r, c)| r >= n || c > r) {
-                return Err(SolverError::InvalidProblem(format!(
-                    "Hessian entry ({r}, {c}) not in the lower triangle of {n} x {n}"
-                )));
-            }
-        }
-        let has_hessian = hessian.is_some();
-        let hessian_structure = hessian.unwrap_or_default();
-        let nele_jac = to_index(jacobian_structure.len(), "Jacobian size")?;
-        let nele_hess = to_index(hessian_structure.len(), "Hessian size")?;
-
+        // A nested solve is refused before anything else: the lock below is this thread's.
+        let _in_solve = InSolve::enter()?;
+        let definition = Definition::read(&*problem)?;
+        let nele_jac = definition.nele_jac();
+        let nele_hess = definition.nele_hess();
+        let Definition {
+            n: n_c,
+            m: m_c,
+            mut x_l,
+            mut x_u,
+            mut g_l,
+            mut g_u,
+            mut x,
+            jacobian_structure,
+            hessian_structure,
+        } = definition;
+        let (n, m) = (n_c as usize, m_c as usize);
+        let has_hessian = hessian_structure.is_some();
+        let hessian_structure = hessian_structure.unwrap_or_default();
         let mut options: Vec<(String, OptionValue)> = vec![
             // Never read ./ipopt.opt implicitly (Ipopt 3.11: "Setting this option to an empty
             // string disables reading of an options file").
@@ -295,6 +286,8 @@ impl Solver {
             )
         };
         if handle.is_null() {
+            // Every condition under which Ipopt 3.11 returns NULL was checked in
+            // `Definition::read`; this is what remains.
             return Err(SolverError::CreateFailed);
         }
         let problem_handle = ProblemHandle(handle);
@@ -335,6 +328,15 @@ impl Solver {
                 message,
             });
         }
+        // Ipopt prints during the solve only above print_level 0 (the last setting wins); its
+        // text then goes to the log sink, never to stdout (see `capture`).
+        let prints = options
+            .iter()
+            .rev()
+            .find(|(name, ..)| name == "print_level")
+            .is_some_and(|(_, _, candidates, _)| candidates.first() != Some(&OptionValue::Int(0)));
+        let capture =
+            prints.then(|| SolveCapture::start(self.log_sink.clone().or_else(global_log_sink)));
         let user_data = &mut ctx as *mut Context<'_, '_, P> as *mut c_void;
         // SAFETY: the handle is live; `intermediate::<P>` only receives `user_data`, which
         // points to `ctx` (see above). The arrays have the lengths Ipopt expects (x, z: n;
@@ -353,6 +355,9 @@ impl Solver {
             )
         };
         drop(problem_handle);
+        if let Some(capture) = capture {
+            capture.finish();
+        }
         let seconds = started.elapsed().as_secs_f64();
         if let Some(message) = ctx.panic.take() {
             return Err(SolverError::CallbackPanicked(message));
@@ -405,243 +410,5 @@ impl Drop for ProblemHandle {
     fn drop(&mut self) {
         // SAFETY: the handle came from `CreateIpoptProblem`, is non-null and freed only here.
         unsafe { sys::FreeIpoptProblem(self.0) }
-    }
-}
-
-const TRUE: sys::Bool = 1;
-const FALSE: sys::Bool = 0;
-
-/// Runs one callback body with panic capture, timing and the "already panicked" short cut.
-///
-/// # Safety
-/// `user_data` must be the pointer to a live `Context<P>` passed to `IpoptSolve`.
-unsafe fn with_context<P: NlpProblem + ?Sized>(
-    user_data: sys::UserDataPtr,
-    body: impl FnOnce(&mut Context<'_, '_, P>) -> bool,
-) -> sys::Bool {
-    // SAFETY: guaranteed by the caller; Ipopt calls back on the solving thread only, so this is
-    // the only live reference to the context.
-    let ctx = unsafe { &mut *(user_data as *mut Context<'_, '_, P>) };
-    if ctx.panic.is_some() {
-        return FALSE;
-    }
-    let started = Instant::now();
-    let outcome = catch_unwind(AssertUnwindSafe(|| body(&mut *ctx)));
-    ctx.callback_time += started.elapsed();
-    match outcome {
-        Ok(true) => TRUE,
-        Ok(false) => FALSE,
-        Err(payload) => {
-            let message = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "panic with a non-string payload".to_owned());
-            ctx.panic = Some(message);
-            FALSE
-        }
-    }
-}
-
-fn all_finite(v: &[f64]) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
-
-/// # Safety
-/// Called by Ipopt only, with `x` of length `n` and `user_data` from `IpoptSolve`.
-unsafe extern "C" fn eval_f<P: NlpProblem + ?Sized>(
-    n: sys::Index,
-    x: *mut sys::Number,
-    _new_x: sys::Bool,
-    obj_value: *mut sys::Number,
-    user_data: sys::UserDataPtr,
-) -> sys::Bool {
-    // SAFETY: Ipopt passes arrays of the declared sizes and a valid output pointer.
-    unsafe {
-        let x = std::slice::from_raw_parts(x, n as usize);
-        with_context::<P>(user_data, |ctx| match ctx.problem.objective(x) {
-            Ok(f) if f.is_finite() => {
-                *obj_value = f;
-                true
-            }
-            _ => false,
-        })
-    }
-}
-
-/// # Safety
-/// Called by Ipopt only, with arrays of length `n` and `user_data` from `IpoptSolve`.
-unsafe extern "C" fn eval_grad_f<P: NlpProblem + ?Sized>(
-    n: sys::Index,
-    x: *mut sys::Number,
-    _new_x: sys::Bool,
-    grad_f: *mut sys::Number,
-    user_data: sys::UserDataPtr,
-) -> sys::Bool {
-    // SAFETY: Ipopt passes arrays of the declared sizes.
-    unsafe {
-        let x = std::slice::from_raw_parts(x, n as usize);
-        let grad = std::slice::from_raw_parts_mut(grad_f, n as usize);
-        with_context::<P>(user_data, |ctx| {
-            ctx.problem.gradient(x, grad).is_ok() && all_finite(grad)
-        })
-    }
-}
-
-/// # Safety
-/// Called by Ipopt only, with `x` of length `n`, `g` of length `m`.
-unsafe extern "C" fn eval_g<P: NlpProblem + ?Sized>(
-    n: sys::Index,
-    x: *mut sys::Number,
-    _new_x: sys::Bool,
-    m: sys::Index,
-    g: *mut sys::Number,
-    user_data: sys::UserDataPtr,
-) -> sys::Bool {
-    if m == 0 {
-        return TRUE;
-    }
-    // SAFETY: Ipopt passes arrays of the declared sizes.
-    unsafe {
-        let x = std::slice::from_raw_parts(x, n as usize);
-        let g = std::slice::from_raw_parts_mut(g, m as usize);
-        with_context::<P>(user_data, |ctx| {
-            ctx.problem.constraints(x, g).is_ok() && all_finite(g)
-        })
-    }
-}
-
-/// # Safety
-/// Called by Ipopt only: with `values` null it asks for the structure (`i_row`, `j_col` of
-/// length `nele_jac`), else for the values at `x`.
-unsafe extern "C" fn eval_jac_g<P: NlpProblem + ?Sized>(
-    n: sys::Index,
-    x: *mut sys::Number,
-    _new_x: sys::Bool,
-    _m: sys::Index,
-    nele_jac: sys::Index,
-    i_row: *mut sys::Index,
-    j_col: *mut sys::Index,
-    values: *mut sys::Number,
-    user_data: sys::UserDataPtr,
-) -> sys::Bool {
-    if nele_jac == 0 {
-        return TRUE;
-    }
-    let len = nele_jac as usize;
-    // SAFETY: Ipopt passes arrays of the declared sizes; `x` may be null in the structure call.
-    unsafe {
-        if values.is_null() {
-            let rows = std::slice::from_raw_parts_mut(i_row, len);
-            let cols = std::slice::from_raw_parts_mut(j_col, len);
-            with_context::<P>(user_data, |ctx| {
-                for (k, &(r, c)) in ctx.jacobian_structure.iter().enumerate() {
-                    rows[k] = r as sys::Index;
-                    cols[k] = c as sys::Index;
-                }
-                true
-            })
-        } else {
-            let x = std::slice::from_raw_parts(x, n as usize);
-            let vals = std::slice::from_raw_parts_mut(values, len);
-            with_context::<P>(user_data, |ctx| {
-                ctx.problem.jacobian_values(x, vals).is_ok() && all_finite(vals)
-            })
-        }
-    }
-}
-
-/// # Safety
-/// Called by Ipopt only (never under `limited-memory`): with `values` null it asks for the
-/// structure, else for the values at `x`, `lambda` (length `m`).
-unsafe extern "C" fn eval_h<P: NlpProblem + ?Sized>(
-    n: sys::Index,
-    x: *mut sys::Number,
-    _new_x: sys::Bool,
-    obj_factor: sys::Number,
-    m: sys::Index,
-    lambda: *mut sys::Number,
-    _new_lambda: sys::Bool,
-    nele_hess: sys::Index,
-    i_row: *mut sys::Index,
-    j_col: *mut sys::Index,
-    values: *mut sys::Number,
-    user_data: sys::UserDataPtr,
-) -> sys::Bool {
-    if nele_hess == 0 {
-        // No Hessian was declared: Ipopt 3.11 requires the callback even under limited-memory,
-        // which never calls it with a non-empty structure.
-        return TRUE;
-    }
-    let len = nele_hess as usize;
-    // SAFETY: Ipopt passes arrays of the declared sizes.
-    unsafe {
-        if values.is_null() {
-            let rows = std::slice::from_raw_parts_mut(i_row, len);
-            let cols = std::slice::from_raw_parts_mut(j_col, len);
-            with_context::<P>(user_data, |ctx| {
-                for (k, &(r, c)) in ctx.hessian_structure.iter().enumerate() {
-                    rows[k] = r as sys::Index;
-                    cols[k] = c as sys::Index;
-                }
-                true
-            })
-        } else {
-            let x = std::slice::from_raw_parts(x, n as usize);
-            let lambda: &[f64] = if m == 0 {
-                &[]
-            } else {
-                std::slice::from_raw_parts(lambda, m as usize)
-            };
-            let vals = std::slice::from_raw_parts_mut(values, len);
-            with_context::<P>(user_data, |ctx| {
-                ctx.problem
-                    .hessian_values(x, obj_factor, lambda, vals)
-                    .is_ok()
-                    && all_finite(vals)
-            })
-        }
-    }
-}
-
-/// # Safety
-/// Called by Ipopt only, once per iteration, with `user_data` from `IpoptSolve`.
-#[allow(clippy::too_many_arguments)]
-unsafe extern "C" fn intermediate<P: NlpProblem + ?Sized>(
-    alg_mod: sys::Index,
-    iter_count: sys::Index,
-    obj_value: sys::Number,
-    inf_pr: sys::Number,
-    inf_du: sys::Number,
-    mu: sys::Number,
-    d_norm: sys::Number,
-    _regularization_size: sys::Number,
-    alpha_du: sys::Number,
-    alpha_pr: sys::Number,
-    ls_trials: sys::Index,
-    user_data: sys::UserDataPtr,
-) -> sys::Bool {
-    let info = IterationInfo {
-        iteration: iter_count.max(0) as usize,
-        objective: obj_value,
-        inf_pr,
-        inf_du,
-        mu,
-        d_norm,
-        alpha_pr,
-        alpha_du,
-        ls_trials: ls_trials.max(0) as usize,
-        restoration: alg_mod == 1,
-    };
-    // SAFETY: forwarded from Ipopt, see above. A recorded panic makes this return FALSE, which
-    // stops the solve.
-    unsafe {
-        with_context::<P>(user_data, |ctx| {
-            ctx.iterations = info.iteration;
-            match ctx.observer.as_mut() {
-                Some(obs) => obs.on_iteration(&info) == ObserverAction::Continue,
-                None => true,
-            }
-        })
     }
 }
