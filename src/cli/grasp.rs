@@ -4,8 +4,9 @@
 //! Ipopt 3.11 with MUMPS cannot run two solves in one process at once, so `--jobs N` spawns N
 //! copies of this binary as workers (`effopt worker PROBLEM`, hidden). The parent hands each
 //! worker one run index at a time and reads one JSON `RunOutcome` per line back, over a socket
-//! of their own (not the worker's stdout), so fast workers take more runs. Every run is deterministic in `(seed, run
-//! index)`, so the result does not depend on `--jobs` nor on how runs were spread. A worker
+//! of their own (not the worker's stdout), so fast workers take more runs. Every run is
+//! deterministic in `(seed, run index)`, so the result does not depend on `--jobs` nor on how
+//! runs were spread. A worker
 //! that dies mid-run has that run counted as failed, and a fresh worker takes its place (the
 //! worker side and the parent's handle on a worker process are in `super::worker`).
 //!
