@@ -6,4 +6,5 @@ pub mod geometry;
 pub mod grasp;
 pub mod io;
 pub mod nlp;
+pub mod problem;
 pub mod render;

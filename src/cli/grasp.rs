@@ -1,5 +1,6 @@
-//! Grasp design from the command line: the multi-start (thesis Sec. 3.1.2) across worker
-//! processes, shards and their merge.
+//! Grasp design from the command line: how the runs of [`effopt::grasp::design::design`]
+//! (the multi-start of thesis Sec. 3.1.2) execute, across worker processes and shards, and the
+//! shards' merge.
 //!
 //! Ipopt 3.11 with MUMPS cannot run two solves in one process at once, so `--jobs N` spawns N
 //! copies of this binary as workers (`effopt worker PROBLEM`, hidden). The parent hands each
@@ -15,9 +16,11 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
-use std::time::Instant;
 
-use effopt::grasp::cost::file_cost_terms;
+use effopt::grasp::design::{
+    self, run_in_process, DesignObserver, DesignProgress, DesignSettings, Executor, ExecutorError,
+    RunControl, Sequential,
+};
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
 use effopt::grasp::nlp::keepout::KeepoutSettings;
 use effopt::grasp::problem::GraspProblem;
@@ -27,7 +30,6 @@ use effopt::nlp::Status;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
-use super::observe::interrupted;
 use super::worker::Worker;
 use super::Outcome;
 
@@ -82,114 +84,115 @@ pub fn settings(jaw_keepout: bool) -> MultistartSettings {
     s
 }
 
-/// Runs `runs` of `problem` on `jobs` worker processes (in this process when `jobs <= 1`),
-/// drawing progress when `progress`. After a Ctrl-C or past `deadline` no new run is started
-/// and the runs under way finish. Returns the outcomes in run order.
-pub fn run_all(
-    problem_path: &Path,
-    problem: &GraspProblem,
-    runs: &[usize],
-    jobs: usize,
-    progress: bool,
-    jaw_keepout: bool,
-    deadline: Option<Instant>,
-) -> Result<Vec<RunOutcome>, String> {
-    let settings = settings(jaw_keepout);
-    let stop = || interrupted() || deadline.is_some_and(|d| Instant::now() >= d);
-    let bar = progress.then(|| {
-        let bar = ProgressBar::new(runs.len() as u64);
+/// The progress line of a design: runs done, rate, elapsed time and the best cost so far.
+struct Progress(ProgressBar);
+
+impl Progress {
+    fn new(total: usize) -> Self {
+        let bar = ProgressBar::new(total as u64);
         bar.set_style(
             ProgressStyle::with_template(
                 "{bar:30} {pos}/{len} runs  {per_sec}  {elapsed_precise}  {msg}",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        bar
-    });
-    let mut best = f64::INFINITY;
-    let mut outcomes = Vec::with_capacity(runs.len());
-    let mut record = |o: RunOutcome, outcomes: &mut Vec<RunOutcome>| {
-        if o.is_usable() {
-            best = best.min(o.cost.unwrap_or(f64::INFINITY));
+        Self(bar)
+    }
+}
+
+impl DesignObserver for Progress {
+    fn run_finished(&mut self, _outcome: &RunOutcome, progress: &DesignProgress) {
+        self.0.set_position(progress.done as u64);
+        if let Some(best) = progress.best_cost {
+            self.0.set_message(format!("best cost {best:.6e}"));
         }
-        if let Some(bar) = &bar {
-            bar.inc(1);
-            if best.is_finite() {
-                bar.set_message(format!("best cost {best:.6e}"));
+    }
+}
+
+/// Runs the runs on `jobs` worker processes (`effopt worker PROBLEM`), one run at a time per
+/// worker so fast workers take more runs; with `jobs <= 1`, a single run, or the runs no
+/// worker could be started for, in this process. After a stop request no new run is started
+/// and the runs under way finish.
+pub struct WorkerPool<'a> {
+    /// The problem file the workers read (the output folder's copy).
+    pub problem_path: &'a Path,
+    /// Worker processes.
+    pub jobs: usize,
+    /// The workers' `--jaw-keepout`.
+    pub jaw_keepout: bool,
+}
+
+impl Executor for WorkerPool<'_> {
+    fn execute(
+        &mut self,
+        problem: &GraspProblem,
+        settings: &MultistartSettings,
+        runs: &[usize],
+        control: &mut RunControl<'_>,
+    ) -> Result<(), ExecutorError> {
+        let mut pending = runs.iter().copied();
+        if self.jobs > 1 && runs.len() > 1 {
+            let exe = std::env::current_exe().map_err(|e| {
+                ExecutorError::new(format!(
+                    "cannot find the effopt binary to start workers: {e}"
+                ))
+            })?;
+            let spawn = |id, tx| Worker::spawn(&exe, self.problem_path, self.jaw_keepout, id, tx);
+            let (tx, rx) = mpsc::channel::<(usize, Option<RunOutcome>)>();
+            let mut workers: Vec<Worker> = Vec::new();
+            let mut in_flight = 0usize;
+            for id in 0..self.jobs.min(runs.len()) {
+                let mut w = spawn(id, tx.clone()).map_err(ExecutorError::new)?;
+                if !control.should_stop() {
+                    if let Some(r) = pending.next() {
+                        w.assign(r);
+                        in_flight += 1;
+                    }
+                }
+                workers.push(w);
             }
-        }
-        outcomes.push(o);
-    };
-    let mut pending = runs.iter().copied();
-    if jobs > 1 && runs.len() > 1 {
-        let exe = std::env::current_exe()
-            .map_err(|e| format!("cannot find the effopt binary to start workers: {e}"))?;
-        let (tx, rx) = mpsc::channel::<(usize, Option<RunOutcome>)>();
-        let mut workers: Vec<Worker> = Vec::new();
-        let mut in_flight = 0usize;
-        for id in 0..jobs.min(runs.len()) {
-            let mut w = Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone())?;
-            if !stop() {
+            while in_flight > 0 {
+                let (id, result) = rx
+                    .recv()
+                    .map_err(|_| ExecutorError::new("the workers' channel closed"))?;
+                let run = workers[id].current.take();
+                in_flight -= 1;
+                let died = result.is_none();
+                match result {
+                    Some(o) => control.report(o),
+                    None => {
+                        // The worker died: its run counts as failed; a fresh worker replaces
+                        // it if there is more to do.
+                        if let Some(r) = run {
+                            control.report_failed(r, "the worker process died");
+                        }
+                        workers[id].reap();
+                    }
+                }
+                if control.should_stop() || pending.len() == 0 {
+                    continue;
+                }
+                if died {
+                    match spawn(id, tx.clone()) {
+                        Ok(w) => workers[id] = w,
+                        // This slot stays empty; the others go on (and if none is left, the
+                        // remaining runs are done in this process below).
+                        Err(_) => continue,
+                    }
+                }
                 if let Some(r) = pending.next() {
-                    w.assign(r);
+                    workers[id].assign(r);
                     in_flight += 1;
                 }
             }
-            workers.push(w);
-        }
-        while in_flight > 0 {
-            let (id, result) = rx
-                .recv()
-                .map_err(|_| "the workers' channel closed".to_owned())?;
-            let run = workers[id].current.take();
-            in_flight -= 1;
-            let died = result.is_none();
-            match result {
-                Some(o) => record(o, &mut outcomes),
-                None => {
-                    // The worker died: its run counts as failed; a fresh worker replaces it
-                    // if there is more to do.
-                    if let Some(r) = run {
-                        record(
-                            RunOutcome::failed(problem, r, "the worker process died"),
-                            &mut outcomes,
-                        );
-                    }
-                    workers[id].reap();
-                }
-            }
-            if stop() || pending.len() == 0 {
-                continue;
-            }
-            if died {
-                match Worker::spawn(&exe, problem_path, jaw_keepout, id, tx.clone()) {
-                    Ok(w) => workers[id] = w,
-                    // This slot stays empty; the others go on (and if none is left, the
-                    // remaining runs are done in this process below).
-                    Err(_) => continue,
-                }
-            }
-            if let Some(r) = pending.next() {
-                workers[id].assign(r);
-                in_flight += 1;
+            for w in &mut workers {
+                w.close();
             }
         }
-        for w in &mut workers {
-            w.close();
-        }
+        // In this process: every run without workers, or those no worker could be started for.
+        let rest: Vec<usize> = pending.collect();
+        Sequential.execute(problem, settings, &rest, control)
     }
-    // In this process: every run without workers, or those no worker could be started for.
-    for r in pending {
-        if stop() {
-            break;
-        }
-        record(run_guarded(problem, r, &settings), &mut outcomes);
-    }
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
-    }
-    outcomes.sort_by_key(|o| o.run);
-    Ok(outcomes)
 }
 
 /// One run with panics caught: a panicking run is counted as failed, the others carry on.
@@ -198,7 +201,7 @@ pub(super) fn run_guarded(
     run: usize,
     settings: &MultistartSettings,
 ) -> RunOutcome {
-    multistart::run_isolated(problem, run, settings, file_cost_terms(problem))
+    run_in_process(problem, run, settings)
 }
 
 /// The notes of the kept designs that are not complete (their jaws could not be built).
@@ -247,48 +250,53 @@ pub fn solve(
         jaw_keepout,
         time_limit,
     } = *options;
-    let started = Instant::now();
     // Ctrl-C: no new runs, the runs under way finish, the result so far is written (a second
     // Ctrl-C exits at once).
-    super::observe::interrupt_flag();
-    let deadline = time_limit.map(|t| started + t);
+    let stop = super::observe::interrupt_flag();
     let spec = shard.unwrap_or_else(ShardSpec::whole);
-    let runs: Vec<usize> = spec.runs(problem.restarts).collect();
-    let progress = super::observe::show_progress(quiet);
-    let outcomes = match run_all(
+    let mut design_settings = DesignSettings::new()
+        .shard(spec)
+        .stop_flag(stop)
+        .multistart(settings(jaw_keepout));
+    design_settings.time_limit = time_limit;
+    let mut executor = WorkerPool {
         problem_path,
-        problem,
-        &runs,
         jobs,
-        progress,
         jaw_keepout,
-        deadline,
-    ) {
-        Ok(o) => o,
+    };
+    let mut progress = super::observe::show_progress(quiet)
+        .then(|| Progress::new(spec.runs(problem.restarts).count()));
+    let result = design::design(
+        problem,
+        &design_settings,
+        &mut executor,
+        progress.as_mut().map(|p| p as &mut dyn DesignObserver),
+    );
+    if let Some(p) = &progress {
+        p.0.finish_and_clear();
+    }
+    let design = match result {
+        Ok(d) => d,
         Err(e) => {
             eprintln!("error: {e}");
             return Outcome::Error;
         }
     };
-    let failures: Vec<String> = outcomes
+    let failures: Vec<String> = design
+        .failures
         .iter()
-        .filter(|o| o.status == Status::Failed)
-        .map(|o| {
-            let why = o.failure.as_deref().unwrap_or("no reason recorded");
-            format!("run {} failed: {why}", o.run)
-        })
+        .map(|(run, why)| format!("run {run} failed: {why}"))
         .collect();
     let failed = failures.len();
-    let infeasible_starts = outcomes.iter().filter(|o| !o.start.feasible).count();
-    let done = outcomes.len();
-    let stopped = (done < runs.len()).then(|| {
-        if interrupted() {
+    let infeasible_starts = design.infeasible_starts;
+    let done = design.runs_done;
+    let stopped = design.stopped().map(|s| {
+        if s == Status::Interrupted {
             "interrupted"
         } else {
             "time limit"
         }
     });
-    let kept = ShardOutcomes::from_outcomes(outcomes, problem.keep);
     // A shard stopped early is not the slice `effopt merge` expects: no shard.json for it, and
     // none left over from an earlier run into the same folder.
     if spec.count > 1 && stopped.is_some() {
@@ -309,22 +317,15 @@ pub fn solve(
             restarts: problem.restarts,
             seed: problem.seed,
             problem_hash: fingerprint(&bytes),
-            outcomes: kept.clone(),
+            outcomes: design.kept.clone(),
         };
         if let Err(e) = write_json_atomic(out.join("shard.json"), &file) {
             eprintln!("error: {e}");
             return Outcome::Error;
         }
     }
-    let mut solution = multistart::select_merged(&kept);
-    solution.seconds = started.elapsed().as_secs_f64();
-    solution.stopped = stopped.map(|why| {
-        if why == "interrupted" {
-            Status::Interrupted
-        } else {
-            Status::TimeLimit
-        }
-    });
+    let runs_requested = design.runs_requested;
+    let solution = design.solution;
     let notes = incomplete_notes(&solution);
     let path = out.join("solution.json");
     if let Err(e) = write_json_atomic(&path, &solution) {
@@ -351,7 +352,7 @@ pub fn solve(
         eprintln!(
             "{label}: {} of {} runs done{}{} | {} failed, {} starts not QP-feasible | best {} | cost {} | max violation {} | {:.2} s\n  wrote {}",
             done,
-            runs.len(),
+            runs_requested,
             if spec.count > 1 { format!(" (shard {}/{})", spec.index, spec.count) } else { String::new() },
             stopped.map(|why| format!(", stopped early: {why}")).unwrap_or_default(),
             failed,

@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod cost;
+pub mod design;
 pub mod jaws;
 pub mod multistart;
 pub mod nlp;
@@ -11,8 +12,10 @@ pub mod quality;
 pub mod recheck;
 pub mod scale;
 pub mod solution;
+mod validate;
 pub mod verify;
 
+pub use design::{design, DesignSettings, GraspDesign, GraspError};
 pub use multistart::{RunOutcome, ShardOutcomes, ShardSpec, StartSettings};
 pub use nlp::{GraspNlp, GraspSettings};
 pub use solution::GraspSolution;

@@ -9,66 +9,7 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
-/// One step of a [`FieldPath`]: a table key or an array index.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Segment {
-    /// A key of a table (TOML) or object (JSON).
-    Key(String),
-    /// An index into an array, from 0.
-    Index(usize),
-}
-
-/// The path of a field inside a problem file, displayed as `steps[3].contacts[1].tangent`.
-///
-/// The empty path is the top level of the file and displays as `(top level)`.
-#[derive(Debug, Clone, PartialEq, Eq, Default)]
-pub struct FieldPath(pub Vec<Segment>);
-
-impl FieldPath {
-    /// The top level of the file.
-    pub fn root() -> Self {
-        Self(Vec::new())
-    }
-
-    /// This path extended by a table key.
-    pub fn key(&self, key: &str) -> Self {
-        let mut v = self.0.clone();
-        v.push(Segment::Key(key.to_owned()));
-        Self(v)
-    }
-
-    /// This path extended by an array index.
-    pub fn index(&self, i: usize) -> Self {
-        let mut v = self.0.clone();
-        v.push(Segment::Index(i));
-        Self(v)
-    }
-
-    /// The segments, outermost first.
-    pub fn segments(&self) -> &[Segment] {
-        &self.0
-    }
-}
-
-impl fmt::Display for FieldPath {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.0.is_empty() {
-            return f.write_str("(top level)");
-        }
-        for (i, s) in self.0.iter().enumerate() {
-            match s {
-                Segment::Key(k) => {
-                    if i > 0 {
-                        f.write_str(".")?;
-                    }
-                    f.write_str(k)?;
-                }
-                Segment::Index(j) => write!(f, "[{j}]")?,
-            }
-        }
-        Ok(())
-    }
-}
+pub use crate::problem::{FieldPath, Segment};
 
 /// A position in the file's text: 1-based line and 1-based column (in characters).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -210,27 +151,9 @@ impl LoadError {
     }
 }
 
-/// A validation failure before the file and location are attached.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Issue {
-    pub(crate) field: FieldPath,
-    pub(crate) problem: String,
-    pub(crate) expected: String,
-}
-
-impl Issue {
-    pub(crate) fn new(
-        field: &FieldPath,
-        problem: impl Into<String>,
-        expected: impl Into<String>,
-    ) -> Self {
-        Self {
-            field: field.clone(),
-            problem: problem.into(),
-            expected: expected.into(),
-        }
-    }
-}
+/// A validation failure before the file and location are attached: the domain's own
+/// [`crate::problem::ProblemError`].
+pub(crate) type Issue = crate::problem::ProblemError;
 
 /// The known name closest to `word`, when it is close enough to be a likely typo.
 pub(crate) fn closest<'a>(word: &str, known: &[&'a str]) -> Option<&'a str> {

@@ -141,6 +141,13 @@ pub struct RunOutcome {
 impl RunOutcome {
     /// The outcome of run `run` of `problem` that produced nothing, failed for `why`.
     pub fn failed(problem: &GraspProblem, run: usize, why: impl Into<String>) -> Self {
+        let mut o = Self::failed_without_problem(run, why);
+        o.start.attempts = vec![0; problem.objects.len()];
+        o
+    }
+
+    /// [`RunOutcome::failed`] with an empty start report.
+    pub(crate) fn failed_without_problem(run: usize, why: impl Into<String>) -> Self {
         RunOutcome {
             run,
             status: Status::Failed,
@@ -157,7 +164,7 @@ impl RunOutcome {
             geometry_seconds: 0.0,
             start: StartReport {
                 feasible: false,
-                attempts: vec![0; problem.objects.len()],
+                attempts: Vec::new(),
                 infeasible_objects: Vec::new(),
             },
             failure: Some(why.into()),

@@ -107,7 +107,7 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
         .enumerate()
         .map(|(i, o)| design_object(o, &opath.index(i), ctx))
         .collect::<Result<Vec<_>, Issue>>()?;
-    Ok(GraspProblem {
+    let problem = GraspProblem {
         name: raw.name.clone(),
         friction,
         preload,
@@ -119,7 +119,11 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
         keep: keep as usize,
         seed: seed as u64,
         objects,
-    })
+    };
+    // The domain's own invariants (all met by the checks above; kept as the single statement
+    // of what a grasp problem must satisfy).
+    problem.validate()?;
+    Ok(problem)
 }
 
 fn physics(
