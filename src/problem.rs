@@ -174,3 +174,36 @@ pub(crate) fn count_in(
     let clamp = |x: usize| i64::try_from(x).unwrap_or(i64::MAX);
     int_in(clamp(v), clamp(lo), clamp(hi), path, what).map(|_| v)
 }
+
+/// The error for a number that is not finite (`finite == false`) or above
+/// [`crate::io::MAX_MAGNITUDE`] (the file loader's words for such a number anywhere in a file).
+pub(crate) fn out_of_range(path: &FieldPath, finite: bool) -> ProblemError {
+    let max = crate::io::MAX_MAGNITUDE;
+    if finite {
+        ProblemError::new(
+            path,
+            format!("the number's magnitude is above {max:e}, where squares and sums of coordinates overflow"),
+            format!("a number between -{max:e} and {max:e} (units are arbitrary: rescale the problem)"),
+        )
+    } else {
+        ProblemError::new(
+            path,
+            "the number is NaN or infinite",
+            "a finite number (TOML's nan and inf are not accepted)",
+        )
+    }
+}
+
+/// Every entry a number a problem file may hold: finite, magnitude at most
+/// [`crate::io::MAX_MAGNITUDE`] (the path of the first that is not gets its index).
+pub(crate) fn numbers<const N: usize>(v: [f64; N], path: &FieldPath) -> Result<(), ProblemError> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(out_of_range(&path.index(i), false));
+        }
+        if x.abs() > crate::io::MAX_MAGNITUDE {
+            return Err(out_of_range(&path.index(i), true));
+        }
+    }
+    Ok(())
+}

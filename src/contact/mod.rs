@@ -77,6 +77,7 @@ pub(crate) mod pairs;
 pub mod problem;
 pub mod samples;
 pub mod solution;
+pub(crate) mod validate;
 pub mod verify;
 
 use thiserror::Error;
@@ -95,13 +96,12 @@ use layout::{LayoutError, ReducedOptions};
 
 /// Errors of the contact module.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum ContactError {
-    /// The problem violates an invariant of [`ContactProblem`].
-    #[error("invalid contact problem: {reason}")]
-    InvalidProblem {
-        /// Which invariant.
-        reason: String,
-    },
+    /// The problem violates an invariant of [`ContactProblem`] ([`ContactProblem::validate`];
+    /// the message is the file loader's: the field, what is wrong, what was expected).
+    #[error("invalid contact problem: {0}")]
+    InvalidProblem(#[from] crate::problem::ProblemError),
     /// `initial_guess` does not have `N_t + 1` poses.
     #[error("initial_guess has {got} poses, expected N_t + 1 = {expected}")]
     InitialGuessLength {
@@ -260,7 +260,9 @@ pub struct ContactOutcome {
 /// Solves `problem` (Problem (2.3)) and returns the contract's solution.
 ///
 /// # Errors
-/// See [`ContactError`]; a solve that ends without converging is not an error (its status
+/// [`ContactError::InvalidProblem`] for a problem that fails [`ContactProblem::validate`]
+/// (with the file loader's message); see [`ContactError`] for the others. A solve that ends
+/// without converging is not an error (its status
 /// says so).
 pub fn solve(
     problem: &ContactProblem,
@@ -268,41 +270,6 @@ pub fn solve(
     observer: Option<&mut dyn Observer>,
 ) -> Result<ContactSolution, ContactError> {
     solve_with_costs(problem, options, Vec::new(), observer).map(|o| o.solution)
-}
-
-fn validate(problem: &ContactProblem) -> Result<(), ContactError> {
-    let bad = |reason: String| Err(ContactError::InvalidProblem { reason });
-    if problem.steps.len() < 2 {
-        return bad(format!(
-            "{} steps given, at least 2 needed",
-            problem.steps.len()
-        ));
-    }
-    let n_c = problem.num_contacts();
-    if n_c == 0 {
-        return bad("no contacts at step 0".into());
-    }
-    if problem.effector.dofs.count() == 0 {
-        return bad("the effector has no DOFs".into());
-    }
-    for (k, s) in problem.steps.iter().enumerate() {
-        if s.contacts.len() != n_c {
-            return bad(format!(
-                "step {k} has {} contacts, step 0 has {n_c}",
-                s.contacts.len()
-            ));
-        }
-        if k > 0 && !(s.h > 0.0 && s.h.is_finite()) {
-            return bad(format!("step {k} has h = {}, must be > 0", s.h));
-        }
-        if s.contacts
-            .iter()
-            .any(|c| c.tangent_o.norm().is_nan() || c.tangent_o.norm() <= 0.0)
-        {
-            return bad(format!("step {k} has a zero contact tangent"));
-        }
-    }
-    Ok(())
 }
 
 /// [`solve`] with extra user cost terms (`(weight, term)`, added to the problem's own) and the
@@ -316,6 +283,6 @@ pub fn solve_with_costs(
     extra: Vec<(f64, &dyn CostFunction)>,
     observer: Option<&mut dyn Observer>,
 ) -> Result<ContactOutcome, ContactError> {
-    validate(problem)?;
+    problem.validate()?;
     driver::solve_problem(problem, options, extra, observer)
 }

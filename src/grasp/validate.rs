@@ -2,7 +2,7 @@
 //! typed problem with the file loader's messages: [`GraspProblem::validate`].
 
 use crate::grasp::problem::{GraspObject, GraspProblem, Jaw};
-use crate::problem::{count_in, finite_all, non_negative, positive, FieldPath, ProblemError};
+use crate::problem::{count_in, non_negative, numbers, positive, FieldPath, ProblemError};
 
 /// The largest `restarts` [`GraspProblem::validate`] accepts: the file loader's default
 /// `Limits::max_restarts`.
@@ -25,7 +25,7 @@ impl GraspProblem {
         let root = FieldPath::root();
         non_negative(self.friction, &root.key("friction"), "friction coefficient")?;
         positive(self.preload, &root.key("preload"), "preload")?;
-        finite_all(self.wrench, &root.key("wrench"))?;
+        numbers(self.wrench, &root.key("wrench"))?;
         non_negative(self.cost_weight, &root.key("cost_weight"), "cost weight")?;
         count_in(
             self.restarts,
@@ -51,7 +51,7 @@ impl GraspProblem {
         }
         for (i, o) in self.objects.iter().enumerate() {
             let path = opath.index(i);
-            finite_all(o.pose.to_array(), &path.key("pose"))?;
+            numbers(o.pose.to_array(), &path.key("pose"))?;
             validate_object(&o.object, &path)?;
             if o.t_given.len() != o.object.contacts.len() {
                 return Err(ProblemError::new(

@@ -315,19 +315,7 @@ pub const MAX_MAGNITUDE: f64 = 1e150;
 
 /// The issue for a number that is not finite (`finite == false`) or above [`MAX_MAGNITUDE`].
 fn out_of_range_issue(path: &FieldPath, finite: bool) -> Issue {
-    if finite {
-        Issue::new(
-            path,
-            format!("the number's magnitude is above {MAX_MAGNITUDE:e}, where squares and sums of coordinates overflow"),
-            format!("a number between -{MAX_MAGNITUDE:e} and {MAX_MAGNITUDE:e} (units are arbitrary: rescale the problem)"),
-        )
-    } else {
-        Issue::new(
-            path,
-            "the number is NaN or infinite",
-            "a finite number (TOML's nan and inf are not accepted)",
-        )
-    }
+    crate::problem::out_of_range(path, finite)
 }
 
 /// The first float that is NaN, infinite or above [`MAX_MAGNITUDE`] (depth first, in key

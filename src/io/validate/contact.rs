@@ -69,14 +69,19 @@ pub(crate) fn contact_problem(
         Some(s) => solver(s, &root.key("solver"), ctx, steps.len(), n_c, &effector)?,
         None => SolverSpec::default(),
     };
-    Ok(ContactProblem {
+    let problem = ContactProblem {
         name: raw.name.clone(),
         effector,
         steps,
         obstacles,
         cost,
         solver,
-    })
+    };
+    // The domain's own invariants, with the same limits and tolerances (all met by the checks
+    // above, which name a shorthand file's own fields; kept as the single statement of what a
+    // contact problem must satisfy).
+    problem.validate_with(ctx.limits, ctx.tol)?;
+    Ok(problem)
 }
 
 fn effector(raw: &RawEffector, path: &FieldPath, _ctx: &Ctx<'_>) -> Result<EffectorSpec, Issue> {

@@ -12,8 +12,9 @@
 
 use nalgebra::{Point2, Vector2};
 
-use super::shape::{check_contact, unit};
+use super::shape::unit;
 use super::{finite_all, int_in};
+use crate::contact::validate::check_contact;
 use crate::contact::Contact;
 use crate::geometry::Polygon;
 use crate::io::error::{FieldPath, Issue};
