@@ -100,17 +100,7 @@ pub fn union_regions(regions: &[Region]) -> Vec<Region> {
 }
 
 fn inside(p: &Point2<f64>, verts: &[Point2<f64>]) -> bool {
-    let n = verts.len();
-    let mut c = false;
-    let mut j = n.wrapping_sub(1);
-    for i in 0..n {
-        let (a, b) = (verts[j], verts[i]);
-        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
-            c = !c;
-        }
-        j = i;
-    }
-    c
+    crate::geometry::polygon::winds_around(verts, p)
 }
 
 /// A vertex of the closed loop that a cleaning may drop: its triangle with its neighbours has a

@@ -5,6 +5,7 @@ use thiserror::Error;
 
 /// Why a vertex list is not a simple polygon.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum PolygonError {
     /// Fewer than three vertices.
     #[error("a polygon needs at least 3 vertices, got {0}")]
@@ -172,6 +173,12 @@ impl Polygon {
         Ok(Self { vertices, reversed })
     }
 
+    /// Whether `p` is inside the polygon ([`winds_around`]; a point on the boundary may land
+    /// on either side).
+    pub fn contains(&self, p: &Point2<f64>) -> bool {
+        winds_around(&self.vertices, p)
+    }
+
     /// The vertices, counter-clockwise.
     pub fn vertices(&self) -> &[Point2<f64>] {
         &self.vertices
@@ -287,6 +294,24 @@ pub fn boundary_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {
     (0..n)
         .map(|i| segment_distance(p, &l[i], &l[(i + 1) % n]))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// Whether the closed loop `l` (either orientation, its last vertex joined to its first) winds
+/// around `p` an odd number of times: the crossing-number test, the one point-in-polygon test
+/// of the crate. Points exactly on the boundary may land on either side (a measure-zero set).
+#[inline]
+pub fn winds_around(l: &[Point2<f64>], p: &Point2<f64>) -> bool {
+    let n = l.len();
+    let mut inside = false;
+    let mut j = n.wrapping_sub(1);
+    for i in 0..n {
+        let (a, b) = (l[j], l[i]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            inside = !inside;
+        }
+        j = i;
+    }
+    inside
 }
 
 /// The 2D cross product `u_x v_y - u_y v_x`.

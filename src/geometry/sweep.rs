@@ -14,6 +14,7 @@ use thiserror::Error;
 
 /// Why a sweep could not be formed.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SweepError {
     /// The direction or the distance is not finite, or the distance is negative.
     #[error("sweep direction and distance must be finite and the distance non-negative")]

@@ -18,4 +18,5 @@ pub mod verify;
 pub use design::{design, DesignSettings, GraspDesign, GraspError};
 pub use multistart::{RunOutcome, ShardOutcomes, ShardSpec, StartSettings};
 pub use nlp::{GraspNlp, GraspSettings};
+pub use problem::GraspProblem;
 pub use solution::GraspSolution;

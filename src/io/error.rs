@@ -59,6 +59,7 @@ impl fmt::Display for At<'_> {
 /// The `Display` text is meant for the person who wrote the file: it names the file, the field,
 /// the line and column when known, what is wrong and what to write instead.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum LoadError {
     /// The file could not be read (missing, unreadable, not UTF-8).
     #[error("{}: cannot read the problem file: {source}", file.display())]

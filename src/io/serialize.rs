@@ -26,6 +26,7 @@ use crate::grasp::problem::{GraspObject, GraspProblem, GraspQualityProblem, Grip
 
 /// Why a problem could not be written.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum WriteProblemError {
     /// A number of the problem is NaN or infinite, which no problem file may hold.
     #[error("the problem holds a non-finite number at {field}; a problem file holds finite numbers only")]
@@ -46,6 +47,7 @@ pub enum WriteProblemError {
 
 /// Why `expand_problem` failed.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum ExpandError {
     /// The file could not be loaded.
     #[error(transparent)]

@@ -10,6 +10,7 @@ use thiserror::Error;
 
 /// Why a result file could not be written. The target is left as it was.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum IoError {
     /// The temporary file could not be created (missing directory, no permission, disk full).
     #[error("{}: cannot create a temporary file in {}: {source}", target.display(), dir.display())]

@@ -35,6 +35,7 @@ static SOLVE_LOCK: Mutex<()> = Mutex::new(());
 /// What went wrong before or around a solve (a solve that merely fails to converge is not an
 /// error: it is a [`SolveResult`] with its status).
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum SolverError {
     /// Ipopt rejected an option name or value.
     #[error("Ipopt rejected the option `{name}` = {value}{}: {message}", origin.as_deref().map(|o| format!(" ({o})")).unwrap_or_default())]

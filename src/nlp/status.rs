@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 /// Every return code of Ipopt 3.11's `ApplicationReturnStatus`, plus `Unknown` for a code
 /// outside the enum (the bindings use a newtype, so such a code is not undefined behaviour).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum IpoptStatus {
     /// `Solve_Succeeded` (0).
     SolveSucceeded,
@@ -116,6 +117,7 @@ impl IpoptStatus {
 /// The status written to solution files (the file contract's seven values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum Status {
     /// Met Ipopt's own tolerance (`Solve_Succeeded`), and the caller's exact check found every
     /// constraint within tolerance.
@@ -198,6 +200,7 @@ impl From<IpoptStatus> for Status {
 /// Which stopping rule ended a solve (the `rule` of a solution's `termination`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum StopRule {
     /// Ipopt met its tolerance `tol` (`Solve_Succeeded`).
     Tolerance,

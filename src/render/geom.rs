@@ -31,23 +31,7 @@ pub fn bounds_of<'a>(
     }))
 }
 
-/// Whether the closed loop `l` winds around `p` an odd number of times (ray crossing test).
-pub fn winds_around(l: &[Point2<f64>], p: &Point2<f64>) -> bool {
-    let n = l.len();
-    let mut inside = false;
-    for i in 0..n {
-        let (a, b) = (l[i], l[(i + 1) % n]);
-        if (a.y > p.y) != (b.y > p.y) {
-            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-            if x > p.x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
-pub use crate::geometry::polygon::{boundary_distance, segment_distance};
+pub use crate::geometry::polygon::{boundary_distance, segment_distance, winds_around};
 
 /// The signed distance from `p` to the simple loop `l`: negative inside, positive outside.
 pub fn signed_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {

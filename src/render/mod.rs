@@ -38,6 +38,7 @@ pub use svg::{Figure, PanelFrame};
 
 /// Why a figure or an export could not be made.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum RenderError {
     /// The solution does not match the problem (counts of steps, contacts or objects).
     #[error("the solution does not match the problem: {0}")]

@@ -27,6 +27,7 @@ use thiserror::Error;
 
 /// Why a layout could not map variables to a state.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum LayoutError {
     /// The continuity solve of the reduced parameterization failed at a step (Newton did not
     /// converge or the dependent unknowns are not determined there).

@@ -46,24 +46,11 @@ pub(crate) fn closest_on_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f6
     ((p - q).norm_squared(), t)
 }
 
-/// Crossing-number inside test of `p` against the closed loop `verts` (either orientation).
-/// Points exactly on the boundary may land on either side (a measure-zero set).
+/// Crossing-number inside test of `p` against the closed loop `verts` (either orientation):
+/// [`crate::geometry::polygon::winds_around`].
 #[inline]
 pub(crate) fn inside_loop(p: &Point2<f64>, verts: &[Point2<f64>]) -> bool {
-    let n = verts.len();
-    let mut inside = false;
-    let mut j = n - 1;
-    for i in 0..n {
-        let (a, b) = (verts[j], verts[i]);
-        if (a.y > p.y) != (b.y > p.y) {
-            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
-            if p.x < x {
-                inside = !inside;
-            }
-        }
-        j = i;
-    }
-    inside
+    crate::geometry::polygon::winds_around(verts, p)
 }
 
 /// Relative size (of the composite's extent) below which two boundary features count as

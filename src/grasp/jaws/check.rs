@@ -226,18 +226,13 @@ pub fn swept_objects(
         .collect()
 }
 
-/// The distance from `p` to the closed polyline `verts` (its boundary).
-pub fn boundary_distance(p: &Point2<f64>, verts: &[Point2<f64>]) -> f64 {
-    crate::geometry::polygon::boundary_distance(verts, p)
-}
-
-pub use crate::geometry::polygon::segment_distance;
+pub use crate::geometry::polygon::{boundary_distance, segment_distance};
 
 /// The distance from `p` to a region's boundary (outer loop and holes).
 pub(crate) fn region_boundary_distance(p: &Point2<f64>, region: &Region) -> f64 {
     region
         .loops()
-        .map(|l| boundary_distance(p, l))
+        .map(|l| boundary_distance(l, p))
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -290,7 +285,7 @@ pub fn check_jaw(
     let touches: Vec<ContactTouch> = contacts
         .iter()
         .map(|c| {
-            let gap = boundary_distance(&c.p_e, polygon.vertices());
+            let gap = boundary_distance(polygon.vertices(), &c.p_e);
             ContactTouch {
                 object: c.object,
                 contact: c.contact,
@@ -377,8 +372,8 @@ mod tests {
         assert_eq!(segment_distance(&Point2::new(3.0, 0.0), &a, &b), 1.0);
         assert_eq!(segment_distance(&Point2::new(-1.0, 0.0), &a, &a), 1.0);
         let sq = square(0.0, 0.0, 2.0);
-        assert!((boundary_distance(&Point2::new(0.5, 1.0), &sq) - 0.5).abs() < 1e-15);
-        assert!((boundary_distance(&Point2::new(3.0, 3.0), &sq) - 2f64.sqrt()).abs() < 1e-15);
+        assert!((boundary_distance(&sq, &Point2::new(0.5, 1.0)) - 0.5).abs() < 1e-15);
+        assert!((boundary_distance(&sq, &Point2::new(3.0, 3.0)) - 2f64.sqrt()).abs() < 1e-15);
     }
 
     #[test]

@@ -52,6 +52,7 @@ pub use check::{
 
 /// Errors of jaw construction and checking.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum JawError {
     /// Not one grasp per object.
     #[error("expected {expected} grasps (one per object), got {got}")]

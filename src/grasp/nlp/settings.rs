@@ -60,6 +60,7 @@ impl Default for GraspSettings {
 
 /// Errors while setting up the NLP.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum GraspNlpError {
     /// A grasp QP workspace could not be built.
     #[error("object {object}: {source}")]

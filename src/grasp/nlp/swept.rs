@@ -52,6 +52,7 @@ struct Generator {
 
 /// Why the outline could not be formed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum SweptError {
     /// The geometry kernel's sweep failed.
     #[error("sweep failed: {0}")]

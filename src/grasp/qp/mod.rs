@@ -88,6 +88,7 @@ use super::problem::GraspObject;
 
 /// Errors of the grasp QP.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum QpError {
     /// The object has no contacts.
     #[error("the object has no contacts")]
