@@ -142,14 +142,16 @@ fn typed_errors() {
             n_c: 1
         }))
     ));
+    // An initial guess of the wrong length is refused by ContactProblem::validate, with the
+    // file loader's message.
     p.solver.initial_guess = Some(vec![Pose::identity(); 3]);
-    assert!(matches!(
-        contact::solve(&p, &SolveOptions::default(), None),
-        Err(ContactError::InitialGuessLength {
-            expected: 5,
-            got: 3
-        })
-    ));
+    let e = contact::solve(&p, &SolveOptions::default(), None).unwrap_err();
+    assert!(matches!(e, ContactError::InvalidProblem(_)));
+    assert_eq!(
+        e.to_string(),
+        "invalid contact problem: solver.initial_guess: 3 poses given for 5 steps; expected \
+         N_t + 1 = 5 effector poses [x, y, theta], one per step"
+    );
     p.solver.initial_guess = None;
     let c = p.steps[2].contacts[0];
     p.steps[2].contacts.push(c);
