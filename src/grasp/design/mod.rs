@@ -14,7 +14,7 @@
 //! use effopt::grasp::design::{design, DesignSettings, Sequential};
 //! use effopt::io::{load_problem, Problem};
 //!
-//! let Ok(Problem::Grasp(problem)) = load_problem("problems/grasp-torque.toml".as_ref()) else {
+//! let Ok(Problem::Grasp(problem)) = load_problem("problems/grasp-torque.toml") else {
 //!     panic!("a grasp design problem");
 //! };
 //! let settings = DesignSettings::new().runs(4).seed(7);
