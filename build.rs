@@ -29,6 +29,9 @@ fn main() {
         Ok(lib) => lib,
         Err(e) => fail(&format!("could not find Ipopt through pkg-config ({e})")),
     };
+    // `effopt --version` names the Ipopt it was built against (Ipopt 3.11's C interface has
+    // no version query to ask at run time).
+    println!("cargo:rustc-env=EFFOPT_IPOPT_VERSION={}", lib.version);
     for path in &lib.link_paths {
         println!("cargo:rustc-link-search=native={}", path.display());
     }

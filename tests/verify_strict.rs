@@ -25,6 +25,11 @@ fn small_grasp(dir: &Path) -> PathBuf {
     path
 }
 
+/// Whether `problem` is a grasp design file.
+fn is_grasp(problem: &Path) -> bool {
+    std::fs::read_to_string(problem).is_ok_and(|t| t.contains("kind = \"grasp\""))
+}
+
 /// Solves `problem` into `dir/out` and returns the solution file.
 fn solve(problem: &Path, dir: &Path) -> PathBuf {
     let out = dir.join("out");
@@ -33,7 +38,13 @@ fn solve(problem: &Path, dir: &Path) -> PathBuf {
         .arg(problem)
         .arg("--out")
         .arg(&out)
-        .args(["--quiet", "--no-figures", "--jobs", "1"])
+        .args(["--quiet", "--no-figures"])
+        // --jobs applies to grasp problems only (a contact problem refuses it).
+        .args(if is_grasp(problem) {
+            &["--jobs", "1"][..]
+        } else {
+            &[][..]
+        })
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{o:?}");

@@ -1,37 +1,68 @@
-//! `effopt check PROBLEM... [--json]`: reads and validates problem files, prints one line per
-//! file (with `--json`, one JSON object per file, each on its own line).
+//! `effopt check PROBLEM... [--json] [--figure OUT.svg]`: reads and validates problem files,
+//! prints one line per file (with `--json`, one JSON object per file, each on its own line);
+//! `--figure` draws the one problem given before any solve (`effopt::render::preview`).
 
 use std::path::{Path, PathBuf};
 
-use effopt::io::{load_problem, LoadError, Problem};
+use effopt::io::{LoadError, Problem};
 use serde_json::{json, Value};
 
+use super::input::{self, Syntax};
 use super::Outcome;
 
 /// Arguments of `effopt check`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Problem files (`*.toml` or `*.json`).
+    /// Problem files (`*.toml` or `*.json`); `-` reads stdin (with `--format`).
     #[arg(required = true)]
     problems: Vec<PathBuf>,
+    /// The syntax of stdin (`-`), or of every file regardless of its extension.
+    #[arg(long, value_enum)]
+    format: Option<Syntax>,
     /// Print one JSON object per file on stdout (`valid`, `kind`, the counts; for an invalid
     /// file the error with its field, line and column).
     #[arg(long)]
     json: bool,
+    /// Draw the problem (one file, contact or grasp) into this SVG file: the object with
+    /// numbered vertices and edges, its motion and contacts, the obstacles; for grasp files
+    /// each object with the contacts coloured by jaw.
+    #[arg(long, value_name = "OUT.svg")]
+    figure: Option<PathBuf>,
 }
 
 /// Validates every file; exit 2 when any is invalid.
 pub fn run(args: &Args) -> Outcome {
+    if let Some(e) = input::stdin_twice(&args.problems) {
+        eprintln!("error: {e}");
+        return Outcome::InvalidInput;
+    }
+    if let Some(figure) = &args.figure {
+        if args.problems.len() != 1 {
+            eprintln!(
+                "error: --figure draws one problem; {} files were given",
+                args.problems.len()
+            );
+            return Outcome::InvalidInput;
+        }
+        if input::is_stdin(figure) {
+            eprintln!("error: --figure -: name an SVG file (the figure is not written to stdout)");
+            return Outcome::InvalidInput;
+        }
+    }
     let mut outcome = Outcome::Success;
     for path in &args.problems {
-        let loaded = load_problem(path);
+        let name = input::name(path);
+        let loaded = input::load(path, args.format).map(|(p, _)| p);
         if args.json {
-            println!("{}", report(path, &loaded));
+            println!("{}", report(&name, &loaded));
         }
         match loaded {
             Ok(problem) => {
                 if !args.json {
-                    println!("{}: ok, {}", path.display(), describe(&problem));
+                    println!("{}: ok, {}", name.display(), describe(&problem));
+                }
+                if let Some(figure) = &args.figure {
+                    outcome = write_preview(&problem, &name, figure);
                 }
             }
             Err(e) => {
@@ -41,6 +72,30 @@ pub fn run(args: &Args) -> Outcome {
         }
     }
     outcome
+}
+
+/// Draws `problem` into the SVG file `figure`: exit 2 for a kind without a preview, 1 when
+/// the file cannot be written.
+fn write_preview(problem: &Problem, name: &Path, figure: &Path) -> Outcome {
+    let options = effopt::render::FigureOptions::default();
+    let svg = match problem {
+        Problem::Contact(p) => effopt::render::contact_preview(p, &options).svg,
+        Problem::Grasp(p) => effopt::render::grasp_preview(p, &options).svg,
+        Problem::GraspQuality(_) => {
+            eprintln!(
+                "error: {}: --figure draws contact and grasp problems; a grasp-quality file has no preview",
+                name.display()
+            );
+            return Outcome::InvalidInput;
+        }
+    };
+    match effopt::io::write_bytes_atomic(figure, svg.as_bytes()) {
+        Ok(()) => Outcome::Success,
+        Err(e) => {
+            eprintln!("error: --figure: {e}");
+            Outcome::Error
+        }
+    }
 }
 
 /// The JSON report of one file.

@@ -5,8 +5,9 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use effopt::io::{expand_problem, ExpandError, Format, LoadOptions};
+use effopt::io::{write_problem, Format};
 
+use super::input::{self, Syntax};
 use super::Outcome;
 
 /// The output syntax of `effopt expand`.
@@ -21,11 +22,14 @@ pub enum OutFormat {
 /// Arguments of `effopt expand`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The problem file (`*.toml` or `*.json`).
+    /// The problem file (`*.toml` or `*.json`); `-` reads stdin.
     problem: PathBuf,
     /// The syntax written on stdout.
     #[arg(long, value_enum, default_value_t = OutFormat::Toml)]
     format: OutFormat,
+    /// The syntax of the input: needed for stdin (`-`), else the file's extension decides.
+    #[arg(long, value_enum)]
+    input_format: Option<Syntax>,
 }
 
 /// Loads the file and prints its canonical form on stdout; exit 2 when the file is invalid.
@@ -34,7 +38,14 @@ pub fn run(args: &Args) -> Outcome {
         OutFormat::Toml => Format::Toml,
         OutFormat::Json => Format::Json,
     };
-    match expand_problem(&args.problem, format, &LoadOptions::default()) {
+    let problem = match input::load(&args.problem, args.input_format) {
+        Ok((p, _)) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    match write_problem(&problem, format) {
         Ok(text) => {
             let mut out = std::io::stdout().lock();
             match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
@@ -45,12 +56,8 @@ pub fn run(args: &Args) -> Outcome {
                 }
             }
         }
-        Err(ExpandError::Load(e)) => {
-            eprintln!("error: {e}");
-            Outcome::InvalidInput
-        }
         Err(e) => {
-            eprintln!("error: {}: {e}", args.problem.display());
+            eprintln!("error: {}: {e}", input::name(&args.problem).display());
             Outcome::Error
         }
     }

@@ -12,6 +12,7 @@ mod check;
 mod expand;
 mod figures;
 mod grasp;
+mod input;
 mod observe;
 mod outdir;
 mod quality;
@@ -23,9 +24,18 @@ mod worker;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// `effopt --version`: the crate's version and the Ipopt version pkg-config reported when the
+/// binary was built (the library it links; Ipopt 3.11's C interface has no run-time query).
+const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (Ipopt ",
+    env!("EFFOPT_IPOPT_VERSION"),
+    ")"
+);
+
 /// Co-design the shape and motion of planar robot effectors by nonlinear programming.
 #[derive(Debug, Parser)]
-#[command(name = "effopt", version, about, long_about = None)]
+#[command(name = "effopt", version = VERSION, about, long_about = None)]
 pub struct Cli {
     /// The command to run.
     #[command(subcommand)]

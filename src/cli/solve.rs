@@ -14,9 +14,11 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use effopt::contact::{self, ContactProblem, SolveOptions};
-use effopt::io::{parse_str, read_problem_text, write_json_atomic, Format, Limits, Problem};
+use effopt::io::{write_json_atomic, Format, Problem};
 use effopt::nlp::Status;
+use serde_json::{json, Value};
 
+use super::input::{self, Syntax};
 use super::observe::{show_progress, SolveObserver, StopReason};
 use super::outdir::{self, OutputLock};
 use super::{terminal_safe, Outcome};
@@ -24,12 +26,20 @@ use super::{terminal_safe, Outcome};
 /// Arguments of `effopt solve`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Problem files (`*.toml` or `*.json`).
+    /// Problem files (`*.toml` or `*.json`); `-` reads stdin (with `--format`).
     #[arg(required = true)]
     pub problems: Vec<PathBuf>,
-    /// Output folder (created when missing).
+    /// The syntax of stdin (`-`), or of every file regardless of its extension.
+    #[arg(long, value_enum)]
+    pub format: Option<Syntax>,
+    /// Output folder (created when missing). Not `-`: a solve writes a folder of files; use
+    /// `--json` for the summary on stdout.
     #[arg(long, short)]
     pub out: PathBuf,
+    /// Print the summary as one JSON object on stdout (`problems`: per problem its file,
+    /// kind, status, numbers and the files written) instead of the lines on stderr.
+    #[arg(long)]
+    pub json: bool,
     /// Stop each solve after this many seconds (status `time_limit`, best iterate written); a
     /// grasp multi-start starts no run after it and writes the runs done (exit status 3).
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
@@ -95,39 +105,134 @@ fn parse_seconds(s: &str) -> Result<Duration, String> {
 
 /// One loaded problem, its file's text (read once) and where its outputs go.
 struct Job {
+    /// The name in messages (`<stdin>` for `-`).
     path: PathBuf,
     text: String,
+    format: Format,
     problem: Problem,
     out: PathBuf,
 }
 
-/// Reads the file once and validates it; the text is kept for the problem copy.
-fn load(path: &Path) -> Result<(Problem, String), effopt::io::LoadError> {
-    let format = Format::from_path(path).ok_or_else(|| effopt::io::LoadError::UnknownFormat {
-        file: path.to_owned(),
-    })?;
-    let text = read_problem_text(path, &Limits::default())?;
-    let problem = parse_str(&text, format, path)?;
-    Ok((problem, text))
+/// The first flag given that does not apply to a problem of this kind, as a message.
+fn inapplicable_flag(args: &Args, job: &Job) -> Option<String> {
+    let (kind, flags): (&str, Vec<(&str, bool)>) = match job.problem {
+        Problem::Contact(_) => (
+            "contact",
+            vec![
+                ("--jobs", args.jobs.is_some()),
+                ("--shard", args.shard.is_some()),
+                ("--jaw-keepout", args.jaw_keepout),
+            ],
+        ),
+        Problem::Grasp(_) => (
+            "grasp",
+            vec![
+                ("--smoothed-first", args.smoothed_first.is_some()),
+                ("--ipopt-options", args.ipopt_options.is_some()),
+            ],
+        ),
+        Problem::GraspQuality(_) => return None,
+    };
+    let (flag, _) = flags.into_iter().find(|(_, given)| *given)?;
+    let applies = if kind == "contact" {
+        "grasp problems only"
+    } else {
+        "contact problems only"
+    };
+    Some(format!(
+        "{}: {flag} applies to {applies}, and this is a {kind} problem; leave it out (or solve the kinds separately)",
+        job.path.display()
+    ))
+}
+
+/// The JSON summary of one contact solve.
+fn contact_summary(
+    job: &Job,
+    solution: &effopt::contact::solution::ContactSolution,
+    detail: &str,
+    files: &[PathBuf],
+) -> Value {
+    json!({
+        "file": job.path.display().to_string(),
+        "kind": "contact",
+        "status": solution.status.to_string(),
+        "objective": solution.objective,
+        "iterations": solution.iterations,
+        "seconds": solution.seconds,
+        "max_violation": solution.max_violation,
+        "detail": detail,
+        "out": job.out.display().to_string(),
+        "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+    })
+}
+
+/// The JSON summary of one grasp solve, from the solution file it wrote (when it did).
+fn grasp_summary(job: &Job) -> Value {
+    let path = job.out.join("solution.json");
+    let solution: Option<effopt::grasp::solution::GraspSolution> =
+        super::figures::read_json(&path).ok();
+    let mut v = json!({
+        "file": job.path.display().to_string(),
+        "kind": "grasp",
+        "out": job.out.display().to_string(),
+    });
+    if let Some(s) = solution {
+        let best = s.usable_best();
+        v["status"] = json!(best.map_or_else(
+            || s.solutions
+                .first()
+                .map_or("failed".to_owned(), |g| g.status.to_string()),
+            |g| g.status.to_string()
+        ));
+        v["cost"] = json!(best.map(|g| g.cost));
+        v["runs"] = json!(s.runs);
+        v["kept"] = json!(s.solutions.len());
+        v["seconds"] = json!(s.seconds);
+        v["stopped"] = json!(s.stopped.map(|st| st.to_string()));
+        v["solution"] = json!(path.display().to_string());
+    } else {
+        v["status"] = json!("failed");
+        v["reason"] = json!("no solution file was written");
+    }
+    v
 }
 
 /// Solves every problem; exit 2 when any file is invalid (nothing solved), 3 when any solve
 /// ended without a solution, 1 when an output could not be written.
 pub fn run(args: &Args) -> Outcome {
+    if input::is_stdin(&args.out) {
+        eprintln!(
+            "error: --out -: a solve writes a folder (solution.json, the figures, a copy of the problem), not a stream; name a folder, and add --json for the summary on stdout"
+        );
+        return Outcome::InvalidInput;
+    }
+    if args.json && args.verbose {
+        eprintln!(
+            "error: --verbose prints Ipopt's iteration lines on stdout, where --json writes one JSON object; leave one of them out"
+        );
+        return Outcome::InvalidInput;
+    }
+    if let Some(e) = input::stdin_twice(&args.problems) {
+        eprintln!("error: {e}");
+        return Outcome::InvalidInput;
+    }
     super::use_linear_solver(args.linear_solver, args.verbose);
     let mut jobs = Vec::with_capacity(args.problems.len());
     let mut invalid = false;
     for path in &args.problems {
-        match load(path) {
-            Ok((problem, text)) => {
+        match input::load(path, args.format) {
+            Ok((problem, read)) => {
                 let out = if args.problems.len() == 1 {
                     args.out.clone()
+                } else if input::is_stdin(path) {
+                    args.out.join("stdin")
                 } else {
                     args.out.join(path.file_stem().unwrap_or(path.as_os_str()))
                 };
                 jobs.push(Job {
-                    path: path.clone(),
-                    text,
+                    path: read.name,
+                    text: read.text,
+                    format: read.format,
                     problem,
                     out,
                 });
@@ -164,14 +269,11 @@ pub fn run(args: &Args) -> Outcome {
         );
         return Outcome::InvalidInput;
     }
+    if let Some(e) = jobs.iter().find_map(|j| inapplicable_flag(args, j)) {
+        eprintln!("error: {e}");
+        return Outcome::InvalidInput;
+    }
     if let Some(file) = &args.ipopt_options {
-        if let Some(job) = jobs.iter().find(|j| matches!(j.problem, Problem::Grasp(_))) {
-            eprintln!(
-                "error: {}: --ipopt-options applies to contact problems only (a grasp multi-start sets its own options)",
-                job.path.display()
-            );
-            return Outcome::InvalidInput;
-        }
         if let Err(e) = std::fs::File::open(file) {
             eprintln!(
                 "error: --ipopt-options {}: cannot read: {e}",
@@ -193,9 +295,14 @@ pub fn run(args: &Args) -> Outcome {
         }
     }
     let mut outcome = Outcome::Success;
+    let mut summaries = Vec::with_capacity(jobs.len());
     for (job, lock) in jobs.iter().zip(&locks) {
         let result = match &job.problem {
-            Problem::Contact(p) => solve_contact(args, job, lock, p),
+            Problem::Contact(p) => {
+                let (result, summary) = solve_contact(args, job, lock, p);
+                summaries.push(summary);
+                result
+            }
             Problem::Grasp(p) => match prepare_output(job, lock) {
                 Ok(copy) => {
                     let jobs = args.jobs.unwrap_or_else(|| {
@@ -211,10 +318,18 @@ pub fn run(args: &Args) -> Outcome {
                     };
                     // The workers and the shard's fingerprint read the copy: the problem
                     // file itself is read once (it may be a FIFO).
-                    super::grasp::solve(&copy, p, &job.out, &options)
+                    let result = super::grasp::solve(&copy, p, &job.out, &options);
+                    summaries.push(grasp_summary(job));
+                    result
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
+                    summaries.push(json!({
+                        "file": job.path.display().to_string(),
+                        "kind": "grasp",
+                        "status": "failed",
+                        "reason": e,
+                    }));
                     Outcome::Error
                 }
             },
@@ -225,6 +340,9 @@ pub fn run(args: &Args) -> Outcome {
         if super::observe::interrupted() {
             break;
         }
+    }
+    if args.json {
+        println!("{}", json!({ "problems": summaries }));
     }
     outcome
 }
@@ -248,12 +366,10 @@ fn worst(a: Outcome, b: Outcome) -> Outcome {
 /// returns the copy's path.
 fn prepare_output(job: &Job, lock: &OutputLock) -> Result<PathBuf, String> {
     outdir::remove_earlier_outputs(&job.out, lock)?;
-    let ext = job
-        .path
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("toml")
-        .to_ascii_lowercase();
+    let ext = match job.format {
+        Format::Toml => "toml",
+        Format::Json => "json",
+    };
     let copy = job.out.join(format!("problem.{ext}"));
     write_bytes_atomic(&copy, job.text.as_bytes())?;
     Ok(copy)
@@ -292,10 +408,24 @@ fn contact_detail(o: &contact::ContactOutcome) -> String {
     s
 }
 
-fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactProblem) -> Outcome {
+/// Solves one contact problem; returns the outcome and the problem's JSON summary.
+fn solve_contact(
+    args: &Args,
+    job: &Job,
+    lock: &OutputLock,
+    problem: &ContactProblem,
+) -> (Outcome, Value) {
+    let failed = |reason: String| {
+        json!({
+            "file": job.path.display().to_string(),
+            "kind": "contact",
+            "status": "failed",
+            "reason": reason,
+        })
+    };
     if let Err(e) = prepare_output(job, lock) {
         eprintln!("error: {e}");
-        return Outcome::Error;
+        return (Outcome::Error, failed(e));
     }
     let label = terminal_safe(
         &problem
@@ -323,7 +453,7 @@ fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactPro
         }
         Err(e) => {
             eprintln!("error: {}: {e}", job.path.display());
-            return Outcome::Error;
+            return (Outcome::Error, failed(e.to_string()));
         }
     };
     if solution.status == Status::Interrupted
@@ -334,7 +464,7 @@ fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactPro
     let path = job.out.join("solution.json");
     if let Err(e) = write_json_atomic(&path, &solution) {
         eprintln!("error: {e}");
-        return Outcome::Error;
+        return (Outcome::Error, failed(e.to_string()));
     }
     // The figures stop on the same signals as the solve and within `--time-limit` of their
     // own start; after a solve stopped by a signal none are made (the user asked to stop).
@@ -345,7 +475,10 @@ fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactPro
         let stop = super::figures::StopCheck::new(args.time_limit);
         super::figures::write_contact_figures(problem, &solution, &job.out, &stop)
     };
-    if !args.quiet {
+    let mut files = vec![path.clone()];
+    files.extend(figures.iter().flatten().cloned());
+    let summary = contact_summary(job, &solution, &detail, &files);
+    if !args.quiet && !args.json {
         eprintln!(
             "{label}: {} | objective {:.6e} | {} iterations | {:.3} s | max violation {:.2e}\n  {detail}\n  wrote {}",
             solution.status,
@@ -365,11 +498,12 @@ fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactPro
     if let Err(e) = figures {
         // solution.json is written; the figures are not: a failed write is an error.
         eprintln!("error: {}: no figures: {e}", job.path.display());
-        return Outcome::Error;
+        return (Outcome::Error, summary);
     }
-    if solution.status.is_usable() {
+    let outcome = if solution.status.is_usable() {
         Outcome::Success
     } else {
         Outcome::NoSolution
-    }
+    };
+    (outcome, summary)
 }

@@ -14,23 +14,38 @@ use effopt::grasp::nlp::GraspSettings;
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::recheck::recheck_design;
 use effopt::grasp::solution::GraspSolution;
-use effopt::io::{load_problem, Problem};
+use effopt::io::Problem;
+use serde_json::{json, Value};
 
+use super::input::{self, Syntax};
 use super::Outcome;
 
 /// Arguments of `effopt verify`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The problem file.
+    /// The problem file; `-` reads stdin (with `--format`).
     problem: PathBuf,
     /// The solution file written by `effopt solve` (`solution.json`).
     solution: PathBuf,
+    /// The syntax of the problem read from stdin (`-`), or of the file regardless of its
+    /// extension.
+    #[arg(long, value_enum)]
+    format: Option<Syntax>,
+    /// Print one JSON object on stdout instead of the table: `passed`, the tolerance, each
+    /// family's worst violation, the recomputed and written numbers and the mismatches.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Prints `value` as one line of JSON on stdout.
+fn print_json(value: &Value) {
+    println!("{value}");
 }
 
 /// Verifies the solution; see the module docs for the exit statuses.
 pub fn run(args: &Args) -> Outcome {
-    let problem = match load_problem(&args.problem) {
-        Ok(p) => p,
+    let problem = match input::load(&args.problem, args.format) {
+        Ok((p, _)) => p,
         Err(e) => {
             eprintln!("error: {e}");
             return Outcome::InvalidInput;
@@ -61,12 +76,6 @@ pub fn run(args: &Args) -> Outcome {
                 ("fixed DOFs", v.fixed_dofs),
                 ("surfaces vs poses", v.surfaces),
             ];
-            for (name, value) in rows {
-                println!(
-                    "{name:<24} {value:>10.3e}  {}",
-                    if value <= tol { "ok" } else { "VIOLATED" }
-                );
-            }
             let mut mismatches = Vec::new();
             // The written max_violation is the contract's (continuity, -phi, rates); the
             // largest row above also counts the consistency checks.
@@ -96,22 +105,51 @@ pub fn run(args: &Args) -> Outcome {
                     solution.status
                 ));
             }
-            println!(
-                "{:<24} {:>10.3e}  {}  (largest row; tolerance {tol:.1e})",
-                "largest violation",
-                v.largest(),
-                if passed { "ok" } else { "VIOLATED" }
-            );
-            println!(
-                "{:<24} {:>10.3e}  (written {:.3e})",
-                "max_violation", recomputed, solution.max_violation
-            );
-            println!(
-                "{:<24} {:>10.3e}  (written {:.3e})",
-                "objective", v.objective, solution.objective
-            );
-            for m in &mismatches {
-                println!("MISMATCH: {m}");
+            if args.json {
+                let families: serde_json::Map<String, Value> = rows
+                    .iter()
+                    .map(|(name, value)| {
+                        (
+                            (*name).to_owned(),
+                            json!({ "violation": value, "passed": *value <= tol }),
+                        )
+                    })
+                    .collect();
+                print_json(&json!({
+                    "kind": "contact",
+                    "passed": passed && mismatches.is_empty(),
+                    "tolerance": tol,
+                    "status": solution.status.to_string(),
+                    "families": families,
+                    "largest_violation": v.largest(),
+                    "max_violation": { "recomputed": recomputed, "written": solution.max_violation },
+                    "objective": { "recomputed": v.objective, "written": solution.objective },
+                    "mismatches": mismatches,
+                }));
+            } else {
+                for (name, value) in rows {
+                    println!(
+                        "{name:<24} {value:>10.3e}  {}",
+                        if value <= tol { "ok" } else { "VIOLATED" }
+                    );
+                }
+                println!(
+                    "{:<24} {:>10.3e}  {}  (largest row; tolerance {tol:.1e})",
+                    "largest violation",
+                    v.largest(),
+                    if passed { "ok" } else { "VIOLATED" }
+                );
+                println!(
+                    "{:<24} {:>10.3e}  (written {:.3e})",
+                    "max_violation", recomputed, solution.max_violation
+                );
+                println!(
+                    "{:<24} {:>10.3e}  (written {:.3e})",
+                    "objective", v.objective, solution.objective
+                );
+                for m in &mismatches {
+                    println!("MISMATCH: {m}");
+                }
             }
             if passed && mismatches.is_empty() {
                 Outcome::Success
@@ -126,7 +164,7 @@ pub fn run(args: &Args) -> Outcome {
             );
             Outcome::InvalidInput
         }
-        Problem::Grasp(problem) => verify_grasp_solution(&problem, &args.solution),
+        Problem::Grasp(problem) => verify_grasp_solution(&problem, &args.solution, args.json),
     }
 }
 
@@ -135,7 +173,7 @@ pub fn run(args: &Args) -> Outcome {
 /// re-solved, the jaw polygons against every object, and every written number (cost, quality
 /// per object, `max_violation`, status, `complete`) recomputed. Exit 0 when every kept design
 /// passes and matches, 3 when one does not, 2 when a design does not fit the problem's shape.
-fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outcome {
+fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path, as_json: bool) -> Outcome {
     let solution: GraspSolution = match super::figures::read_json(path) {
         Ok(s) => s,
         Err(e) => {
@@ -144,11 +182,21 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outc
         }
     };
     if solution.solutions.is_empty() {
-        println!("no gripper to verify: every run failed");
+        if as_json {
+            print_json(&json!({
+                "kind": "grasp",
+                "passed": false,
+                "designs": [],
+                "reason": "no gripper to verify: every run failed",
+            }));
+        } else {
+            println!("no gripper to verify: every run failed");
+        }
         return Outcome::NoSolution;
     }
     let nlp = GraspSettings::default();
     let mut all_passed = true;
+    let mut designs = Vec::new();
     for (rank, s) in solution.solutions.iter().enumerate() {
         let check = match recheck_design(problem, s, &nlp) {
             Ok(c) => c,
@@ -164,6 +212,47 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outc
         let v = &check.verification;
         let passed = check.passed();
         all_passed &= passed;
+        let families = [
+            ("contact clearance (3.3)", &v.contact_clearance),
+            ("edge positions", &v.edge_positions),
+            ("grasp feasibility (3.1)", &v.grasp_feasibility),
+            ("torque robustness (3.5)", &v.torque_robustness),
+            ("jaw contacts", &v.jaw_contacts),
+            ("jaw penetration", &v.jaw_penetration),
+            ("jaw interpenetration", &v.jaw_interpenetration),
+        ];
+        if as_json {
+            let rows: serde_json::Map<String, Value> = families
+                .iter()
+                .filter_map(|(name, family)| {
+                    family.as_ref().map(|f| {
+                        (
+                            (*name).to_owned(),
+                            json!({
+                                "violation": f.violation,
+                                "passed": f.passed,
+                                "counted": f.counted,
+                            }),
+                        )
+                    })
+                })
+                .collect();
+            designs.push(json!({
+                "rank": rank + 1,
+                "run": s.run,
+                "status": s.status.to_string(),
+                "complete": s.complete,
+                "passed": passed,
+                "max_violation": v.max_violation,
+                "tolerance": v.tolerance,
+                "length_unit": check.length,
+                "families": rows,
+                "jaws": s.jaws.is_some(),
+                "errors": v.errors.iter().map(|e| e.to_string()).collect::<Vec<_>>(),
+                "mismatches": check.mismatches,
+            }));
+            continue;
+        }
         println!(
             "gripper {} (run {}, {}{}): {} (largest violation {:.3e}, tolerance {:.1e}; lengths in units of {:.6e})",
             rank + 1,
@@ -175,15 +264,6 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outc
             v.tolerance,
             check.length
         );
-        let families = [
-            ("contact clearance (3.3)", &v.contact_clearance),
-            ("edge positions", &v.edge_positions),
-            ("grasp feasibility (3.1)", &v.grasp_feasibility),
-            ("torque robustness (3.5)", &v.torque_robustness),
-            ("jaw contacts", &v.jaw_contacts),
-            ("jaw penetration", &v.jaw_penetration),
-            ("jaw interpenetration", &v.jaw_interpenetration),
-        ];
         for (name, family) in families {
             if let Some(f) = family {
                 println!(
@@ -210,6 +290,13 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path) -> Outc
         for m in &check.mismatches {
             println!("  MISMATCH: {m}");
         }
+    }
+    if as_json {
+        print_json(&json!({
+            "kind": "grasp",
+            "passed": all_passed,
+            "designs": designs,
+        }));
     }
     if all_passed {
         Outcome::Success

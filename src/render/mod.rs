@@ -17,6 +17,7 @@ pub mod export;
 pub mod geom;
 pub mod grasp;
 pub mod motion;
+pub mod preview;
 pub mod profile;
 pub mod svg;
 
@@ -31,6 +32,7 @@ pub use export::{dxf, stl_binary, svg_outline};
 pub use geom::Region;
 pub use grasp::{check_jaws, grasp_figure, jaw_profiles};
 pub use motion::contact_motion_figure;
+pub use preview::{contact_preview, grasp_preview};
 pub use profile::{
     check_profile, effector_profile, effector_profile_until, Profile, ProfileOptions, ProfileReport,
 };
