@@ -25,14 +25,14 @@ fn expand(file: &str, format: &str) -> String {
 fn expand_prints_a_canonical_file_equal_to_the_shorthand() {
     let dir = tempfile::tempdir().unwrap();
     for file in [
-        "problems/cam-short.toml",
-        "problems/box-tipping-short.toml",
+        "problems/cam.toml",
+        "problems/box-tipping.toml",
         "problems/grasp-torque.toml",
     ] {
         let original = load_problem(file).unwrap();
         for (format, ext) in [("toml", "toml"), ("json", "json")] {
             let text = expand(file, format);
-            if file.ends_with("short.toml") {
+            if file.contains("/cam") || file.contains("/box") {
                 assert!(text.contains("steps") && !text.contains("motion"), "{text}");
             }
             let path = dir.path().join(format!("expanded.{ext}"));
@@ -42,7 +42,7 @@ fn expand_prints_a_canonical_file_equal_to_the_shorthand() {
     }
     // TOML is the default.
     let out = effopt()
-        .args(["expand", "problems/cam-short.toml"])
+        .args(["expand", "problems/cam.toml"])
         .assert()
         .success()
         .get_output()
@@ -50,7 +50,7 @@ fn expand_prints_a_canonical_file_equal_to_the_shorthand() {
         .clone();
     assert_eq!(
         String::from_utf8(out).unwrap(),
-        expand("problems/cam-short.toml", "toml")
+        expand("problems/cam.toml", "toml")
     );
 }
 
@@ -58,7 +58,7 @@ fn expand_prints_a_canonical_file_equal_to_the_shorthand() {
 fn expand_refuses_an_invalid_file_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");
-    let text = std::fs::read_to_string("problems/cam-short.toml")
+    let text = std::fs::read_to_string("problems/cam.toml")
         .unwrap()
         .replace("edge = 3", "edge = 7");
     std::fs::write(&path, text).unwrap();
@@ -89,7 +89,7 @@ fn solve(problem: &Path, out: &Path) -> serde_json::Value {
 fn solving_the_expansion_gives_the_shorthands_solution() {
     let dir = tempfile::tempdir().unwrap();
     // The square slide with N_t = 6: a solve of some 60 iterations.
-    let text = std::fs::read_to_string("problems/square-slide-short.toml")
+    let text = std::fs::read_to_string("problems/square-slide.toml")
         .unwrap()
         .replace("steps = 20", "steps = 6")
         .replace("step = 20", "step = 6");
@@ -122,7 +122,7 @@ fn solving_the_expansion_gives_the_shorthands_solution() {
 fn check_json_prints_one_object_per_file() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
-    let text = std::fs::read_to_string("problems/cam-short.toml")
+    let text = std::fs::read_to_string("problems/cam.toml")
         .unwrap()
         .replace("steps = 10", "steps = 0");
     std::fs::write(&bad, &text).unwrap();
@@ -130,8 +130,8 @@ fn check_json_prints_one_object_per_file() {
         .args([
             "check",
             "--json",
-            "problems/cam-short.toml",
-            "problems/square-slide-short.toml",
+            "problems/cam.toml",
+            "problems/square-slide.toml",
             "problems/grasp-torque.toml",
         ])
         .arg(&bad)

@@ -457,37 +457,19 @@ fn every_example_file_reads_back_equal_after_writing() {
 }
 
 #[test]
-fn the_short_cam_is_the_canonical_cam() {
-    let short = contact(load_problem("problems/cam-short.toml").unwrap());
-    let full = contact(load_problem("problems/cam.toml").unwrap());
-    assert_same(&short, &full);
-}
-
-#[test]
-fn the_short_square_slide_has_the_canonical_steps() {
-    let short = contact(load_problem("problems/square-slide-short.toml").unwrap());
-    let full = contact(load_problem("problems/square-slide.toml").unwrap());
-    // The solver table may differ (the canonical file's solver settings are its own).
-    let full = ContactProblem {
-        solver: short.solver.clone(),
-        ..full
-    };
-    assert_same(&short, &full);
-}
-
-#[test]
-fn the_box_tipping_file_is_short_and_loads() {
-    let text = std::fs::read_to_string("problems/box-tipping-short.toml").unwrap();
+fn the_box_tipping_file_is_short_and_turns_about_its_corner() {
+    let text = std::fs::read_to_string("problems/box-tipping.toml").unwrap();
     assert!(text.lines().count() < 40);
-    let p = contact(load_problem("problems/box-tipping-short.toml").unwrap());
+    let p = contact(load_problem("problems/box-tipping.toml").unwrap());
     assert_eq!((p.num_intervals(), p.num_contacts()), (20, 1));
     // The bottom-right corner stays on the table, at the pivot.
-    let corner = nalgebra::Point2::new(0.5, -0.3);
+    let corner = nalgebra::Point2::new(1.0, 0.0);
     for s in &p.steps {
-        assert!((s.pose.transform_point(&corner) - nalgebra::Point2::new(0.5, 0.0)).norm() < 1e-12);
+        assert!((s.pose.transform_point(&corner) - corner).norm() < 1e-12);
     }
     let end = p.steps[20].pose.to_array();
-    assert!((end[0] - 0.8).abs() < 1e-12 && (end[1] - 0.5).abs() < 1e-12);
+    assert!((end[0] - 1.0).abs() < 1e-12 && (end[1] - 1.0).abs() < 1e-12);
+    assert!((end[2] + std::f64::consts::FRAC_PI_2).abs() < 1e-12);
 }
 
 proptest::proptest! {
