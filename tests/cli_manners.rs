@@ -230,8 +230,9 @@ fn version_names_the_ipopt_linked() {
     assert!(v.contains("(Ipopt 3."), "{v}");
 }
 
-/// Renders an SVG with resvg; returns how many pixels are not white.
-fn inked_pixels(svg: &str) -> usize {
+/// Renders an SVG with resvg (kept as `name.png` in `$EFFOPT_RENDER_OUT` when that is set);
+/// returns how many pixels are not white.
+fn inked_pixels(svg: &str, name: &str) -> usize {
     let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default())
         .expect("resvg parses the preview");
     let size = tree.size();
@@ -243,6 +244,11 @@ fn inked_pixels(svg: &str) -> usize {
         resvg::tiny_skia::Transform::from_scale(scale, scale),
         &mut pixmap.as_mut(),
     );
+    if let Some(dir) = std::env::var_os("EFFOPT_RENDER_OUT") {
+        pixmap
+            .save_png(std::path::Path::new(&dir).join(format!("{name}.png")))
+            .unwrap();
+    }
     pixmap
         .pixels()
         .iter()
@@ -278,8 +284,11 @@ fn check_figure_draws_contact_and_grasp_previews_with_numbered_labels() {
         for l in labels {
             assert!(svg.contains(&format!(">{l}<")), "{file}: label {l}");
         }
+        let name = file
+            .trim_start_matches("problems/")
+            .trim_end_matches(".toml");
         assert!(
-            inked_pixels(&svg) > 1000,
+            inked_pixels(&svg, name) > 1000,
             "{file}: the preview draws something"
         );
     }

@@ -137,6 +137,35 @@ fn the_cams_are_the_thesis_cam_at_every_n_t() {
 }
 
 #[test]
+fn the_sample_cam_is_the_file_cam() {
+    // One convention: `effopt::contact::samples::cam` is the problem of the cam files.
+    for (path, n_t) in [("problems/cam.toml", 10), ("problems/cam-80.toml", 80)] {
+        let file = contact(path);
+        let sample = effopt::contact::samples::cam(n_t);
+        let spec: Vec<StepSpec> = sample
+            .steps
+            .iter()
+            .map(|s| StepSpec {
+                object: s.object.vertices().to_vec(),
+                pose: s.pose.to_array(),
+                contacts: s
+                    .contacts
+                    .iter()
+                    .map(|c| (c.point_o, c.tangent_o))
+                    .collect(),
+            })
+            .collect();
+        assert_steps(path, &file, &spec);
+        assert_eq!(file.effector, sample.effector, "{path}");
+        assert_eq!(file.name, sample.name, "{path}");
+        assert!(sample.steps.iter().all(|s| s.h == 1.0));
+        // The analytic spiral's end angle, as problems/README.md gives it.
+        let end = effopt::contact::samples::cam_exact_theta(1.6);
+        assert!((end - 1.754077).abs() < 1e-6, "{end}");
+    }
+}
+
+#[test]
 fn the_square_slide_is_sec_2_5_2() {
     let path = "problems/square-slide.toml";
     let p = contact(path);

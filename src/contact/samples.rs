@@ -2,7 +2,9 @@
 //! example, and a template for building problems without a file.
 //!
 //! - [`cam`]: the rock-climbing cam of Sec. 2.5.1 (`N_d = N_c = 1`), with its analytic
-//!   solution [`cam_exact_theta`] and the thesis's error measure [`cam_error`];
+//!   solution [`cam_exact_theta`] and the thesis's error measure [`cam_error`]; the same
+//!   problem as problems/cam.toml (`cam(10)`) and problems/cam-20/40/80.toml (one convention,
+//!   tested in tests/examples_source.rs);
 //! - [`square_slide`]: Sec. 2.5.2's square (`N_d = 3`, `N_c = 2`, cost `J_d`);
 //! - [`scoop_slide`]: a screwdriver-like bar whose two contact tangents become parallel
 //!   half-way (Sec. 2.5.5's degenerate phase: the reduced parameterization switches its free
@@ -20,13 +22,13 @@ use crate::contact::problem::{
 };
 use crate::geometry::{Polygon, Pose};
 
-/// The cam's contact angle (radians): the angle between the horizontal and the line from the
-/// pivot to the contact point.
-pub const CAM_ALPHA: f64 = 0.35;
+/// The cam's contact angle (radians, 15 degrees): the angle between the horizontal and the
+/// line from the pivot to the contact point, which lies below the pivot.
+pub const CAM_ALPHA: f64 = PI / 12.0;
 /// The wall's face starts at `x = CAM_X0` ...
 pub const CAM_X0: f64 = 1.0;
 /// ... and ends at `x = CAM_X1` (the wall's horizontal travel is `CAM_X1 - CAM_X0`).
-pub const CAM_X1: f64 = 1.8;
+pub const CAM_X1: f64 = 1.6;
 
 fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
     Polygon::new(vec![
@@ -57,25 +59,27 @@ pub fn cam_wall_x(k: usize, n_t: usize) -> f64 {
 }
 
 /// The rock-climbing cam: the effector pivots about the world origin (theta only) and must
-/// touch a vertical wall, translating to the right from `x = CAM_X0` to `CAM_X1`, at the
-/// constant contact angle [`CAM_ALPHA`], the wall being its tangent there.
+/// touch a vertical wall (the rectangle `[0, 0.5] x [-1, 1]` in its own frame, its left side
+/// the contact edge), translating to the right from `x = CAM_X0` to `CAM_X1` in steps of
+/// `h = 1`, at the constant contact angle [`CAM_ALPHA`] below the pivot's horizontal: the
+/// contact is `(0, -x tan(alpha))` on the wall, tangent `(0, -1)` (down the wall).
 ///
-/// The exact solution: the contact point in the effector frame has radius `r = x / cos(alpha)`
-/// and polar angle `alpha - theta`; tangency to the wall (world direction `(0, 1)`) requires
-/// `dr/dtheta cos(alpha) + r sin(alpha) = 0`, so `r = r_0 exp(-theta tan(alpha))`: a
-/// logarithmic spiral, `theta(x) = -ln(x / CAM_X0) / tan(alpha)` (see [`cam_exact_theta`]).
+/// The exact solution (problems/README.md): the contact point in the effector frame has
+/// radius `r = x / cos(alpha)` and polar angle `-alpha - theta`; tangency to the wall gives
+/// `dr/dphi = -r tan(alpha)`, a logarithmic spiral, and `theta(x) = ln(x / CAM_X0) /
+/// tan(alpha)` (see [`cam_exact_theta`]).
 pub fn cam(n_t: usize) -> ContactProblem {
-    let wall = Arc::new(rect(0.0, -2.0, 1.0, 3.0));
+    let wall = Arc::new(rect(0.0, -1.0, 0.5, 1.0));
     let steps = (0..=n_t)
         .map(|k| {
             let x = cam_wall_x(k, n_t);
             Step {
                 object: wall.clone(),
                 pose: Pose::new(x, 0.0, 0.0),
-                h: 1.0 / n_t as f64,
+                h: 1.0,
                 contacts: vec![Contact {
-                    point_o: Point2::new(0.0, x * CAM_ALPHA.tan()),
-                    tangent_o: Vector2::new(0.0, 1.0),
+                    point_o: Point2::new(0.0, -x * CAM_ALPHA.tan()),
+                    tangent_o: Vector2::new(0.0, -1.0),
                 }],
             }
         })
@@ -102,7 +106,7 @@ pub fn cam(n_t: usize) -> ContactProblem {
 
 /// The analytic effector angle of the cam when the wall's face is at `x`.
 pub fn cam_exact_theta(x: f64) -> f64 {
-    -(x / CAM_X0).ln() / CAM_ALPHA.tan()
+    (x / CAM_X0).ln() / CAM_ALPHA.tan()
 }
 
 /// The thesis's error of a cam solution (Fig. 2-5): the mean distance between the solution's
