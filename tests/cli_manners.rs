@@ -233,18 +233,25 @@ fn version_names_the_ipopt_linked() {
 /// Renders an SVG with resvg (kept as `name.png` in `$EFFOPT_RENDER_OUT` when that is set);
 /// returns how many pixels are not white.
 fn inked_pixels(svg: &str, name: &str) -> usize {
-    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default())
-        .expect("resvg parses the preview");
+    let keep = std::env::var_os("EFFOPT_RENDER_OUT");
+    let mut options = resvg::usvg::Options::default();
+    if keep.is_some() {
+        // Labels drawn only for images kept for people (text shaping needs the fonts).
+        let db = std::sync::Arc::make_mut(&mut options.fontdb);
+        db.load_system_fonts();
+        db.set_sans_serif_family("DejaVu Sans");
+    }
+    let tree = resvg::usvg::Tree::from_str(svg, &options).expect("resvg parses the preview");
     let size = tree.size();
-    let scale = 600.0 / size.width();
+    let scale = 1200.0 / size.width();
     let mut pixmap =
-        resvg::tiny_skia::Pixmap::new(600, (size.height() * scale).ceil() as u32).unwrap();
+        resvg::tiny_skia::Pixmap::new(1200, (size.height() * scale).ceil() as u32).unwrap();
     resvg::render(
         &tree,
         resvg::tiny_skia::Transform::from_scale(scale, scale),
         &mut pixmap.as_mut(),
     );
-    if let Some(dir) = std::env::var_os("EFFOPT_RENDER_OUT") {
+    if let Some(dir) = keep {
         pixmap
             .save_png(std::path::Path::new(&dir).join(format!("{name}.png")))
             .unwrap();

@@ -14,6 +14,7 @@ use nalgebra::{Point2, Vector2};
 use std::fmt::Write as _;
 
 use super::contact::{contact_world, obstacle_items, shade, size_of, snapshot_world, spaced};
+use super::geom::winds_around;
 use super::svg::{compose, escape, palette, Figure, Item, Panel, PanelFrame, Rgb, Swatch};
 use super::{title_of, FigureOptions};
 use crate::contact::ContactProblem;
@@ -61,7 +62,7 @@ fn number_loop(panel: usize, l: &[Point2<f64>], gap: f64, labels: &mut Vec<Label
             panel,
             at: Point2::from((a.coords + b.coords) / 2.0) + outward(d) * gap,
             text: format!("e{i}"),
-            colour: palette::DARK_GREY,
+            colour: Rgb(60, 60, 60),
         });
         let prev = l[(i + n - 1) % n];
         let d_in = (a - prev).try_normalize(0.0).unwrap_or_else(Vector2::x);
@@ -138,6 +139,13 @@ pub fn contact_preview(problem: &ContactProblem, options: &FigureOptions) -> Fig
             if j == 0 { 0.35 } else { 0.2 },
         ));
     }
+    // The numbered step's outline again, over the later steps that cover it.
+    items.push(Item::polygon(
+        snaps[0].clone(),
+        None,
+        Some(palette::OBJECT_STROKE),
+        0.35,
+    ));
     for path in &paths {
         items.push(Item::Line {
             points: path.clone(),
@@ -181,9 +189,16 @@ pub fn contact_preview(problem: &ContactProblem, options: &FigureOptions) -> Fig
     }
     for i in 0..problem.num_contacts() {
         let (p, d) = contact_world(problem, first, i);
+        // Inside the object, off the edge and vertex labels outside the boundary.
+        let side = Vector2::new(d.y, -d.x) * gap;
+        let at = if winds_around(&snaps[0], &(p + side)) {
+            p + side
+        } else {
+            p - side
+        };
         labels.push(Label {
             panel: 0,
-            at: p - d * gap,
+            at,
             text: format!("c{i}"),
             colour: palette::ORANGE.lerp(palette::BLACK, 0.35),
         });
