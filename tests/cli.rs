@@ -27,9 +27,11 @@ fn help_and_version() {
         .get_output()
         .stdout
         .clone();
-    assert_eq!(
-        String::from_utf8(out).unwrap().trim(),
-        format!("effopt {}", env!("CARGO_PKG_VERSION"))
+    // The crate's version, then the Ipopt version linked.
+    let version = String::from_utf8(out).unwrap();
+    assert!(
+        version.starts_with(&format!("effopt {} (Ipopt 3.", env!("CARGO_PKG_VERSION"))),
+        "{version}"
     );
 }
 
