@@ -321,3 +321,51 @@ fn check_figure_draws_contact_and_grasp_previews_with_numbered_labels() {
         "grasp-quality files have no preview"
     );
 }
+
+#[test]
+fn grasp_solve_and_verify_json_print_one_object_each() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("problems/grasp-compact.toml").unwrap();
+    let small: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("restarts =") {
+                "restarts = 2"
+            } else if l.starts_with("keep =") {
+                "keep = 2"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let problem = dir.path().join("small.toml");
+    std::fs::write(&problem, small).unwrap();
+    let out = dir.path().join("out");
+    let o = run(effopt()
+        .arg("solve")
+        .arg(&problem)
+        .args(["--no-figures", "--quiet", "--jobs", "1", "--json", "--out"])
+        .arg(&out));
+    let v = one_json(&o);
+    let p = &v["problems"][0];
+    assert_eq!(p["kind"], "grasp", "{v}");
+    assert_eq!(p["runs"], 2, "{v}");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    assert_eq!(
+        p["kept"].as_u64(),
+        Some(written["solutions"].as_array().unwrap().len() as u64)
+    );
+    assert_eq!(p["cost"], written["solutions"][0]["cost"], "{v}");
+
+    let o = run(effopt()
+        .arg("verify")
+        .arg(&problem)
+        .arg(out.join("solution.json"))
+        .arg("--json"));
+    let v = one_json(&o);
+    assert_eq!(v["kind"], "grasp");
+    assert_eq!(v["designs"].as_array().unwrap().len(), 2, "{v}");
+    assert_eq!(v["passed"] == true, o.status.code() == Some(0), "{v}");
+}
