@@ -24,7 +24,7 @@ use crate::contact::layout::State;
 use crate::contact::nlp::{pair_margin, select_pairs, ContactNlp, NlpSettings};
 use crate::contact::pairs::{self, Pair};
 use crate::contact::problem::{ContactProblem, CostKind, Parameterization};
-use crate::contact::solution::ContactSolution;
+use crate::contact::solution::{ContactSolution, UsedParameterization};
 use crate::contact::{ContactError, ContactOutcome, SolveOptions};
 use crate::geometry::composite::{SdfSettings, Smoothing};
 use crate::nlp::residuals::Multipliers;
@@ -312,9 +312,7 @@ pub(crate) fn solve_problem<'o>(
                 margin,
             )
         };
-        let failed = !stopped
-            && add.is_none()
-            && !(result.status == Status::Solved && last.max_violation <= tol);
+        let failed = !stopped && add.is_none() && !(ended(&result) && last.max_violation <= tol);
         if failed && narrowed && !union_form {
             // Last: the union form (one exact-SDF row per point, limited-memory), from the
             // initial guess.
@@ -349,14 +347,26 @@ pub(crate) fn solve_problem<'o>(
                         .map(|p| (p.k as usize, p.i as usize, p.m as usize))
                         .collect(),
                 );
-                current.solver.initial_guess = Some(last.state.poses.clone());
-                if parameterization == Parameterization::Full {
-                    warm_x = Some(result.x.clone());
+                // The next round starts from this round's point when it passes the exact
+                // check; otherwise from the best feasible point seen, which meets every pair
+                // row (the union's SDF is the minimum over its members): from an infeasible
+                // point, the added rows can leave Ipopt at a local infeasibility.
+                let restart = (last.max_violation > tol)
+                    .then(|| best.as_ref().map(|b| b.state.poses.clone()))
+                    .flatten();
+                match restart {
+                    Some(poses) => current.solver.initial_guess = Some(poses),
+                    None => {
+                        current.solver.initial_guess = Some(last.state.poses.clone());
+                        if parameterization == Parameterization::Full {
+                            warm_x = Some(result.x.clone());
+                        }
+                    }
                 }
                 consider(&mut best, last);
             }
             None => {
-                let converged = result.status == Status::Solved && last.max_violation <= tol;
+                let converged = ended(&result) && last.max_violation <= tol;
                 let dropped = nlp.dropped_continuity_rows();
                 let hessian = nlp.has_exact_hessian();
                 let (chosen, from_best) = if converged {
@@ -419,6 +429,13 @@ pub(crate) fn solve_problem<'o>(
     }
 }
 
+/// Whether Ipopt ended a solve by one of its own convergence tests: its tolerance, or the
+/// acceptable-point test that [`crate::contact::Acceptance`] sets up for a stalled feasible
+/// point (reported `feasible`, not `solved`, by the termination model).
+fn ended(result: &SolveResult) -> bool {
+    matches!(result.status, Status::Solved | Status::Feasible)
+}
+
 /// Variables, constraints and Jacobian non-zeros of an NLP.
 fn sizes(nlp: &ContactNlp<'_>) -> (usize, usize, usize) {
     (
@@ -455,6 +472,10 @@ fn finish(
     solution.iterations = iterations;
     solution.max_violation = c.max_violation;
     solution.residuals = residuals;
+    solution.parameterization = match parameterization {
+        Parameterization::Reduced => Some(UsedParameterization::Reduced),
+        Parameterization::Full | Parameterization::Auto => Some(UsedParameterization::Full),
+    };
     // The one termination model: `solved` only at Ipopt's own converged iterate within
     // tolerance; the best feasible point of another iterate is at most `feasible`.
     solution.conclude(Termination::ipopt(result.ipopt_status), tol, best_feasible);

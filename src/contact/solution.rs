@@ -16,6 +16,17 @@ pub enum ContactKind {
     Contact,
 }
 
+/// The parameterization (Sec. 2.4) a solve used: `"full"` or `"reduced"` in `solution.json`
+/// (an `auto` request resolves to one of them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UsedParameterization {
+    /// Poses and path lengths are all variables.
+    Full,
+    /// Free variables per step, the rest solved from continuity.
+    Reduced,
+}
+
 /// A solved (or attempted) contact-trajectory problem, field for field the contract's
 /// `solution.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,6 +45,10 @@ pub struct ContactSolution {
     /// The NLP's KKT residuals at the written point (a file without them reads as unknown).
     #[serde(default)]
     pub residuals: Residuals,
+    /// The parameterization the solve used (a file without it, written before the field
+    /// existed, reads as `None`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameterization: Option<UsedParameterization>,
     /// Why the written point is not usable (any status but `solved` and `feasible`), in words.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
@@ -65,6 +80,7 @@ impl ContactSolution {
             status: Status::Failed,
             termination: Termination::not_run(),
             residuals: Residuals::unknown("no solve ran"),
+            parameterization: None,
             reason: None,
             objective: f64::NAN,
             iterations: 0,

@@ -378,6 +378,7 @@ fn finish(
         status: Status::Solved,
         termination: Termination::not_run(),
         residuals: Residuals::unknown("a known motion, built forward"),
+        parameterization: None,
         reason: None,
         objective: f64::NAN,
         iterations: 0,
