@@ -226,3 +226,117 @@ fn generated_problems_are_valid_files() {
     }
     assert!(errors.is_empty(), "{}", errors.join("\n"));
 }
+
+/// Box tipping (problems/box-tipping.toml) takes several constraint-generation rounds: read
+/// as a user's file.
+fn box_tipping() -> effopt::contact::ContactProblem {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/box-tipping.toml");
+    match effopt::io::load_problem(path).expect("the example reads") {
+        effopt::io::Problem::Contact(p) => p,
+        _ => panic!("box-tipping.toml is a contact problem"),
+    }
+}
+
+/// `max_iterations` caps the whole solve: every constraint-generation round and every
+/// fallback together, not each Ipopt call.
+#[test]
+fn max_iterations_caps_every_round_together() {
+    use effopt::contact::{self, SolveOptions};
+    let mut problem = box_tipping();
+    let free = contact::solve_with_costs(&problem, &SolveOptions::default(), vec![], None).unwrap();
+    assert!(free.rounds >= 2, "needs several rounds: {}", free.rounds);
+    assert!(
+        free.solution.iterations > 60,
+        "{}",
+        free.solution.iterations
+    );
+    for cap in [1, 25, 60] {
+        problem.solver.max_iterations = cap;
+        let capped =
+            contact::solve_with_costs(&problem, &SolveOptions::default(), vec![], None).unwrap();
+        assert!(
+            capped.solution.iterations <= cap,
+            "cap {cap}: {} iterations over {} rounds",
+            capped.solution.iterations,
+            capped.rounds
+        );
+    }
+}
+
+/// The parameterization used is in the solution (and its file), and a file written before the
+/// field existed still reads.
+#[test]
+fn the_solution_names_its_parameterization() {
+    use effopt::contact::solution::{ContactSolution, UsedParameterization};
+    use effopt::contact::{self, Parameterization, SolveOptions};
+    // A case with a free variable per step beyond continuity (the reduced map needs one).
+    let case = (0..)
+        .map(|seed| generate(Family::FollowXyt, seed))
+        .find(|c| c.problem.num_contacts() < c.problem.effector.dofs.count())
+        .unwrap();
+    for (asked, used) in [
+        (Parameterization::Auto, UsedParameterization::Full),
+        (Parameterization::Full, UsedParameterization::Full),
+        (Parameterization::Reduced, UsedParameterization::Reduced),
+    ] {
+        let options = SolveOptions {
+            parameterization: Some(asked),
+            ..SolveOptions::default()
+        };
+        let s = contact::solve(&case.problem, &options, None).unwrap();
+        assert_eq!(s.parameterization, Some(used), "{asked:?}");
+        let text = serde_json::to_string(&s).unwrap();
+        let name = match used {
+            UsedParameterization::Full => "\"parameterization\":\"full\"",
+            UsedParameterization::Reduced => "\"parameterization\":\"reduced\"",
+        };
+        assert!(text.contains(name), "{text}");
+        let mut value: serde_json::Value = serde_json::from_str(&text).unwrap();
+        value.as_object_mut().unwrap().remove("parameterization");
+        let old: ContactSolution = serde_json::from_value(value).unwrap();
+        assert_eq!(old.parameterization, None);
+    }
+}
+
+/// A solve whose start is feasible never writes an infeasible point, whatever stops it: here
+/// iteration caps that end the solve in its first rounds, from the known feasible motion
+/// given as the initial guess.
+#[test]
+fn a_feasible_start_never_ends_at_an_infeasible_point() {
+    use effopt::contact::{self, SolveOptions};
+    use effopt::geometry::Pose;
+    let mut cases: Vec<(String, effopt::contact::ContactProblem)> = Vec::new();
+    for (family, seed) in [
+        (Family::Slide, 4),
+        (Family::Roll, 3),
+        (Family::TranslateXy, 2),
+        (Family::FollowXyt, 0),
+    ] {
+        let case = generate(family, seed);
+        let mut p = case.problem.clone();
+        p.solver.initial_guess = Some(
+            case.known
+                .effector
+                .iter()
+                .map(|e| Pose::new(e[0], e[1], e[2]))
+                .collect(),
+        );
+        cases.push((case.to_string(), p));
+    }
+    // The effector following the tipping box: coinciding snapshots, phi = 0 (feasible).
+    cases.push(("box tipping".into(), box_tipping()));
+    for (name, mut problem) in cases {
+        for cap in [2, 20] {
+            problem.solver.max_iterations = cap;
+            let s = contact::solve(&problem, &SolveOptions::default(), None).unwrap();
+            let check = verify::verify(&problem, &s).unwrap();
+            assert!(
+                check.passed(problem.solver.tolerance) && s.status.is_usable(),
+                "{name}, cap {cap}: {} after {} iterations, verify {:.2e}",
+                s.status,
+                s.iterations,
+                check.max_violation()
+            );
+        }
+    }
+}

@@ -312,7 +312,9 @@ pub(crate) fn solve_problem<'o>(
                 margin,
             )
         };
-        let failed = !stopped && add.is_none() && !(ended(&result) && last.max_violation <= tol);
+        let failed = !stopped
+            && add.is_none()
+            && !(result.status == Status::Solved && last.max_violation <= tol);
         if failed && narrowed && !union_form {
             // Last: the union form (one exact-SDF row per point, limited-memory), from the
             // initial guess.
@@ -366,7 +368,7 @@ pub(crate) fn solve_problem<'o>(
                 consider(&mut best, last);
             }
             None => {
-                let converged = ended(&result) && last.max_violation <= tol;
+                let converged = result.status == Status::Solved && last.max_violation <= tol;
                 let dropped = nlp.dropped_continuity_rows();
                 let hessian = nlp.has_exact_hessian();
                 let (chosen, from_best) = if converged {
@@ -427,13 +429,6 @@ pub(crate) fn solve_problem<'o>(
             }
         }
     }
-}
-
-/// Whether Ipopt ended a solve by one of its own convergence tests: its tolerance, or the
-/// acceptable-point test that [`crate::contact::Acceptance`] sets up for a stalled feasible
-/// point (reported `feasible`, not `solved`, by the termination model).
-fn ended(result: &SolveResult) -> bool {
-    matches!(result.status, Status::Solved | Status::Feasible)
 }
 
 /// Variables, constraints and Jacobian non-zeros of an NLP.
