@@ -143,43 +143,41 @@ fn translate_xy_solves() {
 }
 
 #[test]
-#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31) ends not_converged after 6000 iterations (41 s CPU), violation 1.2e-4"]
+#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31) ends not_converged after 6000 iterations (41 s CPU), violation 1.2e-4; on 2026-12-16 the sample did not finish within 400 s wall (loaded machine)"]
 fn follow_xyt_solves() {
     assert_family_solves(Family::FollowXyt);
 }
 
 #[test]
-#[ignore = "issue #11: roll solves every sample case but seeds 1 and 3 need 3030 and 3119 iterations (18 s and 93 s wall on a loaded machine): over the suite's time budget"]
+#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, constant cost, 2 obstacles) ends not_converged after 3000 iterations (31 s CPU), verify max violation 0.156 (2026-12-16)"]
 fn roll_solves() {
     assert_family_solves(Family::Roll);
 }
 
 #[test]
-#[ignore = "issue #11: slide seed 4 (no cost, rates, obstacles) ends not_converged after 3215 iterations (54 s wall, loaded machine), violation 0.135"]
+#[ignore = "issue #11: slide seed 4 (no cost, rates, obstacles) ends not_converged after 3000 iterations (19 s CPU), violation 0.115; seed 2 ends feasible (acceptable level) after 998 iterations (2026-12-16)"]
 fn slide_solves() {
     assert_family_solves(Family::Slide);
 }
 
 #[test]
-#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) ends not_converged after 6000 iterations (101 s wall, loaded machine), violation 8.0e-4"]
+#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) ends not_converged after 6000 iterations (101 s wall, loaded machine), violation 8.0e-4; on 2026-12-16 the sample did not finish within 400 s wall (loaded machine)"]
 fn rock_solves() {
     assert_family_solves(Family::Rock);
 }
 
 #[test]
-#[ignore = "issue #11 item 3: more contacts than DOFs: every sample case ends failed at iteration 0 (Ipopt: Not_Enough_Degrees_Of_Freedom)"]
 fn pivot_over_solves() {
     assert_family_solves(Family::PivotOver);
 }
 
 #[test]
-#[ignore = "issue #11 item 3: more contacts than DOFs: every sample case ends failed at iteration 0 (Ipopt: Not_Enough_Degrees_Of_Freedom)"]
+#[ignore = "issue #11: every sample case ends solved and verifies (the redundant continuity rows are left out), but the five take 41 s wall on a quiet machine: over the suite's time budget"]
 fn translate_over_solves() {
     assert_family_solves(Family::TranslateOver);
 }
 
 #[test]
-#[ignore = "issue #11 item 3: more contacts than DOFs: every sample case ends failed at iteration 0 (Ipopt: Not_Enough_Degrees_Of_Freedom)"]
 fn rollers_over_solves() {
     assert_family_solves(Family::RollersOver);
 }
@@ -270,10 +268,12 @@ fn the_solution_names_its_parameterization() {
     use effopt::contact::solution::{ContactSolution, UsedParameterization};
     use effopt::contact::{self, Parameterization, SolveOptions};
     // A case with a free variable per step beyond continuity (the reduced map needs one).
-    let case = (0..)
+    let mut case = (0..)
         .map(|seed| generate(Family::FollowXyt, seed))
         .find(|c| c.problem.num_contacts() < c.problem.effector.dofs.count())
         .unwrap();
+    // The field is set however the solve ends: a few iterations keep the test quick.
+    case.problem.solver.max_iterations = 5;
     for (asked, used) in [
         (Parameterization::Auto, UsedParameterization::Full),
         (Parameterization::Full, UsedParameterization::Full),
