@@ -91,6 +91,7 @@ fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
             "kind",
             "max_violation",
             "objective",
+            "parameterization",
             "path_length",
             "residuals",
             "seconds",
@@ -101,6 +102,7 @@ fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
     );
     assert_eq!(obj["kind"], "contact");
     assert_eq!(obj["status"], "solved");
+    assert_eq!(obj["parameterization"], "full");
     assert_eq!(obj["effector"].as_array().unwrap().len(), 9);
     assert_eq!(obj["path_length"][0].as_array().unwrap().len(), 8);
     assert_eq!(obj["surfaces"][0].as_array().unwrap().len(), 9);
