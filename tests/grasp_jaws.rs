@@ -27,6 +27,7 @@ fn object(verts: &[[f64; 2]], contacts: &[(usize, f64, Jaw)], pose: Pose) -> Des
         },
         pose,
         t_given: vec![true; contacts.len()],
+        auto: None,
     }
 }
 

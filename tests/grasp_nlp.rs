@@ -40,6 +40,7 @@ fn object(vertices: &[[f64; 2]], pose: Pose, contacts: &[(usize, f64, Jaw)]) -> 
         },
         pose,
         t_given: vec![true; contacts.len()],
+        auto: None,
     }
 }
 

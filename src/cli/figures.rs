@@ -6,6 +6,7 @@ use std::time::{Duration, Instant};
 
 use effopt::contact::solution::ContactSolution;
 use effopt::contact::ContactProblem;
+use effopt::grasp::auto::resolve_recorded;
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::solution::GraspSolution;
 use effopt::io::{load_problem, Problem};
@@ -104,8 +105,18 @@ pub fn write_grasp_figures(
     solution: &GraspSolution,
     out: &Path,
 ) -> Result<Vec<PathBuf>, String> {
-    let files = render::grasp_figure_files(problem, &designs(solution), &FigureOptions::default())
-        .map_err(|e| e.to_string())?;
+    // Objects in auto mode: each design is drawn with the contacts it chose.
+    let mut files = Vec::new();
+    for (r, (d, s)) in designs(solution)
+        .iter()
+        .zip(&solution.solutions)
+        .enumerate()
+    {
+        let resolved = resolve_recorded(problem, &s.grasps)?;
+        let figure = render::grasp_figure(&resolved, d, r, &FigureOptions::default())
+            .map_err(|e| e.to_string())?;
+        files.push((format!("grasp-{}.svg", r + 1), figure.svg));
+    }
     write_files(out, files)
 }
 
@@ -371,6 +382,7 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
                     )
                 })?;
                 let profiles = jaw_profiles(&design).map_err(|e| e.to_string())?;
+                let p = &resolve_recorded(p, &kept.grasps)?;
                 let reports = check_jaws(p, &design, None, 8).map_err(|e| e.to_string())?;
                 let base = args.out.clone().unwrap_or_else(|| dir.to_path_buf());
                 let mut files = Vec::new();

@@ -83,6 +83,7 @@ mod tests {
             },
             pose: Pose::new(5.0, 0.0, 0.0),
             t_given: vec![true, true],
+            auto: None,
         };
         let grasp = ObjectGrasp {
             effector: Pose::new(5.0, 0.0, 0.0),

@@ -1,5 +1,6 @@
 //! Parallel-jaw gripper design for sets of objects, thesis Chapter 3.
 
+pub mod auto;
 pub mod config;
 pub mod cost;
 pub mod jaws;

@@ -133,6 +133,25 @@ pub struct DesignObject {
     pub pose: Pose,
     /// Whether each contact's `t` was given in the file (else the solver chooses a guess).
     pub t_given: Vec<bool>,
+    /// When set, the contacts are chosen by the program (`contacts = "auto"`): `object.contacts`
+    /// and `t_given` are empty in the problem as read, and each run assigns them
+    /// ([`crate::grasp::auto`]).
+    pub auto: Option<AutoContacts>,
+}
+
+/// Contacts left to the program: how many contacts each jaw has (`contacts = { auto = [n_0,
+/// n_1] }`; `contacts = "auto"` is [`AutoContacts::DEFAULT`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct AutoContacts {
+    /// Contacts on jaw 0 and on jaw 1, each in `1..=AutoContacts::MAX_PER_JAW`.
+    pub per_jaw: [usize; 2],
+}
+
+impl AutoContacts {
+    /// `contacts = "auto"`: two contacts per jaw, as in the thesis's examples (Sec. 3.5).
+    pub const DEFAULT: AutoContacts = AutoContacts { per_jaw: [2, 2] };
+    /// The most contacts a jaw may have in auto mode.
+    pub const MAX_PER_JAW: usize = 4;
 }
 
 /// A gripper design problem (`kind = "grasp"`, Problem (3.4)).

@@ -73,6 +73,9 @@ pub fn recheck_design(
     design: &GripperSolution,
     nlp: &GraspSettings,
 ) -> Result<DesignCheck, ShapeMismatch> {
+    // Objects in auto mode: the contacts the design chose.
+    let problem =
+        &crate::grasp::auto::resolve_recorded(problem, &design.grasps).map_err(ShapeMismatch)?;
     if design.grasps.len() != problem.objects.len() {
         return Err(ShapeMismatch(format!(
             "the design has {} grasps but the problem has {} objects",

@@ -18,6 +18,10 @@ pub struct GraspSolution {
     /// request) or `time_limit`; the designs are those of the runs done.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stopped: Option<Status>,
+    /// Set when no design exists because the problem has none: why (an object whose contacts
+    /// the program chooses admits no stable grasp, [`crate::grasp::auto`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub infeasible: Option<String>,
     /// The kept designs, best first: usable (`solved`, `feasible`) and complete designs, then
     /// usable designs without jaws, then the rest; each class by cost. Design `N` (from 1) is
     /// `grasp-N.svg` and `effopt export --rank N`.
@@ -80,6 +84,19 @@ pub struct GraspRecord {
     /// or for torque robustness the sum of Problem (3.5) at `+-` unit torque; `null` where
     /// infeasible.
     pub quality: Option<f64>,
+    /// For an object whose contacts the program chose (`contacts = "auto"`): the contacts the
+    /// design uses, in the order of `t`. Absent for hand-placed objects.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contacts: Option<Vec<AssignedContact>>,
+}
+
+/// A contact chosen by the program: the edge (as written in the file) and the jaw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AssignedContact {
+    /// The edge index, vertex `edge` to vertex `edge + 1` as written.
+    pub edge: usize,
+    /// The jaw, 0 or 1.
+    pub jaw: usize,
 }
 
 impl GripperSolution {
@@ -109,6 +126,7 @@ impl GraspSolution {
             runs,
             seconds,
             stopped: None,
+            infeasible: None,
             solutions,
         }
     }

@@ -222,7 +222,54 @@ pub(crate) struct RawGraspFile {
 pub(crate) struct RawDesignObject {
     pub(crate) polygon: RawPolygon,
     pub(crate) pose: Option<[f64; 3]>,
-    pub(crate) contacts: Vec<RawEdgeContact>,
+    pub(crate) contacts: RawDesignContacts,
+}
+
+/// A design object's `contacts`: the list, `"auto"`, or `{ auto = [n_left, n_right] }`.
+#[derive(Debug)]
+pub(crate) enum RawDesignContacts {
+    /// `[{ edge = 0, jaw = 0 }, ...]`.
+    List(Vec<RawEdgeContact>),
+    /// `"auto"` (the string is checked by validation).
+    Auto(String),
+    /// `{ auto = [n_0, n_1] }`.
+    AutoCounts(RawAutoCounts),
+}
+
+/// `{ auto = [n_0, n_1] }`: contacts per jaw, chosen by the program.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawAutoCounts {
+    pub(crate) auto: [i64; 2],
+}
+
+impl<'de> Deserialize<'de> for RawDesignContacts {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = RawDesignContacts;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(
+                    "a list of { edge, t, jaw } contacts, \"auto\", or { auto = [n_0, n_1] }",
+                )
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+                let mut v = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1024));
+                while let Some(c) = seq.next_element::<RawEdgeContact>()? {
+                    v.push(c);
+                }
+                Ok(RawDesignContacts::List(v))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                Ok(RawDesignContacts::Auto(v.to_owned()))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+                RawAutoCounts::deserialize(de::value::MapAccessDeserializer::new(map))
+                    .map(RawDesignContacts::AutoCounts)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// A polygon: the canonical vertex list, or a named shape (a shorthand).

@@ -415,6 +415,18 @@ fn edge_contacts(o: &GraspObject, t_given: Option<&[bool]>) -> Out {
     )
 }
 
+/// A design object's contacts: the list, or `"auto"` / `{ auto = [n_0, n_1] }`.
+fn design_contacts(o: &crate::grasp::problem::DesignObject) -> Out {
+    match o.auto {
+        None => edge_contacts(&o.object, Some(&o.t_given)),
+        Some(a) if a == crate::grasp::problem::AutoContacts::DEFAULT => Out::Str("auto".into()),
+        Some(a) => Out::Table(vec![(
+            "auto",
+            Out::List(a.per_jaw.iter().map(|&n| Out::Int(n as u64)).collect()),
+        )]),
+    }
+}
+
 fn quality_out(p: &GraspQualityProblem) -> Out {
     let objects = p
         .objects
@@ -449,7 +461,7 @@ fn grasp_out(p: &GraspProblem) -> Out {
             Out::Table(vec![
                 ("polygon", vertices(&o.object.vertices_as_written)),
                 ("pose", Out::nums(o.pose.to_array())),
-                ("contacts", edge_contacts(&o.object, Some(&o.t_given))),
+                ("contacts", design_contacts(o)),
             ])
         })
         .collect();

@@ -133,6 +133,7 @@ fn grasp_object(
         },
         pose,
         t_given,
+        auto: None,
     }
 }
 

@@ -40,6 +40,7 @@ pub use start::{make_start, orientation_diagnosis, run_rng, Start};
 
 use serde::{Deserialize, Serialize};
 
+use crate::grasp::auto::AutoSettings;
 use crate::grasp::jaws::JawSettings;
 use crate::grasp::nlp::GraspSettings;
 use crate::grasp::problem::GraspProblem;
@@ -81,6 +82,8 @@ pub struct MultistartSettings {
     pub start: StartSettings,
     /// The jaw construction of each run's design (its sweep length is the NLP's).
     pub jaws: JawSettings,
+    /// The choice of contacts for objects in auto mode ([`crate::grasp::auto`]).
+    pub auto: AutoSettings,
 }
 
 /// How the start of a run was made.
@@ -190,7 +193,8 @@ impl RunOutcome {
     }
 
     /// Whether two outcomes are the same design: both have a finite cost and, object by
-    /// object, effector positions and openings within `1e-4` of the larger opening, angles
+    /// object, the same contacts (auto mode), effector positions and openings within `1e-4` of
+    /// the larger opening, angles
     /// within `1e-4` rad, edge positions within `1e-4` (scale-free: relative to the designs'
     /// own size).
     pub fn same_design(&self, other: &RunOutcome) -> bool {
@@ -211,6 +215,7 @@ impl RunOutcome {
                 && (a.effector[1] - b.effector[1]).abs() <= REL * size
                 && (a.opening - b.opening).abs() <= REL * size
                 && turn.min(std::f64::consts::TAU - turn) <= REL
+                && a.contacts == b.contacts
                 && a.t.len() == b.t.len()
                 && a.t.iter().zip(&b.t).all(|(x, y)| (x - y).abs() <= REL)
         })
@@ -351,5 +356,13 @@ pub fn select_merged(shard: &ShardOutcomes) -> GraspSolution {
             })
         })
         .collect();
-    GraspSolution::new(shard.runs, shard.seconds, solutions)
+    let mut solution = GraspSolution::new(shard.runs, shard.seconds, solutions);
+    if solution.solutions.is_empty() {
+        solution.infeasible = shard
+            .kept
+            .iter()
+            .find(|o| o.status == Status::Infeasible)
+            .and_then(|o| o.failure.clone());
+    }
+    solution
 }

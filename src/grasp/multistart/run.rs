@@ -7,6 +7,7 @@
 use std::time::Instant;
 
 use super::{make_start, MultistartSettings, RunOutcome, StartReport};
+use crate::grasp::auto;
 use crate::grasp::config::ObjectGrasp;
 use crate::grasp::cost::{file_cost_terms, PlacementCost};
 use crate::grasp::jaws::{build_jaws, JawSettings};
@@ -57,8 +58,23 @@ pub fn run_with_terms(
     terms: Vec<Box<dyn PlacementCost>>,
 ) -> RunOutcome {
     let scale = Scale::of(problem);
-    let internal = scale.to_internal(problem);
+    let mut internal = scale.to_internal(problem);
+    // Auto mode: this run's assignment of contacts, drawn from the objects' candidates.
+    if internal.objects.iter().any(|o| o.auto.is_some()) {
+        let plan = auto::plan(&internal, &settings.auto);
+        if let Some(why) = plan.infeasible(&internal, &settings.auto) {
+            return RunOutcome {
+                status: Status::Infeasible,
+                ..RunOutcome::failed(problem, run, why)
+            };
+        }
+        let choice = auto::assign(&plan, problem.seed, run, settings.auto.strategy);
+        internal = auto::resolve(&internal, &plan, &choice);
+    }
     let mut outcome = run_internal(&internal, run, settings, terms);
+    for (k, g) in outcome.grasps.iter_mut().enumerate() {
+        g.contacts = auto::recorded(&internal, k);
+    }
     outcome.convert_to_file_units(&scale);
     outcome
 }
@@ -89,6 +105,7 @@ fn run_internal(
                 opening: g.opening,
                 t: g.t.clone(),
                 quality,
+                contacts: None,
             })
             .collect()
     };

@@ -6,12 +6,13 @@ use super::totals::object_vertices;
 use super::{at_most, finite, finite_all, int_in, non_negative, positive, Ctx};
 use crate::geometry::Pose;
 use crate::grasp::problem::{
-    DesignObject, EdgeContact, GraspObject, GraspProblem, GraspQualityProblem, GripperCost, Jaw,
-    QualityObject,
+    AutoContacts, DesignObject, EdgeContact, GraspObject, GraspProblem, GraspQualityProblem,
+    GripperCost, Jaw, QualityObject,
 };
 use crate::io::error::{one_of, FieldPath, Issue};
 use crate::io::raw::{
-    RawDesignObject, RawEdgeContact, RawGraspFile, RawGraspQualityFile, RawPolygon,
+    RawDesignContacts, RawDesignObject, RawEdgeContact, RawGraspFile, RawGraspQualityFile,
+    RawPolygon,
 };
 
 /// Defaults of the grasp fields that may be left out (the file contract's example values).
@@ -43,7 +44,7 @@ pub(crate) fn grasp_quality_problem(
         .map(|(i, o)| {
             let p = opath.index(i);
             let theta = finite(o.theta.unwrap_or(0.0), &p.key("theta"))?;
-            let (object, _) = grasp_object(&o.polygon, &o.contacts, &p, ctx, true)?;
+            let (object, _) = grasp_object(&o.polygon, &o.contacts, &p, ctx, true, false)?;
             Ok(QualityObject { object, theta })
         })
         .collect::<Result<Vec<_>, Issue>>()?;
@@ -157,11 +158,33 @@ fn design_object(
     ctx: &mut Ctx<'_>,
 ) -> Result<DesignObject, Issue> {
     let pose = finite_all(raw.pose.unwrap_or([0.0; 3]), &path.key("pose"))?;
-    let (object, t_given) = grasp_object(&raw.polygon, &raw.contacts, path, ctx, false)?;
+    let cpath = path.key("contacts");
+    let (list, auto): (&[RawEdgeContact], _) = match &raw.contacts {
+        RawDesignContacts::List(l) => (l, None),
+        RawDesignContacts::Auto(s) if s == "auto" => (&[], Some(AutoContacts::DEFAULT)),
+        RawDesignContacts::Auto(s) => {
+            return Err(Issue::new(
+                &cpath,
+                format!("unknown contacts `{s}`"),
+                "a list of { edge, t, jaw } contacts, \"auto\", or { auto = [n_0, n_1] }",
+            ))
+        }
+        RawDesignContacts::AutoCounts(c) => {
+            let max = AutoContacts::MAX_PER_JAW as i64;
+            let mut per_jaw = [0; 2];
+            for (j, n) in c.auto.iter().enumerate() {
+                let p = cpath.key("auto").index(j);
+                per_jaw[j] = int_in(*n, 1, max, &p, "contacts on the jaw in auto mode")? as usize;
+            }
+            (&[], Some(AutoContacts { per_jaw }))
+        }
+    };
+    let (object, t_given) = grasp_object(&raw.polygon, list, path, ctx, false, auto.is_some())?;
     Ok(DesignObject {
         object,
         pose: Pose::from_array(pose),
         t_given,
+        auto,
     })
 }
 
@@ -172,6 +195,7 @@ fn grasp_object(
     path: &FieldPath,
     ctx: &mut Ctx<'_>,
     t_required: bool,
+    auto: bool,
 ) -> Result<(GraspObject, Vec<bool>), Issue> {
     let cpath = path.key("contacts");
     at_most(
@@ -216,7 +240,7 @@ fn grasp_object(
         contacts.push(EdgeContact { edge, t, jaw });
     }
     for (j, has) in on_jaw.iter().enumerate() {
-        if !has {
+        if !has && !auto {
             return Err(Issue::new(
                 &cpath,
                 format!("no contact is on jaw {j}"),
