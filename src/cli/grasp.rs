@@ -368,6 +368,9 @@ pub fn solve(
         for n in notes {
             eprintln!("  note: {n}");
         }
+        if let Some(why) = &solution.infeasible {
+            eprintln!("  infeasible: {why}");
+        }
         const SHOWN: usize = 5;
         for f in failures.iter().take(SHOWN) {
             eprintln!("  {f}");

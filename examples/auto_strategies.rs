@@ -1,0 +1,88 @@
+//! Compares the strategies of drawing contact assignments in auto mode
+//! ([`effopt::grasp::auto::Strategy`]) on the three grasp examples with every object
+//! `contacts = "auto"` (`problems/grasp-*-auto.toml`): per example and strategy, the time of the
+//! candidate screen, the runs done one after the other in this process (one core), the usable
+//! runs, the distinct assignments the runs used and the best usable complete design (internal
+//! units). docs/auto-contacts.md shows its output. Release mode:
+//! `cargo run --release --example auto_strategies [best|sample|ranked ...]`.
+
+use std::collections::BTreeSet;
+use std::time::Instant;
+
+use effopt::grasp::auto::{self, Strategy};
+use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome};
+use effopt::grasp::scale::Scale;
+use effopt::io::{load_problem, Problem};
+
+fn main() {
+    let wanted: Vec<String> = std::env::args().skip(1).collect();
+    let strategies: Vec<(&str, Strategy)> = [
+        ("best", Strategy::Best),
+        ("sample", Strategy::Sample),
+        ("ranked", Strategy::Ranked),
+    ]
+    .into_iter()
+    .filter(|(n, _)| wanted.is_empty() || wanted.iter().any(|w| w == n))
+    .collect();
+    println!(
+        "| example | strategy | runs | screen s | candidates per object | run s (1 core) \
+         | usable runs | assignments tried | best status | best cost | best run |"
+    );
+    println!("|---|---|---:|---:|---|---:|---:|---:|---|---:|---:|");
+    for name in [
+        "grasp-compact-auto",
+        "grasp-torque-auto",
+        "grasp-nonconvex-auto",
+    ] {
+        let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+        let problem = match load_problem(&path) {
+            Ok(Problem::Grasp(p)) => p,
+            Ok(_) => panic!("{name} is not a grasp problem"),
+            Err(e) => panic!("{e}"),
+        };
+        for (label, strategy) in &strategies {
+            let mut settings = MultistartSettings::default();
+            settings.auto.strategy = *strategy;
+            let clock = Instant::now();
+            let internal = Scale::of(&problem).to_internal(&problem);
+            let plan = auto::plan(&internal, &settings.auto);
+            let screen = clock.elapsed().as_secs_f64();
+            let counts: Vec<String> = plan
+                .objects
+                .iter()
+                .map(|c| c.as_ref().map_or(0, Vec::len).to_string())
+                .collect();
+            let outcomes: Vec<RunOutcome> = (0..problem.restarts)
+                .map(|r| multistart::run(&problem, r, &settings))
+                .collect();
+            let seconds: f64 = outcomes.iter().map(|o| o.seconds).sum();
+            let usable = outcomes.iter().filter(|o| o.is_complete()).count();
+            let tried: BTreeSet<String> = outcomes
+                .iter()
+                .map(|o| {
+                    let c: Vec<_> = o.grasps.iter().map(|g| g.contacts.clone()).collect();
+                    format!("{c:?}")
+                })
+                .collect();
+            let best = multistart::best(outcomes, 1);
+            let (status, cost, run) = best
+                .first()
+                .filter(|o| o.is_complete())
+                .map(|o| {
+                    (
+                        o.status.to_string(),
+                        format!("{:.4}", o.cost.unwrap_or(f64::NAN)),
+                        o.run.to_string(),
+                    )
+                })
+                .unwrap_or(("none".into(), "-".into(), "-".into()));
+            println!(
+                "| {name} | {label} | {} | {screen:.2} | {} | {seconds:.1} | {usable} | {} \
+                 | {status} | {cost} | {run} |",
+                problem.restarts,
+                counts.join(", "),
+                tried.len()
+            );
+        }
+    }
+}
