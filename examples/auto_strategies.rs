@@ -4,7 +4,9 @@
 //! candidate screen, the runs done one after the other in this process (one core), the usable
 //! runs, the distinct assignments the runs used and the best usable complete design (internal
 //! units). docs/auto-contacts.md shows its output. Release mode:
-//! `cargo run --release --example auto_strategies [best|sample|ranked ...]`.
+//! `cargo run --release --example auto_strategies [STRATEGY ...] [EXAMPLE ...]` with
+//! strategies `best`, `sample`, `ranked` and examples `compact`, `torque`, `nonconvex` (all
+//! when none is named).
 
 use std::collections::BTreeSet;
 use std::time::Instant;
@@ -22,18 +24,29 @@ fn main() {
         ("ranked", Strategy::Ranked),
     ]
     .into_iter()
-    .filter(|(n, _)| wanted.is_empty() || wanted.iter().any(|w| w == n))
+    .filter(|(n, _)| {
+        !wanted
+            .iter()
+            .any(|w| ["best", "sample", "ranked"].contains(&w.as_str()))
+            || wanted.iter().any(|w| w == n)
+    })
     .collect();
+    let examples: Vec<&str> = ["compact", "torque", "nonconvex"]
+        .into_iter()
+        .filter(|n| {
+            !wanted
+                .iter()
+                .any(|w| ["compact", "torque", "nonconvex"].contains(&w.as_str()))
+                || wanted.iter().any(|w| w == n)
+        })
+        .collect();
     println!(
         "| example | strategy | runs | screen s | candidates per object | run s (1 core) \
          | usable runs | assignments tried | best status | best cost | best run |"
     );
     println!("|---|---|---:|---:|---|---:|---:|---:|---|---:|---:|");
-    for name in [
-        "grasp-compact-auto",
-        "grasp-torque-auto",
-        "grasp-nonconvex-auto",
-    ] {
+    for example in examples {
+        let name = format!("grasp-{example}-auto");
         let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
         let problem = match load_problem(&path) {
             Ok(Problem::Grasp(p)) => p,

@@ -135,6 +135,20 @@ pub fn grasp_figure(
         for jaw in 0..2 {
             items.extend(jaw_item(jaw, jaw_offset(jaw, gamma)));
         }
+        // Contacts chosen by the program (auto mode): their edges, in their jaw's colour.
+        let obj = &problem.objects[o];
+        if obj.auto.is_some() {
+            let pose = design.grasps[o].effector.inverse().compose(&obj.pose);
+            for c in &obj.object.contacts {
+                let (a, b) = obj.object.edge_points(c.edge);
+                items.push(Item::Line {
+                    points: vec![pose.transform_point(&a), pose.transform_point(&b)],
+                    stroke: jaw_colour(c.jaw.index()),
+                    width: 0.9,
+                    dashed: false,
+                });
+            }
+        }
         for (p, jaw) in contacts {
             items.push(Item::Dot {
                 center: *p,

@@ -147,3 +147,61 @@ pub fn recorded(problem: &GraspProblem, o: usize) -> Option<Vec<AssignedContact>
             .collect(),
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::auto::Candidate;
+    use proptest::prelude::{prop_assert, prop_assert_eq, proptest};
+
+    fn plan(counts: &[Option<usize>]) -> AutoPlan {
+        let cand = Candidate {
+            contacts: Vec::new(),
+            quality: 1.0,
+            theta: 0.0,
+        };
+        AutoPlan {
+            objects: counts
+                .iter()
+                .map(|c| c.map(|n| vec![cand.clone(); n]))
+                .collect(),
+        }
+    }
+
+    proptest! {
+        /// An assignment depends on (seed, run) only, picks a kept candidate of every auto
+        /// object that has one and nothing for the others; run 0 and `Best` take the best.
+        #[test]
+        fn assignments_are_deterministic_and_in_range(
+            seed in 0u64..1000,
+            run in 0usize..500,
+            counts in proptest::collection::vec(proptest::option::of(0usize..9), 1..6),
+        ) {
+            let p = plan(&counts);
+            for strategy in [Strategy::Best, Strategy::Sample, Strategy::Ranked] {
+                let a = assign(&p, seed, run, strategy);
+                prop_assert_eq!(&a, &assign(&p, seed, run, strategy));
+                for (c, n) in a.iter().zip(&counts) {
+                    match (c, n) {
+                        (Some(i), Some(n)) => prop_assert!(i < n),
+                        (None, Some(n)) => prop_assert_eq!(*n, 0),
+                        (None, None) => {}
+                        (Some(_), None) => prop_assert!(false, "a choice for a hand-placed object"),
+                    }
+                    if strategy == Strategy::Best || run == 0 {
+                        prop_assert!(c.is_none_or(|i| i == 0));
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sampling_reaches_every_kept_candidate() {
+        let p = plan(&[Some(8)]);
+        let seen: std::collections::BTreeSet<usize> = (0..200)
+            .filter_map(|r| assign(&p, 1, r, Strategy::Sample)[0])
+            .collect();
+        assert_eq!(seen.len(), 8);
+    }
+}
