@@ -16,9 +16,10 @@
 //!    translate along their closing axis, Sec. 3.3). A candidate's score is its best (lowest)
 //!    grasp metric over the grid; the best [`AutoSettings::keep`] candidates are kept, ties
 //!    broken by the edges' order, so the list is deterministic.
-//! 2. **Assignments** ([`assign`]). Every run of the multi-start draws one candidate per auto
-//!    object as part of its start, from its own random stream (seed and run index only), so
-//!    `--jobs` and `--shard` give the same result ([`Strategy`]).
+//! 2. **Assignments** ([`assign`]). Every run of the multi-start takes one candidate per auto
+//!    object as part of its start ([`Strategy`]: by default the best-screened one; sampled
+//!    strategies draw from the run's own random stream, seed and run index only), so `--jobs`
+//!    and `--shard` give the same result.
 //!
 //! An object with no candidate admits no stable grasp with its contact counts: every run of the
 //! problem is then `infeasible` with that reason.
@@ -45,7 +46,8 @@ pub struct AutoSettings {
     pub orientations: usize,
     /// Candidates kept per object. Default `8`.
     pub keep: usize,
-    /// How each run draws its assignment. Default [`Strategy::Sample`].
+    /// How each run draws its assignment. Default [`Strategy::Best`] (docs/auto-contacts.md:
+    /// it gave the better design on two of the three examples).
     pub strategy: Strategy,
     /// The QP solver's settings.
     pub qp: QpSettings,
@@ -56,7 +58,7 @@ impl Default for AutoSettings {
         Self {
             orientations: 72,
             keep: 8,
-            strategy: Strategy::Sample,
+            strategy: Strategy::Best,
             qp: QpSettings::default(),
         }
     }
@@ -97,7 +99,8 @@ impl AutoPlan {
 }
 
 /// The plan of `problem` (in internal units, [`crate::grasp::scale`]), computed once per
-/// process and problem: a later call with an equal problem and settings returns the same plan.
+/// process and problem: a later call with an equal problem and screen settings returns the same
+/// plan.
 pub fn plan(problem: &GraspProblem, settings: &AutoSettings) -> Arc<AutoPlan> {
     // Few problems are solved per process; the last few plans are enough.
     const CACHED: usize = 8;
@@ -140,7 +143,9 @@ fn plan_key(problem: &GraspProblem, settings: &AutoSettings) -> String {
             problem.preload,
             problem.wrench,
             problem.torque_robust,
-            settings
+            settings.orientations,
+            settings.keep,
+            &settings.qp
         )
     )
 }
