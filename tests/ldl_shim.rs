@@ -4,6 +4,7 @@
 //! Ipopt solving with both linear solvers to the same answers.
 
 use assert_cmd::Command;
+use hsl::ma27::with_dense_max;
 use hsl::{ma27ad_, ma27bd_, ma27cd_, ma27id_, Int};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
@@ -213,8 +214,114 @@ fn residual(m: &[Vec<f64>], x: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
+/// Runs `f` with the library's size threshold as shipped (these small matrices take the dense
+/// path) and again with every matrix sent to the sparse path.
+fn on_both_paths(f: fn()) {
+    f();
+    with_dense_max(0, f);
+}
+
+/// `m` with rows and columns in the order `p` (`p[i]` is the old index of new row `i`).
+fn permuted(m: &[Vec<f64>], p: &[usize]) -> Vec<Vec<f64>> {
+    p.iter().map(|&i| p.iter().map(|&j| m[i][j]).collect()).collect()
+}
+
+fn shuffled(n: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
+    let mut p: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        p.swap(i, rng.random_range(0..=i));
+    }
+    p
+}
+
+/// Factorizes on the sparse path: the flag and the negative eigenvalues, after a solve whose
+/// residual must be small.
+fn sparse_solve(m: &[Vec<f64>], rng: &mut ChaCha8Rng) -> (Int, Int, f64) {
+    with_dense_max(0, || {
+        let t = Triplets::lower_of(m);
+        let mut s = Ma27::analyse(&t, 1.0);
+        assert_eq!(s.ikeep[2 * t.n], 1, "the sparse path was not taken");
+        let flag = s.factor(&t);
+        let b: Vec<f64> = (0..t.n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut x = b.clone();
+        assert_eq!(s.solve(t.n, &mut x), 0);
+        (flag, s.info[14], residual(m, &x, &b))
+    })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The sparse path: a block-diagonal matrix of random blocks of known inertia, in a random
+    /// order (so fronts, supernodes and delays vary).
+    #[test]
+    fn sparse_path_inertia_of_scattered_blocks(
+        sizes in proptest::collection::vec(1usize..6, 1..10), seed in any::<u64>()
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n: usize = sizes.iter().sum();
+        let mut m = vec![vec![0.0; n]; n];
+        let (mut at, mut neg) = (0, 0);
+        for &k in &sizes {
+            let eig: Vec<f64> = (0..k)
+                .map(|_| if rng.random_range(0.0..1.0) < 0.5 { neg += 1; -1.0 } else { 1.0 }
+                    * rng.random_range(0.1..10.0))
+                .collect();
+            let b = random_symmetric(&eig, &mut rng);
+            for i in 0..k {
+                for j in 0..k {
+                    m[at + i][at + j] = b[i][j];
+                }
+            }
+            at += k;
+        }
+        let m = permuted(&m, &shuffled(n, &mut rng));
+        let (flag, negative, res) = sparse_solve(&m, &mut rng);
+        prop_assert_eq!(flag, 0);
+        prop_assert_eq!(negative as usize, neg);
+        prop_assert!(res < 1e-10, "residual {}", res);
+    }
+
+    /// The sparse path on KKT matrices [H Jᵀ; J 0] (H tridiagonal, diagonally dominant; J
+    /// sparse of full row rank) in a random order: exactly m negative eigenvalues, though the
+    /// zero diagonal forces delayed and 2 × 2 pivots.
+    #[test]
+    fn sparse_path_inertia_of_kkt_matrices(
+        nx in 2usize..40, frac in 0.1f64..1.0, seed in any::<u64>()
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mc = ((nx as f64 * frac) as usize).clamp(1, nx);
+        let n = nx + mc;
+        let mut k = vec![vec![0.0; n]; n];
+        for i in 0..nx {
+            k[i][i] = 3.0 + rng.random_range(0.0..1.0);
+            if i + 1 < nx {
+                let v = rng.random_range(-1.0..1.0);
+                k[i][i + 1] = v;
+                k[i + 1][i] = v;
+            }
+        }
+        // Row r of J has its own column cols[r] (full row rank) and maybe entries in columns
+        // no row owns.
+        let cols = shuffled(nx, &mut rng);
+        for r in 0..mc {
+            let v = rng.random_range(0.5..2.0);
+            k[nx + r][cols[r]] = v;
+            k[cols[r]][nx + r] = v;
+            for &c in &cols[mc..] {
+                if rng.random_range(0.0..1.0) < 0.2 {
+                    let v = rng.random_range(-1.0..1.0);
+                    k[nx + r][c] = v;
+                    k[c][nx + r] = v;
+                }
+            }
+        }
+        let k = permuted(&k, &shuffled(n, &mut rng));
+        let (flag, negative, res) = sparse_solve(&k, &mut rng);
+        prop_assert_eq!(flag, 0);
+        prop_assert_eq!(negative as usize, mc);
+        prop_assert!(res < 1e-9, "residual {}", res);
+    }
 
     /// INFO(15) is the number of negative eigenvalues, and the solve is accurate.
     #[test]
@@ -242,6 +349,10 @@ proptest! {
 /// and m negative eigenvalues; its zero diagonal block needs 2 × 2 pivots.
 #[test]
 fn kkt_matrix_with_zero_block() {
+    on_both_paths(kkt_matrix_with_zero_block_on);
+}
+
+fn kkt_matrix_with_zero_block_on() {
     let (n, m) = (6, 3);
     let mut k = vec![vec![0.0; n + m]; n + m];
     for i in 0..n {
@@ -271,6 +382,10 @@ fn kkt_matrix_with_zero_block() {
 /// singular system), and the solve still right for a consistent right-hand side.
 #[test]
 fn rank_deficient_matrix_is_reported_with_its_rank() {
+    on_both_paths(rank_deficient_matrix_is_reported_with_its_rank_on);
+}
+
+fn rank_deficient_matrix_is_reported_with_its_rank_on() {
     // [I Jᵀ; J 0] with two equal rows of J: rank 3 of 4, exactly (integer arithmetic).
     let k = vec![
         vec![1.0, 0.0, 1.0, 1.0],
@@ -300,6 +415,10 @@ fn rank_deficient_matrix_is_reported_with_its_rank() {
 /// counted, the solution exact.
 #[test]
 fn nearly_singular_matrix_is_factorized() {
+    on_both_paths(nearly_singular_matrix_is_factorized_on);
+}
+
+fn nearly_singular_matrix_is_factorized_on() {
     let k = vec![vec![1.0, 0.0], vec![0.0, -1e-300]];
     let t = Triplets::lower_of(&k);
     let mut s = Ma27::analyse(&t, 5.0);
@@ -315,6 +434,10 @@ fn nearly_singular_matrix_is_factorized() {
 /// analysis (Ipopt's re-factorization) and repeated solves.
 #[test]
 fn space_errors_and_refactorization() {
+    on_both_paths(space_errors_and_refactorization_on);
+}
+
+fn space_errors_and_refactorization_on() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let m1 = random_symmetric(&[3.0, -2.0, 1.0, -0.5, 4.0], &mut rng);
     let t1 = Triplets::lower_of(&m1);
@@ -365,6 +488,10 @@ fn space_errors_and_refactorization() {
 /// warning INFO(1) = 1 and their count; duplicates are summed, either triangle accepted.
 #[test]
 fn argument_errors_and_warnings() {
+    on_both_paths(argument_errors_and_warnings_on);
+}
+
+fn argument_errors_and_warnings_on() {
     let mut info = [0; 20];
     let (mut icntl, mut cntl) = ([0; 30], [0.0; 5]);
     let mut ikeep = [0; 3];
@@ -415,6 +542,10 @@ fn argument_errors_and_warnings() {
 /// MA27CD on arrays that hold no factorization: INFO(1) = -8, RHS untouched.
 #[test]
 fn solve_without_factorization_is_refused() {
+    on_both_paths(solve_without_factorization_is_refused_on);
+}
+
+fn solve_without_factorization_is_refused_on() {
     let t = Triplets::lower_of(&[vec![1.0, 0.0], vec![0.0, 2.0]]);
     let mut s = Ma27::analyse(&t, 5.0);
     s.maxfrt = 2;

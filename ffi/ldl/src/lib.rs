@@ -8,9 +8,12 @@
 //! mc19`, its default with MA27: effopt sets `linear_system_scaling = none`.
 //!
 //! - [`dense`]: the factorization and solve on a packed lower triangle;
-//! - [`ma27`]: the four entry points, their arguments and error codes.
+//! - [`sparse`]: a multifrontal factorization with delayed pivots for larger systems;
+//! - [`ma27`]: the four entry points, their arguments and error codes, and the choice of path
+//!   by size.
 
 pub mod dense;
 pub mod ma27;
+pub mod sparse;
 
 pub use ma27::{ma27ad_, ma27bd_, ma27cd_, ma27id_, Int};

@@ -28,15 +28,37 @@
 //!   still pivots as for an indefinite matrix.
 //! - `INFO(1) = -8` (not an MA27 code) reports `IKEEP` or `IW` not holding this routine's data.
 
+use std::cell::Cell;
 use std::slice;
 
 use crate::dense::{self, Inertia};
+use crate::sparse;
+
+/// Largest order the dense path factorizes; larger systems take [`crate::sparse`]. Measured
+/// (docs/linear-solver.md): below it one dense front with zero-skipping updates is faster than
+/// the multifrontal bookkeeping, above it the sparse path wins and keeps space near the fill.
+pub const DENSE_MAX_ROWS: usize = 300;
+
+thread_local! {
+    static DENSE_MAX: Cell<usize> = const { Cell::new(DENSE_MAX_ROWS) };
+}
+
+/// Runs `f` with `dense_max` in place of [`DENSE_MAX_ROWS`] for the analyses this thread
+/// makes (tests and benchmarks use it to force either path).
+pub fn with_dense_max<R>(dense_max: usize, f: impl FnOnce() -> R) -> R {
+    let before = DENSE_MAX.with(|c| c.replace(dense_max));
+    let out = f();
+    DENSE_MAX.with(|c| c.set(before));
+    out
+}
 
 /// Integer type of the Fortran interface (`ipfint`, a C `int` in Debian's build).
 pub type Int = i32;
 
-/// First word of `IW` after a successful `ma27bd_`.
+/// First word of `IW` after a successful `ma27bd_` on the dense path.
 const MAGIC: Int = 0x4C44_4C31;
+/// First word of `IW` after a successful `ma27bd_` on the sparse path.
+const MAGIC_SPARSE: Int = 0x4C44_4C32;
 /// Header words in `IW`: magic, n, offset of the factors in `A`, rank, negative eigenvalues.
 const HEADER: usize = 5;
 /// `INFO(1)` when `IKEEP` or `IW` do not hold this library's data (not an MA27 code).
@@ -170,18 +192,72 @@ pub unsafe extern "C" fn ma27ad_(
         }
     }
     ikeep[n..].fill(0);
+    let (mut la, mut liw, mut nrladu, mut count) = (
+        la_needed(n, nz),
+        liw_needed(n),
+        dense::packed_len(n),
+        (n as f64).powi(3) / 3.0,
+    );
+    if n > DENSE_MAX.with(Cell::get) {
+        // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2)
+        // (parent position + 1, 0 for a root) and IKEEP(:,3) (1 where a supernode starts;
+        // IKEEP(1,3) = 1 marks the sparse path, the dense path leaves it 0).
+        let mut adj = vec![Vec::new(); n];
+        for v in 0..n {
+            let pv = ikeep[v] as usize - 1;
+            adj[pv].extend(ai[ap[v]..ap[v + 1]].iter().map(|&w| ikeep[w] as usize - 1));
+        }
+        let an = sparse::analyse(&adj);
+        for k in 0..n {
+            ikeep[n + k] = if an.parent[k] == sparse::NONE {
+                0
+            } else {
+                to_int(an.parent[k] + 1)
+            };
+            ikeep[2 * n + k] = Int::from(an.starts[k]);
+        }
+        la = nz + an.reals;
+        liw = HEADER + an.ints;
+        nrladu = an.reals;
+        count = an.ops;
+    }
     // SAFETY: scalars, the caller's contract.
     unsafe {
         *nsteps = 1;
-        *ops = (n as f64).powi(3) / 3.0;
+        *ops = count;
     }
     if out_of_range > 0 {
         info[0] = 1;
         info[1] = to_int(out_of_range);
     }
-    let (la, liw) = (to_int(la_needed(n, nz)), to_int(liw_needed(n)));
+    let (la, liw) = (to_int(la), to_int(liw));
     // NRLTOT, NIRTOT, NRLNEC, NIRNEC, NRLADU, NIRADU, NRLBDU, NIRBDU.
-    info[2..10].copy_from_slice(&[la, liw, la, liw, to_int(dense::packed_len(n)), liw, 0, 0]);
+    info[2..10].copy_from_slice(&[la, liw, la, liw, to_int(nrladu), liw, 0, 0]);
+}
+
+/// The analysis `ma27ad_` kept in `IKEEP(:,2:3)` for the sparse path, or `None` for the dense
+/// path or when it is not well formed.
+fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysis> {
+    if ikeep[2 * n] != 1 {
+        return None;
+    }
+    let mut parent = Vec::with_capacity(n);
+    for (k, &p) in ikeep[n..2 * n].iter().enumerate() {
+        match p {
+            0 => parent.push(sparse::NONE),
+            p if p as usize > k + 1 && p as usize <= n => parent.push(p as usize - 1),
+            _ => return None,
+        }
+    }
+    let starts = ikeep[2 * n..3 * n].iter().map(|&s| s == 1).collect();
+    Some(sparse::Analysis {
+        parent,
+        starts,
+        reals: 0,
+        ints: 0,
+        max_front: 0,
+        ops: 0.0,
+    })
 }
 
 /// Whether `pos` (1-based positions) is a permutation of `1..=n`.
@@ -239,6 +315,17 @@ pub unsafe extern "C" fn ma27bd_(
         return;
     }
     let (n, nz) = (n as usize, nz as usize);
+    // SAFETY: IKEEP of 3N, the caller's contract.
+    let ikeep_all = unsafe { slice::from_raw_parts(ikeep, 3 * n) };
+    if let Some(an) = sparse_analysis(n, ikeep_all) {
+        // SAFETY: the caller's arrays with their sizes, handed on unchanged.
+        unsafe {
+            factorize_sparse(
+                n, nz, irn, icn, a, la, iw, liw, ikeep_all, &an, maxfrt, cntl, info,
+            )
+        };
+        return;
+    }
     if (liw.max(0) as usize) < liw_needed(n) {
         info[0] = -3;
         info[1] = to_int(liw_needed(n));
@@ -317,6 +404,109 @@ pub unsafe extern "C" fn ma27bd_(
     info[14] = to_int(negative);
 }
 
+/// `ma27bd_` on the sparse path: factorizes into new arrays, then copies them into `IW` and
+/// `A(NZ+1:)` when they fit, else `INFO(1) = -3` / `-4` with the size needed in `INFO(2)`.
+///
+/// # Safety
+/// As `ma27bd_`; `ikeep` is `IKEEP(1:3N)` and `an` what [`sparse_analysis`] read from it.
+#[allow(clippy::too_many_arguments)]
+unsafe fn factorize_sparse(
+    n: usize,
+    nz: usize,
+    irn: *const Int,
+    icn: *const Int,
+    a: *mut f64,
+    la: Int,
+    iw: *mut Int,
+    liw: Int,
+    ikeep: &[Int],
+    an: &sparse::Analysis,
+    maxfrt: *mut Int,
+    cntl: *const f64,
+    info: &mut [Int],
+) {
+    if !valid_order(n, &ikeep[..n]) {
+        info[0] = BAD_HANDLE;
+        return;
+    }
+    if (la.max(0) as usize) < nz {
+        info[0] = -4;
+        info[1] = to_int(nz);
+        return;
+    }
+    // SAFETY: IRN, ICN and A(1:NZ) of NZ (LA >= NZ checked), CNTL of 5, the caller's contract.
+    let (irn, icn, values, cntl) = unsafe {
+        (
+            slice::from_raw_parts(irn, nz),
+            slice::from_raw_parts(icn, nz),
+            slice::from_raw_parts(a, nz),
+            slice::from_raw_parts(cntl, 5),
+        )
+    };
+    let pos = |v: Int| ikeep[v as usize - 1] as usize - 1;
+    let ok = |v: Int| v >= 1 && (v as usize) <= n;
+    let entries = irn
+        .iter()
+        .zip(icn)
+        .zip(values)
+        .filter(|((&r, &c), _)| ok(r) && ok(c))
+        .map(|((&r, &c), &v)| (pos(r), pos(c), v));
+    let out_of_range = irn
+        .iter()
+        .zip(icn)
+        .filter(|(&r, &c)| !ok(r) || !ok(c))
+        .count();
+    let cols = sparse::Columns::new(n, entries);
+    let mut var_of = vec![0usize; n];
+    for (var, &p) in ikeep[..n].iter().enumerate() {
+        var_of[p as usize - 1] = var;
+    }
+    // MA27's threshold u = CNTL(1), kept within [0.01, 0.5]: Ipopt's default 1e-8 would
+    // accept any pivot, and above 0.5 no 2 × 2 pivot can pass.
+    let u = cntl[0].clamp(0.01, 0.5);
+    let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
+    let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len());
+    if (liw.max(0) as usize) < need_iw {
+        info[0] = -3;
+        info[1] = to_int(need_iw);
+        return;
+    }
+    if (la as usize) < need_a {
+        info[0] = -4;
+        info[1] = to_int(need_a);
+        return;
+    }
+    // SAFETY: IW of LIW >= need_iw and A(NZ+1:LA) of at least the factors' length, checked
+    // above; A(NZ+1:) does not overlap the values read above.
+    let (iw, stored) = unsafe {
+        (
+            slice::from_raw_parts_mut(iw, need_iw),
+            slice::from_raw_parts_mut(a.add(nz), factors.reals.len()),
+        )
+    };
+    stored.copy_from_slice(&factors.reals);
+    let rank = n - inertia.zero;
+    iw[..HEADER].copy_from_slice(&[
+        MAGIC_SPARSE,
+        to_int(n),
+        to_int(nz),
+        to_int(rank),
+        to_int(inertia.negative),
+    ]);
+    iw[HEADER..].copy_from_slice(&factors.ints);
+    // SAFETY: a scalar, the caller's contract.
+    unsafe { *maxfrt = to_int(inertia.max_front) };
+    if inertia.zero > 0 {
+        info[0] = 3;
+        info[1] = to_int(rank);
+    } else if out_of_range > 0 {
+        info[0] = 1;
+        info[1] = to_int(out_of_range);
+    }
+    info[13] = to_int(inertia.two_by_two);
+    info[14] = to_int(inertia.negative);
+}
+
 /// MA27CD: solves with the factors `ma27bd_` left in `A` and `IW`, the right-hand side in `RHS`
 /// overwritten by the solution. `W` (of `MAXFRT = N` reals) is the work vector. `INFO(1) = 0`,
 /// or `-8` and `RHS` untouched when `IW` holds no factorization of order `N` or `A` is too
@@ -354,6 +544,33 @@ pub unsafe extern "C" fn ma27cd_(
         return;
     }
     let n = n as usize;
+    // SAFETY: IW of LIW >= 5 + 2N (checked above), the caller's contract.
+    if unsafe { *iw } == MAGIC_SPARSE {
+        // SAFETY: IW of LIW, A of LA, RHS of N, the caller's contract.
+        let (iw, rhs) = unsafe {
+            (
+                slice::from_raw_parts(iw, liw as usize),
+                slice::from_raw_parts_mut(rhs, n),
+            )
+        };
+        let (offset, ints) = (iw[2].max(0) as usize, &iw[HEADER..]);
+        let reals = ints.get(1).map_or(0, |&r| r.max(0) as usize);
+        if iw[1] as usize != n || (la.max(0) as usize) < offset + reals {
+            set_info(BAD_HANDLE);
+            return;
+        }
+        // SAFETY: A(OFFSET+1 : OFFSET+REALS) lies within LA, checked above.
+        let reals = unsafe { slice::from_raw_parts(a.add(offset), reals) };
+        let mut x = rhs.to_vec();
+        match sparse::solve(ints, reals, &mut x) {
+            Ok(()) => {
+                rhs.copy_from_slice(&x);
+                set_info(0);
+            }
+            Err(_) => set_info(BAD_HANDLE),
+        }
+        return;
+    }
     // SAFETY: IW of LIW, checked to hold at least the header and 2N words.
     let iw = unsafe { slice::from_raw_parts(iw, liw_needed(n)) };
     let offset = iw[2].max(0) as usize;

@@ -1,0 +1,639 @@
+//! A multifrontal LDLᵀ of a sparse symmetric indefinite matrix with 1 × 1 and 2 × 2 pivots and
+//! delayed pivots, for the systems too large for [`crate::dense`].
+//!
+//! The matrix `M` (n × n) is taken in a fill-reducing order (the positions of
+//! [`crate::ma27`]'s analysis). [`analyse`] computes once per structure the elimination tree of
+//! the ordered pattern and its fundamental supernodes (chains of columns with nested structure,
+//! Liu 1992, "The multifrontal method for sparse matrix solution: theory and practice").
+//! [`factorize`] then visits the supernodes children first. Each one assembles a dense front:
+//! its own columns of `M` plus the contribution blocks of its children (extend-add). Its fully
+//! summed variables (its own columns and those its children could not eliminate) are
+//! eliminated with pivots that pass a threshold test on their whole column in the front (a
+//! 1 × 1 pivot `|a_kk| >= u max_i |a_ik|`; a 2 × 2 pivot whose inverse times the columns'
+//! largest other entries stays below `1/u`, as in Duff & Reid 1983, "The multifrontal solution
+//! of indefinite sparse symmetric linear equations"). A variable no pivot passes for is delayed
+//! to the parent, where more of its column is summed; at a root every row is fully summed, and
+//! Bunch & Kaufman's rule chooses the pivots that remain. The inertia is that of the computed
+//! block diagonal `D` (Sylvester's law), so it is exact for the factorization used.
+//!
+//! The factors are written as two flat arrays (integers and reals) that [`solve`] reads; the
+//! MA27 interface stores them in the caller's `IW` and `A`.
+
+/// No parent (a root of the elimination forest).
+pub const NONE: usize = usize::MAX;
+/// The pivot-kind codes of [`crate::dense`], shared by both paths.
+use crate::dense::{PIVOT_1X1, PIVOT_2X2_FIRST, PIVOT_2X2_SECOND, PIVOT_ZERO};
+
+/// `α = (1 + √17) / 8` of Bunch & Kaufman's rule (the roots' fallback).
+const ALPHA: f64 = 0.640_388_203_202_208_4;
+
+/// What [`analyse`] finds of a pattern.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analysis {
+    /// Elimination-tree parent of each position ([`NONE`] for a root).
+    pub parent: Vec<usize>,
+    /// Whether each position starts a supernode.
+    pub starts: Vec<bool>,
+    /// Reals the factors take when no pivot is delayed.
+    pub reals: usize,
+    /// Integers the factors take when no pivot is delayed.
+    pub ints: usize,
+    /// Largest front, rows.
+    pub max_front: usize,
+    /// Operations (multiply-adds) of the factorization without delays.
+    pub ops: f64,
+}
+
+/// Integers of the header [`factorize`] writes first.
+pub const HEADER: usize = 3;
+
+/// Elimination tree, column counts and fundamental supernodes of the symmetric pattern given
+/// by `adj[k]`: the positions adjacent to position `k` (either side of the diagonal, any order,
+/// duplicates allowed).
+pub fn analyse(adj: &[Vec<usize>]) -> Analysis {
+    let n = adj.len();
+    // Liu's algorithm with path compression through `ancestor`.
+    let mut parent = vec![NONE; n];
+    let mut ancestor = vec![NONE; n];
+    for k in 0..n {
+        for &i0 in &adj[k] {
+            let mut i = i0;
+            while i < k && i != NONE {
+                let next = ancestor[i];
+                ancestor[i] = k;
+                if next == NONE {
+                    parent[i] = k;
+                }
+                i = next;
+            }
+        }
+    }
+    // Column counts of L (below the diagonal) by the row-subtree marking: row k of L holds the
+    // positions reached from each j < k adjacent to k, walking up the tree until a node
+    // already marked for k.
+    let mut count = vec![0usize; n];
+    let mut mark = vec![NONE; n];
+    for k in 0..n {
+        mark[k] = k;
+        for &j0 in &adj[k] {
+            let mut j = j0;
+            while j < k && mark[j] != k {
+                count[j] += 1;
+                mark[j] = k;
+                j = parent[j];
+            }
+        }
+    }
+    let mut children = vec![0usize; n];
+    for &p in &parent {
+        if p != NONE {
+            children[p] += 1;
+        }
+    }
+    let mut starts = vec![true; n];
+    for k in 1..n {
+        starts[k] = !(parent[k - 1] == k && children[k] == 1 && count[k] + 1 == count[k - 1]);
+    }
+    let (mut reals, mut ints, mut max_front, mut ops) = (0usize, HEADER, 0usize, 0.0);
+    let mut k = 0;
+    while k < n {
+        let mut end = k + 1;
+        while end < n && !starts[end] {
+            end += 1;
+        }
+        let front = count[k] + 1;
+        max_front = max_front.max(front);
+        ints += 2 + front + (end - k);
+        for c in 0..end - k {
+            let below = (front - c - 1) as f64;
+            reals += front - c;
+            ops += below * (below + 1.0) / 2.0;
+        }
+        k = end;
+    }
+    Analysis {
+        parent,
+        starts,
+        reals,
+        ints,
+        max_front,
+        ops,
+    }
+}
+
+/// What a factorization found, beside the factors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Inertia {
+    /// Negative eigenvalues of `D`.
+    pub negative: usize,
+    /// Zero pivots.
+    pub zero: usize,
+    /// Number of 2 × 2 blocks.
+    pub two_by_two: usize,
+    /// Pivots delayed from a front to its parent, counted once per delay.
+    pub delayed: usize,
+    /// Largest front, rows.
+    pub max_front: usize,
+}
+
+/// The factors: integers (per front: its size `f`, its pivots `p`, the `f` variables of its
+/// rows, the `p` pivot kinds) and reals (per front and pivot column `c`, its entries in rows
+/// `c..f`: `D` on the diagonal, `D`'s off-diagonal in row `c + 1` of a 2 × 2 block's first
+/// column, `L` below).
+#[derive(Debug, Clone, Default)]
+pub struct Factors {
+    /// Integer stream; the first [`HEADER`] words are the number of fronts, of reals and of
+    /// integers.
+    pub ints: Vec<i32>,
+    /// Real stream.
+    pub reals: Vec<f64>,
+}
+
+/// A contribution block waiting for its parent: its rows (positions; the first `delayed` are
+/// pivots passed up) and its lower triangle, column-major in a full square.
+struct Contribution {
+    rows: Vec<usize>,
+    delayed: usize,
+    values: Vec<f64>,
+}
+
+/// A dense front of `f` rows, lower triangle of a column-major square.
+struct Front<'a> {
+    f: usize,
+    a: &'a mut [f64],
+}
+
+impl Front<'_> {
+    #[inline]
+    fn get(&self, i: usize, j: usize) -> f64 {
+        if i >= j {
+            self.a[i + j * self.f]
+        } else {
+            self.a[j + i * self.f]
+        }
+    }
+
+    /// Largest modulus in column `k` over the active rows `e..f`, skipping `k` and `skip`.
+    fn col_max(&self, e: usize, k: usize, skip: usize) -> f64 {
+        let mut m: f64 = 0.0;
+        for i in e..self.f {
+            if i != k && i != skip {
+                m = m.max(self.get(i, k).abs());
+            }
+        }
+        m
+    }
+
+    /// Swaps rows and columns `p < q` (the rows of the columns of L already computed too).
+    fn swap(&mut self, p: usize, q: usize) {
+        let f = self.f;
+        for c in 0..p {
+            self.a.swap(p + c * f, q + c * f);
+        }
+        self.a.swap(p + p * f, q + q * f);
+        for i in p + 1..q {
+            self.a.swap(i + p * f, q + i * f);
+        }
+        for i in q + 1..f {
+            self.a.swap(i + p * f, i + q * f);
+        }
+    }
+
+    /// Eliminates the 1 × 1 pivot at `e`.
+    fn eliminate_1x1(&mut self, e: usize) {
+        let f = self.f;
+        let d = self.a[e + e * f];
+        let (head, tail) = self.a.split_at_mut((e + 1) * f);
+        let ce = &mut head[e * f..];
+        for j in e + 1..f {
+            let lj = ce[j] / d;
+            if lj != 0.0 {
+                let cj = &mut tail[(j - e - 1) * f..(j - e) * f];
+                for i in j..f {
+                    cj[i] -= ce[i] * lj;
+                }
+            }
+        }
+        for v in &mut ce[e + 1..f] {
+            *v /= d;
+        }
+    }
+
+    /// Eliminates the 2 × 2 pivot at `e, e + 1`.
+    fn eliminate_2x2(&mut self, e: usize) {
+        let f = self.f;
+        let (d11, d21, d22) = (
+            self.a[e + e * f],
+            self.a[e + 1 + e * f],
+            self.a[e + 1 + (e + 1) * f],
+        );
+        let det = d11 * d22 - d21 * d21;
+        let (head, tail) = self.a.split_at_mut((e + 2) * f);
+        let (c1, c2) = head[e * f..].split_at_mut(f);
+        for j in e + 2..f {
+            let l1 = (c1[j] * d22 - c2[j] * d21) / det;
+            let l2 = (c2[j] * d11 - c1[j] * d21) / det;
+            if l1 != 0.0 || l2 != 0.0 {
+                let cj = &mut tail[(j - e - 2) * f..(j - e - 1) * f];
+                for i in j..f {
+                    cj[i] -= c1[i] * l1 + c2[i] * l2;
+                }
+            }
+        }
+        for i in e + 2..f {
+            let (x1, x2) = (c1[i], c2[i]);
+            c1[i] = (x1 * d22 - x2 * d21) / det;
+            c2[i] = (x2 * d11 - x1 * d21) / det;
+        }
+    }
+}
+
+/// A pivot choice.
+enum Pivot {
+    Zero(usize),
+    One(usize),
+    Two(usize, usize),
+}
+
+/// Chooses the next pivot among the fully summed rows `e..nfs` of the front, or `None` when
+/// none passes the threshold `u` (then the rest are delayed), unless `root`, where Bunch &
+/// Kaufman's rule takes column `e`.
+fn choose(fr: &Front, e: usize, nfs: usize, u: f64, zero_tol: f64, root: bool) -> Option<Pivot> {
+    for k in e..nfs {
+        let akk = fr.get(k, k).abs();
+        let gk = fr.col_max(e, k, k);
+        if akk.max(gk) <= zero_tol {
+            // The column is null in the front and stays null: no later front holds its row.
+            return Some(Pivot::Zero(k));
+        }
+        if akk >= u * gk {
+            return Some(Pivot::One(k));
+        }
+        let (mut r, mut ark) = (NONE, 0.0_f64);
+        for i in e..nfs {
+            if i != k && fr.get(i, k).abs() > ark {
+                ark = fr.get(i, k).abs();
+                r = i;
+            }
+        }
+        if r == NONE {
+            continue;
+        }
+        let (gk2, gr2) = (fr.col_max(e, k, r), fr.col_max(e, r, k));
+        let (a11, a21, a22) = (fr.get(k, k), fr.get(r, k), fr.get(r, r));
+        let det = (a11 * a22 - a21 * a21).abs();
+        if det > 0.0
+            && (a22.abs() * gk2 + a21.abs() * gr2) * u <= det
+            && (a21.abs() * gk2 + a11.abs() * gr2) * u <= det
+        {
+            return Some(Pivot::Two(k, r));
+        }
+    }
+    if !root {
+        return None;
+    }
+    // Bunch–Kaufman on column e: every row of a root front is fully summed.
+    let akk = fr.get(e, e).abs();
+    let (mut r, mut gk) = (e, 0.0_f64);
+    for i in e + 1..nfs {
+        if fr.get(i, e).abs() > gk {
+            gk = fr.get(i, e).abs();
+            r = i;
+        }
+    }
+    if akk.max(gk) <= zero_tol {
+        return Some(Pivot::Zero(e));
+    }
+    if akk >= ALPHA * gk {
+        return Some(Pivot::One(e));
+    }
+    let gr = fr.col_max(e, r, r);
+    Some(if akk * gr >= ALPHA * gk * gk {
+        Pivot::One(e)
+    } else if fr.get(r, r).abs() >= ALPHA * gr {
+        Pivot::One(r)
+    } else {
+        Pivot::Two(e, r)
+    })
+}
+
+/// The lower triangle of `M` in positions: for each column `j`, the entries `(i, v)`, `i >= j`
+/// (duplicates allowed: they are summed).
+pub struct Columns {
+    /// Column starts, `n + 1`.
+    pub start: Vec<usize>,
+    /// Row positions.
+    pub row: Vec<usize>,
+    /// Values.
+    pub value: Vec<f64>,
+}
+
+impl Columns {
+    /// Sorts the entries `(i, j, v)` (positions, either triangle) into columns.
+    pub fn new(n: usize, entries: impl Iterator<Item = (usize, usize, f64)> + Clone) -> Self {
+        let mut start = vec![0usize; n + 2];
+        for (i, j, _) in entries.clone() {
+            start[i.min(j) + 2] += 1;
+        }
+        for j in 0..n {
+            start[j + 2] += start[j + 1];
+        }
+        let len = start[n + 1];
+        let (mut row, mut value) = (vec![0usize; len], vec![0.0; len]);
+        for (i, j, v) in entries {
+            let c = i.min(j);
+            let at = start[c + 1];
+            start[c + 1] += 1;
+            row[at] = i.max(j);
+            value[at] = v;
+        }
+        start.truncate(n + 1);
+        Columns { start, row, value }
+    }
+}
+
+/// Factorizes `M` (its lower triangle in `cols`, positions) with the tree and supernodes of
+/// `an`, writing the variables `var_of[position]` into the factors. `u` is the threshold of the
+/// pivot tests, `zero_tol` the modulus at or below which a column is taken as null.
+pub fn factorize(
+    cols: &Columns,
+    an: &Analysis,
+    var_of: &[usize],
+    u: f64,
+    zero_tol: f64,
+) -> (Factors, Inertia) {
+    let n = an.parent.len();
+    let mut supernode = vec![0usize; n];
+    let mut first = Vec::new();
+    for k in 0..n {
+        if an.starts[k] {
+            first.push(k);
+        }
+        supernode[k] = first.len() - 1;
+    }
+    let ns = first.len();
+    first.push(n);
+    let mut pending: Vec<Vec<Contribution>> = (0..ns).map(|_| Vec::new()).collect();
+    let mut out = Factors {
+        ints: vec![0; HEADER],
+        reals: Vec::with_capacity(an.reals),
+    };
+    out.ints.reserve(an.ints);
+    let mut inertia = Inertia::default();
+    let mut local = vec![NONE; n];
+    let mut rows: Vec<usize> = Vec::new();
+    let mut buf: Vec<f64> = Vec::new();
+    let mut kinds: Vec<i32> = Vec::new();
+    for s in 0..ns {
+        let (lo, hi) = (first[s], first[s + 1]);
+        let children = std::mem::take(&mut pending[s]);
+        // The front's rows: delayed pivots, own columns (the fully summed), then the rest.
+        rows.clear();
+        for c in &children {
+            rows.extend_from_slice(&c.rows[..c.delayed]);
+        }
+        rows.extend(lo..hi);
+        let nfs = rows.len();
+        for (l, &r) in rows.iter().enumerate() {
+            local[r] = l;
+        }
+        let mut push = |r: usize, rows: &mut Vec<usize>| {
+            if local[r] == NONE {
+                local[r] = rows.len();
+                rows.push(r);
+            }
+        };
+        for c in &children {
+            for &r in &c.rows[c.delayed..] {
+                push(r, &mut rows);
+            }
+        }
+        for j in lo..hi {
+            for &r in &cols.row[cols.start[j]..cols.start[j + 1]] {
+                push(r, &mut rows);
+            }
+        }
+        let f = rows.len();
+        inertia.max_front = inertia.max_front.max(f);
+        buf.clear();
+        buf.resize(f * f, 0.0);
+        // Assembly: own columns, then extend-add of the children.
+        for j in lo..hi {
+            let lj = local[j];
+            for at in cols.start[j]..cols.start[j + 1] {
+                let li = local[cols.row[at]];
+                let (a, b) = (li.max(lj), li.min(lj));
+                buf[a + b * f] += cols.value[at];
+            }
+        }
+        for c in &children {
+            let m = c.rows.len();
+            for (cj, &rj) in c.rows.iter().enumerate() {
+                let lj = local[rj];
+                for ci in cj..m {
+                    let li = local[c.rows[ci]];
+                    let (a, b) = (li.max(lj), li.min(lj));
+                    buf[a + b * f] += c.values[ci + cj * m];
+                }
+            }
+        }
+        drop(children);
+        // Partial factorization of the fully summed rows.
+        let root = an.parent[hi - 1] == NONE;
+        let mut fr = Front { f, a: &mut buf };
+        kinds.clear();
+        let mut e = 0;
+        while e < nfs {
+            let Some(p) = choose(&fr, e, nfs, u, zero_tol, root) else {
+                break;
+            };
+            let bring = |from: usize, to: usize, fr: &mut Front, rows: &mut Vec<usize>| {
+                if from != to {
+                    fr.swap(to, from);
+                    rows.swap(to, from);
+                }
+            };
+            match p {
+                Pivot::Zero(k) => {
+                    bring(k, e, &mut fr, &mut rows);
+                    for i in e..f {
+                        fr.a[i + e * f] = 0.0;
+                    }
+                    kinds.push(PIVOT_ZERO);
+                    inertia.zero += 1;
+                    e += 1;
+                }
+                Pivot::One(k) => {
+                    bring(k, e, &mut fr, &mut rows);
+                    if fr.a[e + e * f] < 0.0 {
+                        inertia.negative += 1;
+                    }
+                    fr.eliminate_1x1(e);
+                    kinds.push(PIVOT_1X1);
+                    e += 1;
+                }
+                Pivot::Two(k, r) => {
+                    // Bring k to e and r to e + 1 (r may sit at e, where k goes).
+                    let r = if r == e { k } else { r };
+                    bring(k, e, &mut fr, &mut rows);
+                    bring(r, e + 1, &mut fr, &mut rows);
+                    let (d11, d21, d22) = (
+                        fr.a[e + e * f],
+                        fr.a[e + 1 + e * f],
+                        fr.a[e + 1 + (e + 1) * f],
+                    );
+                    if d11 * d22 - d21 * d21 < 0.0 {
+                        inertia.negative += 1;
+                    } else if d11 + d22 < 0.0 {
+                        inertia.negative += 2;
+                    }
+                    fr.eliminate_2x2(e);
+                    kinds.extend([PIVOT_2X2_FIRST, PIVOT_2X2_SECOND]);
+                    inertia.two_by_two += 1;
+                    e += 2;
+                }
+            }
+        }
+        inertia.delayed += nfs - e;
+        // The factors of this front.
+        out.ints.extend([f as i32, e as i32]);
+        out.ints.extend(rows.iter().map(|&r| var_of[r] as i32));
+        out.ints.extend_from_slice(&kinds);
+        for c in 0..e {
+            out.reals.extend_from_slice(&buf[c + c * f..(c + 1) * f]);
+        }
+        for &r in &rows {
+            local[r] = NONE;
+        }
+        if e < f {
+            let m = f - e;
+            let mut values = vec![0.0; m * m];
+            for j in 0..m {
+                values[j + j * m..(j + 1) * m]
+                    .copy_from_slice(&buf[(e + j) + (e + j) * f..(e + j + 1) * f]);
+            }
+            let parent = an.parent[hi - 1];
+            // A root cannot delay (its rows are all fully summed and `choose` always picks).
+            debug_assert!(parent != NONE);
+            if parent != NONE {
+                pending[supernode[parent]].push(Contribution {
+                    rows: rows[e..].to_vec(),
+                    delayed: nfs - e,
+                    values,
+                });
+            }
+        }
+    }
+    out.ints[0] = ns as i32;
+    out.ints[1] = out.reals.len() as i32;
+    out.ints[2] = out.ints.len() as i32;
+    (out, inertia)
+}
+
+/// Why [`solve`] refused factors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Malformed;
+
+/// Solves `M x = b` in place in `x` (variables' order) with factors from [`factorize`].
+/// Components of zero pivots get zero.
+pub fn solve(ints: &[i32], reals: &[f64], x: &mut [f64]) -> Result<(), Malformed> {
+    let n = x.len();
+    let fronts = usize::try_from(*ints.first().ok_or(Malformed)?).map_err(|_| Malformed)?;
+    // Offsets of each front in both streams, checked once.
+    let mut at = Vec::with_capacity(fronts + 1);
+    let (mut pi, mut pr) = (HEADER, 0usize);
+    for _ in 0..fronts {
+        let (f, p) = match ints.get(pi..pi + 2) {
+            Some(&[f, p]) if f >= 0 && p >= 0 && p <= f => (f as usize, p as usize),
+            _ => return Err(Malformed),
+        };
+        at.push((pi, pr));
+        let rows = ints.get(pi + 2..pi + 2 + f).ok_or(Malformed)?;
+        let kinds = ints.get(pi + 2 + f..pi + 2 + f + p).ok_or(Malformed)?;
+        if rows.iter().any(|&r| r < 0 || r as usize >= n) || !kinds_ok(kinds) {
+            return Err(Malformed);
+        }
+        pi += 2 + f + p;
+        pr += (0..p).map(|c| f - c).sum::<usize>();
+    }
+    if pr > reals.len() {
+        return Err(Malformed);
+    }
+    // Forward: L z = b with D applied as each pivot is reached.
+    for &(pi, pr) in &at {
+        let (f, p) = (ints[pi] as usize, ints[pi + 1] as usize);
+        let rows = &ints[pi + 2..pi + 2 + f];
+        let kinds = &ints[pi + 2 + f..pi + 2 + f + p];
+        let mut off = pr;
+        let mut c = 0;
+        while c < p {
+            if kinds[c] == PIVOT_2X2_FIRST {
+                let c1 = &reals[off..off + f - c];
+                let c2 = &reals[off + f - c..off + 2 * (f - c) - 1];
+                let (r1, r2) = (rows[c] as usize, rows[c + 1] as usize);
+                let (z1, z2) = (x[r1], x[r2]);
+                for i in c + 2..f {
+                    x[rows[i] as usize] -= c1[i - c] * z1 + c2[i - c - 1] * z2;
+                }
+                let (d11, d21, d22) = (c1[0], c1[1], c2[0]);
+                let det = d11 * d22 - d21 * d21;
+                x[r1] = (d22 * z1 - d21 * z2) / det;
+                x[r2] = (d11 * z2 - d21 * z1) / det;
+                off += 2 * (f - c) - 1;
+                c += 2;
+            } else {
+                let col = &reals[off..off + f - c];
+                let r = rows[c] as usize;
+                let z = x[r];
+                if z != 0.0 {
+                    for i in c + 1..f {
+                        x[rows[i] as usize] -= col[i - c] * z;
+                    }
+                }
+                x[r] = if kinds[c] == PIVOT_ZERO {
+                    0.0
+                } else {
+                    z / col[0]
+                };
+                off += f - c;
+                c += 1;
+            }
+        }
+    }
+    // Backward: Lᵀ x = w.
+    for &(pi, pr) in at.iter().rev() {
+        let (f, p) = (ints[pi] as usize, ints[pi + 1] as usize);
+        let rows = &ints[pi + 2..pi + 2 + f];
+        let kinds = &ints[pi + 2 + f..pi + 2 + f + p];
+        // Column offsets within this front, walked backwards.
+        let mut ends = pr + (0..p).map(|c| f - c).sum::<usize>();
+        let mut c = p;
+        while c > 0 {
+            let width = if kinds[c - 1] == PIVOT_2X2_SECOND {
+                2
+            } else {
+                1
+            };
+            let start = c - width;
+            for k in (start..c).rev() {
+                let len = f - k;
+                let col = &reals[ends - len..ends];
+                ends -= len;
+                let s: f64 = (c..f).map(|i| col[i - k] * x[rows[i] as usize]).sum();
+                x[rows[k] as usize] -= s;
+            }
+            c = start;
+        }
+    }
+    Ok(())
+}
+
+/// Whether a sequence of pivot kinds is well formed (2 × 2 blocks complete).
+fn kinds_ok(kind: &[i32]) -> bool {
+    (0..kind.len()).all(|k| match kind[k] {
+        PIVOT_2X2_FIRST => kind.get(k + 1) == Some(&PIVOT_2X2_SECOND),
+        PIVOT_2X2_SECOND => k > 0 && kind[k - 1] == PIVOT_2X2_FIRST,
+        PIVOT_1X1 | PIVOT_ZERO => true,
+        _ => false,
+    })
+}
