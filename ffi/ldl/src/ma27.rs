@@ -40,16 +40,28 @@ use crate::sparse;
 pub const DENSE_MAX_ROWS: usize = 300;
 
 thread_local! {
-    static DENSE_MAX: Cell<usize> = const { Cell::new(DENSE_MAX_ROWS) };
+    static DENSE_MAX: Cell<Option<usize>> = const { Cell::new(None) };
 }
 
 /// Runs `f` with `dense_max` in place of [`DENSE_MAX_ROWS`] for the analyses this thread
-/// makes (tests and benchmarks use it to force either path).
+/// makes (the tests use it to force either path).
 pub fn with_dense_max<R>(dense_max: usize, f: impl FnOnce() -> R) -> R {
-    let before = DENSE_MAX.with(|c| c.replace(dense_max));
+    let before = DENSE_MAX.with(|c| c.replace(Some(dense_max)));
     let out = f();
     DENSE_MAX.with(|c| c.set(before));
     out
+}
+
+/// The size threshold in force: [`with_dense_max`]'s, else the environment variable
+/// `EFFOPT_LDL_DENSE_MAX` (for measuring both paths in a process that loads the library),
+/// else [`DENSE_MAX_ROWS`].
+fn dense_max() -> usize {
+    DENSE_MAX.with(Cell::get).unwrap_or_else(|| {
+        std::env::var("EFFOPT_LDL_DENSE_MAX")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(DENSE_MAX_ROWS)
+    })
 }
 
 /// Integer type of the Fortran interface (`ipfint`, a C `int` in Debian's build).
@@ -198,7 +210,7 @@ pub unsafe extern "C" fn ma27ad_(
         dense::packed_len(n),
         (n as f64).powi(3) / 3.0,
     );
-    if n > DENSE_MAX.with(Cell::get) {
+    if n > dense_max() {
         // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2)
         // (parent position + 1, 0 for a root) and IKEEP(:,3) (1 where a supernode starts;
         // IKEEP(1,3) = 1 marks the sparse path, the dense path leaves it 0).
@@ -461,9 +473,9 @@ unsafe fn factorize_sparse(
     for (var, &p) in ikeep[..n].iter().enumerate() {
         var_of[p as usize - 1] = var;
     }
-    // MA27's threshold u = CNTL(1), kept within [0.01, 0.5]: Ipopt's default 1e-8 would
-    // accept any pivot, and above 0.5 no 2 × 2 pivot can pass.
-    let u = cntl[0].clamp(0.01, 0.5);
+    // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`, 1e-8 unless it asks for more
+    // accuracy), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
+    let u = cntl[0].clamp(f64::EPSILON, 0.5);
     let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
     let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len());
     if (liw.max(0) as usize) < need_iw {

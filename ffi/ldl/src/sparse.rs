@@ -255,44 +255,41 @@ enum Pivot {
     Two(usize, usize),
 }
 
-/// Chooses the next pivot among the fully summed rows `e..nfs` of the front, or `None` when
-/// none passes the threshold `u` (then the rest are delayed), unless `root`, where Bunch &
-/// Kaufman's rule takes column `e`.
-fn choose(fr: &Front, e: usize, nfs: usize, u: f64, zero_tol: f64, root: bool) -> Option<Pivot> {
-    for k in e..nfs {
-        let akk = fr.get(k, k).abs();
-        let gk = fr.col_max(e, k, k);
-        if akk.max(gk) <= zero_tol {
-            // The column is null in the front and stays null: no later front holds its row.
-            return Some(Pivot::Zero(k));
-        }
-        if akk >= u * gk {
-            return Some(Pivot::One(k));
-        }
-        let (mut r, mut ark) = (NONE, 0.0_f64);
-        for i in e..nfs {
-            if i != k && fr.get(i, k).abs() > ark {
-                ark = fr.get(i, k).abs();
-                r = i;
-            }
-        }
-        if r == NONE {
-            continue;
-        }
-        let (gk2, gr2) = (fr.col_max(e, k, r), fr.col_max(e, r, k));
-        let (a11, a21, a22) = (fr.get(k, k), fr.get(r, k), fr.get(r, r));
-        let det = (a11 * a22 - a21 * a21).abs();
-        if det > 0.0
-            && (a22.abs() * gk2 + a21.abs() * gr2) * u <= det
-            && (a21.abs() * gk2 + a11.abs() * gr2) * u <= det
-        {
-            return Some(Pivot::Two(k, r));
+/// Tests the fully summed row `e` as the next pivot: `None` when no pivot at `e` passes the
+/// threshold `u` (a 1 × 1 on `e`, or a 2 × 2 with the fully summed row of `e..nfs` largest in
+/// column `e`).
+fn try_pivot(fr: &Front, e: usize, nfs: usize, u: f64, zero_tol: f64) -> Option<Pivot> {
+    let akk = fr.get(e, e).abs();
+    let gk = fr.col_max(e, e, e);
+    if akk.max(gk) <= zero_tol {
+        // The column is null in the front and stays null: no later front holds its row.
+        return Some(Pivot::Zero(e));
+    }
+    if akk >= u * gk {
+        return Some(Pivot::One(e));
+    }
+    let (mut r, mut ark) = (NONE, 0.0_f64);
+    for i in e + 1..nfs {
+        if fr.get(i, e).abs() > ark {
+            ark = fr.get(i, e).abs();
+            r = i;
         }
     }
-    if !root {
+    if r == NONE {
         return None;
     }
-    // Bunch–Kaufman on column e: every row of a root front is fully summed.
+    let (gk2, gr2) = (fr.col_max(e, e, r), fr.col_max(e, r, e));
+    let (a11, a21, a22) = (fr.get(e, e), fr.get(r, e), fr.get(r, r));
+    let det = (a11 * a22 - a21 * a21).abs();
+    let passes = det > 0.0
+        && (a22.abs() * gk2 + a21.abs() * gr2) * u <= det
+        && (a21.abs() * gk2 + a11.abs() * gr2) * u <= det;
+    passes.then_some(Pivot::Two(e, r))
+}
+
+/// Bunch & Kaufman's rule on column `e` of a front whose rows `e..nfs` are all the rows left
+/// (a root): it always gives a pivot.
+fn bunch_kaufman(fr: &Front, e: usize, nfs: usize, zero_tol: f64) -> Pivot {
     let akk = fr.get(e, e).abs();
     let (mut r, mut gk) = (e, 0.0_f64);
     for i in e + 1..nfs {
@@ -302,19 +299,19 @@ fn choose(fr: &Front, e: usize, nfs: usize, u: f64, zero_tol: f64, root: bool) -
         }
     }
     if akk.max(gk) <= zero_tol {
-        return Some(Pivot::Zero(e));
+        return Pivot::Zero(e);
     }
     if akk >= ALPHA * gk {
-        return Some(Pivot::One(e));
+        return Pivot::One(e);
     }
     let gr = fr.col_max(e, r, r);
-    Some(if akk * gr >= ALPHA * gk * gk {
+    if akk * gr >= ALPHA * gk * gk {
         Pivot::One(e)
     } else if fr.get(r, r).abs() >= ALPHA * gr {
         Pivot::One(r)
     } else {
         Pivot::Two(e, r)
-    })
+    }
 }
 
 /// The lower triangle of `M` in positions: for each column `j`, the entries `(i, v)`, `i >= j`
@@ -443,10 +440,31 @@ pub fn factorize(
         let mut fr = Front { f, a: &mut buf };
         kinds.clear();
         let mut e = 0;
+        // Rows that failed since the last full pass sit at the end of the fully summed block;
+        // one more pass over them follows any progress, after which they are delayed.
+        let (mut failed, mut progress) = (0, false);
         while e < nfs {
-            let Some(p) = choose(&fr, e, nfs, u, zero_tol, root) else {
+            let p = if e < nfs - failed {
+                match try_pivot(&fr, e, nfs, u, zero_tol) {
+                    Some(p) => p,
+                    None => {
+                        failed += 1;
+                        if e != nfs - failed {
+                            fr.swap(e, nfs - failed);
+                            rows.swap(e, nfs - failed);
+                        }
+                        continue;
+                    }
+                }
+            } else if progress {
+                (failed, progress) = (0, false);
+                continue;
+            } else if root {
+                bunch_kaufman(&fr, e, nfs, zero_tol)
+            } else {
                 break;
             };
+            progress = true;
             let bring = |from: usize, to: usize, fr: &mut Front, rows: &mut Vec<usize>| {
                 if from != to {
                     fr.swap(to, from);
