@@ -444,7 +444,11 @@ pub fn factorize(
         // one more pass over them follows any progress, after which they are delayed.
         let (mut failed, mut progress) = (0, false);
         while e < nfs {
-            let p = if e < nfs - failed {
+            let p = if root {
+                // Every row of a root front is fully summed: Bunch & Kaufman's rule, stable
+                // on its own, without the threshold passes.
+                bunch_kaufman(&fr, e, nfs, zero_tol)
+            } else if e < nfs - failed {
                 match try_pivot(&fr, e, nfs, u, zero_tol) {
                     Some(p) => p,
                     None => {
@@ -459,8 +463,6 @@ pub fn factorize(
             } else if progress {
                 (failed, progress) = (0, false);
                 continue;
-            } else if root {
-                bunch_kaufman(&fr, e, nfs, zero_tol)
             } else {
                 break;
             };
