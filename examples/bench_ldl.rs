@@ -3,7 +3,9 @@
 //! solver: N_t, NLP size, status, iterations, wall seconds, seconds per iteration, cost; then
 //! the per-iteration ratio MUMPS / LDLᵀ. Run by `scripts/bench` in release mode, one solve at a
 //! time. Each example is solved `--repeat R` times (default 3) and the fastest kept; the
-//! square slide at the N_t of `--scaling A,B,..` (default 50,100,200) once.
+//! square slide at the N_t of `--scaling A,B,..` (default 50,100,200) once, at most `--max-iter K`
+//! iterations; `--scaling-only` skips the examples. `EFFOPT_LDL_DENSE_MAX` (read by the library)
+//! moves the size at which the LDLᵀ leaves its dense path.
 
 use std::path::Path;
 use std::time::Instant;
@@ -11,6 +13,7 @@ use std::time::Instant;
 use effopt::contact::{samples, solve_with_costs, ContactProblem, Parameterization, SolveOptions};
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::linear_solver::{self, Choice};
+use effopt::nlp::OptionValue;
 
 /// One timed solve.
 struct Timing {
@@ -96,7 +99,13 @@ fn main() {
         .unwrap_or(3);
     println!("| problem | N_t | KKT rows | linear solver | status | iterations | wall s | s / iteration | Ipopt less callbacks, s / iteration | cost |");
     println!("|---|---:|---:|---|---|---:|---:|---:|---:|---:|");
-    for name in ["square-slide", "cam", "pickup-1", "jar-1", "screwdriver"] {
+    let examples = !args.iter().any(|a| a == "--scaling-only");
+    let names: &[&str] = if examples {
+        &["square-slide", "cam", "pickup-1", "jar-1", "screwdriver"]
+    } else {
+        &[]
+    };
+    for name in names {
         let path = Path::new("problems").join(format!("{name}.toml"));
         match load_problem(&path) {
             Ok(Problem::Contact(p)) => row(name, &p, &SolveOptions::default(), repeat),
@@ -106,10 +115,15 @@ fn main() {
     }
     // The square slide with each parameterization fixed, so that both solvers factorize the
     // same KKT systems.
-    for (label, par) in [
-        ("square slide (full)", Parameterization::Full),
-        ("square slide (reduced)", Parameterization::Reduced),
-    ] {
+    let fixed: &[(&str, Parameterization)] = if examples {
+        &[
+            ("square slide (full)", Parameterization::Full),
+            ("square slide (reduced)", Parameterization::Reduced),
+        ]
+    } else {
+        &[]
+    };
+    for &(label, par) in fixed {
         let options = SolveOptions {
             parameterization: Some(par),
             ..SolveOptions::default()
@@ -122,8 +136,20 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .map(|v| v.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or_else(|| vec![50, 100, 200]);
+    // `--max-iter K` stops the scaling solves after K iterations (their status then says so):
+    // the per-iteration time is what they measure.
+    let max_iter: Option<i32> = args
+        .iter()
+        .position(|a| a == "--max-iter")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok());
     for n_t in sizes {
-        let options = SolveOptions::default();
+        let options = SolveOptions {
+            ipopt: max_iter
+                .map(|k| vec![("max_iter".to_owned(), OptionValue::Int(k))])
+                .unwrap_or_default(),
+            ..SolveOptions::default()
+        };
         row(
             "square slide (scaling)",
             &samples::square_slide(n_t),

@@ -223,7 +223,9 @@ fn on_both_paths(f: fn()) {
 
 /// `m` with rows and columns in the order `p` (`p[i]` is the old index of new row `i`).
 fn permuted(m: &[Vec<f64>], p: &[usize]) -> Vec<Vec<f64>> {
-    p.iter().map(|&i| p.iter().map(|&j| m[i][j]).collect()).collect()
+    p.iter()
+        .map(|&i| p.iter().map(|&j| m[i][j]).collect())
+        .collect()
 }
 
 fn shuffled(n: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
@@ -569,35 +571,37 @@ fn built_library_loads_by_path() {
 /// and still solves.
 #[test]
 fn cli_falls_back_to_mumps_without_the_library() {
-    let out = tempfile::tempdir().unwrap();
-    let run = Command::cargo_bin("effopt")
-        .unwrap()
-        .env("EFFOPT_LIBHSL", "/nonexistent/libhsl.so")
-        .args([
+    // `--linear-solver ldl`, and the default (`auto`).
+    for choice in [Some("ldl"), None] {
+        let out = tempfile::tempdir().unwrap();
+        let mut cmd = Command::cargo_bin("effopt").unwrap();
+        cmd.env("EFFOPT_LIBHSL", "/nonexistent/libhsl.so").args([
             "solve",
             "problems/jar-1.toml",
             "--no-figures",
             "--verbose",
-            "--linear-solver",
-            "ldl",
-            "--out",
-        ])
-        .arg(out.path())
-        .output()
-        .unwrap();
-    assert!(run.status.success());
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(stderr.matches("could not be loaded").count(), 1, "{stderr}");
-    let solution: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.path().join("solution.json")).unwrap()).unwrap();
-    assert_eq!(solution["status"], "solved");
+        ]);
+        if let Some(c) = choice {
+            cmd.args(["--linear-solver", c]);
+        }
+        let run = cmd.arg("--out").arg(out.path()).output().unwrap();
+        assert!(run.status.success());
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(stderr.matches("could not be loaded").count(), 1, "{stderr}");
+        let solution: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.path().join("solution.json")).unwrap())
+                .unwrap();
+        assert_eq!(solution["status"], "solved");
+        assert_eq!(solution["linear_solver"], "mumps");
+    }
 }
 
-/// The CLI with each linear solver gives the same answer on the jar example.
+/// The CLI's answers agree between the linear solvers, and solution.json names the one used:
+/// the LDLᵀ by default, where the library loads.
 #[test]
 fn cli_solves_agree_between_linear_solvers() {
     let mut objectives = Vec::new();
-    for choice in ["mumps", "ldl"] {
+    for (choice, used) in [("mumps", "mumps"), ("ldl", "ldl"), ("auto", "ldl")] {
         let out = tempfile::tempdir().unwrap();
         Command::cargo_bin("effopt")
             .unwrap()
@@ -617,10 +621,11 @@ fn cli_solves_agree_between_linear_solvers() {
             serde_json::from_slice(&std::fs::read(out.path().join("solution.json")).unwrap())
                 .unwrap();
         assert_eq!(s["status"], "solved");
+        assert_eq!(s["linear_solver"], used);
         objectives.push(s["objective"].as_f64().unwrap());
     }
     assert!(
-        (objectives[0] - objectives[1]).abs() < 1e-6,
+        objectives.iter().all(|o| (o - objectives[0]).abs() < 1e-6),
         "{objectives:?}"
     );
 }

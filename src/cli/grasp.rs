@@ -349,7 +349,7 @@ pub fn solve(
                 .unwrap_or_else(|| problem_path.display().to_string()),
         );
         eprintln!(
-            "{label}: {} of {} runs done{}{} | {} failed, {} starts not QP-feasible | best {} | cost {} | max violation {} | {:.2} s\n  wrote {}",
+            "{label}: {} of {} runs done{}{} | {} failed, {} starts not QP-feasible | best {}{} | cost {} | max violation {} | {:.2} s\n  wrote {}",
             done,
             runs.len(),
             if spec.count > 1 { format!(" (shard {}/{})", spec.index, spec.count) } else { String::new() },
@@ -357,6 +357,7 @@ pub fn solve(
             failed,
             infeasible_starts,
             best.map(|b| b.status.to_string()).unwrap_or_else(|| "none".into()),
+            best.and_then(|b| b.linear_solver).map(|l| format!(" ({})", l.name())).unwrap_or_default(),
             best.map(|b| format!("{:.6e}", b.cost)).unwrap_or_else(|| "-".into()),
             best.map(|b| format!("{:.2e}", b.max_violation)).unwrap_or_else(|| "-".into()),
             solution.seconds,

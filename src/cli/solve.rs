@@ -65,9 +65,9 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub ipopt_options: Option<PathBuf>,
 
-    /// Linear solver of Ipopt's KKT systems: `mumps`, `ldl` (effopt's LDLᵀ) or `auto` (the
-    /// LDLᵀ for small systems, MUMPS above); see docs/linear-solver.md.
-    #[arg(long, value_name = "SOLVER", default_value = "mumps")]
+    /// Linear solver of Ipopt's KKT systems: `auto` (effopt's LDLᵀ when its library loads,
+    /// else MUMPS), `ldl` or `mumps`; see docs/linear-solver.md.
+    #[arg(long, value_name = "SOLVER", default_value = "auto")]
     pub linear_solver: effopt::nlp::linear_solver::Choice,
 }
 
@@ -347,10 +347,11 @@ fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactPro
     };
     if !args.quiet {
         eprintln!(
-            "{label}: {} | objective {:.6e} | {} iterations | {:.3} s | max violation {:.2e}\n  {detail}\n  wrote {}",
+            "{label}: {} | objective {:.6e} | {} iterations ({}) | {:.3} s | max violation {:.2e}\n  {detail}\n  wrote {}",
             solution.status,
             solution.objective,
             solution.iterations,
+            solution.linear_solver.map_or("no solve", |l| l.name()),
             solution.seconds,
             solution.max_violation,
             path.display()

@@ -453,6 +453,7 @@ fn finish(
     let mut solution = ContactSolution::from_state(kin, &c.state);
     solution.objective = c.objective;
     solution.iterations = iterations;
+    solution.linear_solver = Some(result.linear_solver);
     solution.max_violation = c.max_violation;
     solution.residuals = residuals;
     // The one termination model: `solved` only at Ipopt's own converged iterate within

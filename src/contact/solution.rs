@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::State;
+use crate::nlp::linear_solver::LinearSolver;
 use crate::nlp::{classify, Residuals, Status, StopRule, Termination};
 
 /// The `kind` tag of a contact solution: always `"contact"`.
@@ -41,6 +42,10 @@ pub struct ContactSolution {
     pub objective: f64,
     /// Ipopt iterations.
     pub iterations: usize,
+    /// The linear solver Ipopt factorized with in the solve that produced the written point
+    /// (absent in files written before the field existed, and when no solve ran).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_solver: Option<LinearSolver>,
     /// Wall time of the whole solve (setup and Ipopt), seconds.
     pub seconds: f64,
     /// The largest of the continuity residual norm, `-phi` (non-penetration and obstacles) and
@@ -68,6 +73,7 @@ impl ContactSolution {
             reason: None,
             objective: f64::NAN,
             iterations: 0,
+            linear_solver: None,
             seconds: 0.0,
             max_violation: f64::NAN,
             effector: state.poses.iter().map(|p| p.to_array()).collect(),

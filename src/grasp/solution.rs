@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::nlp::linear_solver::LinearSolver;
 use crate::nlp::{Residuals, Status, Termination};
 
 /// `{"kind": "grasp", "runs", "seconds", "solutions": [...]}`.
@@ -54,6 +55,10 @@ pub struct GripperSolution {
     pub residuals: Residuals,
     /// Ipopt iterations of the design's run.
     pub iterations: usize,
+    /// The linear solver of the design's run (absent in files written before the field
+    /// existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_solver: Option<LinearSolver>,
     /// The largest violation `max(0, -phi)` of the non-penetration constraints (3.4b), in the
     /// file's length unit.
     pub max_violation: f64,

@@ -381,6 +381,7 @@ fn finish(
         reason: None,
         objective: f64::NAN,
         iterations: 0,
+        linear_solver: None,
         seconds: 0.0,
         max_violation: 0.0,
         effector: e.iter().map(|p| p.to_array()).collect(),

@@ -55,8 +55,8 @@ pub fn analyse(adj: &[Vec<usize>]) -> Analysis {
     // Liu's algorithm with path compression through `ancestor`.
     let mut parent = vec![NONE; n];
     let mut ancestor = vec![NONE; n];
-    for k in 0..n {
-        for &i0 in &adj[k] {
+    for (k, neighbours) in adj.iter().enumerate() {
+        for &i0 in neighbours {
             let mut i = i0;
             while i < k && i != NONE {
                 let next = ancestor[i];
@@ -362,11 +362,11 @@ pub fn factorize(
     let n = an.parent.len();
     let mut supernode = vec![0usize; n];
     let mut first = Vec::new();
-    for k in 0..n {
+    for (k, sn) in supernode.iter_mut().enumerate() {
         if an.starts[k] {
             first.push(k);
         }
-        supernode[k] = first.len() - 1;
+        *sn = first.len() - 1;
     }
     let ns = first.len();
     first.push(n);

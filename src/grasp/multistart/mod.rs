@@ -45,6 +45,7 @@ use crate::grasp::nlp::GraspSettings;
 use crate::grasp::problem::GraspProblem;
 use crate::grasp::scale::Scale;
 use crate::grasp::solution::{GraspRecord, GraspSolution, GripperSolution};
+use crate::nlp::linear_solver::LinearSolver;
 use crate::nlp::{Residuals, Status, Termination};
 
 /// How starts are drawn.
@@ -122,6 +123,9 @@ pub struct RunOutcome {
     pub jaw_error: Option<String>,
     /// Ipopt iterations.
     pub iterations: usize,
+    /// The linear solver of the run's NLP solve (`None` when no solve ran).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear_solver: Option<LinearSolver>,
     /// Seconds of the whole run (start construction included).
     pub seconds: f64,
     /// Seconds inside the grasp QPs.
@@ -152,6 +156,7 @@ impl RunOutcome {
             jaws: None,
             jaw_error: None,
             iterations: 0,
+            linear_solver: None,
             seconds: 0.0,
             qp_seconds: 0.0,
             geometry_seconds: 0.0,
@@ -344,6 +349,7 @@ pub fn select_merged(shard: &ShardOutcomes) -> GraspSolution {
                 termination: o.termination.clone(),
                 residuals: o.residuals.clone(),
                 iterations: o.iterations,
+                linear_solver: o.linear_solver,
                 max_violation,
                 reason,
                 grasps: o.grasps.clone(),

@@ -243,6 +243,7 @@ fn run_internal(
         jaws,
         jaw_error,
         iterations: result.iterations,
+        linear_solver: Some(result.linear_solver),
         seconds: clock.elapsed().as_secs_f64(),
         qp_seconds: stats.qp_seconds,
         geometry_seconds: stats.geometry_seconds,
