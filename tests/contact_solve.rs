@@ -89,6 +89,7 @@ fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
             "effector",
             "iterations",
             "kind",
+            "linear_solver",
             "max_violation",
             "objective",
             "path_length",

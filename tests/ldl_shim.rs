@@ -571,8 +571,7 @@ fn built_library_loads_by_path() {
 /// and still solves.
 #[test]
 fn cli_falls_back_to_mumps_without_the_library() {
-    // `--linear-solver ldl`, and the default (`auto`).
-    for choice in [Some("ldl"), None] {
+    for choice in [Some("ldl"), Some("auto")] {
         let out = tempfile::tempdir().unwrap();
         let mut cmd = Command::cargo_bin("effopt").unwrap();
         cmd.env("EFFOPT_LIBHSL", "/nonexistent/libhsl.so").args([
@@ -596,8 +595,8 @@ fn cli_falls_back_to_mumps_without_the_library() {
     }
 }
 
-/// The CLI's answers agree between the linear solvers, and solution.json names the one used:
-/// the LDLᵀ by default, where the library loads.
+/// The CLI's answers agree between the linear solvers, and solution.json names the one used
+/// (`auto` takes the LDLᵀ for this small system).
 #[test]
 fn cli_solves_agree_between_linear_solvers() {
     let mut objectives = Vec::new();

@@ -65,9 +65,9 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub ipopt_options: Option<PathBuf>,
 
-    /// Linear solver of Ipopt's KKT systems: `auto` (effopt's LDLᵀ when its library loads,
-    /// else MUMPS), `ldl` or `mumps`; see docs/linear-solver.md.
-    #[arg(long, value_name = "SOLVER", default_value = "auto")]
+    /// Linear solver of Ipopt's KKT systems: `mumps`, `ldl` (effopt's LDLᵀ) or `auto` (the
+    /// LDLᵀ for small systems, MUMPS above); see docs/linear-solver.md.
+    #[arg(long, value_name = "SOLVER", default_value = "mumps")]
     pub linear_solver: effopt::nlp::linear_solver::Choice,
 }
 

@@ -2,11 +2,9 @@
 //!
 //! Debian's Ipopt 3.11 ships MUMPS and a run-time loader for the HSL routines: with
 //! `linear_solver = ma27` it opens `libhsl.so` and looks up MA27's entry points. effopt builds
-//! its own `libhsl.so` (the `effopt-ldl` crate, `ffi/ldl/`): MA27's interface over an LDLᵀ
-//! with Bunch–Kaufman and threshold pivoting, one dense front for small systems and a
-//! multifrontal factorization above, which costs a fraction of MUMPS's fixed per-call
-//! overhead on the small KKT systems of the Chapter-2 examples and less than MUMPS on the
-//! larger ones measured (docs/benchmarks.md).
+//! its own `libhsl.so` (the `effopt-ldl` crate, `ffi/ldl/`): MA27's interface over a
+//! Bunch–Kaufman LDLᵀ that keeps the factors of one dense front, which on the small KKT
+//! systems of the Chapter-2 examples costs a fraction of MUMPS's fixed per-call overhead.
 //!
 //! Before the first solve that wants it, [`select`] loads that library by its path with
 //! `RTLD_GLOBAL` (its SONAME is `libhsl.so`, so Ipopt's own `dlopen("libhsl.so")` then finds
@@ -16,8 +14,9 @@
 //! layout for binaries, tests and examples). When it cannot be loaded, the solve falls back to
 //! MUMPS and [`Selection::fallback`] says why.
 //!
-//! [`Choice::Auto`] is the default: the LDLᵀ when its library loads, MUMPS otherwise.
-//! [`Choice::Ldl`] asks for the LDLᵀ (the same fallback), [`Choice::Mumps`] for MUMPS.
+//! [`Choice::Mumps`] is the default; [`Choice::Ldl`] asks for the LDLᵀ, and [`Choice::Auto`]
+//! takes it for KKT systems of at most [`AUTO_MAX_ROWS`] rows (where it measures faster per
+//! iteration, docs/benchmarks.md) and MUMPS above.
 
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
@@ -47,14 +46,15 @@ impl LinearSolver {
     }
 }
 
-/// What the user asked for. The default is [`Choice::Auto`]: the LDLᵀ is faster per iteration
-/// on every system measured (docs/benchmarks.md).
+/// What the user asked for. The default is MUMPS: the LDLᵀ is faster per iteration on every
+/// example, but on the non-smooth contact problems the two solvers' rounding sends Ipopt down
+/// different paths, and the iteration counts differ both ways (docs/benchmarks.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Choice {
-    /// The LDLᵀ when its library loads, else MUMPS (said once under `--verbose`).
-    #[default]
+    /// The LDLᵀ for KKT systems of at most [`AUTO_MAX_ROWS`] rows, MUMPS above.
     Auto,
     /// MUMPS always.
+    #[default]
     Mumps,
     /// The LDLᵀ always (MUMPS only when the library cannot be loaded).
     Ldl,
@@ -85,7 +85,11 @@ impl std::str::FromStr for Choice {
     }
 }
 
-static DEFAULT: AtomicU8 = AtomicU8::new(1);
+/// Largest KKT system (rows) [`Choice::Auto`] gives the LDLᵀ: its space and time grow as n²
+/// and up to n³ where MUMPS's grow with the fill; see docs/benchmarks.md for the crossover.
+pub const AUTO_MAX_ROWS: usize = 1000;
+
+static DEFAULT: AtomicU8 = AtomicU8::new(0);
 
 /// Sets the process-wide choice used by solves whose options name none (the CLI's
 /// `--linear-solver`).
@@ -103,9 +107,9 @@ pub fn set_default(choice: Choice) {
 /// The process-wide choice ([`set_default`]).
 pub fn default_choice() -> Choice {
     match DEFAULT.load(Ordering::Relaxed) {
-        0 => Choice::Mumps,
+        1 => Choice::Auto,
         2 => Choice::Ldl,
-        _ => Choice::Auto,
+        _ => Choice::Mumps,
     }
 }
 
@@ -124,9 +128,15 @@ pub fn kkt_rows(n: usize, m: usize) -> usize {
     n + 2 * m
 }
 
-/// Chooses the linear solver, loading the LDLᵀ library the first time it is wanted.
-pub fn select(choice: Choice) -> Selection {
-    if choice == Choice::Mumps {
+/// Chooses the linear solver for a KKT system of `rows` rows, loading the LDLᵀ library the
+/// first time it is wanted.
+pub fn select(choice: Choice, rows: usize) -> Selection {
+    let wanted = match choice {
+        Choice::Mumps => false,
+        Choice::Ldl => true,
+        Choice::Auto => rows <= AUTO_MAX_ROWS,
+    };
+    if !wanted {
         return Selection {
             solver: LinearSolver::Mumps,
             fallback: None,
@@ -144,21 +154,22 @@ pub fn select(choice: Choice) -> Selection {
     }
 }
 
-/// The selection for a solve with `options`: an Ipopt option `linear_solver` among the user's
-/// entries decides (`ma27` loads the library, anything else is reported as MUMPS); else
-/// [`SolverOptions::linear_solver_choice`], else [`default_choice`].
-pub fn resolve(options: &SolverOptions) -> Selection {
+/// The selection for a solve with `options` of a KKT system of `rows` rows: an Ipopt option
+/// `linear_solver` among the user's entries decides (`ma27` loads the library, anything else is
+/// reported as MUMPS); else [`SolverOptions::linear_solver_choice`], else [`default_choice`].
+pub fn resolve(options: &SolverOptions, rows: usize) -> Selection {
     let explicit = options.entries().iter().rev().find_map(|(k, v)| match v {
         OptionValue::Str(s) if k == "linear_solver" => Some(s.as_str()),
         _ => None,
     });
     match explicit {
-        Some("ma27") => select(Choice::Ldl),
-        Some(_) => select(Choice::Mumps),
+        Some("ma27") => select(Choice::Ldl, rows),
+        Some(_) => select(Choice::Mumps, rows),
         None => select(
             options
                 .linear_solver_choice()
                 .unwrap_or_else(default_choice),
+            rows,
         ),
     }
 }
@@ -269,22 +280,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn auto_is_the_default_and_takes_the_ldl_when_it_loads() {
-        assert_eq!(Choice::default(), Choice::Auto);
-        assert_eq!(default_choice(), Choice::Auto);
+    fn auto_takes_the_ldl_for_small_systems_only() {
         assert_eq!(
-            select(Choice::Mumps),
+            select(Choice::Mumps, 10),
             Selection {
                 solver: LinearSolver::Mumps,
                 fallback: None
             }
         );
-        for choice in [Choice::Auto, Choice::Ldl] {
-            let s = select(choice);
-            // Either the library loaded or the fallback says why.
-            assert_eq!(s.solver == LinearSolver::Ldl, s.fallback.is_none());
-            assert_eq!(s.solver == LinearSolver::Ldl, load().is_ok());
-        }
+        assert_eq!(
+            select(Choice::Auto, AUTO_MAX_ROWS + 1).solver,
+            LinearSolver::Mumps
+        );
+        let s = select(Choice::Auto, 10);
+        // Either the library loaded or the fallback says why.
+        assert_eq!(s.solver == LinearSolver::Ldl, s.fallback.is_none());
     }
 
     #[test]

@@ -235,7 +235,7 @@ impl Solver {
                 OptionValue::Str("limited-memory".into()),
             ));
         }
-        let selection = linear_solver::resolve(&self.options);
+        let selection = linear_solver::resolve(&self.options, linear_solver::kkt_rows(n, m));
         options.extend(linear_solver::ipopt_options(selection.solver));
         options.extend(self.options.entries().iter().cloned());
         let file_entries = match self.options.option_file_path() {

@@ -34,9 +34,10 @@ use std::slice;
 use crate::dense::{self, Inertia};
 use crate::sparse;
 
-/// Largest order the dense path factorizes; larger systems take [`crate::sparse`]. Measured
-/// (docs/linear-solver.md): below it one dense front with zero-skipping updates is faster than
-/// the multifrontal bookkeeping, above it the sparse path wins and keeps space near the fill.
+/// Largest order the dense path factorizes; larger systems take [`crate::sparse`]. The dense
+/// path measured 2.8x faster than MUMPS per iteration at 184 rows and 25x slower at 1982,
+/// where the sparse path measured 1.7-2.1x faster than MUMPS (docs/benchmarks.md); the
+/// crossover between the two paths was not measured more finely than that.
 pub const DENSE_MAX_ROWS: usize = 300;
 
 thread_local! {
