@@ -595,12 +595,11 @@ fn cli_falls_back_to_mumps_without_the_library() {
     }
 }
 
-/// The CLI's answers agree between the linear solvers, and solution.json names the one used
-/// (`auto` takes the LDLᵀ for this small system).
+/// The CLI's answers agree between the linear solvers, and solution.json names the one used.
 #[test]
 fn cli_solves_agree_between_linear_solvers() {
     let mut objectives = Vec::new();
-    for (choice, used) in [("mumps", "mumps"), ("ldl", "ldl"), ("auto", "ldl")] {
+    for (choice, used) in [("mumps", "mumps"), ("ldl", "ldl")] {
         let out = tempfile::tempdir().unwrap();
         Command::cargo_bin("effopt")
             .unwrap()

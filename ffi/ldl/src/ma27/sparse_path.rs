@@ -1,0 +1,135 @@
+//! `ma27bd_`'s sparse path: the analysis kept in `IKEEP`, the multifrontal factorization
+//! ([`crate::sparse`]) and the copy of its factors into the caller's `IW` and `A`.
+
+use std::slice;
+
+use super::{to_int, valid_order, Int, BAD_HANDLE, HEADER, MAGIC_SPARSE};
+use crate::sparse;
+
+/// The analysis `ma27ad_` kept in `IKEEP(:,2:3)` for the sparse path, or `None` for the dense
+/// path or when it is not well formed.
+pub(super) fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysis> {
+    if ikeep[2 * n] != 1 {
+        return None;
+    }
+    let mut parent = Vec::with_capacity(n);
+    for (k, &p) in ikeep[n..2 * n].iter().enumerate() {
+        match p {
+            0 => parent.push(sparse::NONE),
+            p if p as usize > k + 1 && p as usize <= n => parent.push(p as usize - 1),
+            _ => return None,
+        }
+    }
+    let starts = ikeep[2 * n..3 * n].iter().map(|&s| s == 1).collect();
+    Some(sparse::Analysis {
+        parent,
+        starts,
+        reals: 0,
+        ints: 0,
+        max_front: 0,
+        ops: 0.0,
+    })
+}
+
+/// `ma27bd_` on the sparse path: factorizes into new arrays, then copies them into `IW` and
+/// `A(NZ+1:)` when they fit, else `INFO(1) = -3` / `-4` with the size needed in `INFO(2)`.
+///
+/// # Safety
+/// As `ma27bd_`; `ikeep` is `IKEEP(1:3N)` and `an` what [`sparse_analysis`] read from it.
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn factorize_sparse(
+    n: usize,
+    nz: usize,
+    irn: *const Int,
+    icn: *const Int,
+    a: *mut f64,
+    la: Int,
+    iw: *mut Int,
+    liw: Int,
+    ikeep: &[Int],
+    an: &sparse::Analysis,
+    maxfrt: *mut Int,
+    cntl: *const f64,
+    info: &mut [Int],
+) {
+    if !valid_order(n, &ikeep[..n]) {
+        info[0] = BAD_HANDLE;
+        return;
+    }
+    if (la.max(0) as usize) < nz {
+        info[0] = -4;
+        info[1] = to_int(nz);
+        return;
+    }
+    // SAFETY: IRN, ICN and A(1:NZ) of NZ (LA >= NZ checked), CNTL of 5, the caller's contract.
+    let (irn, icn, values, cntl) = unsafe {
+        (
+            slice::from_raw_parts(irn, nz),
+            slice::from_raw_parts(icn, nz),
+            slice::from_raw_parts(a, nz),
+            slice::from_raw_parts(cntl, 5),
+        )
+    };
+    let pos = |v: Int| ikeep[v as usize - 1] as usize - 1;
+    let ok = |v: Int| v >= 1 && (v as usize) <= n;
+    let entries = irn
+        .iter()
+        .zip(icn)
+        .zip(values)
+        .filter(|((&r, &c), _)| ok(r) && ok(c))
+        .map(|((&r, &c), &v)| (pos(r), pos(c), v));
+    let out_of_range = irn
+        .iter()
+        .zip(icn)
+        .filter(|(&r, &c)| !ok(r) || !ok(c))
+        .count();
+    let cols = sparse::Columns::new(n, entries);
+    let mut var_of = vec![0usize; n];
+    for (var, &p) in ikeep[..n].iter().enumerate() {
+        var_of[p as usize - 1] = var;
+    }
+    // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`, 1e-8 unless it asks for more
+    // accuracy), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
+    let u = cntl[0].clamp(f64::EPSILON, 0.5);
+    let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
+    let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len());
+    if (liw.max(0) as usize) < need_iw {
+        info[0] = -3;
+        info[1] = to_int(need_iw);
+        return;
+    }
+    if (la as usize) < need_a {
+        info[0] = -4;
+        info[1] = to_int(need_a);
+        return;
+    }
+    // SAFETY: IW of LIW >= need_iw and A(NZ+1:LA) of at least the factors' length, checked
+    // above; A(NZ+1:) does not overlap the values read above.
+    let (iw, stored) = unsafe {
+        (
+            slice::from_raw_parts_mut(iw, need_iw),
+            slice::from_raw_parts_mut(a.add(nz), factors.reals.len()),
+        )
+    };
+    stored.copy_from_slice(&factors.reals);
+    let rank = n - inertia.zero;
+    iw[..HEADER].copy_from_slice(&[
+        MAGIC_SPARSE,
+        to_int(n),
+        to_int(nz),
+        to_int(rank),
+        to_int(inertia.negative),
+    ]);
+    iw[HEADER..].copy_from_slice(&factors.ints);
+    // SAFETY: a scalar, the caller's contract.
+    unsafe { *maxfrt = to_int(inertia.max_front) };
+    if inertia.zero > 0 {
+        info[0] = 3;
+        info[1] = to_int(rank);
+    } else if out_of_range > 0 {
+        info[0] = 1;
+        info[1] = to_int(out_of_range);
+    }
+    info[13] = to_int(inertia.two_by_two);
+    info[14] = to_int(inertia.negative);
+}
