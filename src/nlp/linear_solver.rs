@@ -2,9 +2,10 @@
 //!
 //! Debian's Ipopt 3.11 ships MUMPS and a run-time loader for the HSL routines: with
 //! `linear_solver = ma27` it opens `libhsl.so` and looks up MA27's entry points. effopt builds
-//! its own `libhsl.so` (the `effopt-ldl` crate, `ffi/ldl/`): MA27's interface over a
-//! Bunch–Kaufman LDLᵀ that keeps the factors of one dense front, which on the small KKT
-//! systems of the Chapter-2 examples costs a fraction of MUMPS's fixed per-call overhead.
+//! its own `libhsl.so` (the `effopt-ldl` crate, `ffi/ldl/`): MA27's interface over an LDLᵀ
+//! with 1 × 1 and 2 × 2 pivots (one dense front for small systems, a multifrontal
+//! factorization above), which on the small KKT systems of the Chapter-2 examples costs a
+//! fraction of MUMPS's fixed per-call overhead.
 //!
 //! Before the first solve that wants it, [`select`] loads that library by its path with
 //! `RTLD_GLOBAL` (its SONAME is `libhsl.so`, so Ipopt's own `dlopen("libhsl.so")` then finds
