@@ -50,6 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         pose: Pose::identity(),
         t_given: vec![true; 4],
+        auto: None,
     };
     let problem = GraspProblem {
         name: Some("square gripper".into()),

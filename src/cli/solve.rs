@@ -484,10 +484,11 @@ fn solve_contact(
     let summary = contact_summary(job, &solution, &detail, &files);
     if !args.quiet && !args.json {
         eprintln!(
-            "{label}: {} | objective {:.6e} | {} iterations | {:.3} s | max violation {:.2e}\n  {detail}\n  wrote {}",
+            "{label}: {} | objective {:.6e} | {} iterations ({}) | {:.3} s | max violation {:.2e}\n  {detail}\n  wrote {}",
             solution.status,
             solution.objective,
             solution.iterations,
+            solution.linear_solver.map_or("no solve", |l| l.name()),
             solution.seconds,
             solution.max_violation,
             path.display()

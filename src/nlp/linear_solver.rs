@@ -2,9 +2,10 @@
 //!
 //! Debian's Ipopt 3.11 ships MUMPS and a run-time loader for the HSL routines: with
 //! `linear_solver = ma27` it opens `libhsl.so` and looks up MA27's entry points. effopt builds
-//! its own `libhsl.so` (the `effopt-ldl` crate, `ffi/ldl/`): MA27's interface over a
-//! Bunch–Kaufman LDLᵀ that keeps the factors of one dense front, which on the small KKT
-//! systems of the Chapter-2 examples costs a fraction of MUMPS's fixed per-call overhead.
+//! its own `libhsl.so` (the `effopt-ldl` crate, `ffi/ldl/`): MA27's interface over an LDLᵀ
+//! with 1 × 1 and 2 × 2 pivots (one dense front for small systems, a multifrontal
+//! factorization above), which on the small KKT systems of the Chapter-2 examples costs a
+//! fraction of MUMPS's fixed per-call overhead.
 //!
 //! Before the first solve that wants it, [`select`] loads that library by its path with
 //! `RTLD_GLOBAL` (its SONAME is `libhsl.so`, so Ipopt's own `dlopen("libhsl.so")` then finds
@@ -26,8 +27,9 @@ use std::sync::OnceLock;
 
 use crate::nlp::options::{OptionValue, SolverOptions};
 
-/// The linear solver a solve runs with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The linear solver a solve runs with, written `"mumps"` or `"ldl"` in result files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum LinearSolver {
     /// MUMPS, Ipopt's built-in solver in Debian's package.
     Mumps,
@@ -294,6 +296,15 @@ mod tests {
         let s = select(Choice::Auto, 10);
         // Either the library loaded or the fallback says why.
         assert_eq!(s.solver == LinearSolver::Ldl, s.fallback.is_none());
+    }
+
+    #[test]
+    fn solver_names_round_trip_through_json() {
+        for s in [LinearSolver::Mumps, LinearSolver::Ldl] {
+            let text = serde_json::to_string(&s).unwrap();
+            assert_eq!(text, format!("\"{}\"", s.name()));
+            assert_eq!(serde_json::from_str::<LinearSolver>(&text).unwrap(), s);
+        }
     }
 
     #[test]

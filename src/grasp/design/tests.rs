@@ -41,6 +41,7 @@ fn square_problem(restarts: usize) -> GraspProblem {
             },
             pose: Pose::identity(),
             t_given: vec![true; 4],
+            auto: None,
         }],
     }
 }

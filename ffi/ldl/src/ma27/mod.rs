@@ -28,15 +28,53 @@
 //!   still pivots as for an indefinite matrix.
 //! - `INFO(1) = -8` (not an MA27 code) reports `IKEEP` or `IW` not holding this routine's data.
 
+use std::cell::Cell;
 use std::slice;
 
 use crate::dense::{self, Inertia};
+use crate::sparse;
+
+mod sparse_path;
+use sparse_path::{factorize_sparse, sparse_analysis};
+
+/// Largest order the dense path factorizes; larger systems take [`crate::sparse`]. The dense
+/// path measured 2.8x faster than MUMPS per iteration at 184 rows and 25x slower at 1982,
+/// where the sparse path measured 1.7-2.1x faster than MUMPS (docs/benchmarks.md); the
+/// crossover between the two paths was not measured more finely than that.
+pub const DENSE_MAX_ROWS: usize = 300;
+
+thread_local! {
+    static DENSE_MAX: Cell<Option<usize>> = const { Cell::new(None) };
+}
+
+/// Runs `f` with `dense_max` in place of [`DENSE_MAX_ROWS`] for the analyses this thread
+/// makes (the tests use it to force either path).
+pub fn with_dense_max<R>(dense_max: usize, f: impl FnOnce() -> R) -> R {
+    let before = DENSE_MAX.with(|c| c.replace(Some(dense_max)));
+    let out = f();
+    DENSE_MAX.with(|c| c.set(before));
+    out
+}
+
+/// The size threshold in force: [`with_dense_max`]'s, else the environment variable
+/// `EFFOPT_LDL_DENSE_MAX` (for measuring both paths in a process that loads the library),
+/// else [`DENSE_MAX_ROWS`].
+fn dense_max() -> usize {
+    DENSE_MAX.with(Cell::get).unwrap_or_else(|| {
+        std::env::var("EFFOPT_LDL_DENSE_MAX")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(DENSE_MAX_ROWS)
+    })
+}
 
 /// Integer type of the Fortran interface (`ipfint`, a C `int` in Debian's build).
 pub type Int = i32;
 
-/// First word of `IW` after a successful `ma27bd_`.
+/// First word of `IW` after a successful `ma27bd_` on the dense path.
 const MAGIC: Int = 0x4C44_4C31;
+/// First word of `IW` after a successful `ma27bd_` on the sparse path.
+const MAGIC_SPARSE: Int = 0x4C44_4C32;
 /// Header words in `IW`: magic, n, offset of the factors in `A`, rank, negative eigenvalues.
 const HEADER: usize = 5;
 /// `INFO(1)` when `IKEEP` or `IW` do not hold this library's data (not an MA27 code).
@@ -170,18 +208,47 @@ pub unsafe extern "C" fn ma27ad_(
         }
     }
     ikeep[n..].fill(0);
+    let (mut la, mut liw, mut nrladu, mut count) = (
+        la_needed(n, nz),
+        liw_needed(n),
+        dense::packed_len(n),
+        (n as f64).powi(3) / 3.0,
+    );
+    if n > dense_max() {
+        // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2)
+        // (parent position + 1, 0 for a root) and IKEEP(:,3) (1 where a supernode starts;
+        // IKEEP(1,3) = 1 marks the sparse path, the dense path leaves it 0).
+        let mut adj = vec![Vec::new(); n];
+        for v in 0..n {
+            let pv = ikeep[v] as usize - 1;
+            adj[pv].extend(ai[ap[v]..ap[v + 1]].iter().map(|&w| ikeep[w] as usize - 1));
+        }
+        let an = sparse::analyse(&adj);
+        for k in 0..n {
+            ikeep[n + k] = if an.parent[k] == sparse::NONE {
+                0
+            } else {
+                to_int(an.parent[k] + 1)
+            };
+            ikeep[2 * n + k] = Int::from(an.starts[k]);
+        }
+        la = nz + an.reals;
+        liw = HEADER + an.ints;
+        nrladu = an.reals;
+        count = an.ops;
+    }
     // SAFETY: scalars, the caller's contract.
     unsafe {
         *nsteps = 1;
-        *ops = (n as f64).powi(3) / 3.0;
+        *ops = count;
     }
     if out_of_range > 0 {
         info[0] = 1;
         info[1] = to_int(out_of_range);
     }
-    let (la, liw) = (to_int(la_needed(n, nz)), to_int(liw_needed(n)));
+    let (la, liw) = (to_int(la), to_int(liw));
     // NRLTOT, NIRTOT, NRLNEC, NIRNEC, NRLADU, NIRADU, NRLBDU, NIRBDU.
-    info[2..10].copy_from_slice(&[la, liw, la, liw, to_int(dense::packed_len(n)), liw, 0, 0]);
+    info[2..10].copy_from_slice(&[la, liw, la, liw, to_int(nrladu), liw, 0, 0]);
 }
 
 /// Whether `pos` (1-based positions) is a permutation of `1..=n`.
@@ -239,6 +306,17 @@ pub unsafe extern "C" fn ma27bd_(
         return;
     }
     let (n, nz) = (n as usize, nz as usize);
+    // SAFETY: IKEEP of 3N, the caller's contract.
+    let ikeep_all = unsafe { slice::from_raw_parts(ikeep, 3 * n) };
+    if let Some(an) = sparse_analysis(n, ikeep_all) {
+        // SAFETY: the caller's arrays with their sizes, handed on unchanged.
+        unsafe {
+            factorize_sparse(
+                n, nz, irn, icn, a, la, iw, liw, ikeep_all, &an, maxfrt, cntl, info,
+            )
+        };
+        return;
+    }
     if (liw.max(0) as usize) < liw_needed(n) {
         info[0] = -3;
         info[1] = to_int(liw_needed(n));
@@ -354,6 +432,33 @@ pub unsafe extern "C" fn ma27cd_(
         return;
     }
     let n = n as usize;
+    // SAFETY: IW of LIW >= 5 + 2N (checked above), the caller's contract.
+    if unsafe { *iw } == MAGIC_SPARSE {
+        // SAFETY: IW of LIW, A of LA, RHS of N, the caller's contract.
+        let (iw, rhs) = unsafe {
+            (
+                slice::from_raw_parts(iw, liw as usize),
+                slice::from_raw_parts_mut(rhs, n),
+            )
+        };
+        let (offset, ints) = (iw[2].max(0) as usize, &iw[HEADER..]);
+        let reals = ints.get(1).map_or(0, |&r| r.max(0) as usize);
+        if iw[1] as usize != n || (la.max(0) as usize) < offset + reals {
+            set_info(BAD_HANDLE);
+            return;
+        }
+        // SAFETY: A(OFFSET+1 : OFFSET+REALS) lies within LA, checked above.
+        let reals = unsafe { slice::from_raw_parts(a.add(offset), reals) };
+        let mut x = rhs.to_vec();
+        match sparse::solve(ints, reals, &mut x) {
+            Ok(()) => {
+                rhs.copy_from_slice(&x);
+                set_info(0);
+            }
+            Err(_) => set_info(BAD_HANDLE),
+        }
+        return;
+    }
     // SAFETY: IW of LIW, checked to hold at least the header and 2N words.
     let iw = unsafe { slice::from_raw_parts(iw, liw_needed(n)) };
     let offset = iw[2].max(0) as usize;
