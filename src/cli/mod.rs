@@ -15,6 +15,7 @@ mod grasp;
 mod observe;
 mod outdir;
 mod quality;
+mod robustness;
 mod shard;
 mod solve;
 mod verify;
@@ -59,6 +60,8 @@ enum Command {
     },
     /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
     GraspQuality(quality::Args),
+    /// Monte Carlo robustness of a gripper design under perturbed objects, poses and jaws.
+    Robustness(robustness::Args),
 }
 
 /// How a command ended, mapped onto the process's exit status.
@@ -127,6 +130,7 @@ pub fn run() -> ExitCode {
         Command::Check(args) => check::run(&args),
         Command::Expand(args) => expand::run(&args),
         Command::GraspQuality(args) => quality::run(&args),
+        Command::Robustness(args) => robustness::run(&args),
         Command::Solve(args) => solve::run(&args),
         Command::Verify(args) => verify::run(&args),
         Command::Merge(args) => grasp::merge(&args),

@@ -75,6 +75,7 @@ pub(crate) mod member_sdf;
 pub mod nlp;
 pub(crate) mod pairs;
 pub mod problem;
+pub mod robustness;
 pub mod samples;
 pub mod solution;
 pub mod verify;

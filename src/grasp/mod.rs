@@ -9,10 +9,12 @@ pub mod problem;
 pub mod qp;
 pub mod quality;
 pub mod recheck;
+pub mod robustness;
 pub mod scale;
 pub mod solution;
 pub mod verify;
 
 pub use multistart::{RunOutcome, ShardOutcomes, ShardSpec, StartSettings};
 pub use nlp::{GraspNlp, GraspSettings};
+pub use robustness::robustness;
 pub use solution::GraspSolution;

@@ -166,6 +166,9 @@ pub struct LoadOptions {
     pub limits: Limits,
     /// Tolerances of the semantic checks.
     pub tolerances: Tolerances,
+    /// Read a grasp file's `[robustness]` section without expanding the objects into their
+    /// perturbed copies (the original objects only).
+    pub nominal: bool,
 }
 
 /// Reads, parses and validates a problem file with the default [`LoadOptions`].
@@ -238,7 +241,12 @@ pub fn parse_str_with(
         }
         Kind::Grasp => {
             let raw = src.deserialize(doc)?;
-            validate::grasp_problem(&raw, &mut ctx).map(Problem::Grasp)
+            validate::grasp_problem(&raw, &mut ctx).and_then(|p| {
+                Ok(Problem::Grasp(match validate::variations(&raw, &ctx)? {
+                    Some(v) if !options.nominal => crate::grasp::robustness::expand::expand(p, &v),
+                    _ => p,
+                }))
+            })
         }
     };
     checked.map_err(|issue| src.error(issue))

@@ -214,6 +214,17 @@ pub(crate) struct RawGraspFile {
     pub(crate) keep: Option<i64>,
     pub(crate) seed: Option<i64>,
     pub(crate) objects: Vec<RawDesignObject>,
+    /// Designing for robustness (`[robustness]`).
+    pub(crate) robustness: Option<RawRobustness>,
+}
+
+/// `[robustness]` of a grasp design file: perturbed copies of every object.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawRobustness {
+    pub(crate) variations: i64,
+    pub(crate) shape: Option<f64>,
+    pub(crate) seed: Option<i64>,
 }
 
 /// One object of a grasp design file.

@@ -18,6 +18,7 @@ pub mod geom;
 pub mod grasp;
 pub mod motion;
 pub mod profile;
+pub mod robustness;
 pub mod svg;
 
 use nalgebra::Point2;

@@ -122,6 +122,44 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
     })
 }
 
+/// The `[robustness]` section (`None` when absent): at most `max_objects` objects after the
+/// expansion of [`crate::grasp::robustness::expand`].
+pub(crate) fn variations(
+    raw: &RawGraspFile,
+    ctx: &Ctx<'_>,
+) -> Result<Option<crate::grasp::robustness::expand::Variations>, Issue> {
+    let Some(r) = &raw.robustness else {
+        return Ok(None);
+    };
+    let path = FieldPath::root().key("robustness");
+    let k = raw.objects.len().max(1) as i64;
+    let max = (ctx.limits.max_objects as i64 / k - 1).max(1);
+    let count = int_in(
+        r.variations,
+        1,
+        max,
+        &path.key("variations"),
+        "number of perturbed copies per object (objects times copies plus one at most max_objects)",
+    )?;
+    let shape = non_negative(
+        r.shape.unwrap_or(0.01),
+        &path.key("shape"),
+        "vertex noise (fraction of the object's size)",
+    )?;
+    let seed = int_in(
+        r.seed.unwrap_or(raw.seed.unwrap_or(SEED)),
+        0,
+        i64::MAX,
+        &path.key("seed"),
+        "seed",
+    )?;
+    Ok(Some(crate::grasp::robustness::expand::Variations {
+        count: count as usize,
+        shape,
+        seed: seed as u64,
+    }))
+}
+
 fn physics(
     friction: Option<f64>,
     preload: Option<f64>,

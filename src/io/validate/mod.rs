@@ -10,7 +10,7 @@ mod shape;
 mod totals;
 
 pub(crate) use contact::contact_problem;
-pub(crate) use grasp::{grasp_problem, grasp_quality_problem};
+pub(crate) use grasp::{grasp_problem, grasp_quality_problem, variations};
 
 use super::error::{FieldPath, Issue};
 use super::{Limits, Tolerances};

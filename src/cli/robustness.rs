@@ -1,0 +1,269 @@
+//! `effopt robustness PROBLEM SOLUTION --samples N --seed S [--rank K] --out DIR`: the Monte
+//! Carlo robustness of a gripper design ([`effopt::grasp::robustness`]), written as
+//! `DIR/robustness.json` and `DIR/robustness.svg`. Exit 0 when written (also when stopped by a
+//! signal: the report says `stopped` and covers the samples done), 2 for invalid input, 1 when
+//! an output cannot be written.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use effopt::grasp::robustness::{robustness, Perturbation, RobustnessSettings, Tolerances};
+use effopt::grasp::solution::GraspSolution;
+use effopt::io::{load_problem, load_problem_with, LoadOptions, Problem};
+
+use super::Outcome;
+
+/// Arguments of `effopt robustness`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The grasp problem file.
+    problem: PathBuf,
+    /// Its solution (`solution.json` of `effopt solve`).
+    solution: PathBuf,
+    /// Monte Carlo samples.
+    #[arg(long, default_value_t = 1000)]
+    samples: usize,
+    /// Seed of the samples.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Which kept design (1 = the best).
+    #[arg(long, default_value_t = 1)]
+    rank: usize,
+    /// Output folder (created when missing).
+    #[arg(short, long)]
+    out: PathBuf,
+    /// Threads (default: one per core).
+    #[arg(short, long)]
+    jobs: Option<usize>,
+    /// Object vertex noise, fraction of the object's size.
+    #[arg(long, default_value_t = Perturbation::default().shape)]
+    shape: f64,
+    /// Object position noise relative to the gripper, fraction of the object's size.
+    #[arg(long, default_value_t = Perturbation::default().position)]
+    position: f64,
+    /// Object orientation noise relative to the gripper, radians.
+    #[arg(long, default_value_t = Perturbation::default().rotation)]
+    rotation: f64,
+    /// Error of the opening before closing, fraction of the object's size.
+    #[arg(long, default_value_t = Perturbation::default().opening)]
+    opening: f64,
+    /// Jaw vertex noise, fraction of the objects' size.
+    #[arg(long, default_value_t = Perturbation::default().jaw_shape)]
+    jaw_shape: f64,
+    /// The gap that still counts as contact, fraction of the object's size.
+    #[arg(long, default_value_t = Tolerances::default().gap)]
+    gap: f64,
+    /// How far a contact may slide along its edge, fraction of the object's size.
+    #[arg(long, default_value_t = Tolerances::default().slide)]
+    slide: f64,
+    /// Largest angle between contact normal and planned edge normal, radians.
+    #[arg(long, default_value_t = Tolerances::default().normal)]
+    normal: f64,
+    /// How far behind its planned place each jaw starts closing, fraction of the object's size.
+    #[arg(long, default_value_t = Tolerances::default().clearance)]
+    clearance: f64,
+}
+
+/// Runs the command.
+pub fn run(args: &Args) -> Outcome {
+    // The original objects only: a design for a `[robustness]` problem holds a grasp per
+    // perturbed copy too, the originals first.
+    let nominal = LoadOptions {
+        nominal: true,
+        ..LoadOptions::default()
+    };
+    let problem = match load_problem_with(&args.problem, &nominal) {
+        Ok(Problem::Grasp(p)) => p,
+        Ok(Problem::Contact(p)) => return contact(args, &p),
+        Ok(Problem::GraspQuality(_)) => {
+            eprintln!(
+                "error: {}: robustness needs a `kind = \"grasp\"` or `\"contact\"` problem",
+                args.problem.display()
+            );
+            return Outcome::InvalidInput;
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let solution: GraspSolution = match super::figures::read_json(&args.solution) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let Some(design) = args
+        .rank
+        .checked_sub(1)
+        .and_then(|r| solution.solutions.get(r))
+    else {
+        eprintln!(
+            "error: {}: no design of rank {} (it keeps {})",
+            args.solution.display(),
+            args.rank,
+            solution.solutions.len()
+        );
+        return Outcome::InvalidInput;
+    };
+    let mut design = design.clone();
+    let k = problem.objects.len();
+    if design.grasps.len() > k {
+        if let Ok(Problem::Grasp(expanded)) = load_problem(&args.problem) {
+            if expanded.objects.len() == design.grasps.len() {
+                design.grasps.truncate(k);
+            }
+        }
+    }
+    let settings = RobustnessSettings {
+        perturbation: Perturbation {
+            shape: args.shape,
+            position: args.position,
+            rotation: args.rotation,
+            opening: args.opening,
+            jaw_shape: args.jaw_shape,
+        },
+        tolerances: Tolerances {
+            gap: args.gap,
+            slide: args.slide,
+            normal: args.normal,
+            clearance: args.clearance,
+        },
+        ..RobustnessSettings::default()
+    };
+    let threads = threads(args);
+    let flag = super::observe::interrupt_flag();
+    let stop: &AtomicBool = &flag;
+    let report = match robustness(
+        &problem,
+        &design,
+        &settings,
+        args.samples,
+        args.seed,
+        threads,
+        stop,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let json = match serde_json::to_string_pretty(&report) {
+        Ok(j) => j,
+        Err(e) => {
+            eprintln!("error: cannot serialize the report: {e}");
+            return Outcome::Error;
+        }
+    };
+    let svg = effopt::render::robustness::robustness_svg(&problem, &report);
+    if let Err(o) = write_outputs(&args.out, json, svg) {
+        return o;
+    }
+    for (k, o) in report.objects.iter().enumerate() {
+        let s = o.success;
+        println!(
+            "object {k}: success {:.3} [{:.3}, {:.3}]  missed {} wrong {} unstable {} penetration {}",
+            s.probability,
+            s.wilson95[0],
+            s.wilson95[1],
+            o.failures.contact_missed,
+            o.failures.wrong_contact,
+            o.failures.unstable,
+            o.failures.penetration
+        );
+    }
+    let a = report.all_objects;
+    println!(
+        "all objects: success {:.3} [{:.3}, {:.3}] over {} samples{}",
+        a.probability,
+        a.wilson95[0],
+        a.wilson95[1],
+        report.samples,
+        if report.stopped { " (stopped)" } else { "" }
+    );
+    Outcome::Success
+}
+
+/// Threads: `--jobs`, else one per core.
+fn threads(args: &Args) -> usize {
+    args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    })
+}
+
+/// Writes `robustness.json` and `robustness.svg` into `out` (created when missing).
+fn write_outputs(out: &std::path::Path, json: String, svg: String) -> Result<(), Outcome> {
+    if let Err(e) = std::fs::create_dir_all(out) {
+        eprintln!("error: {}: cannot create: {e}", out.display());
+        return Err(Outcome::Error);
+    }
+    for (name, text) in [("robustness.json", json), ("robustness.svg", svg)] {
+        let path = out.join(name);
+        if let Err(e) = std::fs::write(&path, text + "\n") {
+            eprintln!("error: {}: cannot write: {e}", path.display());
+            return Err(Outcome::Error);
+        }
+    }
+    Ok(())
+}
+
+/// A contact-trajectory effector ([`effopt::contact::robustness`]): `--shape`, `--position`,
+/// `--rotation` perturb, `--gap` is the contact tolerance.
+fn contact(args: &Args, problem: &effopt::contact::problem::ContactProblem) -> Outcome {
+    use effopt::contact::robustness::{robustness, ContactPerturbation};
+    let solution: effopt::contact::solution::ContactSolution =
+        match super::figures::read_json(&args.solution) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return Outcome::InvalidInput;
+            }
+        };
+    let p = ContactPerturbation {
+        shape: args.shape,
+        position: args.position,
+        rotation: args.rotation,
+        tolerance: args.gap,
+    };
+    let flag = super::observe::interrupt_flag();
+    let report = match robustness(
+        problem,
+        &solution,
+        &p,
+        args.samples,
+        args.seed,
+        threads(args),
+        &flag,
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Outcome::InvalidInput;
+        }
+    };
+    let json = match serde_json::to_string_pretty(&report) {
+        Ok(j) => j,
+        Err(e) => {
+            eprintln!("error: cannot serialize the report: {e}");
+            return Outcome::Error;
+        }
+    };
+    let svg = effopt::render::robustness::contact_robustness_svg(&report);
+    if let Err(o) = write_outputs(&args.out, json, svg) {
+        return o;
+    }
+    let a = report.all_steps;
+    println!(
+        "every step in contact: {:.3} [{:.3}, {:.3}] over {} samples{}",
+        a.probability,
+        a.wilson95[0],
+        a.wilson95[1],
+        report.samples,
+        if report.stopped { " (stopped)" } else { "" }
+    );
+    Outcome::Success
+}
