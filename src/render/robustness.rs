@@ -215,6 +215,13 @@ pub fn robustness_svg(problem: &GraspProblem, report: &RobustnessReport) -> Stri
     s
 }
 
+/// A line of the contact figure: label, colour, value per step.
+type Series = (
+    &'static str,
+    &'static str,
+    fn(&crate::contact::robustness::StepRobustness) -> f64,
+);
+
 /// The figure of a contact effector's robustness report: per step the probability of keeping
 /// contact (bars), the median and 95% gap and the 95% penetration depth (lines, on their own
 /// scale).
@@ -289,11 +296,7 @@ pub fn contact_robustness_svg(
         n(pw),
         n(ph1)
     );
-    let series: [(
-        &str,
-        &str,
-        fn(&crate::contact::robustness::StepRobustness) -> f64,
-    ); 3] = [
+    let series: [Series; 3] = [
         ("gap median", "#3b5b8c", |st| st.gap.median),
         ("gap 95%", "#7fb77e", |st| st.gap.p95),
         ("penetration 95%", "#c0392b", |st| st.penetration.p95),

@@ -179,7 +179,7 @@ pub fn close_jaw(
     let (jlo, jhi) = y_range(jaw);
     let lo = olo.max(jlo);
     let hi = ohi.min(jhi);
-    if !(hi > lo) {
+    if hi <= lo || hi.is_nan() || lo.is_nan() {
         return None;
     }
     let object_edges: Vec<usize> = (0..object.len()).collect();
@@ -204,7 +204,7 @@ pub fn close_jaw(
     let mut bands = Vec::with_capacity(ys.len());
     for w in ys.windows(2) {
         let (a, b) = (w[0], w[1]);
-        if !(b > a) {
+        if b <= a {
             continue;
         }
         let mid = 0.5 * (a + b);

@@ -219,7 +219,7 @@ pub fn aggregate(
     h: Header,
 ) -> RobustnessReport {
     let mut reports = Vec::with_capacity(objects);
-    for k in 0..objects {
+    for (k, nominal) in nominal.iter().enumerate().take(objects) {
         let mine = outcomes.iter().skip(k).step_by(objects.max(1));
         let mut failures = FailureCounts::default();
         let mut qualities = Vec::new();
@@ -251,7 +251,7 @@ pub fn aggregate(
         let quality = Quantiles::of(&mut qualities);
         reports.push(ObjectRobustness {
             success: SuccessRate::new(successes, h.samples),
-            nominal: nominal[k].mode,
+            nominal: nominal.mode,
             design_quality: design.grasps[k].quality,
             quality,
             quality_histogram: Histogram::of_sorted(&qualities, HISTOGRAM_BINS),

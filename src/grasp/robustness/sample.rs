@@ -79,6 +79,14 @@ pub struct ObjectOutcome {
     pub extra_contacts: u32,
 }
 
+/// A planned contact found among the contacts made: its point and, when it is the jaw's,
+/// its normal (closing frame; `None`: the edge's own), and its region.
+struct Match {
+    point: Point2<f64>,
+    normal: Option<Vector2<f64>>,
+    touch: usize,
+}
+
 /// A made contact, object frame, for the QP.
 struct Made {
     point: Point2<f64>,
@@ -192,15 +200,15 @@ fn run_object(
             if c.jaw != jaw {
                 continue;
             }
-            if let Some((m, touch)) = match_contact(&object, i, &closing, &object_cf, tol, o) {
-                used[touch] = true;
+            if let Some(m) = match_contact(&object, i, &closing, &object_cf, tol, o) {
+                used[m.touch] = true;
                 // Back to the object frame: closing -> jaw (mirror) -> object.
-                let normal = match m.1 {
+                let normal = match m.normal {
                     Some(n) => in_jaw.inverse_transform_vector(&Vector2::new(s * n.x, n.y)),
                     None => object.inward_normal(c.edge),
                 };
                 made[i] = Some(Made {
-                    point: in_jaw.inverse_transform_point(&to_closing(m.0)),
+                    point: in_jaw.inverse_transform_point(&to_closing(m.point)),
                     normal,
                     jaw,
                 });
@@ -241,7 +249,7 @@ fn match_contact(
     object_cf: &[Point2<f64>],
     tol: &Tolerances,
     o: &PlannedObject,
-) -> Option<((Point2<f64>, Option<Vector2<f64>>), usize)> {
+) -> Option<Match> {
     let c = &object.contacts[i];
     let n = object_cf.len();
     let e = c.edge % n;
@@ -262,12 +270,20 @@ fn match_contact(
             .then_some(t)
     };
     let aligned = |n: &Vector2<f64>| n.dot(&edge_normal).abs() >= tol.normal.cos();
-    let mut best: Option<((Point2<f64>, Option<Vector2<f64>>), usize, f64)> = None;
+    let mut best: Option<(Match, f64)> = None;
     let mut consider = |p: Point2<f64>, n: Option<Vector2<f64>>, touch: usize| {
         if let Some(t) = on_edge(&p) {
             let slide = (t - o.object.contacts[i].t).abs();
-            if best.as_ref().is_none_or(|(_, _, s)| slide < *s) {
-                best = Some(((a + d * t, n), touch, slide));
+            if best.as_ref().is_none_or(|(_, s)| slide < *s) {
+                let point = a + d * t;
+                best = Some((
+                    Match {
+                        point,
+                        normal: n,
+                        touch,
+                    },
+                    slide,
+                ));
             }
         }
     };
@@ -303,7 +319,7 @@ fn match_contact(
             }
         }
     }
-    best.map(|(m, touch, _)| (m, touch))
+    best.map(|(m, _)| m)
 }
 
 /// The grasp quality on the contacts made: Problem (3.1), or the sum of Problem (3.5) at
