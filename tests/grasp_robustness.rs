@@ -307,3 +307,100 @@ fn the_figure_renders_with_resvg() {
         .count();
     assert!(inked > 1000, "{inked} inked pixels");
 }
+
+#[test]
+fn a_robustness_section_expands_the_objects_into_perturbed_copies() {
+    let base = std::fs::read_to_string("problems/grasp-torque.toml").unwrap();
+    let text = format!("{base}\n[robustness]\nvariations = 2\nshape = 0.01\nseed = 3\n");
+    let path = Path::new("grasp-torque-robust.toml");
+    let Problem::Grasp(expanded) = parse_str(&text, Format::Toml, path).unwrap() else {
+        panic!("not a grasp problem");
+    };
+    let Problem::Grasp(original) = parse_str(&base, Format::Toml, path).unwrap() else {
+        panic!("not a grasp problem");
+    };
+    let k = original.objects.len();
+    assert_eq!(expanded.objects.len(), 3 * k);
+    for (i, o) in expanded.objects.iter().enumerate() {
+        let nominal = &original.objects[i % k];
+        assert_eq!(o.object.contacts, nominal.object.contacts);
+        let moved = o
+            .object
+            .vertices_as_written
+            .iter()
+            .zip(&nominal.object.vertices_as_written)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        if i < k {
+            assert_eq!(moved, 0.0, "the originals come first, unchanged");
+        } else {
+            let (lo, hi) = nominal.object.polygon.bounds();
+            assert!(moved > 0.0 && moved < 0.1 * (hi - lo).norm(), "copy {i}: {moved}");
+        }
+    }
+    // The nominal read keeps the originals only.
+    let options = effopt::io::LoadOptions {
+        nominal: true,
+        ..effopt::io::LoadOptions::default()
+    };
+    let Problem::Grasp(nominal) =
+        effopt::io::parse_str_with(&text, Format::Toml, path, &options).unwrap()
+    else {
+        panic!("not a grasp problem");
+    };
+    assert_eq!(nominal, original);
+    // A section without copies is refused, naming the field.
+    let bad = format!("{base}\n[robustness]\nvariations = 0\n");
+    let err = parse_str(&bad, Format::Toml, path).unwrap_err().to_string();
+    assert!(err.contains("robustness.variations"), "{err}");
+}
+
+#[test]
+fn the_command_writes_the_report_and_the_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = dir.path().join("square.toml");
+    std::fs::write(
+        &problem,
+        r#"kind = "grasp"
+restarts = 1
+[[objects]]
+polygon = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
+contacts = [{ edge = 3, jaw = 0, t = 0.5 }, { edge = 1, jaw = 1, t = 0.5 }]
+"#,
+    )
+    .unwrap();
+    let solution = dir.path().join("solution.json");
+    let file = serde_json::json!({
+        "kind": "grasp", "runs": 1, "seconds": 0.0, "solutions": [faces_design()],
+    });
+    std::fs::write(&solution, file.to_string()).unwrap();
+    let out = dir.path().join("out");
+    let status = assert_cmd::Command::cargo_bin("effopt")
+        .unwrap()
+        .args(["robustness"])
+        .arg(&problem)
+        .arg(&solution)
+        .args(["--samples", "300", "--seed", "4", "--position", "0.005", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{status:?}");
+    let report: RobustnessReport =
+        serde_json::from_str(&std::fs::read_to_string(out.join("robustness.json")).unwrap())
+            .unwrap();
+    assert_eq!(report.samples, 300);
+    assert_eq!(report.perturbation.position, 0.005);
+    let svg = std::fs::read_to_string(out.join("robustness.svg")).unwrap();
+    roxmltree::Document::parse(&svg).unwrap();
+    // A rank the solution does not hold is invalid input.
+    let status = assert_cmd::Command::cargo_bin("effopt")
+        .unwrap()
+        .args(["robustness"])
+        .arg(&problem)
+        .arg(&solution)
+        .args(["--rank", "2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(status.status.code(), Some(2));
+}
