@@ -7,3 +7,4 @@ pub mod grasp;
 pub mod io;
 pub mod nlp;
 pub mod render;
+pub mod stats;

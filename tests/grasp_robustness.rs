@@ -335,7 +335,10 @@ fn a_robustness_section_expands_the_objects_into_perturbed_copies() {
             assert_eq!(moved, 0.0, "the originals come first, unchanged");
         } else {
             let (lo, hi) = nominal.object.polygon.bounds();
-            assert!(moved > 0.0 && moved < 0.1 * (hi - lo).norm(), "copy {i}: {moved}");
+            assert!(
+                moved > 0.0 && moved < 0.1 * (hi - lo).norm(),
+                "copy {i}: {moved}"
+            );
         }
     }
     // The nominal read keeps the originals only.
@@ -380,7 +383,15 @@ contacts = [{ edge = 3, jaw = 0, t = 0.5 }, { edge = 1, jaw = 1, t = 0.5 }]
         .args(["robustness"])
         .arg(&problem)
         .arg(&solution)
-        .args(["--samples", "300", "--seed", "4", "--position", "0.005", "--out"])
+        .args([
+            "--samples",
+            "300",
+            "--seed",
+            "4",
+            "--position",
+            "0.005",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();

@@ -33,8 +33,7 @@ use crate::contact::problem::ContactProblem;
 use crate::contact::solution::ContactSolution;
 use crate::geometry::polygon::boundary_distance;
 use crate::geometry::Pose;
-use crate::grasp::robustness::report::{Quantiles, SuccessRate};
-use crate::grasp::robustness::sample::normal;
+use crate::stats::{normal, Quantiles, SuccessRate};
 
 /// The perturbations of a contact-effector sample (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

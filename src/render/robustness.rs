@@ -173,15 +173,17 @@ pub fn robustness_svg(problem: &GraspProblem, report: &RobustnessReport) -> Stri
             s,
             r##"<path class="object" d="{d}Z" fill="#dbe6f4" stroke="#3b5b8c"/>"##
         );
+        s.push_str(r##"<g fill="#c0392b" fill-opacity="0.5">"##);
         for p in &o.failing_first_touches {
             let q = map(*p);
             let _ = write!(
                 s,
-                r##"<circle class="failing-touch" cx="{}" cy="{}" r="1.5" fill="#c0392b" fill-opacity="0.5"/>"##,
+                r#"<circle class="failing-touch" cx="{}" cy="{}" r="1.5"/>"#,
                 n(q[0]),
                 n(q[1])
             );
         }
+        s.push_str("</g>");
         // Row 3: the quality histogram of the successful samples.
         let hy = top + ROWS[0] + ROWS[1];
         let (hx, hw, hh) = (x0 + PAD, COLUMN - 2.0 * PAD, ROWS[2] - 40.0);

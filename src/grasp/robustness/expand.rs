@@ -17,9 +17,9 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::sample::normal;
 use crate::geometry::Polygon;
 use crate::grasp::problem::{DesignObject, GraspProblem};
+use crate::stats::normal;
 
 /// A validated `[robustness]` section.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@
 //! magnitudes are fractions of sizes, so they do not depend on units.
 
 use nalgebra::{Point2, Vector2};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::closing::{close_jaw, Closing, Feature};
@@ -24,13 +24,7 @@ pub fn sample_rng(seed: u64, index: usize) -> ChaCha8Rng {
     ChaCha8Rng::from_seed(bytes)
 }
 
-/// A standard normal number (Box-Muller).
-pub fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    // 1 - U in (0, 1] keeps the logarithm finite.
-    let u1: f64 = 1.0 - rng.random::<f64>();
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
+pub use crate::stats::normal;
 
 /// One object of the design, prepared once (internal units).
 #[derive(Debug, Clone)]
