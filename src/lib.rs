@@ -25,6 +25,7 @@ pub mod io;
 pub mod nlp;
 pub mod problem;
 pub mod render;
+pub mod stats;
 
 pub use nalgebra;
 pub use nalgebra::{Point2, Vector2};

@@ -19,6 +19,7 @@ pub mod grasp;
 pub mod motion;
 pub mod preview;
 pub mod profile;
+pub mod robustness;
 pub mod svg;
 
 use nalgebra::Point2;
