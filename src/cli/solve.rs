@@ -65,6 +65,15 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub ipopt_options: Option<PathBuf>,
 
+    /// Contact problems: refuse, before it is built, an NLP whose KKT matrix would have more
+    /// non-zeros than this (default 20000000, about 1 GB; see docs/limits.md).
+    #[arg(long, value_name = "COUNT")]
+    pub max_kkt_nonzeros: Option<usize>,
+    /// Contact problems: refuse a problem whose pair selection would test more (contact point,
+    /// member) pairs than this (default 100000000; see docs/limits.md).
+    #[arg(long, value_name = "COUNT")]
+    pub max_pair_tests: Option<usize>,
+
     /// Linear solver of Ipopt's KKT systems: `mumps`, `ldl` (effopt's LDLᵀ) or `auto` (the
     /// LDLᵀ for small systems, MUMPS above); see docs/linear-solver.md.
     #[arg(long, value_name = "SOLVER", default_value = "mumps")]
@@ -312,6 +321,18 @@ fn solve_contact(args: &Args, job: &Job, lock: &OutputLock, problem: &ContactPro
             .smoothed_first
             .map(|radius| effopt::geometry::composite::Smoothing::SoftMin { radius }),
         ipopt_option_file: args.ipopt_options.clone(),
+        limits: {
+            let d = contact::budget::SizeLimits::default();
+            contact::budget::SizeLimits {
+                max_kkt_nonzeros: args.max_kkt_nonzeros.unwrap_or(d.max_kkt_nonzeros),
+                max_pair_tests: args.max_pair_tests.unwrap_or(d.max_pair_tests),
+            }
+        },
+        // The same flag and deadline as the observer's, polled while the NLP is built.
+        stop: contact::budget::StopCheck {
+            flag: Some(super::observe::interrupt_flag()),
+            deadline: args.time_limit.map(|t| started + t),
+        },
         ..SolveOptions::default()
     };
     let result = contact::solve_with_costs(problem, &options, Vec::new(), Some(&mut observer));

@@ -17,6 +17,7 @@
 use std::collections::HashSet;
 use std::time::Instant;
 
+use crate::contact::budget::{self, StopCause};
 use crate::contact::costs::CostFunction;
 use crate::contact::exact::exact_check;
 use crate::contact::kinematics::Kinematics;
@@ -29,7 +30,8 @@ use crate::contact::{ContactError, ContactOutcome, SolveOptions};
 use crate::geometry::composite::{SdfSettings, Smoothing};
 use crate::nlp::residuals::Multipliers;
 use crate::nlp::{
-    NlpProblem, Observer, OptionValue, Residuals, SolveResult, SolverOptions, Status, Termination,
+    NlpProblem, Observer, OptionValue, Residuals, SolveResult, SolverOptions, Status, StopRule,
+    Termination,
 };
 
 /// The most constraint-generation rounds.
@@ -122,7 +124,8 @@ fn candidate_at(
 }
 
 /// The pairs to add after a round: `None` when no pair outside `rows` is violated at `state`
-/// (with `t` the epigraph variables, when `J_d` has them), else every pair within `margin`.
+/// (with `t` the epigraph variables, when `J_d` has them), else the pairs
+/// [`pairs::select`] chooses there among those outside `rows`.
 fn pairs_to_add(
     kin: &Kinematics,
     members: &[pairs::PairMember],
@@ -131,24 +134,24 @@ fn pairs_to_add(
     t: Option<&[f64]>,
     tol: f64,
     margin: f64,
+    stop: &budget::StopCheck,
 ) -> Option<Vec<Pair>> {
-    let mut violated = false;
-    let mut near = Vec::new();
-    let cutoff = t.map_or(0.0, |t| t.iter().fold(0.0, |a: f64, &b| a.max(b))) + margin;
-    pairs::scan(kin, members, &state.poses, cutoff, |p, v| {
-        let ki = p.k as usize * kin.n_c + p.i as usize;
-        let bound = match t {
-            Some(t) if members[p.m as usize].object => t[ki],
-            _ => 0.0,
-        };
-        if v <= bound + margin {
-            near.push(p);
-        }
-        if v < bound - tol && !rows.contains(&p) {
-            violated = true;
-        }
-    });
-    violated.then_some(near)
+    let bound = |k: usize, i: usize, m: &pairs::PairMember| match t {
+        Some(t) if m.object => t[k * kin.n_c + i],
+        _ => 0.0,
+    };
+    let (near, lowest) = pairs::select(
+        kin,
+        members,
+        &state.poses,
+        margin,
+        bound,
+        false,
+        |p| rows.contains(&p),
+        &mut || stop.cause().is_some(),
+    )
+    .ok()?;
+    (lowest < -tol).then_some(near)
 }
 
 /// See the module docs.
@@ -159,6 +162,8 @@ pub(crate) fn solve_problem<'o>(
     mut observer: Option<&mut (dyn Observer + 'o)>,
 ) -> Result<ContactOutcome, ContactError> {
     let started = Instant::now();
+    // Refused before anything that grows with the problem is allocated.
+    budget::check(problem, &options.limits)?;
     let tol = problem.solver.tolerance;
     let budget = problem.solver.max_iterations;
     let kin = Kinematics::new(problem);
@@ -187,6 +192,7 @@ pub(crate) fn solve_problem<'o>(
         .smoothing
         .map(|radius| Smoothing::SoftMin { radius }));
     if let Some(smoothing) = smoothing {
+        budget::check_union(problem, &options.limits)?;
         let settings = NlpSettings {
             parameterization,
             reduced: options.reduced.clone(),
@@ -195,6 +201,7 @@ pub(crate) fn solve_problem<'o>(
             pairs: None,
             exact_hessian: false,
             union_form: true,
+            stop: options.stop.clone(),
         };
         let mut nlp = ContactNlp::new(problem, &settings, extra.clone())?;
         let result = run_ipopt(
@@ -255,8 +262,20 @@ pub(crate) fn solve_problem<'o>(
             pairs: pair_rows.clone(),
             exact_hessian: options.exact_hessian,
             union_form,
+            stop: options.stop.clone(),
         };
-        let mut nlp = ContactNlp::new(&current, &settings, extra.clone())?;
+        let mut nlp = match ContactNlp::new(&current, &settings, extra.clone()) {
+            Err(ContactError::Stopped(cause)) => {
+                let stop = budget::Stopped {
+                    cause,
+                    iterations: used,
+                    rounds: rounds - 1,
+                    started,
+                };
+                return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
+            }
+            other => other?,
+        };
         if let Some(x) = warm_x.take() {
             nlp.set_initial_x(x);
         }
@@ -296,7 +315,9 @@ pub(crate) fn solve_problem<'o>(
             })
             .collect();
         let n_pairs = rows.len();
+        let cause = options.stop.cause();
         let stopped = matches!(result.status, Status::Interrupted | Status::TimeLimit)
+            || cause.is_some()
             || used >= budget
             || rounds >= MAX_ROUNDS;
         let add = if stopped || union_form {
@@ -310,12 +331,17 @@ pub(crate) fn solve_problem<'o>(
                 t.as_deref(),
                 tol,
                 margin,
+                &options.stop,
             )
         };
         let failed = !stopped
             && add.is_none()
             && !(result.status == Status::Solved && last.max_violation <= tol);
-        if failed && narrowed && !union_form {
+        if failed
+            && narrowed
+            && !union_form
+            && budget::check_union(problem, &options.limits).is_ok()
+        {
             // Last: the union form (one exact-SDF row per point, limited-memory), from the
             // initial guess.
             union_form = true;
@@ -330,7 +356,7 @@ pub(crate) fn solve_problem<'o>(
             narrowed = true;
             margin *= 0.1;
             pair_rows = Some(
-                select_pairs(&kin, &members, &start_poses, margin)?
+                select_pairs(&kin, &members, &start_poses, margin, &options.stop)?
                     .iter()
                     .map(|p| (p.k as usize, p.i as usize, p.m as usize))
                     .collect(),
@@ -395,7 +421,7 @@ pub(crate) fn solve_problem<'o>(
                     };
                     Residuals::kkt(&mut nlp, &result.x, m)
                 };
-                return Ok(finish(
+                let mut outcome = finish(
                     problem,
                     &kin,
                     chosen,
@@ -413,10 +439,83 @@ pub(crate) fn solve_problem<'o>(
                     reason,
                     from_best,
                     sizes(&nlp),
-                ));
+                );
+                if let Some(cause) = cause.or_else(|| options.stop.cause()) {
+                    stopped_by(&mut outcome.solution, cause, tol, from_best);
+                }
+                return Ok(outcome);
             }
         }
     }
+}
+
+/// The status of a solve that `options.stop` ended between Ipopt's runs (Ipopt's own stops
+/// are the observer's, see the CLI).
+fn stopped_by(solution: &mut ContactSolution, cause: StopCause, tol: f64, best_feasible: bool) {
+    let rule = match cause {
+        StopCause::TimeLimit => StopRule::TimeLimit,
+        StopCause::Interrupted => StopRule::Interrupted,
+    };
+    let termination = Termination {
+        rule,
+        ..solution.termination.clone()
+    };
+    solution.conclude(termination, tol, best_feasible);
+}
+
+/// The outcome of a solve stopped while an NLP was built: the best feasible point seen, else
+/// the initial guess (Ipopt did not run on this round's NLP), with the exact check.
+fn stopped_outcome(
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    extra: Vec<(f64, &dyn CostFunction)>,
+    best: Option<Candidate>,
+    stop: budget::Stopped,
+    parameterization: Parameterization,
+) -> Result<ContactOutcome, ContactError> {
+    // No pair rows: built in time linear in N_t, only for the initial guess's state.
+    let settings = NlpSettings {
+        parameterization,
+        pairs: Some(Vec::new()),
+        ..NlpSettings::default()
+    };
+    let mut nlp = ContactNlp::new(problem, &settings, extra)?;
+    let c = match best {
+        Some(b) => b,
+        None => {
+            let x0 = nlp.initial_x().to_vec();
+            candidate_at(&mut nlp, problem, kin, &x0)?
+        }
+    };
+    let tol = problem.solver.tolerance;
+    let mut solution = ContactSolution::from_state(kin, &c.state);
+    solution.objective = c.objective;
+    solution.iterations = stop.iterations;
+    solution.max_violation = c.max_violation;
+    solution.residuals = Residuals::unknown(
+        "the solve was stopped while its NLP was built: the written point is the best one seen",
+    );
+    stopped_by(&mut solution, stop.cause, tol, true);
+    solution.seconds = stop.started.elapsed().as_secs_f64();
+    let (variables, constraints, jacobian_nonzeros) = sizes(&nlp);
+    Ok(ContactOutcome {
+        solution,
+        violations: c.violations,
+        parameterization,
+        // Ipopt did not run on the stopped round: the stop was requested.
+        ipopt_status: crate::nlp::IpoptStatus::UserRequestedStop,
+        variables,
+        constraints,
+        jacobian_nonzeros,
+        ipopt_seconds: 0.0,
+        callback_seconds: 0.0,
+        exact_hessian: false,
+        rounds: stop.rounds,
+        pairs: 0,
+        dropped_continuity: nlp.dropped_continuity_rows(),
+        reason: None,
+        best_feasible: true,
+    })
 }
 
 /// Variables, constraints and Jacobian non-zeros of an NLP.

@@ -63,6 +63,7 @@
 //! assert!(check.passed(1e-8));
 //! ```
 
+pub mod budget;
 pub mod constraints;
 pub mod costs;
 mod driver;
@@ -126,6 +127,11 @@ pub enum ContactError {
         /// The limit.
         limit: usize,
     },
+    /// [`nlp::ContactNlp::new`] was stopped by its [`budget::StopCheck`] while it chose the
+    /// pairs (the solve functions report a stopped solve through the solution's status
+    /// instead).
+    #[error("stopped while the NLP was built ({0:?})")]
+    Stopped(budget::StopCause),
     /// A solution's lists do not match the problem's sizes.
     #[error("the solution does not fit the problem: {reason}")]
     SolutionShape {
@@ -167,6 +173,14 @@ pub struct SolveOptions {
     /// parameterization, built-in cost terms); `false` uses limited-memory quasi-Newton
     /// everywhere. Default `true`.
     pub exact_hessian: bool,
+    /// The sizes past which the NLP is refused before it is built (see [`budget`]). Default
+    /// [`budget::SizeLimits::default`].
+    pub limits: budget::SizeLimits,
+    /// The stop flag and deadline polled while the NLP is built and its pairs chosen, and
+    /// between constraint-generation rounds; a stop there ends the solve with status
+    /// `interrupted` or `time_limit` and the best point seen so far (the initial guess when
+    /// Ipopt has not run). Ipopt's iterations are watched by the observer. Default: never.
+    pub stop: budget::StopCheck,
 }
 
 /// Termination at a stalled feasible point.
@@ -215,6 +229,8 @@ impl Default for SolveOptions {
             ipopt_option_file: None,
             smoothed_first: None,
             exact_hessian: true,
+            limits: budget::SizeLimits::default(),
+            stop: budget::StopCheck::default(),
         }
     }
 }

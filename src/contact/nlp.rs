@@ -17,6 +17,7 @@
 
 use std::sync::Arc;
 
+use crate::contact::budget::{StopCause, StopCheck};
 use crate::contact::constraints::{Constraints, Row, RowSet, Violations};
 use crate::contact::costs::{builtin, CostContext, CostFunction, StateGradient};
 use crate::contact::guess::{dof_list, initial_poses, with_path_lengths};
@@ -52,6 +53,9 @@ pub struct NlpSettings {
     /// Write non-penetration in the union form even with the exact SDF (the formulation
     /// before the pair rows; the solve's last fallback). Default `false`.
     pub union_form: bool,
+    /// Polled while the pairs are chosen: when it fires, [`ContactNlp::new`] ends with
+    /// [`ContactError::Stopped`]. Default: never.
+    pub stop: StopCheck,
 }
 
 impl Default for NlpSettings {
@@ -64,6 +68,7 @@ impl Default for NlpSettings {
             pairs: None,
             exact_hessian: true,
             union_form: false,
+            stop: StopCheck::default(),
         }
     }
 }
@@ -99,44 +104,46 @@ pub const MAX_PAIR_ROWS: usize = 4_000_000;
 /// The most entries of the reduced parameterization's dense `dz/dx` (8 bytes each).
 pub const MAX_REDUCED_ENTRIES: usize = 50_000_000;
 
-/// The pairs within `margin` at `poses`, plus every point's nearest object snapshot, sorted.
+/// The first pairs at `poses`: per point, those of [`pairs::select`] within `margin` and the
+/// nearest object snapshot, sorted.
 ///
 /// # Errors
-/// [`ContactError::TooLarge`] past [`MAX_PAIR_ROWS`] (counted before they are stored).
+/// [`ContactError::TooLarge`] past [`MAX_PAIR_ROWS`]; [`ContactError::Stopped`] when `stop`
+/// fires.
 pub(crate) fn select_pairs(
     kin: &Kinematics,
     members: &[pairs::PairMember],
     poses: &[crate::geometry::Pose],
     margin: f64,
+    stop: &StopCheck,
 ) -> Result<Vec<Pair>, ContactError> {
-    let mut out = Vec::new();
-    let mut count = 0usize;
-    pairs::scan(kin, members, poses, margin, |p, _| {
-        count += 1;
-        if count <= MAX_PAIR_ROWS {
-            out.push(p);
-        }
-    });
-    if count > MAX_PAIR_ROWS {
+    let mut cause = None;
+    let mut poll = || {
+        cause = stop.cause();
+        cause.is_some()
+    };
+    let selected = pairs::select(
+        kin,
+        members,
+        poses,
+        margin,
+        |_, _, _| 0.0,
+        true,
+        |_| false,
+        &mut poll,
+    );
+    let Ok((out, _)) = selected else {
+        return Err(ContactError::Stopped(
+            cause.unwrap_or(StopCause::Interrupted),
+        ));
+    };
+    if out.len() > MAX_PAIR_ROWS {
         return Err(ContactError::TooLarge {
             what: "the number of (point, member) pair rows",
-            size: count,
+            size: out.len(),
             limit: MAX_PAIR_ROWS,
         });
     }
-    for k in 0..=kin.n_t {
-        for i in 0..kin.n_c {
-            if let Some((m, _)) = pairs::nearest_object(kin, members, poses, k, i) {
-                out.push(Pair {
-                    k: k as u32,
-                    i: i as u32,
-                    m: m as u32,
-                });
-            }
-        }
-    }
-    out.sort_unstable();
-    out.dedup();
     Ok(out)
 }
 
@@ -273,7 +280,13 @@ impl<'p> ContactNlp<'p> {
                         m: m as u32,
                     })
                     .collect(),
-                None => select_pairs(&kin, &members, &state0.poses, pair_margin(problem))?,
+                None => select_pairs(
+                    &kin,
+                    &members,
+                    &state0.poses,
+                    pair_margin(problem),
+                    &settings.stop,
+                )?,
             })
         };
         let set = RowSet {

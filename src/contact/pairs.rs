@@ -13,8 +13,9 @@
 //! `E[j]` only (a sparse Jacobian row), and is C1 outside a convex member.
 //!
 //! Which pairs become rows is decided by constraint generation (see `crate::contact`): every
-//! pair is bounded below by the member's enclosing circle, and only pairs whose exact value is
-//! within a margin become rows; after a solve every pair is checked again.
+//! pair is bounded below by the member's enclosing circle; of the pairs whose exact value is
+//! within a margin, each point keeps a few ([`select`]), so that the rows grow linearly in
+//! `N_t` even where all snapshots coincide; after a solve every pair is checked again.
 
 use std::sync::Arc;
 
@@ -186,62 +187,128 @@ pub(crate) fn seen_at(
     pair_point(&kin.w[k * kin.n_c + i], &poses[k], &poses[j]).0
 }
 
-/// Calls `f(pair, value)` for every pair whose exact value is at most `cutoff` (bounding
-/// circles first). Object snapshot `k` is never paired with its own step; obstacles are not
-/// paired with their own step either (that value does not depend on the motion: the world
-/// contact point itself, checked by the exact union check).
-pub(crate) fn scan(
+/// The most pairs a point keeps by value and, as many again, by time when they are chosen
+/// ([`select`]): enough for the few members that bound a point at once, while the rows grow
+/// linearly in `N_t` where many snapshots coincide or are near.
+pub(crate) const PAIRS_PER_POINT: usize = 4;
+
+/// The selection was stopped (see [`select`]'s `stop`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Stopped;
+
+/// The pairs that become rows, chosen per contact point (`k`, `i`) among the pairs whose
+/// slack `phi_m(p_i^E[k]) - bound(k, i, m)` is at most `margin` (`bound` is `0`, or the
+/// point's epigraph variable for an object member):
+///
+/// - the [`PAIRS_PER_POINT`] of lowest slack (the violated ones first),
+/// - the [`PAIRS_PER_POINT`] nearest in time (`|j_m - k|`, then the slack): where snapshots
+///   coincide (the effector following the object) every member has the same value, and the
+///   neighbours in time are the ones the motion separates last,
+/// - when `nearest`, the point's nearest object snapshot, within the margin or not (the
+///   epigraph of `J_d` needs a row per point).
+///
+/// Pairs for which `skip` holds (rows already written) are not chosen; the lowest slack of the
+/// pairs not skipped is returned with the chosen ones. The choice is not a bound:
+/// a pair left out can end violated, and constraint generation (`crate::contact::driver`)
+/// checks every pair exactly after each solve and adds the violated ones. The scan costs one
+/// bounding-circle test per (point, member) pair and stores at most `2 PAIRS_PER_POINT + 1`
+/// pairs per point. `stop` is polled once per point; when it returns true the scan ends with
+/// [`Stopped`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn select(
     kin: &Kinematics,
     members: &[PairMember],
     poses: &[Pose],
-    cutoff: f64,
-    mut f: impl FnMut(Pair, f64),
-) {
+    margin: f64,
+    bound: impl Fn(usize, usize, &PairMember) -> f64,
+    nearest: bool,
+    skip: impl Fn(Pair) -> bool,
+    stop: &mut dyn FnMut() -> bool,
+) -> Result<(Vec<Pair>, f64), Stopped> {
+    let mut out = Vec::new();
+    let mut lowest = f64::INFINITY;
+    let (pv, pt) = (PAIRS_PER_POINT, PAIRS_PER_POINT);
+    // (slack, |j - k|, m) of the point's candidates.
+    let mut cands: Vec<(f64, usize, u32)> = Vec::new();
     for k in 0..=kin.n_t {
         for i in 0..kin.n_c {
+            if stop() {
+                return Err(Stopped);
+            }
+            cands.clear();
+            let mut best: Option<(f64, u32)> = None;
             for (m, member) in members.iter().enumerate() {
                 if member.step == k {
                     continue;
                 }
+                let b = bound(k, i, member);
+                let mut cutoff = b + margin;
+                if nearest && member.object {
+                    cutoff = cutoff.max(best.map_or(f64::INFINITY, |x| x.0));
+                }
                 let y = seen_at(kin, poses, k, i, member.step);
-                if let Some(v) = pair_value_within(member, &y, cutoff) {
-                    f(
-                        Pair {
-                            k: k as u32,
-                            i: i as u32,
-                            m: m as u32,
-                        },
-                        v,
-                    );
+                let Some(v) = pair_value_within(member, &y, cutoff) else {
+                    continue;
+                };
+                let pair = Pair {
+                    k: k as u32,
+                    i: i as u32,
+                    m: m as u32,
+                };
+                if nearest && member.object && best.is_none_or(|x| v < x.0) {
+                    best = Some((v, m as u32));
+                }
+                if v - b <= margin && !skip(pair) {
+                    lowest = lowest.min(v - b);
+                    cands.push((v - b, member.step.abs_diff(k), m as u32));
                 }
             }
-        }
-    }
-}
-
-/// The nearest object member of contact `i` at step `k` (for the epigraph of `J_d`, which
-/// needs at least one row per point).
-pub(crate) fn nearest_object(
-    kin: &Kinematics,
-    members: &[PairMember],
-    poses: &[Pose],
-    k: usize,
-    i: usize,
-) -> Option<(usize, f64)> {
-    let mut best: Option<(usize, f64)> = None;
-    for (m, member) in members.iter().enumerate() {
-        if !member.object || member.step == k {
-            continue;
-        }
-        let y = seen_at(kin, poses, k, i, member.step);
-        let cutoff = best.map_or(f64::INFINITY, |b| b.1);
-        if let Some(v) = pair_value_within(member, &y, cutoff) {
-            if best.is_none_or(|b| v < b.1) {
-                best = Some((m, v));
+            let push = |out: &mut Vec<Pair>, m: u32| {
+                out.push(Pair {
+                    k: k as u32,
+                    i: i as u32,
+                    m,
+                })
+            };
+            if let Some((_, m)) = best {
+                if !skip(Pair {
+                    k: k as u32,
+                    i: i as u32,
+                    m,
+                }) {
+                    push(&mut out, m);
+                }
+            }
+            if cands.len() <= pv + pt {
+                for c in &cands {
+                    push(&mut out, c.2);
+                }
+                continue;
+            }
+            let by_slack = |a: &(f64, usize, u32), b: &(f64, usize, u32)| {
+                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
+            };
+            if pv > 0 {
+                cands.select_nth_unstable_by(pv - 1, by_slack);
+            }
+            for c in &cands[..pv] {
+                push(&mut out, c.2);
+            }
+            let rest = &mut cands[pv..];
+            let by_time = |a: &(f64, usize, u32), b: &(f64, usize, u32)| {
+                a.1.cmp(&b.1).then(a.0.total_cmp(&b.0)).then(a.2.cmp(&b.2))
+            };
+            if pt > 0 {
+                rest.select_nth_unstable_by(pt - 1, by_time);
+            }
+            for c in &rest[..pt] {
+                push(&mut out, c.2);
             }
         }
     }
-    best
+    out.sort_unstable();
+    out.dedup();
+    Ok((out, lowest))
 }
 
 #[cfg(test)]

@@ -1,0 +1,66 @@
+//! The contact solver's scaling in `N_t` (docs/benchmarks.md, "Scaling in N_t"): the square
+//! slide (`contact::samples::square_slide`) generated at each `N_t` given on the command line
+//! (default 20 50 100 200 400 1000 2000), one solve each, one line per `N_t`: status, NLP
+//! variables, constraints, Jacobian non-zeros, pair rows, rounds, iterations, wall seconds,
+//! seconds per iteration and `J_d`; `--iterations N` caps each solve at `N` iterations. Peak memory is measured from outside, one `N_t` per process
+//! (`/usr/bin/time -v target/release/examples/bench_scale 1000`), as `scripts/bench` does.
+
+use std::time::Instant;
+
+use effopt::contact::{samples, solve_with_costs, SolveOptions};
+
+fn main() {
+    // `--iterations N` caps every solve (per-iteration time at sizes that do not converge
+    // within the budget).
+    let raw: Vec<String> = std::env::args().skip(1).collect();
+    let cap = raw
+        .iter()
+        .position(|a| a == "--iterations")
+        .and_then(|i| raw.get(i + 1))
+        .and_then(|v| v.parse::<usize>().ok());
+    let args: Vec<usize> = raw
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| {
+            cap.is_none() || raw.get(i.wrapping_sub(1)).map(String::as_str) != Some("--iterations")
+        })
+        .filter_map(|(_, a)| a.parse().ok())
+        .collect();
+    let sizes = if args.is_empty() {
+        vec![20, 50, 100, 200, 400, 1000, 2000]
+    } else {
+        args
+    };
+    println!("| N_t | status | variables | constraints | Jacobian nnz | pair rows | rounds | iterations | wall s | s / iteration | J_d |");
+    println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for n_t in sizes {
+        let mut problem = samples::square_slide(n_t);
+        if let Some(cap) = cap {
+            problem.solver.max_iterations = cap;
+        }
+        let started = Instant::now();
+        match solve_with_costs(&problem, &SolveOptions::default(), Vec::new(), None) {
+            Ok(o) => {
+                let wall = started.elapsed().as_secs_f64();
+                let s = &o.solution;
+                println!(
+                    "| {n_t} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.6} |",
+                    s.status,
+                    o.variables,
+                    o.constraints,
+                    o.jacobian_nonzeros,
+                    o.pairs,
+                    o.rounds,
+                    s.iterations,
+                    wall,
+                    wall / s.iterations.max(1) as f64,
+                    s.objective,
+                );
+            }
+            Err(e) => println!(
+                "| {n_t} | error: {e} | | | | | | | {:.2} | | |",
+                started.elapsed().as_secs_f64()
+            ),
+        }
+    }
+}

@@ -1,0 +1,161 @@
+//! The contact solver in `N_t` (issue 11, item 6): the pair rows grow linearly where every
+//! snapshot coincides (the square slide's start), a problem too large for the limits of
+//! `contact::budget` is refused at once with its size and the limit, and a stop (the flag or
+//! `--time-limit`) acts while the NLP is still being built.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use effopt::contact::budget::{self, SizeLimits, StopCheck};
+use effopt::contact::nlp::{ContactNlp, NlpSettings};
+use effopt::contact::{samples, solve_with_costs, ContactError, SolveOptions};
+use effopt::io::{write_problem, Format, Problem};
+use effopt::nlp::{NlpProblem, Status};
+
+fn effopt_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_effopt"))
+}
+
+/// At the square slide's start every snapshot coincides (each point lies on every other
+/// snapshot's edge), so every pair is within the margin: the rows must still grow linearly.
+#[test]
+fn pair_rows_grow_linearly_where_the_snapshots_coincide() {
+    let rows = |n_t: usize| {
+        let p = samples::square_slide(n_t);
+        let nlp = ContactNlp::new(&p, &NlpSettings::default(), Vec::new()).unwrap();
+        (nlp.num_constraints(), nlp.jacobian_structure().len())
+    };
+    let (m1, j1) = rows(250);
+    let (m4, j4) = rows(1000);
+    let (rm, rj) = (m4 as f64 / m1 as f64, j4 as f64 / j1 as f64);
+    assert!((3.6..4.4).contains(&rm), "rows {m1} -> {m4}");
+    assert!((3.6..4.4).contains(&rj), "Jacobian non-zeros {j1} -> {j4}");
+    // And within the estimate the limits are checked against.
+    let e = budget::estimate(&samples::square_slide(1000));
+    assert!(m4 <= e.constraints && j4 <= e.jacobian_nonzeros, "{e:?}");
+}
+
+/// 10 000 steps (the file format's most): refused before the NLP is built, naming the size
+/// and the limit.
+#[test]
+fn ten_thousand_steps_are_refused_at_once() {
+    let p = samples::square_slide(9_999);
+    let t = Instant::now();
+    let e = solve_with_costs(&p, &SolveOptions::default(), Vec::new(), None).unwrap_err();
+    assert!(t.elapsed() < Duration::from_secs(1), "{:?}", t.elapsed());
+    match e {
+        ContactError::TooLarge { size, limit, .. } => {
+            assert_eq!(size, 10_000 * 2 * 10_000);
+            assert_eq!(limit, SizeLimits::default().max_pair_tests);
+        }
+        other => panic!("{other}"),
+    }
+}
+
+/// The same through the command line, from a generated file: a usage-level error naming the
+/// size and the limit, within seconds (the file is parsed and validated first).
+#[test]
+fn the_command_line_refuses_ten_thousand_steps_with_the_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("slide-10000.toml");
+    let text = write_problem(
+        &Problem::Contact(samples::square_slide(9_999)),
+        Format::Toml,
+    )
+    .unwrap();
+    std::fs::write(&file, text).unwrap();
+    let t = Instant::now();
+    let out = Command::new(effopt_path())
+        .arg("solve")
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.path().join("out"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("200000000") && stderr.contains("the limit is 100000000"),
+        "{stderr}"
+    );
+    // A higher limit lets the size check pass (the refusal is the limit's, not a crash):
+    // checked through the library without solving.
+    let p = samples::square_slide(9_999);
+    let limits = SizeLimits {
+        max_pair_tests: 200_000_000,
+        ..SizeLimits::default()
+    };
+    assert!(budget::check(&p, &limits).is_ok());
+}
+
+/// A stop flag already set when the solve starts: the solve ends while its pairs are being
+/// chosen, with status `interrupted`, no iterations, and the initial guess checked exactly.
+#[test]
+fn a_stop_while_the_pairs_are_chosen_ends_the_solve_honestly() {
+    let p = samples::square_slide(2000);
+    let options = SolveOptions {
+        stop: StopCheck {
+            flag: Some(Arc::new(AtomicBool::new(true))),
+            deadline: None,
+        },
+        ..SolveOptions::default()
+    };
+    let t = Instant::now();
+    let o = solve_with_costs(&p, &options, Vec::new(), None).unwrap();
+    let s = &o.solution;
+    assert_eq!(s.status, Status::Interrupted, "{:?}", s.reason);
+    assert_eq!(s.iterations, 0);
+    assert!(s.max_violation.is_finite());
+    assert_eq!(s.effector.len(), 2001);
+    assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
+}
+
+/// `--time-limit 1` on a square slide of 4 000 steps: the pairs alone take longer than the
+/// limit to choose (32 million pair tests); the solve ends within about a second of the
+/// limit with the time limit as its rule and a status that matches the written point's exact
+/// check.
+#[test]
+fn a_time_limit_acts_while_the_problem_is_built() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("slide-4000.toml");
+    let text = write_problem(
+        &Problem::Contact(samples::square_slide(3_999)),
+        Format::Toml,
+    )
+    .unwrap();
+    std::fs::write(&file, text).unwrap();
+    let out_dir = dir.path().join("out");
+    let t = Instant::now();
+    let out = Command::new(effopt_path())
+        .arg("solve")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out_dir)
+        .arg("--quiet")
+        .arg("--no-figures")
+        .args(["--time-limit", "1"])
+        .output()
+        .unwrap();
+    let wall = t.elapsed();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let text = std::fs::read_to_string(out_dir.join("solution.json"))
+        .unwrap_or_else(|e| panic!("no solution.json ({e}): {stderr}"));
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["termination"]["rule"], "time_limit", "{stderr}");
+    let viol = v["max_violation"].as_f64().unwrap();
+    match v["status"].as_str().unwrap() {
+        "feasible" => assert!(viol <= 1e-6, "{viol}"),
+        "time_limit" => assert!(viol > 1e-6 || viol.is_nan(), "{viol}"),
+        other => panic!("status {other}: {stderr}"),
+    }
+    assert_eq!(v["effector"].as_array().unwrap().len(), 4000);
+    // The solve's own time (the limit's clock starts after the file is parsed and validated).
+    let seconds = v["seconds"].as_f64().unwrap();
+    assert!(seconds < 2.5, "the solve took {seconds} s");
+    assert!(wall < Duration::from_secs(30), "{wall:?}");
+}
