@@ -126,6 +126,7 @@ fn candidate_at(
 /// The pairs to add after a round: `None` when no pair outside `rows` is violated at `state`
 /// (with `t` the epigraph variables, when `J_d` has them), else the pairs
 /// [`pairs::select`] chooses there among those outside `rows`.
+#[allow(clippy::too_many_arguments)]
 fn pairs_to_add(
     kin: &Kinematics,
     members: &[pairs::PairMember],

@@ -188,9 +188,11 @@ pub(crate) fn seen_at(
 }
 
 /// The most pairs a point keeps by value and, as many again, by time when they are chosen
-/// ([`select`]): enough for the few members that bound a point at once, while the rows grow
-/// linearly in `N_t` where many snapshots coincide or are near.
-pub(crate) const PAIRS_PER_POINT: usize = 4;
+/// ([`select`]): the rows grow linearly in `N_t` where many snapshots coincide or are near,
+/// and up to `N_t = 24` every pair within the margin is kept, as before the cap (the
+/// examples' `N_t = 20` rows are unchanged; with 4 the square slide took 322 iterations
+/// instead of 162, docs/contact-solver.md).
+pub(crate) const PAIRS_PER_POINT: usize = 12;
 
 /// The selection was stopped (see [`select`]'s `stop`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -315,6 +317,78 @@ pub(crate) fn select(
 mod tests {
     use super::*;
     use crate::contact::samples;
+
+    /// At the square slide's coinciding start every pair is at value 0: each point keeps at
+    /// most `2 PAIRS_PER_POINT + 1` of them, among them its neighbours in time, and a pair
+    /// already among the rows is not chosen again.
+    #[test]
+    fn select_caps_each_point_and_keeps_the_neighbours_in_time() {
+        let n_t = 60;
+        let problem = samples::square_slide(n_t);
+        let kin = Kinematics::new(&problem);
+        let members = members(&problem);
+        let poses = vec![Pose::identity(); n_t + 1];
+        let margin = 0.1;
+        let (all, lowest) = select(
+            &kin,
+            &members,
+            &poses,
+            margin,
+            |_, _, _| 0.0,
+            true,
+            |_| false,
+            &mut || false,
+        )
+        .unwrap();
+        assert!(lowest.abs() < 1e-12, "{lowest}");
+        for k in 0..=n_t {
+            for i in 0..2 {
+                let mine: Vec<&Pair> = all
+                    .iter()
+                    .filter(|p| p.k as usize == k && p.i as usize == i)
+                    .collect();
+                assert!(
+                    mine.len() <= 2 * PAIRS_PER_POINT + 1,
+                    "{k} {i}: {}",
+                    mine.len()
+                );
+                for j in [k.wrapping_sub(1), k + 1] {
+                    if j <= n_t {
+                        assert!(mine.iter().any(|p| p.m as usize == j), "{k} {i} misses {j}");
+                    }
+                }
+            }
+        }
+        let taken: std::collections::HashSet<Pair> = all.iter().copied().collect();
+        let (again, _) = select(
+            &kin,
+            &members,
+            &poses,
+            margin,
+            |_, _, _| 0.0,
+            true,
+            |p| taken.contains(&p),
+            &mut || false,
+        )
+        .unwrap();
+        assert!(again.iter().all(|p| !taken.contains(p)));
+        assert!(!again.is_empty());
+        let mut calls = 0;
+        let stopped = select(
+            &kin,
+            &members,
+            &poses,
+            margin,
+            |_, _, _| 0.0,
+            true,
+            |_| false,
+            &mut || {
+                calls += 1;
+                calls > 3
+            },
+        );
+        assert_eq!(stopped, Err(Stopped));
+    }
 
     /// The pair row's gradient and Hessian against central differences over the six pose
     /// coordinates.
