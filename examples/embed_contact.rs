@@ -18,7 +18,7 @@ use effopt::contact::{
     SolverSpec, Step,
 };
 use effopt::geometry::{Polygon, Pose};
-use nalgebra::{Point2, Vector2};
+use effopt::{Point2, Vector2};
 
 /// A user cost term: `sum_k theta_E[k]^2`, the finger's tilt.
 struct Upright;

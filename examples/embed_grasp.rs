@@ -13,7 +13,7 @@ use effopt::grasp::multistart::RunOutcome;
 use effopt::grasp::problem::{
     DesignObject, EdgeContact, GraspObject, GraspProblem, GripperCost, Jaw,
 };
-use nalgebra::Point2;
+use effopt::Point2;
 
 /// Prints one line per finished run.
 struct Log;

@@ -1,6 +1,8 @@
 //! Small statistics shared by the Monte Carlo estimates of `grasp::robustness` and
 //! `contact::robustness`: normal draws, the Wilson score interval, quantiles.
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -38,6 +40,58 @@ impl SuccessRate {
             wilson95: wilson(successes, samples, 1.959_963_984_540_054),
         }
     }
+}
+
+/// Runs samples `0..samples` on up to `threads` threads in blocks of `block`, each sample's
+/// outputs from `run(sample)`, and returns the outputs of the leading complete blocks in sample
+/// order: the same whatever the thread count, since every sample draws from its own seeded
+/// stream. `stop` is polled before every sample; a block it interrupts is dropped with every
+/// later one, so the result covers `0..n` for some `n <= samples` (a whole number of blocks
+/// unless every sample ran).
+pub fn sample_blocks<T: Send>(
+    samples: usize,
+    block: usize,
+    threads: usize,
+    stop: &AtomicBool,
+    run: impl Fn(usize) -> Vec<T> + Sync,
+) -> Vec<T> {
+    let block = block.max(1);
+    let blocks = samples.div_ceil(block);
+    let next = AtomicUsize::new(0);
+    let threads = threads.clamp(1, blocks.max(1));
+    let done: Vec<Vec<(usize, Vec<T>)>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    'blocks: loop {
+                        let b = next.fetch_add(1, Ordering::Relaxed);
+                        if b >= blocks {
+                            break;
+                        }
+                        let mut out = Vec::new();
+                        for i in b * block..((b + 1) * block).min(samples) {
+                            if stop.load(Ordering::Relaxed) {
+                                break 'blocks;
+                            }
+                            out.extend(run(i));
+                        }
+                        mine.push((b, out));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_default())
+            .collect()
+    });
+    let mut by_block: Vec<Option<Vec<T>>> = (0..blocks).map(|_| None).collect();
+    for (b, out) in done.into_iter().flatten() {
+        by_block[b] = Some(out);
+    }
+    by_block.into_iter().map_while(|b| b).flatten().collect()
 }
 
 /// The Wilson score interval for `k` successes in `n` trials at normal quantile `z`:

@@ -10,8 +10,7 @@ use effopt::contact::solution::ContactSolution;
 use effopt::io::{load_problem, Problem};
 
 fn square_slide() -> (ContactProblem, ContactSolution) {
-    let Problem::Contact(problem) = load_problem("problems/square-slide-short.toml").unwrap()
-    else {
+    let Problem::Contact(problem) = load_problem("problems/square-slide.toml").unwrap() else {
         panic!("not a contact problem");
     };
     let n_t = problem.num_intervals();

@@ -20,7 +20,7 @@
 //! Sample `s` draws every number from a ChaCha8 generator seeded with `(seed, s)`: the report
 //! is the same for a seed whatever the thread count.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use nalgebra::Point2;
@@ -253,48 +253,7 @@ pub fn robustness(
         }
         out
     };
-    let blocks = samples.div_ceil(BLOCK);
-    let next = AtomicUsize::new(0);
-    let threads = threads.clamp(1, blocks);
-    let done: Vec<Vec<(usize, Vec<f64>)>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut mine = Vec::new();
-                    'blocks: loop {
-                        let b = next.fetch_add(1, Ordering::Relaxed);
-                        if b >= blocks {
-                            break;
-                        }
-                        let mut out = Vec::new();
-                        for s in b * BLOCK..((b + 1) * BLOCK).min(samples) {
-                            if stop.load(Ordering::Relaxed) {
-                                break 'blocks;
-                            }
-                            out.extend(run(s));
-                        }
-                        mine.push((b, out));
-                    }
-                    mine
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_default())
-            .collect()
-    });
-    let mut by_block: Vec<Option<Vec<f64>>> = (0..blocks).map(|_| None).collect();
-    for (b, out) in done.into_iter().flatten() {
-        by_block[b] = Some(out);
-    }
-    let mut values = Vec::new();
-    for b in by_block {
-        match b {
-            Some(v) => values.extend(v),
-            None => break,
-        }
-    }
+    let values = crate::stats::sample_blocks(samples, BLOCK, threads, stop, run);
     let stride = steps * (n_c + 1);
     let done_samples = values.len() / stride;
     let tol = p.tolerance * size;

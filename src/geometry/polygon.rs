@@ -320,16 +320,29 @@ pub fn cross(u: &Vector2<f64>, v: &Vector2<f64>) -> f64 {
 }
 
 /// True when the closed segments `ab` and `cd` share a point.
+///
+/// An orientation within the rounding error of its cross product (a few ulps of
+/// `|u| |v|`) counts as collinear: two collinear, disjoint edges of a rotated polygon (the two
+/// shoulders of a T) otherwise get orientations of random sign from rounding and can be taken
+/// for a crossing.
 pub fn segments_intersect(
     a: &Point2<f64>,
     b: &Point2<f64>,
     c: &Point2<f64>,
     d: &Point2<f64>,
 ) -> bool {
-    let d1 = cross(&(b - a), &(c - a));
-    let d2 = cross(&(b - a), &(d - a));
-    let d3 = cross(&(d - c), &(a - c));
-    let d4 = cross(&(d - c), &(b - c));
+    let orient = |u: Vector2<f64>, v: Vector2<f64>| {
+        let o = cross(&u, &v);
+        if o.abs() <= 16.0 * f64::EPSILON * u.norm() * v.norm() {
+            0.0
+        } else {
+            o
+        }
+    };
+    let d1 = orient(b - a, c - a);
+    let d2 = orient(b - a, d - a);
+    let d3 = orient(d - c, a - c);
+    let d4 = orient(d - c, b - c);
     if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
         && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
     {
@@ -348,6 +361,36 @@ pub fn segments_intersect(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A T's two shoulders lie on one line; rotated, translated and scaled, rounding used to
+    /// give their orientations random signs and make them cross.
+    #[test]
+    fn a_rotated_t_is_simple_at_every_angle() {
+        let (w, h, s, t) = (1.3, 1.1, 0.3, 0.25);
+        let raw = [
+            [-s / 2.0, 0.0],
+            [s / 2.0, 0.0],
+            [s / 2.0, h - t],
+            [w / 2.0, h - t],
+            [w / 2.0, h],
+            [-w / 2.0, h],
+            [-w / 2.0, h - t],
+            [-s / 2.0, h - t],
+        ];
+        for k in 0..20_000 {
+            let a = k as f64 * 0.0031 - 3.1;
+            let (scale, dx) = (1.0 + (k % 97) as f64, 0.01 * (k % 31) as f64 - 0.15);
+            let (sn, cs) = a.sin_cos();
+            let v: Vec<Point2<f64>> = raw
+                .iter()
+                .map(|p| {
+                    let (x, y) = (cs * p[0] - sn * p[1] + dx, sn * p[0] + cs * p[1] - dx);
+                    Point2::new(scale * x, scale * y)
+                })
+                .collect();
+            assert!(Polygon::new(v).is_ok(), "angle {a}, scale {scale}");
+        }
+    }
 
     fn pts(v: &[[f64; 2]]) -> Vec<Point2<f64>> {
         v.iter().map(|p| Point2::new(p[0], p[1])).collect()

@@ -1,7 +1,7 @@
 //! The invariants of a gripper design problem (Problem (3.4), Secs. 3.1-3.4), checked on the
 //! typed problem with the file loader's messages: [`GraspProblem::validate`].
 
-use crate::grasp::problem::{GraspObject, GraspProblem, Jaw};
+use crate::grasp::problem::{AutoContacts, GraspObject, GraspProblem, Jaw};
 use crate::problem::{count_in, non_negative, numbers, positive, FieldPath, ProblemError};
 
 /// The largest `restarts` [`GraspProblem::validate`] accepts: the file loader's default
@@ -52,7 +52,23 @@ impl GraspProblem {
         for (i, o) in self.objects.iter().enumerate() {
             let path = opath.index(i);
             numbers(o.pose.to_array(), &path.key("pose"))?;
-            validate_object(&o.object, &path)?;
+            match o.auto {
+                // Contacts left to the program (`contacts = "auto"`): chosen per run by
+                // `grasp::auto`, so only the counts per jaw are given here.
+                Some(auto) => {
+                    validate_polygon(&o.object, &path)?;
+                    for (j, &n) in auto.per_jaw.iter().enumerate() {
+                        count_in(
+                            n,
+                            1,
+                            AutoContacts::MAX_PER_JAW,
+                            &path.key("contacts").key("auto").index(j),
+                            "contacts on the jaw",
+                        )?;
+                    }
+                }
+                None => validate_object(&o.object, &path)?,
+            }
             if o.t_given.len() != o.object.contacts.len() {
                 return Err(ProblemError::new(
                     &path.key("contacts"),
@@ -69,8 +85,8 @@ impl GraspProblem {
     }
 }
 
-/// An object's written vertices and its edge contacts (shared with grasp-quality problems).
-pub(crate) fn validate_object(object: &GraspObject, path: &FieldPath) -> Result<(), ProblemError> {
+/// An object's written vertices are its polygon's.
+fn validate_polygon(object: &GraspObject, path: &FieldPath) -> Result<(), ProblemError> {
     let stored = object.polygon.vertices();
     let written_is_polygon = object.vertices_as_written.len() == stored.len()
         && if object.polygon.was_reversed() {
@@ -85,6 +101,13 @@ pub(crate) fn validate_object(object: &GraspObject, path: &FieldPath) -> Result<
             "the polygon's vertices in the order given to `Polygon::new`",
         ));
     }
+    Ok(())
+}
+
+/// An object's written vertices and its edge contacts (shared with grasp-quality problems).
+pub(crate) fn validate_object(object: &GraspObject, path: &FieldPath) -> Result<(), ProblemError> {
+    validate_polygon(object, path)?;
+    let stored = object.polygon.vertices();
     let cpath = path.key("contacts");
     let n = stored.len();
     let mut on_jaw = [false; 2];

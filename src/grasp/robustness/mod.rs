@@ -55,7 +55,7 @@ pub mod expand;
 pub mod report;
 pub mod sample;
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
@@ -232,49 +232,9 @@ pub fn robustness(
         sample::run_sample(&planned, p, &settings.tolerances, &settings.qp, seed, i)
     };
     let nominal = run(0, &Perturbation::none());
-    let blocks = samples.div_ceil(BLOCK);
-    let next = AtomicUsize::new(0);
-    let threads = threads.clamp(1, blocks.max(1));
-    let done: Vec<Vec<(usize, Vec<ObjectOutcome>)>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut mine = Vec::new();
-                    'blocks: loop {
-                        let b = next.fetch_add(1, Ordering::Relaxed);
-                        if b >= blocks {
-                            break;
-                        }
-                        let end = ((b + 1) * BLOCK).min(samples);
-                        let mut out = Vec::with_capacity((end - b * BLOCK) * objects);
-                        for i in b * BLOCK..end {
-                            if stop.load(Ordering::Relaxed) {
-                                break 'blocks;
-                            }
-                            out.extend(run(i, &settings.perturbation));
-                        }
-                        mine.push((b, out));
-                    }
-                    mine
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_default())
-            .collect()
+    let outcomes = crate::stats::sample_blocks(samples, BLOCK, threads, stop, |i| {
+        run(i, &settings.perturbation)
     });
-    let mut by_block: Vec<Option<Vec<ObjectOutcome>>> = (0..blocks).map(|_| None).collect();
-    for (b, out) in done.into_iter().flatten() {
-        by_block[b] = Some(out);
-    }
-    let mut outcomes: Vec<ObjectOutcome> = Vec::new();
-    for block in by_block {
-        match block {
-            Some(out) => outcomes.extend(out),
-            None => break,
-        }
-    }
     let done_samples = outcomes.len() / objects.max(1);
     let scale = Scale::of(problem);
     Ok(report::aggregate(
