@@ -119,7 +119,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("  [{:+.5}, {:+.5}]", p[0], p[1]);
     }
     if let Some(path) = std::env::args().nth(1) {
-        std::fs::write(&path, serde_json::to_string_pretty(solution)?)?;
+        // The same atomic writer the CLI uses for solution.json.
+        effopt::io::write_json_atomic(&path, solution)?;
         println!("wrote {path}");
     }
     Ok(())
