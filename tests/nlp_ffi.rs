@@ -10,94 +10,13 @@ use effopt::nlp::{
     SolverOptions, Status,
 };
 
-/// HS071 whose derivative callbacks *add* into the buffers they are given (`grad[i] += ...`),
-/// as an implementation that sums contributions does: exact only when every buffer starts at
-/// zero.
-struct AccumulatingHs071;
-
-impl NlpProblem for AccumulatingHs071 {
-    fn num_variables(&self) -> usize {
-        4
-    }
-    fn num_constraints(&self) -> usize {
-        2
-    }
-    fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        l.fill(1.0);
-        u.fill(5.0);
-    }
-    fn constraint_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-        l[0] = 25.0;
-        u[0] = f64::INFINITY;
-        l[1] = 40.0;
-        u[1] = 40.0;
-    }
-    fn initial_point(&self, x: &mut [f64]) {
-        x.copy_from_slice(&[1.0, 5.0, 5.0, 1.0]);
-    }
-    fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
-        Ok(x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2])
-    }
-    fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
-        g[0] += x[3] * (2.0 * x[0] + x[1] + x[2]);
-        g[1] += x[0] * x[3];
-        g[2] += x[0] * x[3] + 1.0;
-        g[3] += x[0] * (x[0] + x[1] + x[2]);
-        Ok(())
-    }
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
-        g[0] += x[0] * x[1] * x[2] * x[3];
-        for v in x {
-            g[1] += v * v;
-        }
-        Ok(())
-    }
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        (0..2).flat_map(|r| (0..4).map(move |c| (r, c))).collect()
-    }
-    fn jacobian_values(&mut self, x: &[f64], v: &mut [f64]) -> EvalResult<()> {
-        let full = [
-            x[1] * x[2] * x[3],
-            x[0] * x[2] * x[3],
-            x[0] * x[1] * x[3],
-            x[0] * x[1] * x[2],
-            2.0 * x[0],
-            2.0 * x[1],
-            2.0 * x[2],
-            2.0 * x[3],
-        ];
-        for (v, f) in v.iter_mut().zip(full) {
-            *v += f;
-        }
-        Ok(())
-    }
-    fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
-        Some((0..4).flat_map(|r| (0..=r).map(move |c| (r, c))).collect())
-    }
-    fn hessian_values(&mut self, x: &[f64], s: f64, l: &[f64], v: &mut [f64]) -> EvalResult<()> {
-        let full = [
-            s * 2.0 * x[3] + l[1] * 2.0,
-            s * x[3] + l[0] * x[2] * x[3],
-            l[1] * 2.0,
-            s * x[3] + l[0] * x[1] * x[3],
-            l[0] * x[0] * x[3],
-            l[1] * 2.0,
-            s * (2.0 * x[0] + x[1] + x[2]) + l[0] * x[1] * x[2],
-            s * x[0] + l[0] * x[0] * x[2],
-            s * x[0] + l[0] * x[0] * x[1],
-            l[1] * 2.0,
-        ];
-        for (v, f) in v.iter_mut().zip(full) {
-            *v += f;
-        }
-        Ok(())
-    }
-}
+mod nlp_support;
+use nlp_support::Hs071;
 
 #[test]
 fn an_accumulating_implementation_gets_the_exact_optimum() {
     let r = Solver::new(SolverOptions::default())
-        .solve(&mut AccumulatingHs071, None)
+        .solve(&mut Hs071::accumulating(), None)
         .unwrap();
     assert_eq!(r.ipopt_status, IpoptStatus::SolveSucceeded);
     assert_eq!(r.status, Status::Solved);
@@ -361,7 +280,7 @@ fn a_solve_inside_a_callback_is_an_error_not_a_deadlock() {
 fn ipopt_output_goes_to_the_log_sink_never_to_stdout() {
     if std::env::var_os("EFFOPT_FFI_STDOUT_CHILD").is_some() {
         let quiet = Solver::new(SolverOptions::default())
-            .solve(&mut AccumulatingHs071, None)
+            .solve(&mut Hs071::accumulating(), None)
             .unwrap();
         assert_eq!(quiet.status, Status::Solved);
         let lines = Arc::new(Mutex::new(Vec::<String>::new()));
@@ -370,7 +289,7 @@ fn ipopt_output_goes_to_the_log_sink_never_to_stdout() {
             .with_log_sink(Arc::new(move |l: &str| {
                 sink_lines.lock().unwrap().push(l.to_owned())
             }))
-            .solve(&mut AccumulatingHs071, None)
+            .solve(&mut Hs071::accumulating(), None)
             .unwrap();
         assert_eq!(verbose.status, Status::Solved);
         let lines = lines.lock().unwrap().clone();
@@ -385,13 +304,13 @@ fn ipopt_output_goes_to_the_log_sink_never_to_stdout() {
             *count.lock().unwrap() += 1;
         })));
         Solver::new(SolverOptions::default().integer("print_level", 3))
-            .solve(&mut AccumulatingHs071, None)
+            .solve(&mut Hs071::accumulating(), None)
             .unwrap();
         effopt::nlp::set_log_sink(None);
         assert!(*global.lock().unwrap() > 0);
         // Without any sink the text is dropped.
         Solver::new(SolverOptions::default().verbose(true))
-            .solve(&mut AccumulatingHs071, None)
+            .solve(&mut Hs071::accumulating(), None)
             .unwrap();
         println!("FFI-CHILD-STDOUT-MARKER");
         return;
