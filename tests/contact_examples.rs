@@ -279,3 +279,30 @@ fn every_example_has_exact_derivatives() {
         }
     }
 }
+
+/// Examples that converge end `solved` (Ipopt's tolerance and the exact check), box tipping
+/// in one constraint-generation round, within a generous iteration cap (2026-12-16: box
+/// tipping took 7 rounds and 451 iterations with the pair margin a fifth of the enclosing
+/// radius, one round and 54 with 0.6 of it; the square slide 195).
+#[test]
+fn the_converging_examples_end_solved_within_a_generous_cap() {
+    for (name, cap) in [
+        ("box-tipping.toml", 200),
+        ("box-tipping-slow.toml", 200),
+        ("square-slide.toml", 400),
+    ] {
+        let (_, out) = solve(name);
+        let s = &out.solution;
+        assert_eq!(
+            s.status,
+            Status::Solved,
+            "{name}: {} {:?}",
+            s.status,
+            out.ipopt_status
+        );
+        assert!(s.iterations <= cap, "{name}: {} iterations", s.iterations);
+        if name.starts_with("box-tipping") {
+            assert_eq!(out.rounds, 1, "{name}: {} rounds", out.rounds);
+        }
+    }
+}

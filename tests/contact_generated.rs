@@ -225,13 +225,12 @@ fn generated_problems_are_valid_files() {
     assert!(errors.is_empty(), "{}", errors.join("\n"));
 }
 
-/// Box tipping (problems/box-tipping.toml) takes several constraint-generation rounds: read
-/// as a user's file.
-fn box_tipping() -> effopt::contact::ContactProblem {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/box-tipping.toml");
-    match effopt::io::load_problem(path).expect("the example reads") {
+/// An example file of problems/, read as a user's file.
+fn example(file: &str) -> effopt::contact::ContactProblem {
+    let path = format!("{}/problems/{file}", env!("CARGO_MANIFEST_DIR"));
+    match effopt::io::load_problem(&path).expect("the example reads") {
         effopt::io::Problem::Contact(p) => p,
-        _ => panic!("box-tipping.toml is a contact problem"),
+        _ => panic!("{file} is a contact problem"),
     }
 }
 
@@ -240,7 +239,8 @@ fn box_tipping() -> effopt::contact::ContactProblem {
 #[test]
 fn max_iterations_caps_every_round_together() {
     use effopt::contact::{self, SolveOptions};
-    let mut problem = box_tipping();
+    // Pickup 1 takes several rounds (the pair form, then the fallbacks).
+    let mut problem = example("pickup-1.toml");
     let free = contact::solve_with_costs(&problem, &SolveOptions::default(), vec![], None).unwrap();
     assert!(free.rounds >= 2, "needs several rounds: {}", free.rounds);
     assert!(
@@ -324,7 +324,7 @@ fn a_feasible_start_never_ends_at_an_infeasible_point() {
         cases.push((case.to_string(), p));
     }
     // The effector following the tipping box: coinciding snapshots, phi = 0 (feasible).
-    cases.push(("box tipping".into(), box_tipping()));
+    cases.push(("box tipping".into(), example("box-tipping.toml")));
     for (name, mut problem) in cases {
         for cap in [2, 20] {
             problem.solver.max_iterations = cap;

@@ -86,15 +86,18 @@ pub fn resolve_parameterization(
     }
 }
 
-/// The margin within which a (point, member) pair becomes a row: a fifth of the largest
-/// object's enclosing radius (a length of the problem's own, no hidden scale).
+/// The margin within which a (point, member) pair becomes a row: 0.6 of the largest object's
+/// enclosing radius (a length of the problem's own, no hidden scale). The first round then
+/// already holds the pairs the motion brings into contact: with a fifth of it, box tipping
+/// took 7 constraint-generation rounds and 451 iterations, with 0.6 one round and 54
+/// (2026-12-16, the sweep in docs/contact-solver.md).
 pub fn pair_margin(problem: &ContactProblem) -> f64 {
     let r = problem
         .steps
         .iter()
         .map(|s| crate::contact::member_sdf::bounding_circle(&s.object).1)
         .fold(0.0, f64::max);
-    0.2 * r
+    0.6 * r
 }
 
 /// The most (point, member) pair rows an NLP may have (about 1 GB of rows, Jacobian and
