@@ -184,6 +184,35 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
             return Outcome::InvalidInput;
         }
     };
+    // A solution of another problem with the same counts would be drawn without complaint:
+    // its written numbers must be the ones this problem gives (the solution records no
+    // problem name, so a renamed problem still renders).
+    if let (Problem::Contact(p), Read::Contact(s)) = (&problem, &read) {
+        let mismatches = match effopt::contact::verify::verify(p, s) {
+            Ok(v) => {
+                let mut m = super::verify::contact_number_mismatches(p, s, &v);
+                // The written surface points are this problem's contact points seen from
+                // the written poses, or the solution is of another object.
+                if !(v.surfaces <= p.solver.tolerance) {
+                    m.push(format!(
+                        "its surface points are up to {:.3e} away from this problem's contact points",
+                        v.surfaces
+                    ));
+                }
+                m
+            }
+            Err(e) => vec![e.to_string()],
+        };
+        if !mismatches.is_empty() {
+            eprintln!(
+                "error: {} does not look like a solution of {}: {}; render a solution with the problem it was solved for (`effopt verify` shows every difference)",
+                args.solution.display(),
+                args.problem.display(),
+                mismatches.join(", ")
+            );
+            return Outcome::InvalidInput;
+        }
+    }
     // The folder is held while the figures are written (as `effopt solve` holds its own).
     let _lock = match outdir::claim(&args.out) {
         Ok(l) => l,
@@ -257,7 +286,13 @@ pub struct ExportArgs {
     /// `solved` or `feasible`.
     #[arg(long)]
     force: bool,
+    /// The flags of [`EXPORT_GRASP_ONLY`] given on the command line (filled in after parsing).
+    #[arg(skip)]
+    pub given: Vec<String>,
 }
+
+/// The arguments (ids) of `effopt export` that apply to gripper solutions only.
+pub const EXPORT_GRASP_ONLY: &[&str] = &["rank"];
 
 fn encode(format: Format, profile: &Profile, depth: f64, title: &str) -> Result<Vec<u8>, String> {
     match format {
@@ -341,6 +376,13 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
         }
     };
     let ext = extension(args.format);
+    if let (Problem::Contact(_), Some(flag)) = (&problem, args.given.first()) {
+        eprintln!(
+            "error: {}: {flag} applies to grasp problems only, and this is a contact problem; leave it out",
+            problem_path.display()
+        );
+        return Outcome::InvalidInput;
+    }
     let result: Result<Vec<ExportFile>, ExportRefusal> = match &problem {
         Problem::Contact(p) => read_json::<ContactSolution>(&args.solution)
             .map_err(ExportRefusal::from)

@@ -234,6 +234,9 @@ pub struct RunOptions {
     pub jaw_keepout: bool,
     /// `--time-limit`: no run is started after this long (the runs under way finish).
     pub time_limit: Option<std::time::Duration>,
+    /// `--json`: the summary goes to stdout as JSON (written by the caller), so none on
+    /// stderr; errors still go there.
+    pub json: bool,
 }
 
 /// Solves a grasp design problem: the shard's runs, the selection, the jaws and the files.
@@ -250,6 +253,7 @@ pub fn solve(
         figures,
         jaw_keepout,
         time_limit,
+        json,
     } = *options;
     // Ctrl-C: no new runs, the runs under way finish, the result so far is written (a second
     // Ctrl-C exits at once).
@@ -343,7 +347,7 @@ pub fn solve(
         (Vec::new(), None)
     };
     let best = solution.solutions.first();
-    if !quiet {
+    if !quiet && !json {
         let label = super::terminal_safe(
             &problem
                 .name
@@ -391,7 +395,10 @@ pub fn solve(
         eprintln!("error: {}: no figures: {e}", problem_path.display());
         return Outcome::Error;
     }
-    if solution.usable_best().is_some() {
+    // A multi-start stopped early (a signal or `--time-limit`) did not do the runs asked for:
+    // exit 3 even when its best design is usable, so that a script cannot take part of the
+    // runs for all of them (docs/limits.md, exit statuses).
+    if solution.usable_best().is_some() && stopped.is_none() {
         Outcome::Success
     } else {
         Outcome::NoSolution

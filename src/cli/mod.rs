@@ -22,7 +22,7 @@ mod solve;
 mod verify;
 mod worker;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// `effopt --version`: the crate's version and the Ipopt version pkg-config reported when the
@@ -70,7 +70,8 @@ enum Command {
     },
     /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
     GraspQuality(quality::Args),
-    /// Monte Carlo robustness of a gripper design under perturbed objects, poses and jaws.
+    /// Monte Carlo robustness of a gripper design (perturbed objects, poses and jaws) or of a
+    /// contact effector (perturbed object and poses).
     Robustness(robustness::Args),
 }
 
@@ -127,9 +128,33 @@ fn use_linear_solver(choice: effopt::nlp::linear_solver::Choice, verbose: bool) 
     }
 }
 
+/// The flags among `ids` (argument ids, `jaw_shape` for `--jaw-shape`) that subcommand `sub`
+/// was given on the command line, as `--jaw-shape`.
+fn given_flags(matches: &clap::ArgMatches, sub: &str, ids: &[&str]) -> Vec<String> {
+    let Some(m) = matches.subcommand_matches(sub) else {
+        return Vec::new();
+    };
+    ids.iter()
+        .filter(|id| m.value_source(id) == Some(clap::parser::ValueSource::CommandLine))
+        .map(|id| format!("--{}", id.replace('_', "-")))
+        .collect()
+}
+
 /// Parses the arguments and runs the command; returns the process's exit status.
 pub fn run() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = Cli::command().get_matches();
+    let mut cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    // The flags with a default that were given on the command line, for the commands that
+    // refuse a flag that does not apply to the problem's kind.
+    match &mut cli.command {
+        Command::Robustness(args) => {
+            args.given = given_flags(&matches, "robustness", robustness::GRASP_ONLY);
+        }
+        Command::Export(args) => {
+            args.given = given_flags(&matches, "export", figures::EXPORT_GRASP_ONLY);
+        }
+        _ => {}
+    }
     if let Some(choice) = std::env::var(LINEAR_SOLVER_VAR)
         .ok()
         .and_then(|v| v.parse().ok())

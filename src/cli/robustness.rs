@@ -16,7 +16,7 @@ use super::Outcome;
 /// Arguments of `effopt robustness`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The grasp problem file.
+    /// The problem file (`kind = "grasp"` or `"contact"`).
     problem: PathBuf,
     /// Its solution (`solution.json` of `effopt solve`).
     solution: PathBuf,
@@ -62,7 +62,20 @@ pub struct Args {
     /// How far behind its planned place each jaw starts closing, fraction of the object's size.
     #[arg(long, default_value_t = Tolerances::default().clearance)]
     clearance: f64,
+    /// The flags of [`GRASP_ONLY`] given on the command line (filled in after parsing).
+    #[arg(skip)]
+    pub given: Vec<String>,
 }
+
+/// The arguments (ids) that apply to grippers only.
+pub const GRASP_ONLY: &[&str] = &[
+    "rank",
+    "opening",
+    "jaw_shape",
+    "slide",
+    "normal",
+    "clearance",
+];
 
 /// Runs the command.
 pub fn run(args: &Args) -> Outcome {
@@ -215,6 +228,13 @@ fn write_outputs(out: &std::path::Path, json: String, svg: String) -> Result<(),
 /// `--rotation` perturb, `--gap` is the contact tolerance.
 fn contact(args: &Args, problem: &effopt::contact::problem::ContactProblem) -> Outcome {
     use effopt::contact::robustness::{robustness, ContactPerturbation};
+    if let Some(flag) = args.given.first() {
+        eprintln!(
+            "error: {}: {flag} applies to grasp problems only, and this is a contact problem; leave it out",
+            args.problem.display()
+        );
+        return Outcome::InvalidInput;
+    }
     let solution: effopt::contact::solution::ContactSolution =
         match super::figures::read_json(&args.solution) {
             Ok(s) => s,

@@ -44,7 +44,8 @@ pub struct Args {
     /// grasp multi-start starts no run after it and writes the runs done (exit status 3).
     #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     pub time_limit: Option<Duration>,
-    /// Print Ipopt's iteration lines (on stdout).
+    /// Print Ipopt's banner and iteration lines of contact solves (on stderr: stdout keeps
+    /// only the `--json` summary).
     #[arg(long, short)]
     pub verbose: bool,
     /// No progress and no summary.
@@ -198,6 +199,10 @@ fn grasp_summary(job: &Job) -> Value {
         v["kept"] = json!(s.solutions.len());
         v["seconds"] = json!(s.seconds);
         v["stopped"] = json!(s.stopped.map(|st| st.to_string()));
+        // With --json the reasons are not printed on stderr: the file's own words.
+        if let Some(why) = &s.infeasible {
+            v["reason"] = json!(why);
+        }
         v["solution"] = json!(path.display().to_string());
     } else {
         v["status"] = json!("failed");
@@ -212,12 +217,6 @@ pub fn run(args: &Args) -> Outcome {
     if input::is_stdin(&args.out) {
         eprintln!(
             "error: --out -: a solve writes a folder (solution.json, the figures, a copy of the problem), not a stream; name a folder, and add --json for the summary on stdout"
-        );
-        return Outcome::InvalidInput;
-    }
-    if args.json && args.verbose {
-        eprintln!(
-            "error: --verbose prints Ipopt's iteration lines on stdout, where --json writes one JSON object; leave one of them out"
         );
         return Outcome::InvalidInput;
     }
@@ -328,6 +327,7 @@ pub fn run(args: &Args) -> Outcome {
                         figures: !args.no_figures,
                         jaw_keepout: args.jaw_keepout,
                         time_limit: args.time_limit,
+                        json: args.json,
                     };
                     // The workers and the shard's fingerprint read the copy: the problem
                     // file itself is read once (it may be a FIFO).
@@ -421,6 +421,17 @@ fn contact_detail(o: &contact::ContactOutcome) -> String {
     s
 }
 
+/// Whether the `--ipopt-options` file sets `hessian_approximation limited-memory` (its last
+/// line naming the option; an unreadable file is reported by the solve itself).
+fn limited_memory_requested(file: Option<&Path>) -> bool {
+    file.and_then(|f| {
+        effopt::nlp::options::option_file_value(f, "hessian_approximation")
+            .ok()
+            .flatten()
+    })
+    .is_some_and(|v| v == "limited-memory")
+}
+
 /// Solves one contact problem; returns the outcome and the problem's JSON summary.
 fn solve_contact(
     args: &Args,
@@ -455,6 +466,9 @@ fn solve_contact(
             .smoothed_first
             .map(|radius| effopt::geometry::composite::Smoothing::SoftMin { radius }),
         ipopt_option_file: args.ipopt_options.clone(),
+        // An option file that asks for the limited-memory Hessian gets an NLP built without
+        // the exact one, so that the summary's "Hessian" says what ran.
+        exact_hessian: !limited_memory_requested(args.ipopt_options.as_deref()),
         limits: {
             let d = contact::budget::SizeLimits::default();
             contact::budget::SizeLimits {

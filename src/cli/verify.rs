@@ -42,6 +42,37 @@ fn print_json(value: &Value) {
     println!("{value}");
 }
 
+/// The numbers of a contact solution (`max_violation`, `objective`) that its recomputation `v`
+/// against `problem` does not reproduce, as `NAME X written, Y recomputed`.
+pub(super) fn contact_number_mismatches(
+    problem: &effopt::contact::ContactProblem,
+    solution: &ContactSolution,
+    v: &effopt::contact::verify::Verification,
+) -> Vec<String> {
+    let tol = problem.solver.tolerance;
+    let mut mismatches = Vec::new();
+    // The written max_violation is the contract's (continuity, -phi, rates); the largest
+    // family row also counts the consistency checks.
+    let recomputed = v.max_violation();
+    if !(solution.max_violation.is_finite() && (solution.max_violation - recomputed).abs() <= tol) {
+        mismatches.push(format!(
+            "max_violation {:.3e} written, {recomputed:.3e} recomputed",
+            solution.max_violation
+        ));
+    }
+    let objective_tol = 1e-6 * solution.objective.abs().max(v.objective.abs())
+        + tol * (problem.steps.len() * problem.num_contacts()) as f64;
+    if !(solution.objective.is_finite()
+        && (solution.objective - v.objective).abs() <= objective_tol)
+    {
+        mismatches.push(format!(
+            "objective {:.9e} written, {:.9e} recomputed",
+            solution.objective, v.objective
+        ));
+    }
+    mismatches
+}
+
 /// Verifies the solution; see the module docs for the exit statuses.
 pub fn run(args: &Args) -> Outcome {
     let problem = match input::load(&args.problem, args.format) {
@@ -76,28 +107,8 @@ pub fn run(args: &Args) -> Outcome {
                 ("fixed DOFs", v.fixed_dofs),
                 ("surfaces vs poses", v.surfaces),
             ];
-            let mut mismatches = Vec::new();
-            // The written max_violation is the contract's (continuity, -phi, rates); the
-            // largest row above also counts the consistency checks.
             let recomputed = v.max_violation();
-            if !(solution.max_violation.is_finite()
-                && (solution.max_violation - recomputed).abs() <= tol)
-            {
-                mismatches.push(format!(
-                    "max_violation {:.3e} written, {recomputed:.3e} recomputed",
-                    solution.max_violation
-                ));
-            }
-            let objective_tol = 1e-6 * solution.objective.abs().max(v.objective.abs())
-                + tol * (problem.steps.len() * problem.num_contacts()) as f64;
-            if !(solution.objective.is_finite()
-                && (solution.objective - v.objective).abs() <= objective_tol)
-            {
-                mismatches.push(format!(
-                    "objective {:.9e} written, {:.9e} recomputed",
-                    solution.objective, v.objective
-                ));
-            }
+            let mut mismatches = contact_number_mismatches(&problem, &solution, &v);
             let passed = v.passed(tol);
             if solution.status.is_usable() && !passed {
                 mismatches.push(format!(

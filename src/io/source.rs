@@ -215,6 +215,27 @@ impl<'a> Source<'a> {
                 "the number is too large for a 64-bit float".to_owned(),
                 "a finite number".to_owned(),
             )
+        } else if let Some((p, _)) = message
+            .split_once(", expected ")
+            .filter(|(_, x)| matches!(*x, "i64" | "u64" | "i32" | "u32" | "usize"))
+        {
+            // An index or count: say so in words, not in Rust's type name.
+            let name = match path.0.iter().rev().find_map(|s| match s {
+                Segment::Key(k) => Some(k.as_str()),
+                Segment::Index(_) => None,
+            }) {
+                Some(k) => k.to_owned(),
+                None => "the value".to_owned(),
+            };
+            let got = p.strip_prefix("invalid type: ").unwrap_or(p);
+            let example = match self.format {
+                Format::Toml => format!("`{name} = 3`"),
+                Format::Json => format!("`\"{name}\": 3`"),
+            };
+            (
+                format!("{name} must be a whole number, not {got}"),
+                format!("a whole number, e.g. {example}"),
+            )
         } else if let Some((p, x)) = message.split_once(", expected ") {
             (p.to_owned(), x.to_owned())
         } else {

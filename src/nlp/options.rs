@@ -153,6 +153,27 @@ pub(crate) struct FileOption {
     pub(crate) origin: String,
 }
 
+/// The value the option file at `path` gives `name` last (Ipopt applies the file's lines in
+/// order, so the last one wins), without quotes; `None` when no line names it.
+///
+/// # Errors
+/// [`SolverError::OptionFile`] when the file cannot be read or a line is not `name value`.
+pub fn option_file_value(
+    path: &std::path::Path,
+    name: &str,
+) -> Result<Option<String>, SolverError> {
+    Ok(read_option_file(path)?
+        .into_iter()
+        .rev()
+        .find(|o| o.name == name)
+        .and_then(|o| {
+            o.candidates.into_iter().find_map(|c| match c {
+                OptionValue::Str(s) => Some(s),
+                _ => None,
+            })
+        }))
+}
+
 /// Reads an option file in Ipopt's format: `name value` per line, `#` to the end of a line is
 /// a comment, blank lines are skipped.
 pub(crate) fn read_option_file(path: &std::path::Path) -> Result<Vec<FileOption>, SolverError> {
@@ -194,6 +215,23 @@ pub(crate) fn read_option_file(path: &std::path::Path) -> Result<Vec<FileOption>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_last_line_naming_an_option_gives_its_value() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("o.opt");
+        std::fs::write(
+            &path,
+            "hessian_approximation exact\ntol 1e-9\nhessian_approximation \"limited-memory\" # x\n",
+        )
+        .unwrap();
+        assert_eq!(
+            option_file_value(&path, "hessian_approximation").unwrap(),
+            Some("limited-memory".to_owned())
+        );
+        assert_eq!(option_file_value(&path, "max_iter").unwrap(), None);
+        assert!(option_file_value(&dir.path().join("missing.opt"), "tol").is_err());
+    }
 
     #[test]
     fn an_option_file_gives_each_value_as_integer_number_and_string_with_its_line() {

@@ -275,6 +275,10 @@ fn prepare(
             return Err(RobustnessError::BadSetting(name));
         }
     }
+    // Objects in auto mode: the contacts the design chose, as verify, render and export read
+    // them.
+    let problem = &crate::grasp::auto::resolve_recorded(problem, &design.grasps)
+        .map_err(RobustnessError::Shape)?;
     let objects = problem.objects.len();
     let per_sample = objects.saturating_mul(std::mem::size_of::<ObjectOutcome>());
     let bytes = samples.saturating_mul(per_sample);
