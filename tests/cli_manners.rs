@@ -138,17 +138,6 @@ fn solve_json_prints_one_object_and_verify_json_agrees() {
 }
 
 #[test]
-fn json_and_verbose_together_are_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let o = run(effopt()
-        .args(["solve", "problems/cam.toml", "--json", "--verbose", "--out"])
-        .arg(dir.path().join("out")));
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("--verbose"));
-    assert!(o.stdout.is_empty());
-}
-
-#[test]
 fn a_dash_reads_stdin_with_format_and_is_refused_without() {
     let cam = std::fs::read_to_string("problems/cam.toml").unwrap();
     let o = run_with_stdin(

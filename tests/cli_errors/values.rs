@@ -153,7 +153,7 @@ fn float_where_an_integer_is_expected() {
         &text,
         "objects[0].contacts[1].edge",
         "edge = |2.0",
-        "invalid type",
+        "edge must be a whole number",
     );
 }
 

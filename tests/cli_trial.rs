@@ -1,0 +1,249 @@
+//! What a new user hit: robustness of a design with automatic contacts, the exit status of a
+//! grasp multi-start stopped by `--time-limit`, `--json` with `--verbose`, the grasp `--json`
+//! summary alone on stdout, grasp-only flags refused on contact problems, the Hessian label
+//! under `--ipopt-options`, `render` of another problem's solution, and the message of a
+//! float where a whole number is expected.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn effopt() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_effopt"))
+}
+
+fn run(cmd: &mut Command) -> Output {
+    cmd.output().expect("effopt runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A unit square whose contacts the program chooses, `restarts` runs.
+fn auto_square(dir: &Path, restarts: usize) -> std::path::PathBuf {
+    let path = dir.join(format!("square-{restarts}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "kind = \"grasp\"\nrestarts = {restarts}\n[[objects]]\npolygon = {{ rectangle = [1.0, 1.0] }}\ncontacts = \"auto\"\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+/// The triangle of `name`, turned a quarter turn about its centroid and held at the middles
+/// of its two upper sides; `apex` is its top vertex.
+fn triangle(dir: &Path, name: &str, apex: f64) -> std::path::PathBuf {
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"kind = "contact"
+name = "{name}"
+[effector]
+dofs = ["x", "y", "theta"]
+max_speed = 0.2
+max_turn_rate = 0.2
+[object]
+polygon = [[0.0, 0.0], [2.0, 0.0], [1.0, {apex}]]
+[motion]
+steps = 8
+rotate = {{ pivot = [1.0, 0.5], angle = 1.0 }}
+[[contacts]]
+edge = 1
+t = 0.5
+[[contacts]]
+edge = 2
+t = 0.5
+[[cost]]
+term = "path_length"
+"#
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn solve_quiet(problem: &Path, out: &Path, extra: &[&str]) -> Output {
+    run(effopt()
+        .arg("solve")
+        .arg(problem)
+        .args(["--no-figures", "--quiet", "--out"])
+        .arg(out)
+        .args(extra))
+}
+
+#[test]
+fn robustness_reads_the_contacts_an_auto_design_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = auto_square(dir.path(), 2);
+    let out = dir.path().join("g");
+    let o = solve_quiet(&problem, &out, &["--jobs", "1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = run(effopt()
+        .arg("robustness")
+        .arg(&problem)
+        .arg(out.join("solution.json"))
+        .args(["--samples", "20", "--jobs", "1", "--out"])
+        .arg(dir.path().join("rob")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("rob/robustness.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(report["samples"], 20, "{report}");
+}
+
+#[test]
+fn a_grasp_multistart_stopped_by_the_time_limit_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = auto_square(dir.path(), 40);
+    let out = dir.path().join("g");
+    let o = solve_quiet(&problem, &out, &["--jobs", "1", "--time-limit", "0.2"]);
+    let solution: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    assert_eq!(solution["stopped"], "time_limit", "{solution}");
+    assert!(solution["runs"].as_u64().unwrap() < 40, "{solution}");
+    // The best design of the runs done is usable, but the runs asked for were not done.
+    let best = solution["solutions"][0]["status"].as_str().unwrap();
+    assert!(best == "solved" || best == "feasible", "{solution}");
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+}
+
+#[test]
+fn json_with_verbose_keeps_stdout_one_object_and_ipopt_on_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let o = run(effopt()
+        .arg("solve")
+        .arg(&problem)
+        .args(["--no-figures", "--json", "--verbose", "--out"])
+        .arg(dir.path().join("o")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert_eq!(out.trim().lines().count(), 1, "{out}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["problems"][0]["status"], "solved", "{v}");
+    assert!(text(&o.stderr).contains("iter"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn grasp_json_prints_no_human_summary_on_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = auto_square(dir.path(), 2);
+    let o = run(effopt()
+        .arg("solve")
+        .arg(&problem)
+        .args(["--no-figures", "--json", "--jobs", "1", "--out"])
+        .arg(dir.path().join("g")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(!err.contains("runs done"), "{err}");
+    assert!(!err.contains("wrote"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).unwrap();
+    assert_eq!(v["problems"][0]["kind"], "grasp", "{v}");
+}
+
+#[test]
+fn grasp_only_flags_of_robustness_and_export_are_refused_on_contact_problems() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let out = dir.path().join("o");
+    let o = solve_quiet(&problem, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for flag in [
+        &["--rank", "2"][..],
+        &["--opening", "0.5"],
+        &["--jaw-shape", "0.3"],
+    ] {
+        let o = run(effopt()
+            .arg("robustness")
+            .arg(&problem)
+            .arg(out.join("solution.json"))
+            .args(["--samples", "4", "--jobs", "1", "--out"])
+            .arg(dir.path().join("rob"))
+            .args(flag));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flag:?}: {err}");
+        assert!(
+            err.contains(flag[0]) && err.contains("grasp problems only"),
+            "{err}"
+        );
+        assert!(!dir.path().join("rob").exists());
+    }
+    let o = run(effopt()
+        .arg("export")
+        .arg(out.join("solution.json"))
+        .args(["--format", "stl", "--rank", "2"]));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--rank"), "{err}");
+    assert!(!out.join("profile.stl").exists());
+}
+
+#[test]
+fn the_hessian_label_says_limited_memory_when_the_option_file_asks_for_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let opt = dir.path().join("lbfgs.opt");
+    std::fs::write(&opt, "hessian_approximation limited-memory\n").unwrap();
+    let o = run(effopt()
+        .arg("solve")
+        .arg(&problem)
+        .args(["--no-figures", "--json", "--ipopt-options"])
+        .arg(&opt)
+        .arg("--out")
+        .arg(dir.path().join("o")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).unwrap();
+    let detail = v["problems"][0]["detail"].as_str().unwrap();
+    assert!(detail.contains("limited-memory hessian"), "{detail}");
+}
+
+#[test]
+fn render_refuses_a_solution_of_another_object_but_not_of_a_renamed_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let out = dir.path().join("o");
+    let o = solve_quiet(&problem, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let solution = out.join("solution.json");
+    // The same counts, another object: the rigid turn still fits, its surfaces do not.
+    let other = triangle(dir.path(), "taller", 1.6);
+    let o = run(effopt()
+        .arg("render")
+        .arg(&other)
+        .arg(&solution)
+        .arg("--out")
+        .arg(dir.path().join("r1")));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("does not look like a solution of"), "{err}");
+    assert!(!dir.path().join("r1/world.svg").exists());
+    // Only the name differs: drawn.
+    let renamed = triangle(dir.path(), "renamed", 1.5);
+    let o = run(effopt()
+        .arg("render")
+        .arg(&renamed)
+        .arg(&solution)
+        .arg("--out")
+        .arg(dir.path().join("r2")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(dir.path().join("r2/world.svg").exists());
+}
+
+#[test]
+fn a_float_edge_is_asked_for_as_a_whole_number_with_its_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(triangle(dir.path(), "tri", 1.5)).unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, good.replacen("edge = 1\n", "edge = 3.0\n", 1)).unwrap();
+    let o = run(effopt().arg("check").arg(&bad));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.toml:13:8: contacts[0].edge"), "{err}");
+    assert!(err.contains("edge must be a whole number"), "{err}");
+    assert!(err.contains("e.g. `edge = 3`"), "{err}");
+    assert!(!err.contains("i64"), "{err}");
+}
