@@ -193,7 +193,7 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
                 let mut m = super::verify::contact_number_mismatches(p, s, &v);
                 // The written surface points are this problem's contact points seen from
                 // the written poses, or the solution is of another object.
-                if !(v.surfaces <= p.solver.tolerance) {
+                if v.surfaces.is_nan() || v.surfaces > p.solver.tolerance {
                     m.push(format!(
                         "its surface points are up to {:.3e} away from this problem's contact points",
                         v.surfaces
