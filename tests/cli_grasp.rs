@@ -232,8 +232,8 @@ fn a_killed_worker_counts_its_run_as_failed_and_the_others_carry_on() {
 }
 
 /// `--time-limit` on a multi-start: no run starts after the limit, the runs done are written,
-/// the summary and the file (`"stopped": "time_limit"`) say so, and the exit status is 0 only
-/// when the best design of the runs done is usable (a time limit is the user's own stop).
+/// the summary and the file (`"stopped": "time_limit"`) say so, and the exit status is 3 even
+/// when the best design of the runs done is usable (not every run asked for was done).
 #[test]
 fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
     let dir = tempfile::tempdir().unwrap();
@@ -251,14 +251,7 @@ fn a_time_limit_stops_the_multistart_and_keeps_the_runs_done() {
     let solution: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
     assert_eq!(solution["stopped"], "time_limit", "{solution}");
-    let best = &solution["solutions"][0];
-    let usable =
-        matches!(best["status"].as_str(), Some("solved" | "feasible")) && best["complete"] == true;
-    assert_eq!(
-        output.status.code(),
-        Some(if usable { 0 } else { 3 }),
-        "{stderr}"
-    );
+    assert_eq!(output.status.code(), Some(3), "{stderr}");
     let runs = solution["runs"].as_u64().unwrap();
     assert!((1..195).contains(&runs), "{runs} runs done");
     assert!(
