@@ -376,6 +376,17 @@ fn figures_and_exports_against_a_very_long_wall_end_in_bounded_time() {
     std::fs::create_dir(&out).unwrap();
     let solution = out.join("solution.json");
     std::fs::write(&solution, serde_json::to_string(&v).unwrap()).unwrap();
+    // The numbers the file reports are the ones its motion gives (render refuses a file whose
+    // numbers this problem does not reproduce).
+    let o = run(effopt()
+        .arg("verify")
+        .arg(&problem)
+        .arg(&solution)
+        .arg("--json"));
+    let check: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    v["max_violation"] = check["max_violation"]["recomputed"].clone();
+    v["objective"] = check["objective"]["recomputed"].clone();
+    std::fs::write(&solution, serde_json::to_string(&v).unwrap()).unwrap();
     std::fs::copy(&problem, out.join("problem.toml")).unwrap();
     let t = Instant::now();
     let mut child = effopt()
