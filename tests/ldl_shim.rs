@@ -109,7 +109,7 @@ impl Ma27 {
                 &la,
                 self.iw.as_mut_ptr(),
                 &liw,
-                self.ikeep.as_ptr(),
+                self.ikeep.as_mut_ptr(),
                 &self.nsteps,
                 &mut self.maxfrt,
                 iw1.as_mut_ptr(),
@@ -242,7 +242,7 @@ fn sparse_solve(m: &[Vec<f64>], rng: &mut ChaCha8Rng) -> (Int, Int, f64) {
     with_dense_max(0, || {
         let t = Triplets::lower_of(m);
         let mut s = Ma27::analyse(&t, 1.0);
-        assert_eq!(s.ikeep[2 * t.n], 1, "the sparse path was not taken");
+        assert!(s.ikeep[2 * t.n] >= 1, "the sparse path was not taken");
         let flag = s.factor(&t);
         let b: Vec<f64> = (0..t.n).map(|_| rng.random_range(-1.0..1.0)).collect();
         let mut x = b.clone();

@@ -35,7 +35,10 @@ use crate::dense::{self, Inertia};
 use crate::sparse;
 
 mod sparse_path;
-use sparse_path::{factorize_sparse, sparse_analysis};
+use sparse_path::{
+    factorize_sparse, matching_enabled, refine_order, sparse_analysis, write_analysis,
+    PATTERN_ORDER, VALUE_ORDER,
+};
 
 /// Largest order the dense path factorizes; larger systems take [`crate::sparse`]. The dense
 /// path measured 2.8x faster than MUMPS per iteration at 184 rows and 25x slower at 1982,
@@ -215,23 +218,12 @@ pub unsafe extern "C" fn ma27ad_(
         (n as f64).powi(3) / 3.0,
     );
     if n > dense_max() {
-        // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2)
-        // (parent position + 1, 0 for a root) and IKEEP(:,3) (1 where a supernode starts;
-        // IKEEP(1,3) = 1 marks the sparse path, the dense path leaves it 0).
-        let mut adj = vec![Vec::new(); n];
-        for v in 0..n {
-            let pv = ikeep[v] as usize - 1;
-            adj[pv].extend(ai[ap[v]..ap[v + 1]].iter().map(|&w| ikeep[w] as usize - 1));
-        }
-        let an = sparse::analyse(&adj);
-        for k in 0..n {
-            ikeep[n + k] = if an.parent[k] == sparse::NONE {
-                0
-            } else {
-                to_int(an.parent[k] + 1)
-            };
-            ikeep[2 * n + k] = Int::from(an.starts[k]);
-        }
+        // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2:3).
+        // An order of ours is replaced at the first factorization by one that uses the values
+        // (sparse_path::refine_order); a given one, or any with EFFOPT_LDL_MATCHING=0, is kept.
+        let refine = !given && matching_enabled();
+        let mark = if refine { PATTERN_ORDER } else { VALUE_ORDER };
+        let an = write_analysis(n, &ap, &ai, ikeep, &[], mark);
         la = nz + an.reals;
         liw = HEADER + an.ints;
         nrladu = an.reals;
@@ -283,7 +275,7 @@ pub unsafe extern "C" fn ma27bd_(
     la: *const Int,
     iw: *mut Int,
     liw: *const Int,
-    ikeep: *const Int,
+    ikeep: *mut Int,
     _nsteps: *const Int,
     maxfrt: *mut Int,
     _iw1: *mut Int,
@@ -307,7 +299,12 @@ pub unsafe extern "C" fn ma27bd_(
     }
     let (n, nz) = (n as usize, nz as usize);
     // SAFETY: IKEEP of 3N, the caller's contract.
-    let ikeep_all = unsafe { slice::from_raw_parts(ikeep, 3 * n) };
+    let ikeep_all = unsafe { slice::from_raw_parts_mut(ikeep, 3 * n) };
+    if ikeep_all[2 * n] == PATTERN_ORDER && valid_order(n, &ikeep_all[..n]) {
+        // SAFETY: IRN, ICN of NZ and A of LA, the caller's contract.
+        unsafe { refine_order(n, nz, irn, icn, a, la, ikeep_all) };
+    }
+    let ikeep_all: &[Int] = ikeep_all;
     if let Some(an) = sparse_analysis(n, ikeep_all) {
         // SAFETY: the caller's arrays with their sizes, handed on unchanged.
         unsafe {
@@ -335,7 +332,7 @@ pub unsafe extern "C" fn ma27bd_(
             slice::from_raw_parts(icn, nz),
             slice::from_raw_parts_mut(a, la as usize),
             slice::from_raw_parts_mut(iw, liw as usize),
-            slice::from_raw_parts(ikeep, n),
+            &ikeep_all[..n],
             (*cntl.add(2)).max(0.0),
         )
     };

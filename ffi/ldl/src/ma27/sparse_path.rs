@@ -4,12 +4,99 @@
 use std::slice;
 
 use super::{to_int, valid_order, Int, BAD_HANDLE, HEADER, MAGIC_SPARSE};
-use crate::sparse;
+use crate::sparse::{self, ordering};
+
+/// `IKEEP(1,3)` of the sparse path when the order is AMD's of the pattern, to be replaced at
+/// the first factorization by one that uses the values ([`refine_order`]).
+pub(super) const PATTERN_ORDER: Int = 1;
+/// `IKEEP(1,3)` of the sparse path when the order is final: from the values, given by the
+/// caller, or kept because `EFFOPT_LDL_MATCHING=0`.
+pub(super) const VALUE_ORDER: Int = 2;
+
+/// Whether the analysis leaves the order to [`refine_order`]: unless the environment variable
+/// `EFFOPT_LDL_MATCHING` is `0` (read at each analysis; for measuring the pattern's order).
+pub(super) fn matching_enabled() -> bool {
+    std::env::var("EFFOPT_LDL_MATCHING").map_or(true, |v| v != "0")
+}
+
+/// Computes the tree and supernodes of the pattern (`ap`, `ai`: full symmetric CSC of the
+/// variables, no diagonal) in the order `IKEEP(:,1)`, with the pairs `joined` (by position;
+/// may be empty), and keeps them in `IKEEP(:,2)` (parent position + 1, 0 for a root) and
+/// `IKEEP(:,3)` (1 where a supernode starts; `IKEEP(1,3) = mark` marks the sparse path).
+pub(super) fn write_analysis(
+    n: usize,
+    ap: &[usize],
+    ai: &[usize],
+    ikeep: &mut [Int],
+    joined: &[bool],
+    mark: Int,
+) -> sparse::Analysis {
+    let mut adj = vec![Vec::new(); n];
+    for v in 0..n {
+        let pv = ikeep[v] as usize - 1;
+        adj[pv].extend(ai[ap[v]..ap[v + 1]].iter().map(|&w| ikeep[w] as usize - 1));
+    }
+    let an = sparse::analyse(&adj, joined);
+    for k in 0..n {
+        ikeep[n + k] = if an.parent[k] == sparse::NONE {
+            0
+        } else {
+            to_int(an.parent[k] + 1)
+        };
+        ikeep[2 * n + k] = Int::from(an.starts[k]);
+    }
+    ikeep[2 * n] = mark;
+    an
+}
+
+/// Replaces the pattern's order in `IKEEP` by [`ordering::matched_order`] of the values in
+/// `A(1:NZ)` and its analysis, marked final: Ipopt calls `ma27ad_` once per structure and
+/// `ma27bd_` for each matrix of that structure, so the order chosen at the first matrix is
+/// kept for the later ones (whose pivots the threshold tests still check). Nothing is done
+/// when `LA < NZ` (`ma27bd_` then reports `-4`).
+///
+/// # Safety
+/// As `ma27bd_`: `IRN`, `ICN` of `NZ`, `A` of `LA`; `ikeep` is `IKEEP(1:3N)`.
+pub(super) unsafe fn refine_order(
+    n: usize,
+    nz: usize,
+    irn: *const Int,
+    icn: *const Int,
+    a: *const f64,
+    la: Int,
+    ikeep: &mut [Int],
+) {
+    if (la.max(0) as usize) < nz {
+        return;
+    }
+    // SAFETY: IRN, ICN and A(1:NZ) of NZ (LA >= NZ checked), the caller's contract.
+    let (irn, icn, values) = unsafe {
+        (
+            slice::from_raw_parts(irn, nz),
+            slice::from_raw_parts(icn, nz),
+            slice::from_raw_parts(a, nz),
+        )
+    };
+    let ok = |v: Int| v >= 1 && (v as usize) <= n;
+    let entries = irn
+        .iter()
+        .zip(icn)
+        .zip(values)
+        .filter(|((&r, &c), _)| ok(r) && ok(c))
+        .map(|((&r, &c), &v)| (r as usize - 1, c as usize - 1, v));
+    let g = ordering::Graph::new(n, entries);
+    let mate = ordering::match_small_diagonals(&g);
+    let order = ordering::matched_order(&g, &mate);
+    for (v, &p) in order.position.iter().enumerate() {
+        ikeep[v] = to_int(p + 1);
+    }
+    write_analysis(n, &g.start, &g.neighbour, ikeep, &order.joined, VALUE_ORDER);
+}
 
 /// The analysis `ma27ad_` kept in `IKEEP(:,2:3)` for the sparse path, or `None` for the dense
 /// path or when it is not well formed.
 pub(super) fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysis> {
-    if ikeep[2 * n] != 1 {
+    if ikeep[2 * n] != PATTERN_ORDER && ikeep[2 * n] != VALUE_ORDER {
         return None;
     }
     let mut parent = Vec::with_capacity(n);
@@ -20,7 +107,8 @@ pub(super) fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysi
             _ => return None,
         }
     }
-    let starts = ikeep[2 * n..3 * n].iter().map(|&s| s == 1).collect();
+    let mut starts: Vec<bool> = ikeep[2 * n..3 * n].iter().map(|&s| s == 1).collect();
+    starts[0] = true;
     Some(sparse::Analysis {
         parent,
         starts,

@@ -24,6 +24,7 @@ pub const NONE: usize = usize::MAX;
 /// The pivot-kind codes of [`crate::dense`], shared by both paths.
 use crate::dense::{PIVOT_1X1, PIVOT_2X2_FIRST, PIVOT_2X2_SECOND, PIVOT_ZERO};
 
+pub mod ordering;
 mod solve;
 pub use solve::{solve, Malformed};
 
@@ -50,10 +51,12 @@ pub struct Analysis {
 /// Integers of the header [`factorize`] writes first.
 pub const HEADER: usize = 3;
 
-/// Elimination tree, column counts and fundamental supernodes of the symmetric pattern given
-/// by `adj[k]`: the positions adjacent to position `k` (either side of the diagonal, any order,
-/// duplicates allowed).
-pub fn analyse(adj: &[Vec<usize>]) -> Analysis {
+/// Elimination tree, column counts and supernodes of the symmetric pattern given by `adj[k]`:
+/// the positions adjacent to position `k` (either side of the diagonal, any order, duplicates
+/// allowed). The supernodes are the fundamental ones, with position `k` also kept in the
+/// supernode of `k - 1` when `joined[k]` (a 2 × 2 pivot candidate of [`ordering`]; `k - 1`
+/// must be adjacent to `k`, so that `k` is its parent). `joined` may be empty.
+pub fn analyse(adj: &[Vec<usize>], joined: &[bool]) -> Analysis {
     let n = adj.len();
     // Liu's algorithm with path compression through `ancestor`.
     let mut parent = vec![NONE; n];
@@ -95,7 +98,9 @@ pub fn analyse(adj: &[Vec<usize>]) -> Analysis {
     }
     let mut starts = vec![true; n];
     for k in 1..n {
-        starts[k] = !(parent[k - 1] == k && children[k] == 1 && count[k] + 1 == count[k - 1]);
+        let fundamental = children[k] == 1 && count[k] + 1 == count[k - 1];
+        let pair = joined.get(k).copied().unwrap_or(false);
+        starts[k] = !(parent[k - 1] == k && (fundamental || pair));
     }
     let (mut reals, mut ints, mut max_front, mut ops) = (0usize, HEADER, 0usize, 0.0);
     let mut k = 0;
@@ -104,7 +109,9 @@ pub fn analyse(adj: &[Vec<usize>]) -> Analysis {
         while end < n && !starts[end] {
             end += 1;
         }
-        let front = count[k] + 1;
+        // The front: the supernode's columns and the rows below its last column (the rows of
+        // each earlier column below the next one are among those, by the tree's property).
+        let front = (end - k) + count[end - 1];
         max_front = max_front.max(front);
         ints += 2 + front + (end - k);
         for c in 0..end - k {
