@@ -4,8 +4,12 @@
 //! the per-iteration ratio MUMPS / LDLᵀ. Run by `scripts/bench` in release mode, one solve at a
 //! time. Each example is solved `--repeat R` times (default 3) and the fastest kept; the
 //! square slide at the N_t of `--scaling A,B,..` (default 50,100,200) once, at most `--max-iter K`
-//! iterations; `--scaling-only` skips the examples. `EFFOPT_LDL_DENSE_MAX` (read by the library)
-//! moves the size at which the LDLᵀ leaves its dense path.
+//! iterations; `--scaling-only` skips the examples, `--fixed-only` runs only the square slide at
+//! N_t = 20 in each fixed parameterization (then the scaling rows). The LDLᵀ rows add the
+//! library's counts over the solve: factorizations (Ipopt's inertia correction may factorize
+//! several times per iteration), seconds per factorization, delayed pivots per factorization,
+//! largest front. `EFFOPT_LDL_DENSE_MAX` (read by the library) moves the size at which the LDLᵀ
+//! leaves its dense path, `EFFOPT_LDL_MATCHING=0` keeps the pattern's order on the sparse path.
 
 use std::path::Path;
 use std::time::Instant;
@@ -24,6 +28,8 @@ struct Timing {
     ipopt_only: f64,
     cost: f64,
     kkt_rows: usize,
+    /// The LDLᵀ library's counts over the solve (`None` with MUMPS).
+    ldl: Option<linear_solver::LdlCounters>,
 }
 
 /// Fastest of `repeat` solves.
@@ -36,6 +42,7 @@ fn time(
     linear_solver::set_default(choice);
     let mut best: Option<Timing> = None;
     for _ in 0..repeat {
+        let before = linear_solver::ldl_counters();
         let started = Instant::now();
         let o = match solve_with_costs(problem, options, Vec::new(), None) {
             Ok(o) => o,
@@ -45,6 +52,11 @@ fn time(
             }
         };
         let wall = started.elapsed().as_secs_f64();
+        let ldl = match (choice, before, linear_solver::ldl_counters()) {
+            (Choice::Ldl, Some(b), Some(a)) => Some(a.since(&b)),
+            (Choice::Ldl, None, Some(a)) => Some(a),
+            _ => None,
+        };
         let s = &o.solution;
         if best.as_ref().is_none_or(|b| wall < b.wall) {
             best = Some(Timing {
@@ -54,6 +66,7 @@ fn time(
                 ipopt_only: o.ipopt_seconds - o.callback_seconds,
                 cost: s.objective,
                 kkt_rows: linear_solver::kkt_rows(o.variables, o.constraints),
+                ldl,
             });
         }
     }
@@ -68,8 +81,22 @@ fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usi
         };
         let its = t.iterations.max(1) as f64;
         per_iter.push((t.wall / its, t.ipopt_only / its));
+        let counts = t.ldl.map_or_else(
+            || " | | | |".to_owned(),
+            |c| {
+                let f = c.factorizations().max(1) as f64;
+                format!(
+                    " {} ({} sparse) | {:.2e} | {:.1} | {} |",
+                    c.factorizations(),
+                    c.sparse,
+                    c.nanos as f64 * 1e-9 / f,
+                    c.delayed as f64 / f,
+                    c.max_front,
+                )
+            },
+        );
         println!(
-            "| {name} | {} | {} | {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.6} |",
+            "| {name} | {} | {} | {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.6} |{counts}",
             problem.num_intervals(),
             t.kkt_rows,
             format!("{choice:?}").to_lowercase(),
@@ -82,7 +109,7 @@ fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usi
         );
     }
     println!(
-        "| {name} | {} | | MUMPS / LDLᵀ | | | | {:.1}x | {:.1}x | |",
+        "| {name} | {} | | MUMPS / LDLᵀ | | | | {:.1}x | {:.1}x | | | | | |",
         problem.num_intervals(),
         per_iter[0].0 / per_iter[1].0,
         per_iter[0].1 / per_iter[1].1,
@@ -97,10 +124,11 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .and_then(|v| v.parse().ok())
         .unwrap_or(3);
-    println!("| problem | N_t | KKT rows | linear solver | status | iterations | wall s | s / iteration | Ipopt less callbacks, s / iteration | cost |");
-    println!("|---|---:|---:|---|---|---:|---:|---:|---:|---:|");
+    println!("| problem | N_t | KKT rows | linear solver | status | iterations | wall s | s / iteration | Ipopt less callbacks, s / iteration | cost | LDLᵀ factorizations | s / factorization | delays / factorization | largest front |");
+    println!("|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let examples = !args.iter().any(|a| a == "--scaling-only");
-    let names: &[&str] = if examples {
+    let fixed_only = args.iter().any(|a| a == "--fixed-only");
+    let names: &[&str] = if examples && !fixed_only {
         &["square-slide", "cam", "pickup-1", "jar-1", "screwdriver"]
     } else {
         &[]

@@ -22,7 +22,7 @@
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 use crate::nlp::options::{OptionValue, SolverOptions};
@@ -227,7 +227,11 @@ pub fn candidates() -> Vec<PathBuf> {
 extern "C" {
     fn dlopen(filename: *const c_char, flags: c_int) -> *mut c_void;
     fn dlerror() -> *mut c_char;
+    fn dlsym(handle: *mut c_void, symbol: *const c_char) -> *mut c_void;
 }
+
+/// The handle [`load`] got, as an address (0 before a successful load).
+static HANDLE: AtomicUsize = AtomicUsize::new(0);
 const RTLD_NOW: c_int = 0x2;
 const RTLD_GLOBAL: c_int = 0x100;
 
@@ -263,6 +267,7 @@ pub fn load() -> &'static Result<PathBuf, String> {
                 errors.push(msg);
                 continue;
             }
+            HANDLE.store(handle as usize, Ordering::Release);
             return Ok(path);
         }
         Err(format!(
@@ -273,6 +278,73 @@ pub fn load() -> &'static Result<PathBuf, String> {
                 errors.join("; ")
             }
         ))
+    })
+}
+
+/// The LDLᵀ library's process-wide counts of its factorizations (`ffi/ldl/src/counters.rs`),
+/// for measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LdlCounters {
+    /// Factorizations on the dense path.
+    pub dense: u64,
+    /// Factorizations on the sparse path.
+    pub sparse: u64,
+    /// Nanoseconds spent factorizing (`ma27bd_`), both paths.
+    pub nanos: u64,
+    /// Pivots delayed on the sparse path, summed over its factorizations.
+    pub delayed: u64,
+    /// Largest front of any sparse factorization, rows.
+    pub max_front: u64,
+    /// Pivot orders computed from the values (one per structure on the sparse path).
+    pub orders: u64,
+    /// Largest order factorized.
+    pub max_order: u64,
+}
+
+impl LdlCounters {
+    /// Factorizations on either path.
+    pub fn factorizations(&self) -> u64 {
+        self.dense + self.sparse
+    }
+
+    /// The counts since `before` (the largest front and order are not differences).
+    pub fn since(&self, before: &LdlCounters) -> LdlCounters {
+        LdlCounters {
+            dense: self.dense - before.dense,
+            sparse: self.sparse - before.sparse,
+            nanos: self.nanos - before.nanos,
+            delayed: self.delayed - before.delayed,
+            orders: self.orders - before.orders,
+            ..*self
+        }
+    }
+}
+
+/// The counts of the loaded LDLᵀ library, or `None` when it is not loaded (or lacks them).
+pub fn ldl_counters() -> Option<LdlCounters> {
+    let handle = HANDLE.load(Ordering::Acquire);
+    if handle == 0 {
+        return None;
+    }
+    // SAFETY: a handle dlopen returned and that is never closed, and a NUL-terminated name.
+    let f = unsafe { dlsym(handle as *mut c_void, c"effopt_ldl_counters".as_ptr()) };
+    if f.is_null() {
+        return None;
+    }
+    // SAFETY: the symbol is ffi/ldl's `effopt_ldl_counters(out: *mut u64, len: usize) ->
+    // usize`, which writes at most `len` counts.
+    let read: unsafe extern "C" fn(*mut u64, usize) -> usize = unsafe { std::mem::transmute(f) };
+    let mut c = [0u64; 7];
+    // SAFETY: `c` holds 7 writable u64.
+    unsafe { read(c.as_mut_ptr(), c.len()) };
+    Some(LdlCounters {
+        dense: c[0],
+        sparse: c[1],
+        nanos: c[2],
+        delayed: c[3],
+        max_front: c[4],
+        orders: c[5],
+        max_order: c[6],
     })
 }
 

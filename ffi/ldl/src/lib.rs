@@ -9,9 +9,11 @@
 //!
 //! - [`dense`]: the factorization and solve on a packed lower triangle;
 //! - [`sparse`]: a multifrontal factorization with delayed pivots for larger systems;
+//! - [`counters`]: process-wide counts of the factorizations, for measurements;
 //! - [`ma27`]: the four entry points, their arguments and error codes, and the choice of path
 //!   by size.
 
+pub mod counters;
 pub mod dense;
 pub mod ma27;
 pub mod sparse;

@@ -35,6 +35,7 @@ use crate::dense::{self, Inertia};
 use crate::sparse;
 
 mod sparse_path;
+pub use sparse_path::with_matching;
 use sparse_path::{
     factorize_sparse, matching_enabled, refine_order, sparse_analysis, write_analysis,
     PATTERN_ORDER, VALUE_ORDER,
@@ -224,9 +225,10 @@ pub unsafe extern "C" fn ma27ad_(
         let refine = !given && matching_enabled();
         let mark = if refine { PATTERN_ORDER } else { VALUE_ORDER };
         let an = write_analysis(n, &ap, &ai, ikeep, &[], mark);
-        la = nz + an.reals;
+        // The factors and the scale (sparse_path::factorize_sparse).
+        la = nz + an.reals + n;
         liw = HEADER + an.ints;
-        nrladu = an.reals;
+        nrladu = an.reals + n;
         count = an.ops;
     }
     // SAFETY: scalars, the caller's contract.
@@ -298,6 +300,7 @@ pub unsafe extern "C" fn ma27bd_(
         return;
     }
     let (n, nz) = (n as usize, nz as usize);
+    let started = std::time::Instant::now();
     // SAFETY: IKEEP of 3N, the caller's contract.
     let ikeep_all = unsafe { slice::from_raw_parts_mut(ikeep, 3 * n) };
     if ikeep_all[2 * n] == PATTERN_ORDER && valid_order(n, &ikeep_all[..n]) {
@@ -306,12 +309,28 @@ pub unsafe extern "C" fn ma27bd_(
     }
     let ikeep_all: &[Int] = ikeep_all;
     if let Some(an) = sparse_analysis(n, ikeep_all) {
+        let mut delays = (0, 0);
         // SAFETY: the caller's arrays with their sizes, handed on unchanged.
         unsafe {
             factorize_sparse(
-                n, nz, irn, icn, a, la, iw, liw, ikeep_all, &an, maxfrt, cntl, info,
+                n,
+                nz,
+                irn,
+                icn,
+                a,
+                la,
+                iw,
+                liw,
+                ikeep_all,
+                &an,
+                maxfrt,
+                cntl,
+                info,
+                &mut delays,
             )
         };
+        let nanos = started.elapsed().as_nanos() as u64;
+        crate::counters::sparse(n, nanos, delays.0, delays.1);
         return;
     }
     if (liw.max(0) as usize) < liw_needed(n) {
@@ -373,6 +392,7 @@ pub unsafe extern "C" fn ma27bd_(
         zero_tol,
         &mut Vec::with_capacity(n),
     );
+    crate::counters::dense(n, started.elapsed().as_nanos() as u64);
     let rank = n - zero;
     iw[..HEADER].copy_from_slice(&[MAGIC, to_int(n), to_int(nz), to_int(rank), to_int(negative)]);
     for (k, &p) in perm.iter().enumerate() {
@@ -440,16 +460,24 @@ pub unsafe extern "C" fn ma27cd_(
         };
         let (offset, ints) = (iw[2].max(0) as usize, &iw[HEADER..]);
         let reals = ints.get(1).map_or(0, |&r| r.max(0) as usize);
-        if iw[1] as usize != n || (la.max(0) as usize) < offset + reals {
+        if iw[1] as usize != n || (la.max(0) as usize) < offset + reals + n {
             set_info(BAD_HANDLE);
             return;
         }
-        // SAFETY: A(OFFSET+1 : OFFSET+REALS) lies within LA, checked above.
-        let reals = unsafe { slice::from_raw_parts(a.add(offset), reals) };
-        let mut x = rhs.to_vec();
+        // SAFETY: A(OFFSET+1 : OFFSET+REALS+N) lies within LA, checked above.
+        let (reals, scale) = unsafe {
+            (
+                slice::from_raw_parts(a.add(offset), reals),
+                slice::from_raw_parts(a.add(offset + reals), n),
+            )
+        };
+        // The factors are of S M S: M x = b is (S M S) (S⁻¹ x) = S b.
+        let mut x: Vec<f64> = rhs.iter().zip(scale).map(|(b, s)| b * s).collect();
         match sparse::solve(ints, reals, &mut x) {
             Ok(()) => {
-                rhs.copy_from_slice(&x);
+                for ((r, y), s) in rhs.iter_mut().zip(&x).zip(scale) {
+                    *r = y * s;
+                }
                 set_info(0);
             }
             Err(_) => set_info(BAD_HANDLE),

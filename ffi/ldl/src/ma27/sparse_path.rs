@@ -1,6 +1,7 @@
 //! `ma27bd_`'s sparse path: the analysis kept in `IKEEP`, the multifrontal factorization
 //! ([`crate::sparse`]) and the copy of its factors into the caller's `IW` and `A`.
 
+use std::cell::Cell;
 use std::slice;
 
 use super::{to_int, valid_order, Int, BAD_HANDLE, HEADER, MAGIC_SPARSE};
@@ -13,10 +14,26 @@ pub(super) const PATTERN_ORDER: Int = 1;
 /// caller, or kept because `EFFOPT_LDL_MATCHING=0`.
 pub(super) const VALUE_ORDER: Int = 2;
 
-/// Whether the analysis leaves the order to [`refine_order`]: unless the environment variable
-/// `EFFOPT_LDL_MATCHING` is `0` (read at each analysis; for measuring the pattern's order).
+thread_local! {
+    static MATCHING: Cell<Option<bool>> = const { Cell::new(None) };
+}
+
+/// Runs `f` with the order from the values on (`true`) or off for the analyses this thread
+/// makes, whatever `EFFOPT_LDL_MATCHING` says (the tests compare both orders).
+pub fn with_matching<R>(on: bool, f: impl FnOnce() -> R) -> R {
+    let before = MATCHING.with(|c| c.replace(Some(on)));
+    let out = f();
+    MATCHING.with(|c| c.set(before));
+    out
+}
+
+/// Whether the analysis leaves the order to [`refine_order`]: [`with_matching`]'s choice, else
+/// unless the environment variable `EFFOPT_LDL_MATCHING` is `0` (read at each analysis; for
+/// measuring the pattern's order).
 pub(super) fn matching_enabled() -> bool {
-    std::env::var("EFFOPT_LDL_MATCHING").map_or(true, |v| v != "0")
+    MATCHING
+        .with(Cell::get)
+        .unwrap_or_else(|| std::env::var("EFFOPT_LDL_MATCHING").map_or(true, |v| v != "0"))
 }
 
 /// Computes the tree and supernodes of the pattern (`ap`, `ai`: full symmetric CSC of the
@@ -91,6 +108,7 @@ pub(super) unsafe fn refine_order(
         ikeep[v] = to_int(p + 1);
     }
     write_analysis(n, &g.start, &g.neighbour, ikeep, &order.joined, VALUE_ORDER);
+    crate::counters::order();
 }
 
 /// The analysis `ma27ad_` kept in `IKEEP(:,2:3)` for the sparse path, or `None` for the dense
@@ -122,6 +140,8 @@ pub(super) fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysi
 /// `ma27bd_` on the sparse path: factorizes into new arrays, then copies them into `IW` and
 /// `A(NZ+1:)` when they fit, else `INFO(1) = -3` / `-4` with the size needed in `INFO(2)`.
 ///
+/// `delays` gets the delayed pivots and the largest front (zeros when nothing was factorized).
+///
 /// # Safety
 /// As `ma27bd_`; `ikeep` is `IKEEP(1:3N)` and `an` what [`sparse_analysis`] read from it.
 #[allow(clippy::too_many_arguments)]
@@ -139,6 +159,7 @@ pub(super) unsafe fn factorize_sparse(
     maxfrt: *mut Int,
     cntl: *const f64,
     info: &mut [Int],
+    delays: &mut (usize, usize),
 ) {
     if !valid_order(n, &ikeep[..n]) {
         info[0] = BAD_HANDLE;
@@ -160,12 +181,21 @@ pub(super) unsafe fn factorize_sparse(
     };
     let pos = |v: Int| ikeep[v as usize - 1] as usize - 1;
     let ok = |v: Int| v >= 1 && (v as usize) <= n;
-    let entries = irn
+    let in_range = irn
         .iter()
         .zip(icn)
         .zip(values)
         .filter(|((&r, &c), _)| ok(r) && ok(c))
-        .map(|((&r, &c), &v)| (pos(r), pos(c), v));
+        .map(|((&r, &c), &v)| (r as usize - 1, c as usize - 1, v));
+    // The matrix factorized is S M S (sparse::scaling); the scale is kept after the factors.
+    let scale = sparse::scaling::equilibrate(n, in_range.clone());
+    let entries = in_range.map(|(r, c, v)| {
+        (
+            pos(r as Int + 1),
+            pos(c as Int + 1),
+            v * scale[r] * scale[c],
+        )
+    });
     let out_of_range = irn
         .iter()
         .zip(icn)
@@ -180,7 +210,8 @@ pub(super) unsafe fn factorize_sparse(
     // accuracy), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
     let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
-    let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len());
+    *delays = (inertia.delayed, inertia.max_front);
+    let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len() + n);
     if (liw.max(0) as usize) < need_iw {
         info[0] = -3;
         info[1] = to_int(need_iw);
@@ -196,10 +227,12 @@ pub(super) unsafe fn factorize_sparse(
     let (iw, stored) = unsafe {
         (
             slice::from_raw_parts_mut(iw, need_iw),
-            slice::from_raw_parts_mut(a.add(nz), factors.reals.len()),
+            slice::from_raw_parts_mut(a.add(nz), factors.reals.len() + n),
         )
     };
+    let (stored, stored_scale) = stored.split_at_mut(factors.reals.len());
     stored.copy_from_slice(&factors.reals);
+    stored_scale.copy_from_slice(&scale);
     let rank = n - inertia.zero;
     iw[..HEADER].copy_from_slice(&[
         MAGIC_SPARSE,
@@ -220,4 +253,6 @@ pub(super) unsafe fn factorize_sparse(
     }
     info[13] = to_int(inertia.two_by_two);
     info[14] = to_int(inertia.negative);
+    // Not an MA27 field (MA27 leaves INFO(16:20) unused): the delayed pivots.
+    info[15] = to_int(inertia.delayed);
 }

@@ -25,6 +25,7 @@ pub const NONE: usize = usize::MAX;
 use crate::dense::{PIVOT_1X1, PIVOT_2X2_FIRST, PIVOT_2X2_SECOND, PIVOT_ZERO};
 
 pub mod ordering;
+pub mod scaling;
 mod solve;
 pub use solve::{solve, Malformed};
 

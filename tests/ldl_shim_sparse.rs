@@ -1,0 +1,177 @@
+//! The sparse path of `ffi/ldl` (multifrontal, delayed pivots, the order from the values) on
+//! matrices sent to it whatever their size: inertia of scattered blocks and of KKT matrices,
+//! and the order that pairs zero-diagonal rows keeping the delays bounded on Ipopt-shaped
+//! augmented systems.
+
+mod ldl_support;
+
+use hsl::ma27::{with_dense_max, with_matching};
+use hsl::Int;
+use ldl_support::*;
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The sparse path: a block-diagonal matrix of random blocks of known inertia, in a random
+    /// order (so fronts, supernodes and delays vary).
+    #[test]
+    fn sparse_path_inertia_of_scattered_blocks(
+        sizes in proptest::collection::vec(1usize..6, 1..10), seed in any::<u64>()
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n: usize = sizes.iter().sum();
+        let mut m = vec![vec![0.0; n]; n];
+        let (mut at, mut neg) = (0, 0);
+        for &k in &sizes {
+            let eig: Vec<f64> = (0..k)
+                .map(|_| if rng.random_range(0.0..1.0) < 0.5 { neg += 1; -1.0 } else { 1.0 }
+                    * rng.random_range(0.1..10.0))
+                .collect();
+            let b = random_symmetric(&eig, &mut rng);
+            for i in 0..k {
+                for j in 0..k {
+                    m[at + i][at + j] = b[i][j];
+                }
+            }
+            at += k;
+        }
+        let m = permuted(&m, &shuffled(n, &mut rng));
+        let (flag, negative, res) = sparse_solve(&m, &mut rng);
+        prop_assert_eq!(flag, 0);
+        prop_assert_eq!(negative as usize, neg);
+        prop_assert!(res < 1e-10, "residual {}", res);
+    }
+
+    /// The sparse path on KKT matrices [H Jᵀ; J 0] (H tridiagonal, diagonally dominant; J
+    /// sparse of full row rank) in a random order: exactly m negative eigenvalues, though the
+    /// zero diagonal forces delayed and 2 × 2 pivots.
+    #[test]
+    fn sparse_path_inertia_of_kkt_matrices(
+        nx in 2usize..40, frac in 0.1f64..1.0, seed in any::<u64>()
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mc = ((nx as f64 * frac) as usize).clamp(1, nx);
+        let n = nx + mc;
+        let mut k = vec![vec![0.0; n]; n];
+        for i in 0..nx {
+            k[i][i] = 3.0 + rng.random_range(0.0..1.0);
+            if i + 1 < nx {
+                let v = rng.random_range(-1.0..1.0);
+                k[i][i + 1] = v;
+                k[i + 1][i] = v;
+            }
+        }
+        // Row r of J has its own column cols[r] (full row rank) and maybe entries in columns
+        // no row owns.
+        let cols = shuffled(nx, &mut rng);
+        for r in 0..mc {
+            let v = rng.random_range(0.5..2.0);
+            k[nx + r][cols[r]] = v;
+            k[cols[r]][nx + r] = v;
+            for &c in &cols[mc..] {
+                if rng.random_range(0.0..1.0) < 0.2 {
+                    let v = rng.random_range(-1.0..1.0);
+                    k[nx + r][c] = v;
+                    k[c][nx + r] = v;
+                }
+            }
+        }
+        let k = permuted(&k, &shuffled(n, &mut rng));
+        let (flag, negative, res) = sparse_solve(&k, &mut rng);
+        prop_assert_eq!(flag, 0);
+        prop_assert_eq!(negative as usize, mc);
+        prop_assert!(res < 1e-9, "residual {}", res);
+    }
+}
+
+/// Ipopt's augmented system in its own block order (x, s, c, d):
+/// `[W 0 Jcᵀ Jdᵀ; 0 Σs 0 -I; Jc 0 -δ 0; Jd -I 0 -δ]` with `W` (tridiagonal, diagonally dominant,
+/// diagonal from 1e-3 to 10) and `Σs` positive definite, `Jc`, `Jd` sparse of full row rank
+/// (each row owns a column of x) and `δ` the constraint rows' diagonal (0 unless Ipopt
+/// regularizes). Its inertia is `nx + md` positive, `mc + md` negative.
+fn ipopt_kkt(nx: usize, mc: usize, md: usize, delta: f64, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+    let n = nx + md + mc + md;
+    let mut k = vec![vec![0.0; n]; n];
+    let mut set = |k: &mut Vec<Vec<f64>>, i: usize, j: usize, v: f64| {
+        k[i][j] = v;
+        k[j][i] = v;
+    };
+    for i in 0..nx {
+        set(&mut k, i, i, 10f64.powf(rng.random_range(-3.0..1.0)) + 0.0);
+        if i + 1 < nx {
+            let v = rng.random_range(-1.0..1.0) * 1e-4;
+            set(&mut k, i, i + 1, v);
+        }
+    }
+    for s in 0..md {
+        set(
+            &mut k,
+            nx + s,
+            nx + s,
+            10f64.powf(rng.random_range(-2.0..2.0)),
+        );
+    }
+    let cols = shuffled(nx, rng);
+    for r in 0..mc + md {
+        let row = nx + md + r;
+        set(&mut k, row, row, -delta);
+        set(&mut k, row, cols[r], rng.random_range(0.5..2.0));
+        for _ in 0..3 {
+            let c = rng.random_range(0..nx);
+            if c != cols[r] {
+                set(&mut k, row, c, rng.random_range(-1.0..1.0));
+            }
+        }
+        if r >= mc {
+            set(&mut k, row, nx + (r - mc), -1.0);
+        }
+    }
+    k
+}
+
+/// Factorizes on the sparse path with the order from the values on or off: the flag, the
+/// negative eigenvalues, the delayed pivots (INFO(16)) and the solve's residual.
+fn kkt_factor(m: &[Vec<f64>], matching: bool, rng: &mut ChaCha8Rng) -> (Int, Int, Int, f64) {
+    with_dense_max(0, || {
+        with_matching(matching, || {
+            let t = Triplets::lower_of(m);
+            let mut s = Ma27::analyse(&t, 1.0);
+            let flag = s.factor(&t);
+            assert_eq!(
+                s.ikeep[2 * t.n],
+                2,
+                "the order is final after a factorization"
+            );
+            let b: Vec<f64> = (0..t.n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut x = b.clone();
+            assert_eq!(s.solve(t.n, &mut x), 0);
+            (flag, s.info[14], s.info[15], residual(m, &x, &b))
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Ipopt-shaped KKT matrices: the order from the values keeps the exact inertia and an
+    /// accurate solve, and delays at most a tenth of the rows.
+    #[test]
+    fn matched_order_on_ipopt_kkt_matrices(
+        nx in 10usize..60, frac_c in 0.0f64..0.5, frac_d in 0.0f64..0.5, seed in any::<u64>()
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (mc, md) = ((nx as f64 * frac_c) as usize, (nx as f64 * frac_d) as usize);
+        let k = ipopt_kkt(nx, mc, md, 0.0, &mut rng);
+        let n = k.len();
+        let (flag, negative, delayed, res) = kkt_factor(&k, true, &mut rng);
+        prop_assert_eq!(flag, 0);
+        prop_assert_eq!(negative as usize, mc + md);
+        prop_assert!(res < 1e-8, "residual {}", res);
+        prop_assert!(delayed as usize <= n / 10, "{} delays for {} rows", delayed, n);
+    }
+}
