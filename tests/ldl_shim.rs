@@ -7,8 +7,7 @@
 mod ldl_support;
 
 use assert_cmd::Command;
-use hsl::ma27::with_dense_max;
-use hsl::{ma27ad_, Int};
+use hsl::{ma27ad_, ma27id_, Int};
 use ldl_support::*;
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};

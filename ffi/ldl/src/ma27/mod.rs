@@ -220,8 +220,8 @@ pub unsafe extern "C" fn ma27ad_(
     );
     if n > dense_max() {
         // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2:3).
-        // An order of ours is replaced at the first factorization by one that uses the values
-        // (sparse_path::refine_order); a given one, or any with EFFOPT_LDL_MATCHING=0, is kept.
+        // With EFFOPT_LDL_MATCHING=1 an order of ours is replaced at the first factorization by
+        // one that uses the values (sparse_path::refine_order); a given one is always kept.
         let refine = !given && matching_enabled();
         let mark = if refine { PATTERN_ORDER } else { VALUE_ORDER };
         let an = write_analysis(n, &ap, &ai, ikeep, &[], mark);

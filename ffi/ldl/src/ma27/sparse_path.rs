@@ -28,12 +28,14 @@ pub fn with_matching<R>(on: bool, f: impl FnOnce() -> R) -> R {
 }
 
 /// Whether the analysis leaves the order to [`refine_order`]: [`with_matching`]'s choice, else
-/// unless the environment variable `EFFOPT_LDL_MATCHING` is `0` (read at each analysis; for
-/// measuring the pattern's order).
+/// only when the environment variable `EFFOPT_LDL_MATCHING` is `1` (read at each analysis).
+/// Off by default: measured on the square slide (docs/benchmarks.md), once the matrix is
+/// scaled the pattern's order delays fewer pivots over a whole solve than an order fixed from
+/// the values of its first matrix.
 pub(super) fn matching_enabled() -> bool {
     MATCHING
         .with(Cell::get)
-        .unwrap_or_else(|| std::env::var("EFFOPT_LDL_MATCHING").map_or(true, |v| v != "0"))
+        .unwrap_or_else(|| std::env::var("EFFOPT_LDL_MATCHING").is_ok_and(|v| v == "1"))
 }
 
 /// Computes the tree and supernodes of the pattern (`ap`, `ai`: full symmetric CSC of the
