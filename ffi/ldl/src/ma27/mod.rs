@@ -27,6 +27,11 @@
 //! - The definite case (`CNTL(1) <= 0`, `INFO(1) = -5, -6, 2`) is not implemented: such a call
 //!   still pivots as for an indefinite matrix.
 //! - `INFO(1) = -8` (not an MA27 code) reports `IKEEP` or `IW` not holding this routine's data.
+//! - Above [`DENSE_MAX_ROWS`] rows the sparse path ([`crate::sparse`]) factorizes the matrix
+//!   scaled by a symmetric equilibration (the inertia is the same), writes the delayed pivots
+//!   in `INFO(16)`, and, only with `EFFOPT_LDL_MATCHING=1`, rewrites `IKEEP` at the first
+//!   `ma27bd_` after the analysis with an order computed from the values (MA27 leaves `IKEEP`
+//!   unchanged; Ipopt owns the array and does not read it).
 
 use std::cell::Cell;
 use std::slice;
