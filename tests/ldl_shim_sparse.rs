@@ -121,13 +121,13 @@ fn ipopt_kkt(
         );
     }
     let cols = shuffled(nx, rng);
-    for r in 0..mc + md {
+    for (r, &own) in cols.iter().enumerate().take(mc + md) {
         let row = nx + md + r;
         set(&mut k, row, row, -delta);
-        set(&mut k, row, cols[r], rng.random_range(0.5..2.0));
+        set(&mut k, row, own, rng.random_range(0.5..2.0));
         for _ in 0..3 {
             let c = rng.random_range(0..nx);
-            if c != cols[r] {
+            if c != own {
                 set(&mut k, row, c, rng.random_range(-1.0..1.0));
             }
         }

@@ -86,8 +86,10 @@ impl std::str::FromStr for Choice {
     }
 }
 
-/// Largest KKT system (rows) [`Choice::Auto`] gives the LDLᵀ: its space and time grow as n²
-/// and up to n³ where MUMPS's grow with the fill; see docs/benchmarks.md for the crossover.
+/// Largest KKT system (rows) [`Choice::Auto`] gives the LDLᵀ. Chosen when the LDLᵀ above 300
+/// rows was slower than MUMPS; its scaled sparse path has since measured faster per iteration
+/// up to 2104 rows (N_t = 100) and larger systems are not measured yet (docs/benchmarks.md), so
+/// the limit is kept.
 pub const AUTO_MAX_ROWS: usize = 1000;
 
 static DEFAULT: AtomicU8 = AtomicU8::new(0);
