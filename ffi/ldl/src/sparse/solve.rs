@@ -8,7 +8,7 @@ use crate::dense::{PIVOT_1X1, PIVOT_2X2_FIRST, PIVOT_2X2_SECOND, PIVOT_ZERO};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Malformed;
 
-/// Solves `M x = b` in place in `x` (variables' order) with factors from [`factorize`].
+/// Solves `M x = b` in place in `x` (variables' order) with factors from [`super::factorize`].
 /// Components of zero pivots get zero.
 pub fn solve(ints: &[i32], reals: &[f64], x: &mut [f64]) -> Result<(), Malformed> {
     let n = x.len();
