@@ -27,6 +27,11 @@
 //! - The definite case (`CNTL(1) <= 0`, `INFO(1) = -5, -6, 2`) is not implemented: such a call
 //!   still pivots as for an indefinite matrix.
 //! - `INFO(1) = -8` (not an MA27 code) reports `IKEEP` or `IW` not holding this routine's data.
+//! - Above [`DENSE_MAX_ROWS`] rows the sparse path ([`crate::sparse`]) factorizes the matrix
+//!   scaled by a symmetric equilibration (the inertia is the same), writes the delayed pivots
+//!   in `INFO(16)`, and, only with `EFFOPT_LDL_MATCHING=1`, rewrites `IKEEP` at the first
+//!   `ma27bd_` after the analysis with an order computed from the values (MA27 leaves `IKEEP`
+//!   unchanged; Ipopt owns the array and does not read it).
 
 use std::cell::Cell;
 use std::slice;
@@ -35,7 +40,11 @@ use crate::dense::{self, Inertia};
 use crate::sparse;
 
 mod sparse_path;
-use sparse_path::{factorize_sparse, sparse_analysis};
+pub use sparse_path::with_matching;
+use sparse_path::{
+    factorize_sparse, matching_enabled, refine_order, sparse_analysis, write_analysis,
+    PATTERN_ORDER, VALUE_ORDER,
+};
 
 /// Largest order the dense path factorizes; larger systems take [`crate::sparse`]. The dense
 /// path measured 2.8x faster than MUMPS per iteration at 184 rows and 25x slower at 1982,
@@ -215,26 +224,16 @@ pub unsafe extern "C" fn ma27ad_(
         (n as f64).powi(3) / 3.0,
     );
     if n > dense_max() {
-        // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2)
-        // (parent position + 1, 0 for a root) and IKEEP(:,3) (1 where a supernode starts;
-        // IKEEP(1,3) = 1 marks the sparse path, the dense path leaves it 0).
-        let mut adj = vec![Vec::new(); n];
-        for v in 0..n {
-            let pv = ikeep[v] as usize - 1;
-            adj[pv].extend(ai[ap[v]..ap[v + 1]].iter().map(|&w| ikeep[w] as usize - 1));
-        }
-        let an = sparse::analyse(&adj);
-        for k in 0..n {
-            ikeep[n + k] = if an.parent[k] == sparse::NONE {
-                0
-            } else {
-                to_int(an.parent[k] + 1)
-            };
-            ikeep[2 * n + k] = Int::from(an.starts[k]);
-        }
-        la = nz + an.reals;
+        // The sparse path: the tree and supernodes of the ordered pattern, kept in IKEEP(:,2:3).
+        // With EFFOPT_LDL_MATCHING=1 an order of ours is replaced at the first factorization by
+        // one that uses the values (sparse_path::refine_order); a given one is always kept.
+        let refine = !given && matching_enabled();
+        let mark = if refine { PATTERN_ORDER } else { VALUE_ORDER };
+        let an = write_analysis(n, &ap, &ai, ikeep, &[], mark);
+        // The factors and the scale (sparse_path::factorize_sparse).
+        la = nz + an.reals + n;
         liw = HEADER + an.ints;
-        nrladu = an.reals;
+        nrladu = an.reals + n;
         count = an.ops;
     }
     // SAFETY: scalars, the caller's contract.
@@ -283,7 +282,7 @@ pub unsafe extern "C" fn ma27bd_(
     la: *const Int,
     iw: *mut Int,
     liw: *const Int,
-    ikeep: *const Int,
+    ikeep: *mut Int,
     _nsteps: *const Int,
     maxfrt: *mut Int,
     _iw1: *mut Int,
@@ -306,15 +305,37 @@ pub unsafe extern "C" fn ma27bd_(
         return;
     }
     let (n, nz) = (n as usize, nz as usize);
+    let started = std::time::Instant::now();
     // SAFETY: IKEEP of 3N, the caller's contract.
-    let ikeep_all = unsafe { slice::from_raw_parts(ikeep, 3 * n) };
+    let ikeep_all = unsafe { slice::from_raw_parts_mut(ikeep, 3 * n) };
+    if ikeep_all[2 * n] == PATTERN_ORDER && valid_order(n, &ikeep_all[..n]) {
+        // SAFETY: IRN, ICN of NZ and A of LA, the caller's contract.
+        unsafe { refine_order(n, nz, irn, icn, a, la, ikeep_all) };
+    }
+    let ikeep_all: &[Int] = ikeep_all;
     if let Some(an) = sparse_analysis(n, ikeep_all) {
+        let mut delays = (0, 0);
         // SAFETY: the caller's arrays with their sizes, handed on unchanged.
         unsafe {
             factorize_sparse(
-                n, nz, irn, icn, a, la, iw, liw, ikeep_all, &an, maxfrt, cntl, info,
+                n,
+                nz,
+                irn,
+                icn,
+                a,
+                la,
+                iw,
+                liw,
+                ikeep_all,
+                &an,
+                maxfrt,
+                cntl,
+                info,
+                &mut delays,
             )
         };
+        let nanos = started.elapsed().as_nanos() as u64;
+        crate::counters::sparse(n, nanos, delays.0, delays.1);
         return;
     }
     if (liw.max(0) as usize) < liw_needed(n) {
@@ -335,7 +356,7 @@ pub unsafe extern "C" fn ma27bd_(
             slice::from_raw_parts(icn, nz),
             slice::from_raw_parts_mut(a, la as usize),
             slice::from_raw_parts_mut(iw, liw as usize),
-            slice::from_raw_parts(ikeep, n),
+            &ikeep_all[..n],
             (*cntl.add(2)).max(0.0),
         )
     };
@@ -376,6 +397,7 @@ pub unsafe extern "C" fn ma27bd_(
         zero_tol,
         &mut Vec::with_capacity(n),
     );
+    crate::counters::dense(n, started.elapsed().as_nanos() as u64);
     let rank = n - zero;
     iw[..HEADER].copy_from_slice(&[MAGIC, to_int(n), to_int(nz), to_int(rank), to_int(negative)]);
     for (k, &p) in perm.iter().enumerate() {
@@ -443,16 +465,24 @@ pub unsafe extern "C" fn ma27cd_(
         };
         let (offset, ints) = (iw[2].max(0) as usize, &iw[HEADER..]);
         let reals = ints.get(1).map_or(0, |&r| r.max(0) as usize);
-        if iw[1] as usize != n || (la.max(0) as usize) < offset + reals {
+        if iw[1] as usize != n || (la.max(0) as usize) < offset + reals + n {
             set_info(BAD_HANDLE);
             return;
         }
-        // SAFETY: A(OFFSET+1 : OFFSET+REALS) lies within LA, checked above.
-        let reals = unsafe { slice::from_raw_parts(a.add(offset), reals) };
-        let mut x = rhs.to_vec();
+        // SAFETY: A(OFFSET+1 : OFFSET+REALS+N) lies within LA, checked above.
+        let (reals, scale) = unsafe {
+            (
+                slice::from_raw_parts(a.add(offset), reals),
+                slice::from_raw_parts(a.add(offset + reals), n),
+            )
+        };
+        // The factors are of S M S: M x = b is (S M S) (S⁻¹ x) = S b.
+        let mut x: Vec<f64> = rhs.iter().zip(scale).map(|(b, s)| b * s).collect();
         match sparse::solve(ints, reals, &mut x) {
             Ok(()) => {
-                rhs.copy_from_slice(&x);
+                for ((r, y), s) in rhs.iter_mut().zip(&x).zip(scale) {
+                    *r = y * s;
+                }
                 set_info(0);
             }
             Err(_) => set_info(BAD_HANDLE),

@@ -1,15 +1,122 @@
 //! `ma27bd_`'s sparse path: the analysis kept in `IKEEP`, the multifrontal factorization
 //! ([`crate::sparse`]) and the copy of its factors into the caller's `IW` and `A`.
 
+use std::cell::Cell;
 use std::slice;
 
 use super::{to_int, valid_order, Int, BAD_HANDLE, HEADER, MAGIC_SPARSE};
-use crate::sparse;
+use crate::sparse::{self, ordering};
+
+/// `IKEEP(1,3)` of the sparse path when the order is AMD's of the pattern, to be replaced at
+/// the first factorization by one that uses the values ([`refine_order`]).
+pub(super) const PATTERN_ORDER: Int = 1;
+/// `IKEEP(1,3)` of the sparse path when the order is final: from the values, given by the
+/// caller, or kept because `EFFOPT_LDL_MATCHING=0`.
+pub(super) const VALUE_ORDER: Int = 2;
+
+thread_local! {
+    static MATCHING: Cell<Option<bool>> = const { Cell::new(None) };
+}
+
+/// Runs `f` with the order from the values on (`true`) or off for the analyses this thread
+/// makes, whatever `EFFOPT_LDL_MATCHING` says (the tests compare both orders).
+pub fn with_matching<R>(on: bool, f: impl FnOnce() -> R) -> R {
+    let before = MATCHING.with(|c| c.replace(Some(on)));
+    let out = f();
+    MATCHING.with(|c| c.set(before));
+    out
+}
+
+/// Whether the analysis leaves the order to [`refine_order`]: [`with_matching`]'s choice, else
+/// only when the environment variable `EFFOPT_LDL_MATCHING` is `1` (read at each analysis).
+/// Off by default: measured on the square slide (docs/benchmarks.md), once the matrix is
+/// scaled the pattern's order delays fewer pivots over a whole solve than an order fixed from
+/// the values of its first matrix.
+pub(super) fn matching_enabled() -> bool {
+    MATCHING
+        .with(Cell::get)
+        .unwrap_or_else(|| std::env::var("EFFOPT_LDL_MATCHING").is_ok_and(|v| v == "1"))
+}
+
+/// Computes the tree and supernodes of the pattern (`ap`, `ai`: full symmetric CSC of the
+/// variables, no diagonal) in the order `IKEEP(:,1)`, with the pairs `joined` (by position;
+/// may be empty), and keeps them in `IKEEP(:,2)` (parent position + 1, 0 for a root) and
+/// `IKEEP(:,3)` (1 where a supernode starts; `IKEEP(1,3) = mark` marks the sparse path).
+pub(super) fn write_analysis(
+    n: usize,
+    ap: &[usize],
+    ai: &[usize],
+    ikeep: &mut [Int],
+    joined: &[bool],
+    mark: Int,
+) -> sparse::Analysis {
+    let mut adj = vec![Vec::new(); n];
+    for v in 0..n {
+        let pv = ikeep[v] as usize - 1;
+        adj[pv].extend(ai[ap[v]..ap[v + 1]].iter().map(|&w| ikeep[w] as usize - 1));
+    }
+    let an = sparse::analyse(&adj, joined);
+    for k in 0..n {
+        ikeep[n + k] = if an.parent[k] == sparse::NONE {
+            0
+        } else {
+            to_int(an.parent[k] + 1)
+        };
+        ikeep[2 * n + k] = Int::from(an.starts[k]);
+    }
+    ikeep[2 * n] = mark;
+    an
+}
+
+/// Replaces the pattern's order in `IKEEP` by [`ordering::matched_order`] of the values in
+/// `A(1:NZ)` and its analysis, marked final: Ipopt calls `ma27ad_` once per structure and
+/// `ma27bd_` for each matrix of that structure, so the order chosen at the first matrix is
+/// kept for the later ones (whose pivots the threshold tests still check). Nothing is done
+/// when `LA < NZ` (`ma27bd_` then reports `-4`).
+///
+/// # Safety
+/// As `ma27bd_`: `IRN`, `ICN` of `NZ`, `A` of `LA`; `ikeep` is `IKEEP(1:3N)`.
+pub(super) unsafe fn refine_order(
+    n: usize,
+    nz: usize,
+    irn: *const Int,
+    icn: *const Int,
+    a: *const f64,
+    la: Int,
+    ikeep: &mut [Int],
+) {
+    if (la.max(0) as usize) < nz {
+        return;
+    }
+    // SAFETY: IRN, ICN and A(1:NZ) of NZ (LA >= NZ checked), the caller's contract.
+    let (irn, icn, values) = unsafe {
+        (
+            slice::from_raw_parts(irn, nz),
+            slice::from_raw_parts(icn, nz),
+            slice::from_raw_parts(a, nz),
+        )
+    };
+    let ok = |v: Int| v >= 1 && (v as usize) <= n;
+    let entries = irn
+        .iter()
+        .zip(icn)
+        .zip(values)
+        .filter(|((&r, &c), _)| ok(r) && ok(c))
+        .map(|((&r, &c), &v)| (r as usize - 1, c as usize - 1, v));
+    let g = ordering::Graph::new(n, entries);
+    let mate = ordering::match_small_diagonals(&g);
+    let order = ordering::matched_order(&g, &mate);
+    for (v, &p) in order.position.iter().enumerate() {
+        ikeep[v] = to_int(p + 1);
+    }
+    write_analysis(n, &g.start, &g.neighbour, ikeep, &order.joined, VALUE_ORDER);
+    crate::counters::order();
+}
 
 /// The analysis `ma27ad_` kept in `IKEEP(:,2:3)` for the sparse path, or `None` for the dense
 /// path or when it is not well formed.
 pub(super) fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysis> {
-    if ikeep[2 * n] != 1 {
+    if ikeep[2 * n] != PATTERN_ORDER && ikeep[2 * n] != VALUE_ORDER {
         return None;
     }
     let mut parent = Vec::with_capacity(n);
@@ -20,7 +127,8 @@ pub(super) fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysi
             _ => return None,
         }
     }
-    let starts = ikeep[2 * n..3 * n].iter().map(|&s| s == 1).collect();
+    let mut starts: Vec<bool> = ikeep[2 * n..3 * n].iter().map(|&s| s == 1).collect();
+    starts[0] = true;
     Some(sparse::Analysis {
         parent,
         starts,
@@ -33,6 +141,8 @@ pub(super) fn sparse_analysis(n: usize, ikeep: &[Int]) -> Option<sparse::Analysi
 
 /// `ma27bd_` on the sparse path: factorizes into new arrays, then copies them into `IW` and
 /// `A(NZ+1:)` when they fit, else `INFO(1) = -3` / `-4` with the size needed in `INFO(2)`.
+///
+/// `delays` gets the delayed pivots and the largest front (zeros when nothing was factorized).
 ///
 /// # Safety
 /// As `ma27bd_`; `ikeep` is `IKEEP(1:3N)` and `an` what [`sparse_analysis`] read from it.
@@ -51,6 +161,7 @@ pub(super) unsafe fn factorize_sparse(
     maxfrt: *mut Int,
     cntl: *const f64,
     info: &mut [Int],
+    delays: &mut (usize, usize),
 ) {
     if !valid_order(n, &ikeep[..n]) {
         info[0] = BAD_HANDLE;
@@ -72,12 +183,21 @@ pub(super) unsafe fn factorize_sparse(
     };
     let pos = |v: Int| ikeep[v as usize - 1] as usize - 1;
     let ok = |v: Int| v >= 1 && (v as usize) <= n;
-    let entries = irn
+    let in_range = irn
         .iter()
         .zip(icn)
         .zip(values)
         .filter(|((&r, &c), _)| ok(r) && ok(c))
-        .map(|((&r, &c), &v)| (pos(r), pos(c), v));
+        .map(|((&r, &c), &v)| (r as usize - 1, c as usize - 1, v));
+    // The matrix factorized is S M S (sparse::scaling); the scale is kept after the factors.
+    let scale = sparse::scaling::equilibrate(n, in_range.clone());
+    let entries = in_range.map(|(r, c, v)| {
+        (
+            pos(r as Int + 1),
+            pos(c as Int + 1),
+            v * scale[r] * scale[c],
+        )
+    });
     let out_of_range = irn
         .iter()
         .zip(icn)
@@ -92,7 +212,8 @@ pub(super) unsafe fn factorize_sparse(
     // accuracy), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
     let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
-    let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len());
+    *delays = (inertia.delayed, inertia.max_front);
+    let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len() + n);
     if (liw.max(0) as usize) < need_iw {
         info[0] = -3;
         info[1] = to_int(need_iw);
@@ -108,10 +229,12 @@ pub(super) unsafe fn factorize_sparse(
     let (iw, stored) = unsafe {
         (
             slice::from_raw_parts_mut(iw, need_iw),
-            slice::from_raw_parts_mut(a.add(nz), factors.reals.len()),
+            slice::from_raw_parts_mut(a.add(nz), factors.reals.len() + n),
         )
     };
+    let (stored, stored_scale) = stored.split_at_mut(factors.reals.len());
     stored.copy_from_slice(&factors.reals);
+    stored_scale.copy_from_slice(&scale);
     let rank = n - inertia.zero;
     iw[..HEADER].copy_from_slice(&[
         MAGIC_SPARSE,
@@ -132,4 +255,6 @@ pub(super) unsafe fn factorize_sparse(
     }
     info[13] = to_int(inertia.two_by_two);
     info[14] = to_int(inertia.negative);
+    // Not an MA27 field (MA27 leaves INFO(16:20) unused): the delayed pivots.
+    info[15] = to_int(inertia.delayed);
 }
