@@ -28,6 +28,7 @@
 //! and keeps them ([`plan`], a small process-wide cache).
 
 mod assign;
+pub mod rounds;
 mod screen;
 
 pub use assign::{assign, assignment_rng, recorded, resolve, resolve_recorded, Strategy};
@@ -41,9 +42,12 @@ use crate::grasp::qp::QpSettings;
 /// Settings of the candidate screen and of the drawing of assignments.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AutoSettings {
-    /// Jaw orientations of the screen, evenly spaced over the full turn. Default `72` (5
-    /// degrees).
+    /// Jaw orientations of the screen's grid, evenly spaced over the full turn. Default `24`
+    /// (15 degrees).
     pub orientations: usize,
+    /// Halvings of the grid step around each candidate's best grid orientation (two QPs
+    /// each, one step either side). Default `3`: the best orientation to within 1.9 degrees.
+    pub refinements: usize,
     /// Candidates kept per object. Default `8`.
     pub keep: usize,
     /// How each run draws its assignment. Default [`Strategy::Best`] (docs/auto-contacts.md:
@@ -56,7 +60,8 @@ pub struct AutoSettings {
 impl Default for AutoSettings {
     fn default() -> Self {
         Self {
-            orientations: 72,
+            orientations: 24,
+            refinements: 3,
             keep: 8,
             strategy: Strategy::Best,
             qp: QpSettings::default(),
@@ -144,6 +149,7 @@ fn plan_key(problem: &GraspProblem, settings: &AutoSettings) -> String {
             problem.wrench,
             problem.torque_robust,
             settings.orientations,
+            settings.refinements,
             settings.keep,
             &settings.qp
         )

@@ -162,7 +162,17 @@ pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> 
     found
 }
 
-/// The best grasp metric of `contacts` over the orientations `which` of `thetas`, and where.
+/// Whether every contact of `contacts` is reachable by its jaw at orientation `theta`.
+fn all_reachable(o: &GraspObject, contacts: &[EdgeContact], theta: f64) -> bool {
+    let axis = Vector2::new(theta.cos(), theta.sin());
+    contacts
+        .iter()
+        .all(|c| reachable(o, c.edge, c.t, axis * c.jaw.closing_sign()))
+}
+
+/// The best grasp metric of `contacts` over the orientations `which` of `thetas`, refined
+/// around the best one ([`AutoSettings::refinements`] halvings of the grid step, each trying
+/// one step either side where every contact stays reachable), and where.
 fn screen(
     problem: &GraspProblem,
     o: &GraspObject,
@@ -185,25 +195,44 @@ fn screen(
     } else {
         vec![mk(Preload::Fixed(problem.preload), problem.wrench)?]
     };
-    let mut best: Option<(f64, f64)> = None;
-    for &i in which {
-        let theta = thetas[i];
+    // The summed metric at `theta` (the NLP's cost sums the torque-robust pair), `None` where
+    // a QP is infeasible.
+    let mut metric = |theta: f64| -> Option<f64> {
         let mut total = 0.0;
-        let mut ok = true;
         for q in &mut qps {
             match q.grasp_metric(theta, &t) {
                 Ok(m) if m.is_finite() => total += m,
-                _ => {
-                    ok = false;
-                    break;
+                _ => return None,
+            }
+        }
+        Some(total)
+    };
+    let mut best: Option<(f64, f64)> = None;
+    for &i in which {
+        let theta = thetas[i];
+        if let Some(total) = metric(theta) {
+            if best.is_none_or(|(b, _)| total < b) {
+                best = Some((total, theta));
+            }
+        }
+    }
+    let (mut value, mut theta) = best?;
+    let mut step = TAU / thetas.len().max(1) as f64;
+    for _ in 0..settings.refinements {
+        step *= 0.5;
+        let centre = theta;
+        for trial in [centre - step, centre + step] {
+            if !all_reachable(&object, contacts, trial) {
+                continue;
+            }
+            if let Some(total) = metric(trial) {
+                if total < value {
+                    (value, theta) = (total, trial);
                 }
             }
         }
-        if ok && best.is_none_or(|(b, _)| total < b) {
-            best = Some((total, theta));
-        }
     }
-    best
+    Some((value, theta))
 }
 
 #[cfg(test)]

@@ -35,8 +35,10 @@
 mod run;
 mod start;
 
-pub use run::{point_status, run, run_isolated, run_with_terms, solver_options, termination};
-pub use start::{make_start, orientation_diagnosis, run_rng, Start};
+pub use run::{
+    point_status, run, run_assigned, run_isolated, run_with_terms, solver_options, termination,
+};
+pub use start::{make_start, make_start_from, orientation_diagnosis, run_rng, Start, StartHint};
 
 use serde::{Deserialize, Serialize};
 

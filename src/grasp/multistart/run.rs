@@ -6,7 +6,8 @@
 
 use std::time::Instant;
 
-use super::{make_start, MultistartSettings, RunOutcome, StartReport};
+use super::start::{make_start_from, StartHint};
+use super::{MultistartSettings, RunOutcome, StartReport};
 use crate::grasp::auto;
 use crate::grasp::config::ObjectGrasp;
 use crate::grasp::cost::{file_cost_terms, PlacementCost};
@@ -58,7 +59,7 @@ pub fn run_with_terms(
     terms: Vec<Box<dyn PlacementCost>>,
 ) -> RunOutcome {
     let scale = Scale::of(problem);
-    let mut internal = scale.to_internal(problem);
+    let internal = scale.to_internal(problem);
     // Auto mode: this run's assignment of contacts, drawn from the objects' candidates.
     if internal.objects.iter().any(|o| o.auto.is_some()) {
         let plan = auto::plan(&internal, &settings.auto);
@@ -69,25 +70,92 @@ pub fn run_with_terms(
             };
         }
         let choice = auto::assign(&plan, problem.seed, run, settings.auto.strategy);
-        internal = auto::resolve(&internal, &plan, &choice);
+        return run_assigned_internal(&scale, internal, run, settings, terms, &choice);
     }
-    let mut outcome = run_internal(&internal, run, settings, terms);
-    for (k, g) in outcome.grasps.iter_mut().enumerate() {
-        g.contacts = auto::recorded(&internal, k);
-    }
+    let mut outcome = run_internal(&internal, run, settings, terms, &[]);
     outcome.convert_to_file_units(&scale);
     outcome
 }
 
-/// [`run_with_terms`] on a problem already in internal units; the outcome in internal units.
+/// As [`run_with_terms`] on a problem with objects in auto mode, with the candidate index of
+/// each auto object given (`choice[k]`, an index into [`auto::plan`]'s list of object `k`;
+/// `None` for hand-placed objects) instead of drawn by the settings' strategy: the outer
+/// loop of [`auto::rounds`] chooses them from earlier runs' results. A problem without auto
+/// objects runs as [`run_with_terms`]; an index out of range is the best candidate.
+pub fn run_assigned(
+    problem: &GraspProblem,
+    run: usize,
+    settings: &MultistartSettings,
+    terms: Vec<Box<dyn PlacementCost>>,
+    choice: &[Option<usize>],
+) -> RunOutcome {
+    let scale = Scale::of(problem);
+    let internal = scale.to_internal(problem);
+    if !internal.objects.iter().any(|o| o.auto.is_some()) {
+        return run_with_terms(problem, run, settings, terms);
+    }
+    let plan = auto::plan(&internal, &settings.auto);
+    if let Some(why) = plan.infeasible(&internal, &settings.auto) {
+        return RunOutcome {
+            status: Status::Infeasible,
+            ..RunOutcome::failed(problem, run, why)
+        };
+    }
+    run_assigned_internal(&scale, internal, run, settings, terms, choice)
+}
+
+/// The run of `internal` (the problem in internal units, its plan computed) with candidate
+/// `choice`, its start from the screen ([`StartHint`]); the outcome in file units.
+fn run_assigned_internal(
+    scale: &Scale,
+    internal: GraspProblem,
+    run: usize,
+    settings: &MultistartSettings,
+    terms: Vec<Box<dyn PlacementCost>>,
+    choice: &[Option<usize>],
+) -> RunOutcome {
+    let plan = auto::plan(&internal, &settings.auto);
+    let choice: Vec<Option<usize>> = plan
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let n = c.as_ref()?.len();
+            (n > 0).then(|| choice.get(k).copied().flatten().filter(|&i| i < n).unwrap_or(0))
+        })
+        .collect();
+    let hints: Vec<Option<StartHint>> = plan
+        .objects
+        .iter()
+        .zip(&choice)
+        .map(|(c, i)| {
+            let cand = c.as_ref()?.get((*i)?)?;
+            Some(StartHint {
+                theta: cand.theta,
+                t: cand.contacts.iter().map(|c| c.t).collect(),
+            })
+        })
+        .collect();
+    let internal = auto::resolve(&internal, &plan, &choice);
+    let mut outcome = run_internal(&internal, run, settings, terms, &hints);
+    for (k, g) in outcome.grasps.iter_mut().enumerate() {
+        g.contacts = auto::recorded(&internal, k);
+    }
+    outcome.convert_to_file_units(scale);
+    outcome
+}
+
+/// [`run_with_terms`] on a problem already in internal units, with the screen's starts of
+/// auto objects (`hints`, empty for none); the outcome in internal units.
 fn run_internal(
     problem: &GraspProblem,
     run: usize,
     settings: &MultistartSettings,
     terms: Vec<Box<dyn PlacementCost>>,
+    hints: &[Option<StartHint>],
 ) -> RunOutcome {
     let clock = Instant::now();
-    let start = make_start(problem, run, settings);
+    let start = make_start_from(problem, run, settings, hints);
     // A failed run keeps its start's report and grasps and its time.
     let failed =
         |start: StartReport, grasps: Vec<GraspRecord>, clock: Instant, why: String| RunOutcome {

@@ -30,8 +30,35 @@ pub struct Start {
     pub report: StartReport,
 }
 
+/// Where the candidate screen found an object's contacts QP-feasible
+/// ([`crate::grasp::auto::Candidate`]): a start for an object whose contacts the program chose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartHint {
+    /// The orientation `theta_E - theta_O` of the screen.
+    pub theta: f64,
+    /// The edge positions of the screen, one per contact.
+    pub t: Vec<f64>,
+}
+
+/// Largest random change of a hinted edge position (the screen's `t`).
+const HINT_T_JITTER: f64 = 0.1;
+
 /// Builds run `run`'s start (deterministic in `(problem.seed, run)`).
 pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSettings) -> Start {
+    make_start_from(problem, run, settings, &[])
+}
+
+/// As [`make_start`], with the screen's orientation and edge positions for the objects whose
+/// `hints` entry is set (auto mode): the start's `t` is the screen's, each moved by at most
+/// `0.1` at random, its orientation jittered around the screen's as around the normals' axis
+/// otherwise; when no jittered attempt is QP-feasible, the screen's own orientation and `t`
+/// (QP-feasible by the screen) are tried before random orientations.
+pub fn make_start_from(
+    problem: &GraspProblem,
+    run: usize,
+    settings: &MultistartSettings,
+    hints: &[Option<StartHint>],
+) -> Start {
     let mut rng = run_rng(problem.seed, run);
     let s = &settings.start;
     let diameter = max_diameter(problem);
@@ -41,43 +68,71 @@ pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSetti
     let mut phis = Vec::new();
     let mut ts = Vec::new();
     for (k, o) in problem.objects.iter().enumerate() {
-        let t: Vec<f64> = o
+        let hint = hints
+            .get(k)
+            .and_then(Option::as_ref)
+            .filter(|h| h.t.len() == o.object.contacts.len());
+        let mut t: Vec<f64> = o
             .object
             .contacts
             .iter()
             .zip(&o.t_given)
-            .map(|(c, &given)| {
-                if given {
-                    c.t
-                } else {
-                    rng.random_range(0.2..0.8)
-                }
+            .enumerate()
+            .map(|(i, (c, &given))| match hint {
+                _ if given => c.t,
+                Some(h) => (h.t[i] + HINT_T_JITTER * rng.random_range(-1.0..1.0)).clamp(0.0, 1.0),
+                None => rng.random_range(0.2..0.8),
             })
             .collect();
-        let mut axis = nalgebra::Vector2::zeros();
-        for c in &o.object.contacts {
-            axis += o.object.inward_normal(c.edge) * c.jaw.closing_sign();
-        }
-        let phi0 = axis.y.atan2(axis.x);
+        let phi0 = match hint {
+            Some(h) => h.theta,
+            None => {
+                let mut axis = nalgebra::Vector2::zeros();
+                for c in &o.object.contacts {
+                    axis += o.object.inward_normal(c.edge) * c.jaw.closing_sign();
+                }
+                axis.y.atan2(axis.x)
+            }
+        };
         let mut qps = qps_of(problem, k, &settings.nlp);
-        let feasible =
-            |phi: f64, qps: &mut [GraspQp]| qps.iter_mut().all(|q| q.grasp_metric(phi, &t).is_ok());
+        let feasible = |phi: f64, t: &[f64], qps: &mut [GraspQp]| {
+            qps.iter_mut().all(|q| q.grasp_metric(phi, t).is_ok())
+        };
         let mut found = None;
         let mut tries = 0;
         for a in 0..s.jitter_attempts {
             tries += 1;
             let scale = s.theta_jitter * (1.0 - a as f64 / s.jitter_attempts as f64);
             let phi = phi0 + scale * rng.random_range(-1.0..1.0);
-            if feasible(phi, &mut qps) {
+            if feasible(phi, &t, &mut qps) {
                 found = Some(phi);
                 break;
+            }
+        }
+        if let (None, Some(h)) = (found, hint) {
+            tries += 1;
+            if feasible(h.theta, &t, &mut qps) {
+                found = Some(h.theta);
+            } else {
+                let screened: Vec<f64> = o
+                    .object
+                    .contacts
+                    .iter()
+                    .zip(&o.t_given)
+                    .zip(&h.t)
+                    .map(|((c, &given), &ht)| if given { c.t } else { ht })
+                    .collect();
+                if feasible(h.theta, &screened, &mut qps) {
+                    found = Some(h.theta);
+                    t = screened;
+                }
             }
         }
         if found.is_none() {
             for _ in 0..s.random_attempts {
                 tries += 1;
                 let phi = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-                if feasible(phi, &mut qps) {
+                if feasible(phi, &t, &mut qps) {
                     found = Some(phi);
                     break;
                 }
