@@ -5,8 +5,9 @@
 //! runs, the distinct assignments the runs used and the best usable complete design (internal
 //! units). docs/auto-contacts.md shows its output. Release mode:
 //! `cargo run --release --example auto_strategies [STRATEGY ...] [EXAMPLE ...]` with
-//! strategies `best`, `sample`, `ranked` and examples `compact`, `torque`, `nonconvex` (all
-//! when none is named).
+//! strategies `best`, `sample`, `ranked`, `rounds` (the outer loop of
+//! [`effopt::grasp::auto::rounds`], elite of 3) and examples `compact`, `torque`, `nonconvex`
+//! (all when none is named).
 
 use std::collections::BTreeSet;
 use std::time::Instant;
@@ -15,19 +16,22 @@ use effopt::grasp::auto::{self, Strategy};
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome};
 use effopt::grasp::scale::Scale;
 use effopt::io::{load_problem, Problem};
+use effopt::nlp::Status;
 
 fn main() {
     let wanted: Vec<String> = std::env::args().skip(1).collect();
-    let strategies: Vec<(&str, Strategy)> = [
-        ("best", Strategy::Best),
-        ("sample", Strategy::Sample),
-        ("ranked", Strategy::Ranked),
+    // `None`: the two-round outer loop.
+    let strategies: Vec<(&str, Option<Strategy>)> = [
+        ("best", Some(Strategy::Best)),
+        ("sample", Some(Strategy::Sample)),
+        ("ranked", Some(Strategy::Ranked)),
+        ("rounds", None),
     ]
     .into_iter()
     .filter(|(n, _)| {
         !wanted
             .iter()
-            .any(|w| ["best", "sample", "ranked"].contains(&w.as_str()))
+            .any(|w| ["best", "sample", "ranked", "rounds"].contains(&w.as_str()))
             || wanted.iter().any(|w| w == n)
     })
     .collect();
@@ -42,9 +46,9 @@ fn main() {
         .collect();
     println!(
         "| example | strategy | runs | screen s | candidates per object | run s (1 core) \
-         | usable runs | assignments tried | best status | best cost | best run |"
+         | usable runs | solved runs | assignments tried | best status | best cost | best run |"
     );
-    println!("|---|---|---:|---:|---|---:|---:|---:|---|---:|---:|");
+    println!("|---|---|---:|---:|---|---:|---:|---:|---:|---|---:|---:|");
     for example in examples {
         let name = format!("grasp-{example}-auto");
         let path = format!("{}/problems/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -55,7 +59,7 @@ fn main() {
         };
         for (label, strategy) in &strategies {
             let mut settings = MultistartSettings::default();
-            settings.auto.strategy = *strategy;
+            settings.auto.strategy = strategy.unwrap_or(Strategy::Sample);
             let clock = Instant::now();
             let internal = Scale::of(&problem).to_internal(&problem);
             let plan = auto::plan(&internal, &settings.auto);
@@ -65,9 +69,16 @@ fn main() {
                 .iter()
                 .map(|c| c.as_ref().map_or(0, Vec::len).to_string())
                 .collect();
-            let outcomes: Vec<RunOutcome> = (0..problem.restarts)
-                .map(|r| multistart::run(&problem, r, &settings))
-                .collect();
+            let outcomes: Vec<RunOutcome> = match strategy {
+                Some(_) => (0..problem.restarts)
+                    .map(|r| multistart::run(&problem, r, &settings))
+                    .collect(),
+                None => auto::rounds::design_in_rounds(&problem, &settings, 3),
+            };
+            let solved = outcomes
+                .iter()
+                .filter(|o| o.is_complete() && o.status == Status::Solved)
+                .count();
             let seconds: f64 = outcomes.iter().map(|o| o.seconds).sum();
             let usable = outcomes.iter().filter(|o| o.is_complete()).count();
             let tried: BTreeSet<String> = outcomes
@@ -90,8 +101,8 @@ fn main() {
                 })
                 .unwrap_or(("none".into(), "-".into(), "-".into()));
             println!(
-                "| {name} | {label} | {} | {screen:.2} | {} | {seconds:.1} | {usable} | {} \
-                 | {status} | {cost} | {run} |",
+                "| {name} | {label} | {} | {screen:.2} | {} | {seconds:.1} | {usable} | {solved} \
+                 | {} | {status} | {cost} | {run} |",
                 problem.restarts,
                 counts.join(", "),
                 tried.len()

@@ -225,3 +225,110 @@ fn an_object_without_a_stable_grasp_ends_infeasible_and_says_which() {
         "{solution}"
     );
 }
+
+#[test]
+fn check_reports_the_auto_objects_without_solving() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = dir.path().join("mixed.toml");
+    let text = format!(
+        "kind = \"grasp\"\nrestarts = 2\nkeep = 1\n\
+         [[objects]]\npolygon = {SQUARE}\npose = [0.0, 0.0, 0.0]\n\
+         contacts = {{ auto = [1, 1] }}\n\
+         [[objects]]\npolygon = {SQUARE}\npose = [4.0, 0.0, 0.0]\n\
+         contacts = [{{ edge = 3, jaw = 0 }}, {{ edge = 1, jaw = 1 }}]\n\
+         [[objects]]\npolygon = {TRIANGLE}\npose = [8.0, 0.0, 0.0]\ncontacts = \"auto\"\n"
+    );
+    std::fs::write(&problem, text).unwrap();
+    let o = effopt()
+        .arg("check")
+        .arg(&problem)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{o:?}");
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    // 2 (auto) + 2 (hand) + 4 (auto: two per jaw).
+    assert_eq!(v["contacts"], 8, "{v}");
+    let auto = v["auto"].as_array().unwrap();
+    assert_eq!(auto.len(), 2, "{v}");
+    assert_eq!(auto[0]["object"], 0);
+    assert_eq!(auto[0]["per_jaw"], serde_json::json!([1, 1]));
+    // One edge per jaw, distinct: 4 x 3.
+    assert_eq!(auto[0]["assignments"], 12, "{v}");
+    assert_eq!(auto[1]["object"], 2);
+    let (n, r) = (
+        auto[1]["assignments"].as_u64().unwrap(),
+        auto[1]["reachable"].as_u64().unwrap(),
+    );
+    // Two contacts per jaw on a triangle: one edge or two per jaw, the jaws' edges disjoint.
+    assert!(n > 0 && r > 0 && r <= n, "{v}");
+    let o = effopt().arg("check").arg(&problem).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stderr).to_string() + &String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("object 0 auto (1, 1 per jaw): 12 assignments"),
+        "{text}"
+    );
+}
+
+#[test]
+fn auto_starts_are_qp_feasible_from_the_screen() {
+    // Two contacts per jaw on the compact example's objects: random edge positions made some
+    // starts infeasible (both contacts of a face near one end); the screen's do not.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/grasp-compact-auto.toml");
+    let problem = match effopt::io::load_problem(path) {
+        Ok(Problem::Grasp(p)) => p,
+        other => panic!("{other:?}"),
+    };
+    let internal = Scale::of(&problem).to_internal(&problem);
+    let settings = MultistartSettings::default();
+    let plan = auto::plan(&internal, &settings.auto);
+    for run in 0..40 {
+        let choice = auto::assign(&plan, problem.seed, run, auto::Strategy::Sample);
+        let resolved = auto::resolve(&internal, &plan, &choice);
+        let hints: Vec<Option<multistart::StartHint>> = plan
+            .objects
+            .iter()
+            .zip(&choice)
+            .map(|(c, i)| {
+                let cand = &c.as_ref()?[(*i)?];
+                Some(multistart::StartHint {
+                    theta: cand.theta,
+                    t: cand.contacts.iter().map(|c| c.t).collect(),
+                })
+            })
+            .collect();
+        let start = multistart::make_start_from(&resolved, run, &settings, &hints);
+        assert!(start.report.feasible, "run {run}: {:?}", start.report);
+        assert_eq!(
+            start,
+            multistart::make_start_from(&resolved, run, &settings, &hints)
+        );
+    }
+}
+
+#[test]
+fn the_rounds_spend_the_second_round_on_the_first_rounds_best() {
+    let mut problem = parse(&one_object(RECTANGLE, "\"auto\"", 6));
+    problem.torque_robust = true;
+    let settings = MultistartSettings::default();
+    let outcomes = auto::rounds::design_in_rounds(&problem, &settings, 2);
+    assert_eq!(outcomes.len(), 6);
+    assert_eq!(
+        outcomes.iter().map(|o| o.run).collect::<Vec<_>>(),
+        (0..6).collect::<Vec<_>>()
+    );
+    let internal = Scale::of(&problem).to_internal(&problem);
+    let plan = auto::plan(&internal, &settings.auto);
+    let first = auto::rounds::first_round(6);
+    let elite = auto::rounds::elite_assignments(&plan, &outcomes[..first], 2);
+    assert!(!elite.is_empty(), "{outcomes:?}");
+    for o in &outcomes[first..] {
+        let a = auto::rounds::assignment_of(&plan, o).expect("a candidate's contacts");
+        assert!(elite.contains(&a), "run {}: {a:?} not in {elite:?}", o.run);
+    }
+    // The same runs again give the same outcomes (seconds aside).
+    let again = auto::rounds::design_in_rounds(&problem, &settings, 2);
+    for (a, b) in outcomes.iter().zip(&again) {
+        assert_eq!((a.status, a.cost, &a.grasps), (b.status, b.cost, &b.grasps));
+    }
+}

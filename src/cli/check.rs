@@ -134,7 +134,16 @@ fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
             "kind": "grasp",
             "name": p.name,
             "objects": p.objects.len(),
-            "contacts": p.objects.iter().map(|o| o.object.contacts.len()).sum::<usize>(),
+            "contacts": grasp_contacts(p),
+            "auto": auto_objects(p)
+                .into_iter()
+                .map(|(k, per_jaw, count)| json!({
+                    "object": k,
+                    "per_jaw": per_jaw,
+                    "assignments": count.enumerated,
+                    "reachable": count.reachable,
+                }))
+                .collect::<Vec<_>>(),
             "restarts": p.restarts,
             "keep": p.keep,
         }),
@@ -174,15 +183,66 @@ pub fn describe(problem: &Problem) -> String {
         Problem::GraspQuality(p) => {
             format!("grasp-quality evaluation of {} object(s)", p.objects.len())
         }
-        Problem::Grasp(p) => format!(
-            "grasp design problem{}: {} object(s), {} restart(s), keep {}",
-            p.name
-                .as_deref()
-                .map(|n| format!(" \"{}\"", super::terminal_safe(n)))
-                .unwrap_or_default(),
-            p.objects.len(),
-            p.restarts,
-            p.keep
-        ),
+        Problem::Grasp(p) => {
+            let auto: Vec<String> = auto_objects(p)
+                .into_iter()
+                .map(|(k, [n0, n1], c)| {
+                    format!(
+                        "object {k} auto ({n0}, {n1} per jaw): {} assignments, {} reachable",
+                        c.enumerated, c.reachable
+                    )
+                })
+                .collect();
+            format!(
+                "grasp design problem{}: {} object(s), {} contact(s), {} restart(s), keep {}{}",
+                p.name
+                    .as_deref()
+                    .map(|n| format!(" \"{}\"", super::terminal_safe(n)))
+                    .unwrap_or_default(),
+                p.objects.len(),
+                grasp_contacts(p),
+                p.restarts,
+                p.keep,
+                if auto.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; {} (the grasp QP screens the reachable ones when solving)",
+                        auto.join("; ")
+                    )
+                }
+            )
+        }
     }
+}
+
+/// The contacts of a gripper file: the hand-placed ones and the counts of auto objects.
+fn grasp_contacts(p: &effopt::grasp::GraspProblem) -> usize {
+    p.objects
+        .iter()
+        .map(|o| match o.auto {
+            Some(a) => a.per_jaw[0] + a.per_jaw[1],
+            None => o.object.contacts.len(),
+        })
+        .sum()
+}
+
+/// Per auto object: its index, contacts per jaw and its assignments before the QP screen
+/// (geometry only, no QP: cheap).
+fn auto_objects(
+    p: &effopt::grasp::GraspProblem,
+) -> Vec<(usize, [usize; 2], effopt::grasp::auto::AssignmentCount)> {
+    let settings = effopt::grasp::auto::AutoSettings::default();
+    p.objects
+        .iter()
+        .enumerate()
+        .filter_map(|(k, o)| {
+            let a = o.auto?;
+            Some((
+                k,
+                a.per_jaw,
+                effopt::grasp::auto::count_assignments(p, k, &settings),
+            ))
+        })
+        .collect()
 }

@@ -32,7 +32,7 @@ pub mod rounds;
 mod screen;
 
 pub use assign::{assign, assignment_rng, recorded, resolve, resolve_recorded, Strategy};
-pub use screen::{candidates, Candidate};
+pub use screen::{candidates, count_assignments, AssignmentCount, Candidate};
 
 use std::sync::{Arc, Mutex};
 

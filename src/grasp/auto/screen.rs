@@ -98,37 +98,57 @@ fn reach_mask(o: &GraspObject, p: &Placement, jaw: Jaw, thetas: &[f64]) -> Vec<b
         .collect()
 }
 
-/// The kept candidates of object `k` of `problem` (an auto object: its `auto` counts are
-/// used), best first (module docs of [`super`]); empty when none is QP-feasible anywhere.
-pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> Vec<Candidate> {
+/// How many assignments of an auto object's contacts there are before the grasp QP screens
+/// them (what `effopt check` reports, without solving a QP).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AssignmentCount {
+    /// Assignments enumerated: a placement per jaw on disjoint edges.
+    pub enumerated: usize,
+    /// Of those, the ones whose contacts are all reachable at some orientation of the grid
+    /// (the ones the QP screen solves).
+    pub reachable: usize,
+}
+
+/// The screen's grid of orientations.
+fn grid(settings: &AutoSettings) -> Vec<f64> {
+    let count = settings.orientations.max(1);
+    (0..count)
+        .map(|i| -std::f64::consts::PI + TAU * i as f64 / count as f64)
+        .collect()
+}
+
+/// The assignments of auto object `k`: per jaw-placement pair on disjoint edges, the grid
+/// orientations at which every contact is reachable (empty: never), and the enumerated count.
+fn assignments(
+    problem: &GraspProblem,
+    k: usize,
+    thetas: &[f64],
+) -> (Vec<(Vec<EdgeContact>, Vec<usize>)>, usize) {
     let design = &problem.objects[k];
     let Some(auto) = design.auto else {
-        return Vec::new();
+        return (Vec::new(), 0);
     };
     let o = &design.object;
     let n = o.vertices_as_written.len();
-    let count = settings.orientations.max(1);
-    let thetas: Vec<f64> = (0..count)
-        .map(|i| -std::f64::consts::PI + TAU * i as f64 / count as f64)
-        .collect();
     let jaws = [Jaw::Zero, Jaw::One];
     let per_jaw: [Vec<(Placement, Vec<bool>)>; 2] = [0, 1].map(|j| {
         placements(n, auto.per_jaw[j])
             .into_iter()
             .map(|p| {
-                let mask = reach_mask(o, &p, jaws[j], &thetas);
+                let mask = reach_mask(o, &p, jaws[j], thetas);
                 (p, mask)
             })
-            .filter(|(_, m)| m.iter().any(|&b| b))
             .collect()
     });
-    let mut found: Vec<Candidate> = Vec::new();
+    let mut enumerated = 0;
+    let mut out = Vec::new();
     for (p0, m0) in &per_jaw[0] {
         for (p1, m1) in &per_jaw[1] {
             if p0.edges().any(|e| p1.edges().any(|f| f == e)) {
                 continue;
             }
-            let both: Vec<usize> = (0..count).filter(|&i| m0[i] && m1[i]).collect();
+            enumerated += 1;
+            let both: Vec<usize> = (0..thetas.len()).filter(|&i| m0[i] && m1[i]).collect();
             if both.is_empty() {
                 continue;
             }
@@ -146,14 +166,39 @@ pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> 
                     jaw: Jaw::One,
                 }))
                 .collect();
-            if let Some((quality, theta)) = screen(problem, o, &contacts, &thetas, &both, settings)
-            {
-                found.push(Candidate {
-                    contacts,
-                    quality,
-                    theta,
-                });
-            }
+            out.push((contacts, both));
+        }
+    }
+    (out, enumerated)
+}
+
+/// The assignments of object `k` of `problem` before the QP screen (geometry only: cheap);
+/// zero for a hand-placed object.
+pub fn count_assignments(
+    problem: &GraspProblem,
+    k: usize,
+    settings: &AutoSettings,
+) -> AssignmentCount {
+    let (reachable, enumerated) = assignments(problem, k, &grid(settings));
+    AssignmentCount {
+        enumerated,
+        reachable: reachable.len(),
+    }
+}
+
+/// The kept candidates of object `k` of `problem` (an auto object: its `auto` counts are
+/// used), best first (module docs of [`super`]); empty when none is QP-feasible anywhere.
+pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> Vec<Candidate> {
+    let o = &problem.objects[k].object;
+    let thetas = grid(settings);
+    let mut found: Vec<Candidate> = Vec::new();
+    for (contacts, both) in assignments(problem, k, &thetas).0 {
+        if let Some((quality, theta)) = screen(problem, o, &contacts, &thetas, &both, settings) {
+            found.push(Candidate {
+                contacts,
+                quality,
+                theta,
+            });
         }
     }
     // Best first; equal scores in the order of the enumeration (stable sort).
@@ -243,6 +288,22 @@ mod tests {
     fn placements_count_single_edges_and_pairs() {
         assert_eq!(placements(4, 1).len(), 4);
         assert_eq!(placements(4, 2).len(), 4 + 6);
+    }
+
+    #[test]
+    fn a_square_has_its_assignments_counted_without_a_qp() {
+        let text = "kind = \"grasp\"\nfriction = 0.3\n[[objects]]\n\
+                    polygon = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]\n\
+                    pose = [0.0, 0.0, 0.0]\ncontacts = { auto = [1, 1] }\n";
+        let p = match crate::io::parse_str(text, crate::io::Format::Toml, "t.toml".as_ref()) {
+            Ok(crate::io::Problem::Grasp(p)) => p,
+            other => panic!("{other:?}"),
+        };
+        let count = count_assignments(&p, 0, &AutoSettings::default());
+        // One edge per jaw, distinct: 4 x 3; every one reachable somewhere (adjacent faces
+        // too, at the orientations between them).
+        assert_eq!(count.enumerated, 12);
+        assert_eq!(count.reachable, 12);
         let p = &placements(5, 3)[5];
         assert_eq!(p.contacts, vec![(0, 1.0 / 3.0), (0, 2.0 / 3.0), (1, 0.5)]);
     }
