@@ -274,7 +274,10 @@ fn check_reports_the_auto_objects_without_solving() {
 fn auto_starts_are_qp_feasible_from_the_screen() {
     // Two contacts per jaw on the compact example's objects: random edge positions made some
     // starts infeasible (both contacts of a face near one end); the screen's do not.
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/grasp-compact-auto.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/grasp-compact-auto.toml"
+    );
     let problem = match effopt::io::load_problem(path) {
         Ok(Problem::Grasp(p)) => p,
         other => panic!("{other:?}"),

@@ -117,13 +117,12 @@ fn grid(settings: &AutoSettings) -> Vec<f64> {
         .collect()
 }
 
+/// An assignment's contacts and the grid orientations at which all of them are reachable.
+type Reachable = (Vec<EdgeContact>, Vec<usize>);
+
 /// The assignments of auto object `k`: per jaw-placement pair on disjoint edges, the grid
 /// orientations at which every contact is reachable (empty: never), and the enumerated count.
-fn assignments(
-    problem: &GraspProblem,
-    k: usize,
-    thetas: &[f64],
-) -> (Vec<(Vec<EdgeContact>, Vec<usize>)>, usize) {
+fn assignments(problem: &GraspProblem, k: usize, thetas: &[f64]) -> (Vec<Reachable>, usize) {
     let design = &problem.objects[k];
     let Some(auto) = design.auto else {
         return (Vec::new(), 0);

@@ -121,7 +121,14 @@ fn run_assigned_internal(
         .enumerate()
         .map(|(k, c)| {
             let n = c.as_ref()?.len();
-            (n > 0).then(|| choice.get(k).copied().flatten().filter(|&i| i < n).unwrap_or(0))
+            (n > 0).then(|| {
+                choice
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .filter(|&i| i < n)
+                    .unwrap_or(0)
+            })
         })
         .collect();
     let hints: Vec<Option<StartHint>> = plan
