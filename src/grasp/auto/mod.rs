@@ -8,8 +8,9 @@
 //!    them, the jaw wrapping the corner; two other edges: a stepped jaw). A candidate is a
 //!    placement per jaw on disjoint edges. Each is screened by the grasp QP (3.1) (Problem
 //!    (3.5) at `w = [0, 0, +-1]` for a torque-robust problem, summed, as the NLP's cost does)
-//!    over a grid of [`AutoSettings::orientations`] jaw orientations relative to the object, at
-//!    fixed edge positions (evenly spread: `t = i / (m + 1)` for `m` contacts on an edge). An
+//!    over a grid of [`AutoSettings::orientations`] jaw orientations relative to the object,
+//!    refined around the best one ([`AutoSettings::refinements`]), at fixed edge positions
+//!    (evenly spread: `t = i / (m + 1)` for `m` contacts on an edge). An
 //!    orientation is tried only where every contact is *reachable*: its inward normal has a
 //!    positive component along its jaw's closing direction and the ray from it towards its
 //!    jaw (against the closing direction) leaves the object without crossing it (the jaws
@@ -19,7 +20,10 @@
 //! 2. **Assignments** ([`assign`]). Every run of the multi-start takes one candidate per auto
 //!    object as part of its start ([`Strategy`]: by default the best-screened one; sampled
 //!    strategies draw from the run's own random stream, seed and run index only), so `--jobs`
-//!    and `--shard` give the same result.
+//!    and `--shard` give the same result. A run starts from its candidates' screened
+//!    orientations and edge positions ([`crate::grasp::multistart::make_start_from`]).
+//!    [`rounds`] is an outer loop over runs instead: a sampled first round, then the first
+//!    round's best assignments.
 //!
 //! An object with no candidate admits no stable grasp with its contact counts: every run of the
 //! problem is then `infeasible` with that reason.
