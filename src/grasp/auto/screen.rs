@@ -98,37 +98,56 @@ fn reach_mask(o: &GraspObject, p: &Placement, jaw: Jaw, thetas: &[f64]) -> Vec<b
         .collect()
 }
 
-/// The kept candidates of object `k` of `problem` (an auto object: its `auto` counts are
-/// used), best first (module docs of [`super`]); empty when none is QP-feasible anywhere.
-pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> Vec<Candidate> {
+/// How many assignments of an auto object's contacts there are before the grasp QP screens
+/// them (what `effopt check` reports, without solving a QP).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AssignmentCount {
+    /// Assignments enumerated: a placement per jaw on disjoint edges.
+    pub enumerated: usize,
+    /// Of those, the ones whose contacts are all reachable at some orientation of the grid
+    /// (the ones the QP screen solves).
+    pub reachable: usize,
+}
+
+/// The screen's grid of orientations.
+fn grid(settings: &AutoSettings) -> Vec<f64> {
+    let count = settings.orientations.max(1);
+    (0..count)
+        .map(|i| -std::f64::consts::PI + TAU * i as f64 / count as f64)
+        .collect()
+}
+
+/// An assignment's contacts and the grid orientations at which all of them are reachable.
+type Reachable = (Vec<EdgeContact>, Vec<usize>);
+
+/// The assignments of auto object `k`: per jaw-placement pair on disjoint edges, the grid
+/// orientations at which every contact is reachable (empty: never), and the enumerated count.
+fn assignments(problem: &GraspProblem, k: usize, thetas: &[f64]) -> (Vec<Reachable>, usize) {
     let design = &problem.objects[k];
     let Some(auto) = design.auto else {
-        return Vec::new();
+        return (Vec::new(), 0);
     };
     let o = &design.object;
     let n = o.vertices_as_written.len();
-    let count = settings.orientations.max(1);
-    let thetas: Vec<f64> = (0..count)
-        .map(|i| -std::f64::consts::PI + TAU * i as f64 / count as f64)
-        .collect();
     let jaws = [Jaw::Zero, Jaw::One];
     let per_jaw: [Vec<(Placement, Vec<bool>)>; 2] = [0, 1].map(|j| {
         placements(n, auto.per_jaw[j])
             .into_iter()
             .map(|p| {
-                let mask = reach_mask(o, &p, jaws[j], &thetas);
+                let mask = reach_mask(o, &p, jaws[j], thetas);
                 (p, mask)
             })
-            .filter(|(_, m)| m.iter().any(|&b| b))
             .collect()
     });
-    let mut found: Vec<Candidate> = Vec::new();
+    let mut enumerated = 0;
+    let mut out = Vec::new();
     for (p0, m0) in &per_jaw[0] {
         for (p1, m1) in &per_jaw[1] {
             if p0.edges().any(|e| p1.edges().any(|f| f == e)) {
                 continue;
             }
-            let both: Vec<usize> = (0..count).filter(|&i| m0[i] && m1[i]).collect();
+            enumerated += 1;
+            let both: Vec<usize> = (0..thetas.len()).filter(|&i| m0[i] && m1[i]).collect();
             if both.is_empty() {
                 continue;
             }
@@ -146,14 +165,39 @@ pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> 
                     jaw: Jaw::One,
                 }))
                 .collect();
-            if let Some((quality, theta)) = screen(problem, o, &contacts, &thetas, &both, settings)
-            {
-                found.push(Candidate {
-                    contacts,
-                    quality,
-                    theta,
-                });
-            }
+            out.push((contacts, both));
+        }
+    }
+    (out, enumerated)
+}
+
+/// The assignments of object `k` of `problem` before the QP screen (geometry only: cheap);
+/// zero for a hand-placed object.
+pub fn count_assignments(
+    problem: &GraspProblem,
+    k: usize,
+    settings: &AutoSettings,
+) -> AssignmentCount {
+    let (reachable, enumerated) = assignments(problem, k, &grid(settings));
+    AssignmentCount {
+        enumerated,
+        reachable: reachable.len(),
+    }
+}
+
+/// The kept candidates of object `k` of `problem` (an auto object: its `auto` counts are
+/// used), best first (module docs of [`super`]); empty when none is QP-feasible anywhere.
+pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> Vec<Candidate> {
+    let o = &problem.objects[k].object;
+    let thetas = grid(settings);
+    let mut found: Vec<Candidate> = Vec::new();
+    for (contacts, both) in assignments(problem, k, &thetas).0 {
+        if let Some((quality, theta)) = screen(problem, o, &contacts, &thetas, &both, settings) {
+            found.push(Candidate {
+                contacts,
+                quality,
+                theta,
+            });
         }
     }
     // Best first; equal scores in the order of the enumeration (stable sort).
@@ -162,7 +206,17 @@ pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> 
     found
 }
 
-/// The best grasp metric of `contacts` over the orientations `which` of `thetas`, and where.
+/// Whether every contact of `contacts` is reachable by its jaw at orientation `theta`.
+fn all_reachable(o: &GraspObject, contacts: &[EdgeContact], theta: f64) -> bool {
+    let axis = Vector2::new(theta.cos(), theta.sin());
+    contacts
+        .iter()
+        .all(|c| reachable(o, c.edge, c.t, axis * c.jaw.closing_sign()))
+}
+
+/// The best grasp metric of `contacts` over the orientations `which` of `thetas`, refined
+/// around the best one ([`AutoSettings::refinements`] halvings of the grid step, each trying
+/// one step either side where every contact stays reachable), and where.
 fn screen(
     problem: &GraspProblem,
     o: &GraspObject,
@@ -185,25 +239,44 @@ fn screen(
     } else {
         vec![mk(Preload::Fixed(problem.preload), problem.wrench)?]
     };
-    let mut best: Option<(f64, f64)> = None;
-    for &i in which {
-        let theta = thetas[i];
+    // The summed metric at `theta` (the NLP's cost sums the torque-robust pair), `None` where
+    // a QP is infeasible.
+    let mut metric = |theta: f64| -> Option<f64> {
         let mut total = 0.0;
-        let mut ok = true;
         for q in &mut qps {
             match q.grasp_metric(theta, &t) {
                 Ok(m) if m.is_finite() => total += m,
-                _ => {
-                    ok = false;
-                    break;
+                _ => return None,
+            }
+        }
+        Some(total)
+    };
+    let mut best: Option<(f64, f64)> = None;
+    for &i in which {
+        let theta = thetas[i];
+        if let Some(total) = metric(theta) {
+            if best.is_none_or(|(b, _)| total < b) {
+                best = Some((total, theta));
+            }
+        }
+    }
+    let (mut value, mut theta) = best?;
+    let mut step = TAU / thetas.len().max(1) as f64;
+    for _ in 0..settings.refinements {
+        step *= 0.5;
+        let centre = theta;
+        for trial in [centre - step, centre + step] {
+            if !all_reachable(&object, contacts, trial) {
+                continue;
+            }
+            if let Some(total) = metric(trial) {
+                if total < value {
+                    (value, theta) = (total, trial);
                 }
             }
         }
-        if ok && best.is_none_or(|(b, _)| total < b) {
-            best = Some((total, theta));
-        }
     }
-    best
+    Some((value, theta))
 }
 
 #[cfg(test)]
@@ -214,6 +287,22 @@ mod tests {
     fn placements_count_single_edges_and_pairs() {
         assert_eq!(placements(4, 1).len(), 4);
         assert_eq!(placements(4, 2).len(), 4 + 6);
+    }
+
+    #[test]
+    fn a_square_has_its_assignments_counted_without_a_qp() {
+        let text = "kind = \"grasp\"\nfriction = 0.3\n[[objects]]\n\
+                    polygon = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]\n\
+                    pose = [0.0, 0.0, 0.0]\ncontacts = { auto = [1, 1] }\n";
+        let p = match crate::io::parse_str(text, crate::io::Format::Toml, "t.toml".as_ref()) {
+            Ok(crate::io::Problem::Grasp(p)) => p,
+            other => panic!("{other:?}"),
+        };
+        let count = count_assignments(&p, 0, &AutoSettings::default());
+        // One edge per jaw, distinct: 4 x 3; every one reachable somewhere (adjacent faces
+        // too, at the orientations between them).
+        assert_eq!(count.enumerated, 12);
+        assert_eq!(count.reachable, 12);
         let p = &placements(5, 3)[5];
         assert_eq!(p.contacts, vec![(0, 1.0 / 3.0), (0, 2.0 / 3.0), (1, 0.5)]);
     }
