@@ -5,8 +5,7 @@
 //! The DXF and STL writers are small and written here: an R12 `POLYLINE` file is a few dozen
 //! group codes and binary STL is a fixed record layout, so a crate would add dependencies
 //! without removing any real code; both are checked by re-reading in tests/export.rs.
-//! Triangulation uses spade's constrained Delaunay triangulation (spade is already in the tree
-//! through parry), which handles holes.
+//! Triangulation uses spade's constrained Delaunay triangulation, which handles holes.
 
 pub mod dxf;
 pub mod outline;
