@@ -78,9 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         best.run,
         best.status,
         best.cost,
-        g.effector[0],
-        g.effector[1],
-        g.effector[2],
+        g.effector.x,
+        g.effector.y,
+        g.effector.theta,
         g.opening,
         best.max_violation,
         if best.complete { "built" } else { "missing" }

@@ -8,6 +8,7 @@ use effopt::contact::{self, verify, ContactOutcome, ContactProblem, SolveOptions
 use effopt::geometry::composite::{SdfSettings, Smoothing};
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::{IpoptStatus, Status};
+use nalgebra::Point2;
 
 fn load(name: &str) -> ContactProblem {
     let path = format!("{}/problems/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -40,7 +41,7 @@ fn solve_with(name: &str, options: &SolveOptions) -> (ContactProblem, ContactOut
 }
 
 /// The largest distance between two points of one surface.
-fn spread(points: &[[f64; 2]]) -> f64 {
+fn spread(points: &[Point2<f64>]) -> f64 {
     let mut d: f64 = 0.0;
     for a in points {
         for b in points {
@@ -58,7 +59,7 @@ fn square_slide_keeps_away_from_the_object_except_at_the_contacts() {
     let (_, out) = solve("square-slide.toml");
     let s = &out.solution;
     assert!(s.objective < -0.01, "J_d = {}", s.objective);
-    let moved = s.effector.iter().map(|e| e[2].abs()).fold(0.0, f64::max);
+    let moved = s.effector.iter().map(|e| e.theta.abs()).fold(0.0, f64::max);
     assert!(moved > 1e-3, "the effector barely turns: {moved}");
 }
 
@@ -73,7 +74,7 @@ fn pickup_2_lifts_a_little_to_clear_the_symmetry_plane() {
         "J_y = {}",
         s.objective
     );
-    let ys: Vec<f64> = s.effector.iter().map(|e| e[1]).collect();
+    let ys: Vec<f64> = s.effector.iter().map(|e| e.y).collect();
     let travel = ys.iter().cloned().fold(f64::MIN, f64::max) - ys[0];
     assert!(travel > 1e-3 && travel < 0.6, "vertical travel {travel}");
 }
@@ -104,7 +105,7 @@ fn jar_1_is_the_straight_v() {
     assert!(
         s.effector
             .iter()
-            .all(|e| e[2].abs() < 1e-3 && e[0].abs() < 1e-3),
+            .all(|e| e.theta.abs() < 1e-3 && e.x.abs() < 1e-3),
         "{:?}",
         s.effector
     );
@@ -132,7 +133,7 @@ fn jar_2_converges_every_contact_point_of_side_0_to_one_point() {
     let d1 = spread(&s.surfaces[1]);
     assert!(d1 > 0.5, "side 1 spread {d1}");
     // The lid turns in the effector frame (the straight V would not turn).
-    let turn = s.effector.last().unwrap()[2];
+    let turn = s.effector.last().unwrap().theta;
     assert!(turn.abs() > 0.3, "final effector angle {turn}");
 }
 
@@ -160,7 +161,7 @@ fn screwdriver_switches_the_free_variable_in_the_parallel_phase() {
     let (_, out) = solve("screwdriver.toml");
     let e = &out.solution.effector;
     // In the parallel phase the object keeps its orientation in the effector frame.
-    let rel = |k: usize| p.steps[k].pose.theta - e[k][2];
+    let rel = |k: usize| p.steps[k].pose.theta - e[k].theta;
     for k in 13..=n_t {
         assert!((rel(k) - rel(12)).abs() < 1e-6, "step {k}");
     }
@@ -179,9 +180,9 @@ fn pickup_1_has_no_vertical_motion() {
     let (_, out) = solve_with("pickup-1.toml", &opts);
     let s = &out.solution;
     assert!(s.objective < 1e-8, "J_y = {}", s.objective);
-    let y0 = s.effector[0][1];
+    let y0 = s.effector[0].y;
     for e in &s.effector {
-        assert!((e[1] - y0).abs() < 1e-4, "{:?}", s.effector);
+        assert!((e.y - y0).abs() < 1e-4, "{:?}", s.effector);
     }
 }
 

@@ -304,7 +304,6 @@ fn the_solution_names_its_parameterization() {
 #[test]
 fn a_feasible_start_never_ends_at_an_infeasible_point() {
     use effopt::contact::{self, SolveOptions};
-    use effopt::geometry::Pose;
     let mut cases: Vec<(String, effopt::contact::ContactProblem)> = Vec::new();
     for (family, seed) in [
         (Family::Slide, 4),
@@ -314,13 +313,7 @@ fn a_feasible_start_never_ends_at_an_infeasible_point() {
     ] {
         let case = generate(family, seed);
         let mut p = case.problem.clone();
-        p.solver.initial_guess = Some(
-            case.known
-                .effector
-                .iter()
-                .map(|e| Pose::new(e[0], e[1], e[2]))
-                .collect(),
-        );
+        p.solver.initial_guess = Some(case.known.effector.clone());
         cases.push((case.to_string(), p));
     }
     // The effector following the tipping box: coinciding snapshots, phi = 0 (feasible).

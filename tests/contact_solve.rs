@@ -53,7 +53,7 @@ fn pickup_same_optimum_in_both_parameterizations() {
     assert!((a - b).abs() < 1e-6 * (1.0 + a.abs()), "{a} vs {b}");
     // The finger must move vertically to follow a disk that rises by 0.6 while it pivots, but
     // J_y keeps that motion small compared with the lift.
-    let ys: Vec<f64> = red.solution.effector.iter().map(|e| e[1]).collect();
+    let ys: Vec<f64> = red.solution.effector.iter().map(|e| e.y).collect();
     let travel =
         ys.iter().cloned().fold(f64::MIN, f64::max) - ys.iter().cloned().fold(f64::MAX, f64::min);
     assert!(travel < 0.6, "vertical travel {travel}");
@@ -69,7 +69,7 @@ fn scoop_slide_with_a_degenerate_phase_solves_both_ways() {
     // In the parallel phase the object keeps its orientation in the effector frame.
     let e = &red.solution.effector;
     for k in 6..=10 {
-        let rel = |j: usize| p.steps[j].pose.theta - e[j][2];
+        let rel = |j: usize| p.steps[j].pose.theta - e[j].theta;
         assert!((rel(k) - rel(5)).abs() < 1e-9, "step {k}");
     }
 }

@@ -106,7 +106,7 @@ fn moved(o: &multistart::RunOutcome, run: usize, cost: f64) -> multistart::RunOu
     let mut c = o.clone();
     c.run = run;
     c.cost = Some(cost);
-    c.grasps[0].effector[0] += 0.1 * (run as f64) * c.grasps[0].opening;
+    c.grasps[0].effector.x += 0.1 * (run as f64) * c.grasps[0].opening;
     c
 }
 
@@ -150,7 +150,7 @@ fn identical_designs_are_kept_once() {
     let o = designs();
     let mut twin = o.clone();
     twin.run = 7;
-    twin.grasps[0].effector[0] += 1e-7 * twin.grasps[0].opening;
+    twin.grasps[0].effector.x += 1e-7 * twin.grasps[0].opening;
     let other = moved(&o, 3, o.cost.unwrap() * 1.5);
     let kept = multistart::best(vec![twin, o.clone(), other], 3);
     let runs: Vec<usize> = kept.iter().map(|k| k.run).collect();

@@ -141,7 +141,7 @@ fn derivatives_on_the_examples_at_starts_and_solutions() {
                 .grasps
                 .iter()
                 .map(|g| effopt::grasp::config::ObjectGrasp {
-                    effector: Pose::from_array(g.effector),
+                    effector: g.effector,
                     opening: g.opening,
                     t: g.t.clone(),
                 })
@@ -332,7 +332,7 @@ fn keepouts_keep_contacts_out_of_the_other_jaw() {
         .grasps
         .iter()
         .map(|g| effopt::grasp::config::ObjectGrasp {
-            effector: Pose::from_array(g.effector),
+            effector: g.effector,
             opening: g.opening,
             t: g.t.clone(),
         })

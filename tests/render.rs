@@ -328,15 +328,24 @@ fn figure_file_sets_are_named_and_complete() {
 }
 
 #[test]
-fn motion_from_solution_arrays_matches_and_mismatches_are_refused() {
+fn motion_from_solution_file_matches_and_mismatches_are_refused() {
     let (problem, motion) = fixtures::square_slide();
+    // The motion written as solution.json writes it (poses and points as arrays), read back.
     let effector: Vec<[f64; 3]> = motion.effector.iter().map(|p| p.to_array()).collect();
     let surfaces: Vec<Vec<[f64; 2]>> = motion
         .surfaces
         .iter()
         .map(|s| s.iter().map(|p| [p.x, p.y]).collect())
         .collect();
-    let again = effopt::render::ContactMotion::from_arrays(&effector, &surfaces);
+    let path_length: Vec<Vec<f64>> = surfaces.iter().map(|s| vec![0.0; s.len() - 1]).collect();
+    let text = serde_json::json!({
+        "kind": "contact", "status": "solved", "objective": 0.0, "iterations": 0,
+        "seconds": 0.0, "max_violation": 0.0, "effector": effector,
+        "path_length": path_length, "surfaces": surfaces,
+    })
+    .to_string();
+    let solution: effopt::contact::ContactSolution = serde_json::from_str(&text).unwrap();
+    let again = effopt::render::ContactMotion::from_solution(&solution);
     assert_eq!(again, motion);
     let mut short = again.clone();
     short.surfaces[1].pop();

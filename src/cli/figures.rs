@@ -14,7 +14,6 @@ use effopt::render::{
     self, check_jaws, effector_profile_until, jaw_profiles, ContactMotion, FigureOptions,
     GraspDesign, Profile, ProfileOptions, RenderError,
 };
-use nalgebra::Point2;
 
 use super::solve::write_bytes_atomic;
 use super::{outdir, Outcome};
@@ -49,7 +48,7 @@ fn contact_profile(
     thickness: Option<f64>,
     stop: &StopCheck,
 ) -> Result<(ContactMotion, Profile, String, bool), String> {
-    let motion = ContactMotion::from_arrays(&solution.effector, &solution.surfaces);
+    let motion = ContactMotion::from_solution(&solution);
     motion.validate(problem).map_err(|e| e.to_string())?;
     let options = ProfileOptions {
         thickness,
@@ -83,12 +82,10 @@ pub fn write_contact_figures(
 
 /// The design of a kept gripper as the renderer's input; `None` without jaw polygons.
 fn design(s: &effopt::grasp::solution::GripperSolution) -> Option<GraspDesign> {
-    let jaws = s.jaws.as_ref()?;
-    let poly = |v: &Vec<[f64; 2]>| v.iter().map(|p| Point2::new(p[0], p[1])).collect();
     Some(GraspDesign {
         cost: Some(s.cost),
         grasps: s.configurations(),
-        jaws: [poly(&jaws[0]), poly(&jaws[1])],
+        jaws: s.jaws.clone()?,
     })
 }
 

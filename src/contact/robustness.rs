@@ -231,9 +231,9 @@ pub fn robustness(
         for (k, step) in problem.steps.iter().enumerate() {
             let e = solution.effector[k];
             let e = Pose::new(
-                e[0] + p.position * size * normal(&mut rng),
-                e[1] + p.position * size * normal(&mut rng),
-                e[2] + p.rotation * normal(&mut rng),
+                e.x + p.position * size * normal(&mut rng),
+                e.y + p.position * size * normal(&mut rng),
+                e.theta + p.rotation * normal(&mut rng),
             );
             let m = e.inverse().compose(&step.pose);
             let placed: Vec<Point2<f64>> = shapes[owner[k]]

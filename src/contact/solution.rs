@@ -1,10 +1,13 @@
 //! The solution of a contact-trajectory problem, serialized exactly as the file contract's
 //! `solution.json` (`kind = "contact"`).
 
+use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::State;
+use crate::geometry::Pose;
+use crate::io::point_serde;
 use crate::nlp::linear_solver::LinearSolver;
 use crate::nlp::{classify, Residuals, Status, StopRule, Termination};
 
@@ -67,12 +70,13 @@ pub struct ContactSolution {
     /// the rate-limit excess, over all contacts and steps (0 when all hold).
     pub max_violation: f64,
     /// The effector poses `[x, y, theta]`, `k = 0..=N_t`, world frame.
-    pub effector: Vec<[f64; 3]>,
+    pub effector: Vec<Pose>,
     /// Per contact, `s_i[k]` for `k = 1..=N_t`.
     pub path_length: Vec<Vec<f64>>,
     /// Per contact, the contact point in the effector frame `p_i^E[k]`, `k = 0..=N_t`: the
     /// discretized effector contact surfaces.
-    pub surfaces: Vec<Vec<[f64; 2]>>,
+    #[serde(with = "point_serde::polylines")]
+    pub surfaces: Vec<Vec<Point2<f64>>>,
 }
 
 impl ContactSolution {
@@ -92,17 +96,14 @@ impl ContactSolution {
             linear_solver: None,
             seconds: 0.0,
             max_violation: f64::NAN,
-            effector: state.poses.iter().map(|p| p.to_array()).collect(),
+            effector: state.poses.clone(),
             path_length: (0..n_c)
                 .map(|i| (1..=n_t).map(|k| state.s(i, k)).collect())
                 .collect(),
             surfaces: (0..n_c)
                 .map(|i| {
                     (0..=n_t)
-                        .map(|k| {
-                            let p = kin.point_e(&state.poses[k], i, k);
-                            [p.x, p.y]
-                        })
+                        .map(|k| kin.point_e(&state.poses[k], i, k))
                         .collect()
                 })
                 .collect(),

@@ -85,11 +85,7 @@ pub fn verify(
             n_t + 1
         ));
     }
-    let e: Vec<Pose> = solution
-        .effector
-        .iter()
-        .map(|a| Pose::from_array(*a))
-        .collect();
+    let e: &[Pose] = &solution.effector;
     // Contact points and tangents in the effector frame, straight from the definitions.
     let p_e = |i: usize, k: usize| -> Point2<f64> {
         let step = &problem.steps[k];
@@ -181,6 +177,7 @@ pub fn verify(
     }
     let start = eff.start.to_array();
     for (k, pose) in solution.effector.iter().enumerate() {
+        let pose = pose.to_array();
         for c in 0..3 {
             if !eff.dofs.allows(c) || (k == 0 && eff.fix_start) {
                 v.fixed_dofs = v.fixed_dofs.max((pose[c] - start[c]).abs());
@@ -189,8 +186,7 @@ pub fn verify(
     }
     for i in 0..n_c {
         for k in 0..=n_t {
-            let [x, y] = solution.surfaces[i][k];
-            v.surfaces = v.surfaces.max((Point2::new(x, y) - p_e(i, k)).norm());
+            v.surfaces = v.surfaces.max((solution.surfaces[i][k] - p_e(i, k)).norm());
         }
     }
     Ok(v)

@@ -5,10 +5,12 @@
 //! to `R(-theta) (w - [x, y])`.
 
 use nalgebra::{Matrix2, Matrix2x3, Point2, Vector2};
+use serde::{Deserialize, Serialize};
 
 /// A rigid planar pose: position `(x, y)` and orientation `theta` (radians) of a frame in its
-/// parent frame.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+/// parent frame. Serialized as the array `[x, y, theta]` (the file contract's form).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(from = "[f64; 3]", into = "[f64; 3]")]
 pub struct Pose {
     /// Position of the frame's origin along the parent's x axis.
     pub x: f64,
@@ -16,6 +18,18 @@ pub struct Pose {
     pub y: f64,
     /// Orientation of the frame in the parent, radians, counter-clockwise.
     pub theta: f64,
+}
+
+impl From<[f64; 3]> for Pose {
+    fn from(a: [f64; 3]) -> Self {
+        Self::from_array(a)
+    }
+}
+
+impl From<Pose> for [f64; 3] {
+    fn from(p: Pose) -> Self {
+        p.to_array()
+    }
 }
 
 impl Pose {
@@ -122,6 +136,15 @@ pub fn perp(v: &Vector2<f64>) -> Vector2<f64> {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn serializes_as_the_contract_array() {
+        let p = Pose::new(0.1, -2.0, 1.0 / 3.0);
+        let text = serde_json::to_string(&p).unwrap();
+        assert_eq!(text, serde_json::to_string(&p.to_array()).unwrap());
+        assert_eq!(serde_json::from_str::<Pose>(&text).unwrap(), p);
+        assert!(serde_json::from_str::<Pose>("[1.0, 2.0]").is_err());
+    }
 
     #[test]
     fn inverse_round_trips() {

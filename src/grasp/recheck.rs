@@ -22,6 +22,7 @@ use crate::grasp::problem::{GraspProblem, GripperCost, Jaw};
 use crate::grasp::scale::Scale;
 use crate::grasp::solution::GripperSolution;
 use crate::grasp::verify::{verify_grasp_with, GraspVerification, VerifySettings};
+use crate::io::point_serde::arrays_from_points;
 
 /// The relative tolerance of recomputed dimensionless values.
 const RELATIVE: f64 = 1e-6;
@@ -102,7 +103,7 @@ pub fn recheck_design(
     let jaws = design
         .jaws
         .as_ref()
-        .map(|[a, b]| [scale.points_to_internal(a), scale.points_to_internal(b)]);
+        .map(|[a, b]| [a, b].map(|v| arrays_from_points(&scale.vertices_to_internal(v))));
     let settings = VerifySettings {
         tolerance: nlp.constraint_tolerance,
         sweep_length: Some(

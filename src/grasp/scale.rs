@@ -117,11 +117,9 @@ impl Scale {
             .collect()
     }
 
-    /// Polygon vertices from file to internal units.
-    pub fn points_to_internal(&self, v: &[[f64; 2]]) -> Vec<[f64; 2]> {
-        v.iter()
-            .map(|p| [p[0] / self.length, p[1] / self.length])
-            .collect()
+    /// Polygon vertices as points from file to internal units.
+    pub fn vertices_to_internal(&self, v: &[Point2<f64>]) -> Vec<Point2<f64>> {
+        v.iter().map(|p| p / self.length).collect()
     }
 
     /// A length from internal to file units.

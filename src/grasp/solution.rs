@@ -1,8 +1,11 @@
 //! The gripper design result in the file contract's shape (`DIR/solution.json` of a
 //! `kind = "grasp"` problem).
 
+use nalgebra::Point2;
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::Pose;
+use crate::io::point_serde;
 use crate::nlp::linear_solver::LinearSolver;
 use crate::nlp::{Residuals, Status, Termination};
 
@@ -72,15 +75,19 @@ pub struct GripperSolution {
     /// One entry per object.
     pub grasps: Vec<GraspRecord>,
     /// The two jaw polygons, each in its own jaw frame; absent when they were not built.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub jaws: Option<[Vec<[f64; 2]>; 2]>,
+    #[serde(
+        default,
+        with = "point_serde::jaw_pair",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub jaws: Option<[Vec<Point2<f64>>; 2]>,
 }
 
 /// The grasp of one object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GraspRecord {
     /// The effector pose in the world `[x, y, theta]`.
-    pub effector: [f64; 3],
+    pub effector: Pose,
     /// The jaw opening `gamma`.
     pub opening: f64,
     /// The contacts' edge positions.
@@ -115,7 +122,7 @@ impl GripperSolution {
         self.grasps
             .iter()
             .map(|g| crate::grasp::config::ObjectGrasp {
-                effector: crate::geometry::Pose::from_array(g.effector),
+                effector: g.effector,
                 opening: g.opening,
                 t: g.t.clone(),
             })

@@ -31,6 +31,7 @@
 //! ```
 
 mod error;
+pub(crate) mod point_serde;
 mod raw;
 mod read;
 mod serialize;

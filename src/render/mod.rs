@@ -25,7 +25,7 @@ pub mod svg;
 use nalgebra::Point2;
 use thiserror::Error;
 
-use crate::contact::ContactProblem;
+use crate::contact::{ContactProblem, ContactSolution};
 use crate::geometry::Pose;
 
 pub use contact::{contact_effector_figure, contact_world_figure};
@@ -111,15 +111,11 @@ impl ContactMotion {
         Ok(Self { effector, surfaces })
     }
 
-    /// The motion from the solution file's arrays: `effector` as `[x, y, theta]` poses and
-    /// `surfaces` as, per contact, `[x, y]` points (the contract's `effector` and `surfaces`).
-    pub fn from_arrays(effector: &[[f64; 3]], surfaces: &[Vec<[f64; 2]>]) -> Self {
+    /// The motion of a solution (its `effector` poses and `surfaces`, as written).
+    pub fn from_solution(solution: &ContactSolution) -> Self {
         Self {
-            effector: effector.iter().map(|p| Pose::from_array(*p)).collect(),
-            surfaces: surfaces
-                .iter()
-                .map(|s| s.iter().map(|p| Point2::new(p[0], p[1])).collect())
-                .collect(),
+            effector: solution.effector.clone(),
+            surfaces: solution.surfaces.clone(),
         }
     }
 

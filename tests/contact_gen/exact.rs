@@ -69,11 +69,7 @@ fn polygon_sdf(polygon: &Polygon, pose: &Pose, p: &Point2<f64>) -> f64 {
 pub fn check(problem: &ContactProblem, solution: &ContactSolution) -> Exact {
     let n_t = problem.num_intervals();
     let n_c = problem.num_contacts();
-    let e: Vec<Pose> = solution
-        .effector
-        .iter()
-        .map(|a| Pose::from_array(*a))
-        .collect();
+    let e: &[Pose] = &solution.effector;
     let frame = |i: usize, k: usize| -> (Point2<f64>, Vector2<f64>) {
         let step = &problem.steps[k];
         let c = &step.contacts[i];
@@ -102,7 +98,7 @@ pub fn check(problem: &ContactProblem, solution: &ContactSolution) -> Exact {
                 let phi = polygon_sdf(&problem.steps[j].object, &rel, &p);
                 x.non_penetration = x.non_penetration.max(-phi);
             }
-            for ej in &e {
+            for ej in e {
                 // Eq. (2.3d): the surface point carried by the effector at every step.
                 let w = ej.transform_point(&p);
                 for o in &problem.obstacles {
@@ -127,6 +123,7 @@ pub fn check(problem: &ContactProblem, solution: &ContactSolution) -> Exact {
     }
     let start = eff.start.to_array();
     for (k, pose) in solution.effector.iter().enumerate() {
+        let pose = pose.to_array();
         for c in 0..3 {
             if !eff.dofs.allows(c) || (k == 0 && eff.fix_start) {
                 x.fixed_dofs = x.fixed_dofs.max((pose[c] - start[c]).abs());

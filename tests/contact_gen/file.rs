@@ -102,11 +102,11 @@ pub fn problem_json(problem: &ContactProblem) -> String {
 
 /// The known motion: effector poses, path lengths and surfaces, as in `solution.json`.
 pub fn known_json(case: &Case) -> String {
-    let k = &case.known;
+    let k = serde_json::to_value(&case.known).expect("plain numbers serialize");
     serde_json::to_string_pretty(&json!({
-        "effector": k.effector,
-        "path_length": k.path_length,
-        "surfaces": k.surfaces,
+        "effector": k["effector"],
+        "path_length": k["path_length"],
+        "surfaces": k["surfaces"],
     }))
     .expect("plain numbers serialize")
 }

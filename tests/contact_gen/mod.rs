@@ -385,12 +385,9 @@ fn finish(
         linear_solver: None,
         seconds: 0.0,
         max_violation: 0.0,
-        effector: e.iter().map(|p| p.to_array()).collect(),
+        effector: e.clone(),
         path_length,
-        surfaces: surfaces
-            .iter()
-            .map(|s| s.iter().map(|p| [p.x, p.y]).collect())
-            .collect(),
+        surfaces: surfaces.clone(),
     };
     Case {
         family,

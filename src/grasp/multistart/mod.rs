@@ -46,6 +46,7 @@ use crate::grasp::nlp::GraspSettings;
 use crate::grasp::problem::GraspProblem;
 use crate::grasp::scale::Scale;
 use crate::grasp::solution::{GraspRecord, GraspSolution, GripperSolution};
+use crate::io::point_serde::points_from_arrays;
 use crate::nlp::linear_solver::LinearSolver;
 use crate::nlp::{Residuals, Status, Termination};
 
@@ -222,9 +223,9 @@ impl RunOutcome {
             .map(|g| g.opening.abs())
             .fold(f64::MIN_POSITIVE, f64::max);
         self.grasps.iter().zip(&other.grasps).all(|(a, b)| {
-            let turn = (a.effector[2] - b.effector[2]).rem_euclid(std::f64::consts::TAU);
-            (a.effector[0] - b.effector[0]).abs() <= REL * size
-                && (a.effector[1] - b.effector[1]).abs() <= REL * size
+            let turn = (a.effector.theta - b.effector.theta).rem_euclid(std::f64::consts::TAU);
+            (a.effector.x - b.effector.x).abs() <= REL * size
+                && (a.effector.y - b.effector.y).abs() <= REL * size
                 && (a.opening - b.opening).abs() <= REL * size
                 && turn.min(std::f64::consts::TAU - turn) <= REL
                 && a.contacts == b.contacts
@@ -236,8 +237,8 @@ impl RunOutcome {
     /// The outcome of a run in internal units, in the file's units ([`crate::grasp::scale`]).
     pub(crate) fn convert_to_file_units(&mut self, scale: &Scale) {
         for g in &mut self.grasps {
-            g.effector[0] = scale.length_to_file(g.effector[0]);
-            g.effector[1] = scale.length_to_file(g.effector[1]);
+            g.effector.x = scale.length_to_file(g.effector.x);
+            g.effector.y = scale.length_to_file(g.effector.y);
             g.opening = scale.length_to_file(g.opening);
         }
         self.max_violation = self.max_violation.map(|v| scale.length_to_file(v));
@@ -365,7 +366,10 @@ pub fn select_merged(shard: &ShardOutcomes) -> GraspSolution {
                 max_violation,
                 reason,
                 grasps: o.grasps.clone(),
-                jaws: o.jaws.clone(),
+                jaws: o
+                    .jaws
+                    .as_ref()
+                    .map(|[a, b]| [points_from_arrays(a), points_from_arrays(b)]),
             })
         })
         .collect();

@@ -101,7 +101,7 @@ fn run_internal(
             .iter()
             .zip(q)
             .map(|(g, &quality)| GraspRecord {
-                effector: g.effector.to_array(),
+                effector: g.effector,
                 opening: g.opening,
                 t: g.t.clone(),
                 quality,

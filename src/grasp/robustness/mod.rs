@@ -300,7 +300,12 @@ fn prepare(
                 o.object.contacts.len()
             )));
         }
-        let finite = g.effector.iter().chain([&g.opening]).chain(&g.t);
+        let finite = g
+            .effector
+            .to_array()
+            .into_iter()
+            .chain([g.opening])
+            .chain(g.t.iter().copied());
         if !finite.into_iter().all(|v| v.is_finite()) {
             return Err(RobustnessError::Shape(format!(
                 "object {k}: the design has a non-finite value"
@@ -318,13 +323,7 @@ fn prepare(
         .iter()
         .map(|g| scale.grasp_to_internal(g))
         .collect();
-    let to_points = |v: &[[f64; 2]]| -> Vec<Point2<f64>> {
-        scale
-            .points_to_internal(v)
-            .iter()
-            .map(|p| Point2::new(p[0], p[1]))
-            .collect()
-    };
+    let to_points = |v: &[Point2<f64>]| scale.vertices_to_internal(v);
     let planned_objects = internal
         .objects
         .iter()
