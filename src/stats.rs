@@ -48,7 +48,7 @@ impl SuccessRate {
 /// stream. `stop` is polled before every sample; a block it interrupts is dropped with every
 /// later one, so the result covers `0..n` for some `n <= samples` (a whole number of blocks
 /// unless every sample ran).
-pub fn sample_blocks<T: Send>(
+pub(crate) fn sample_blocks<T: Send>(
     samples: usize,
     block: usize,
     threads: usize,

@@ -48,7 +48,7 @@ fn contact_profile(
     thickness: Option<f64>,
     stop: &StopCheck,
 ) -> Result<(ContactMotion, Profile, String, bool), String> {
-    let motion = ContactMotion::from_solution(&solution);
+    let motion = ContactMotion::from_solution(solution);
     motion.validate(problem).map_err(|e| e.to_string())?;
     let options = ProfileOptions {
         thickness,

@@ -131,7 +131,7 @@ pub fn check(problem: &ContactProblem, limits: &SizeLimits) -> Result<SizeEstima
 
 /// The union form's size (one row per point, depending on every pose: dense), for the
 /// smoothed first solve and the last fallback: its Jacobian non-zeros.
-pub fn union_form_jacobian(problem: &ContactProblem) -> usize {
+pub(crate) fn union_form_jacobian(problem: &ContactProblem) -> usize {
     let n_t = problem.num_intervals();
     let rows = (n_t + 1)
         .saturating_mul(problem.num_contacts())
@@ -199,7 +199,7 @@ impl PartialEq for StopCheck {
 
 impl StopCheck {
     /// Why to stop now, if so.
-    pub fn cause(&self) -> Option<StopCause> {
+    pub(crate) fn cause(&self) -> Option<StopCause> {
         if self.flag.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
             Some(StopCause::Interrupted)
         } else if self.deadline.is_some_and(|d| Instant::now() >= d) {

@@ -75,7 +75,7 @@ impl Partials {
 
     /// Calls `f(z, d/dz)` for every non-zero state entry (not the epigraph variable).
     #[inline]
-    pub fn for_each(&self, mut f: impl FnMut(usize, f64)) {
+    pub(crate) fn for_each(&self, mut f: impl FnMut(usize, f64)) {
         for &(k, g) in &self.poses[..self.n_pose] {
             for (c, &v) in g.iter().enumerate() {
                 if v != 0.0 {
@@ -307,7 +307,7 @@ impl Constraints {
     }
 
     /// Calls `f(z)` for every state entry row `r` can depend on anywhere (setup time).
-    pub fn structure_z(&self, r: usize, mut f: impl FnMut(usize)) {
+    pub(crate) fn structure_z(&self, r: usize, mut f: impl FnMut(usize)) {
         let both = |f: &mut dyn FnMut(usize), a: usize, b: usize, cs: std::ops::Range<usize>| {
             for c in cs {
                 f(pose_z(a, c));
@@ -339,7 +339,7 @@ impl Constraints {
 
     /// Evaluates every row and its partials at `state`; `t` are the epigraph variables
     /// (`k * N_c + i`), empty without them.
-    pub fn eval(&mut self, state: &State, t: &[f64]) {
+    pub(crate) fn eval(&mut self, state: &State, t: &[f64]) {
         let n_c = self.n_c;
         let kin = &*self.kin;
         if let Some(objects) = self.objects.as_mut() {
@@ -488,7 +488,7 @@ impl Constraints {
 
     /// The partials of `phi[k](p_i^E[k])` of the last evaluation (those of its row).
     #[inline]
-    pub fn phi_partials(&self, i: usize, k: usize) -> Option<&Partials> {
+    pub(crate) fn phi_partials(&self, i: usize, k: usize) -> Option<&Partials> {
         let r = self.phi[k * self.n_c + i].1;
         (r != usize::MAX).then(|| &self.partials[r])
     }

@@ -129,7 +129,7 @@ impl<'a> StateGradient<'a> {
 
     /// Adds `d J / d s_i[k]`, `k >= 1`.
     #[inline]
-    pub fn add_path_length(&mut self, i: usize, k: usize, g: f64) {
+    pub(crate) fn add_path_length(&mut self, i: usize, k: usize, g: f64) {
         self.buf[s_z(self.n_t, i, k)] += self.scale * g;
     }
 }

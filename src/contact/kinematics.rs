@@ -50,19 +50,19 @@ impl Kinematics {
 
     /// `p_i^E[k]` for the effector pose `e` at step `k`.
     #[inline]
-    pub fn point_e(&self, e: &Pose, i: usize, k: usize) -> Point2<f64> {
+    pub(crate) fn point_e(&self, e: &Pose, i: usize, k: usize) -> Point2<f64> {
         e.inverse_transform_point(&self.w[k * self.n_c + i])
     }
 
     /// `d_i^E[k]` for the effector pose `e` at step `k`.
     #[inline]
-    pub fn tangent_e(&self, e: &Pose, i: usize, k: usize) -> Vector2<f64> {
+    pub(crate) fn tangent_e(&self, e: &Pose, i: usize, k: usize) -> Vector2<f64> {
         e.inverse_transform_vector(&self.delta[k * self.n_c + i])
     }
 
     /// `d p_i^E[k] / d (x, y, theta)_E[k]`.
     #[inline]
-    pub fn point_e_jacobian(&self, e: &Pose, i: usize, k: usize) -> Matrix2x3<f64> {
+    pub(crate) fn point_e_jacobian(&self, e: &Pose, i: usize, k: usize) -> Matrix2x3<f64> {
         e.inverse_transform_point_jacobian(&self.w[k * self.n_c + i])
     }
 }

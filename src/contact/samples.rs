@@ -41,7 +41,7 @@ fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
 }
 
 /// A regular `n`-gon of circumradius `r` centred at the origin, vertex 0 on the +x axis.
-pub fn regular_polygon(n: usize, r: f64) -> Polygon {
+pub(crate) fn regular_polygon(n: usize, r: f64) -> Polygon {
     Polygon::new(
         (0..n)
             .map(|j| {
@@ -54,7 +54,7 @@ pub fn regular_polygon(n: usize, r: f64) -> Polygon {
 }
 
 /// The wall's face position at step `k` of `n_t`.
-pub fn cam_wall_x(k: usize, n_t: usize) -> f64 {
+pub(crate) fn cam_wall_x(k: usize, n_t: usize) -> f64 {
     CAM_X0 + (CAM_X1 - CAM_X0) * k as f64 / n_t as f64
 }
 

@@ -117,7 +117,7 @@ impl ContactSolution {
     /// termination model ([`crate::nlp::classify`]). `from_start` says the written point is not
     /// Ipopt's last iterate but the initial guess (the last one could not be evaluated), which
     /// is never `solved`.
-    pub fn conclude(&mut self, termination: Termination, tolerance: f64, from_start: bool) {
+    pub(crate) fn conclude(&mut self, termination: Termination, tolerance: f64, from_start: bool) {
         let passes = self.max_violation.is_finite() && self.max_violation <= tolerance;
         let mut status = classify(termination.rule, passes);
         if from_start && status == Status::Solved {

@@ -91,7 +91,7 @@ pub fn difference(subject: &[Region], clip: &[Region]) -> Vec<Region> {
 }
 
 /// The union of sets of regions (each set may overlap the others).
-pub fn union_regions(regions: &[Region]) -> Vec<Region> {
+pub(crate) fn union_regions(regions: &[Region]) -> Vec<Region> {
     let shapes = to_shapes(regions);
     if shapes.is_empty() {
         return Vec::new();

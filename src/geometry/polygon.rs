@@ -227,7 +227,7 @@ impl Polygon {
     /// The smallest feature: the least distance between two vertices or from a vertex to an
     /// edge not incident to it (at least [`RESOLUTION`] times the bounding box diagonal for
     /// every polygon [`Polygon::new`] accepts). `O(n^2)`.
-    pub fn feature_size(&self) -> f64 {
+    pub(crate) fn feature_size(&self) -> f64 {
         let v = &self.vertices;
         let n = v.len();
         let mut least = f64::INFINITY;

@@ -44,7 +44,7 @@ impl Pose {
     }
 
     /// A pose from `[x, y, theta]`.
-    pub const fn from_array(a: [f64; 3]) -> Self {
+    pub(crate) const fn from_array(a: [f64; 3]) -> Self {
         Self::new(a[0], a[1], a[2])
     }
 
@@ -98,7 +98,7 @@ impl Pose {
 
     /// The derivative of `transform_point(l)` with respect to `(x, y, theta)`, a 2x3 matrix:
     /// `[I | R'(theta) l]` with `R'(theta) l = R(theta) [-l_y, l_x]`.
-    pub fn transform_point_jacobian(&self, l: &Point2<f64>) -> Matrix2x3<f64> {
+    pub(crate) fn transform_point_jacobian(&self, l: &Point2<f64>) -> Matrix2x3<f64> {
         let rl = self.rotation() * l.coords;
         Matrix2x3::new(1.0, 0.0, -rl.y, 0.0, 1.0, rl.x)
     }
@@ -106,7 +106,7 @@ impl Pose {
     /// The derivative of `inverse_transform_point(w)` with respect to the pose `(x, y, theta)`,
     /// a 2x3 matrix: `[-R(-theta) | d/dtheta R(-theta) (w - p)]`; the derivative with respect to
     /// `w` itself is `R(-theta)` (see [`Pose::inverse_transform_vector`]).
-    pub fn inverse_transform_point_jacobian(&self, w: &Point2<f64>) -> Matrix2x3<f64> {
+    pub(crate) fn inverse_transform_point_jacobian(&self, w: &Point2<f64>) -> Matrix2x3<f64> {
         let rt = self.rotation().transpose();
         let local = rt * (w.coords - self.translation());
         // d/dtheta of R(-theta) v = -J R(-theta) v with J the +90 degree turn, i.e. [l_y, -l_x].

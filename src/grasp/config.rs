@@ -23,7 +23,7 @@ pub struct ObjectGrasp {
 
 /// The world pose of jaw `jaw`'s frame: `E` moved by `-gamma/2` (jaw 0) or `+gamma/2` (jaw 1)
 /// along `E`'s own x axis.
-pub fn jaw_frame(effector: &Pose, opening: f64, jaw: Jaw) -> Pose {
+pub(crate) fn jaw_frame(effector: &Pose, opening: f64, jaw: Jaw) -> Pose {
     let offset = -jaw.closing_sign() * 0.5 * opening;
     effector.compose(&Pose::new(offset, 0.0, 0.0))
 }

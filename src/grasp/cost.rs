@@ -32,7 +32,7 @@ pub struct CostContext<'a> {
 impl CostContext<'_> {
     /// Adds `g . dp/dvars` of contact point `c` to `grad` (chain rule helper for terms that are
     /// functions of the contact points; `g` is `dJ/dp`).
-    pub fn add_point_gradient(&self, c: &ContactPoint, g: [f64; 2], grad: &mut [f64]) {
+    pub(crate) fn add_point_gradient(&self, c: &ContactPoint, g: [f64; 2], grad: &mut [f64]) {
         let o = self.layout.pose(c.object);
         for col in 0..4 {
             grad[o + col] += g[0] * c.d_pose[(0, col)] + g[1] * c.d_pose[(1, col)];

@@ -101,7 +101,7 @@ impl Scale {
     }
 
     /// A grasp from file to internal units.
-    pub fn grasp_to_internal(&self, g: &ObjectGrasp) -> ObjectGrasp {
+    pub(crate) fn grasp_to_internal(&self, g: &ObjectGrasp) -> ObjectGrasp {
         let l = self.length;
         ObjectGrasp {
             effector: Pose::new(g.effector.x / l, g.effector.y / l, g.effector.theta),
@@ -111,19 +111,19 @@ impl Scale {
     }
 
     /// Polygon vertices from internal to file units.
-    pub fn points_to_file(&self, v: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    pub(crate) fn points_to_file(&self, v: &[[f64; 2]]) -> Vec<[f64; 2]> {
         v.iter()
             .map(|p| [p[0] * self.length, p[1] * self.length])
             .collect()
     }
 
     /// Polygon vertices as points from file to internal units.
-    pub fn vertices_to_internal(&self, v: &[Point2<f64>]) -> Vec<Point2<f64>> {
+    pub(crate) fn vertices_to_internal(&self, v: &[Point2<f64>]) -> Vec<Point2<f64>> {
         v.iter().map(|p| p / self.length).collect()
     }
 
     /// A length from internal to file units.
-    pub fn length_to_file(&self, v: f64) -> f64 {
+    pub(crate) fn length_to_file(&self, v: f64) -> f64 {
         v * self.length
     }
 }

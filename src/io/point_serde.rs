@@ -37,14 +37,14 @@ pub(crate) mod polylines {
     }
 }
 
+/// Two polygons' vertices (the jaws).
+type JawPair = [Vec<Point2<f64>>; 2];
+
 /// `Option<[Vec<Point2<f64>>; 2]>` as `null` or `[[[x, y], ...], [[x, y], ...]]` (two jaws).
 pub(crate) mod jaw_pair {
     use super::*;
 
-    pub(crate) fn serialize<S: Serializer>(
-        v: &Option<[Vec<Point2<f64>>; 2]>,
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
+    pub(crate) fn serialize<S: Serializer>(v: &Option<JawPair>, s: S) -> Result<S::Ok, S::Error> {
         let arrays: Option<[Vec<[f64; 2]>; 2]> = v
             .as_ref()
             .map(|[a, b]| [arrays_from_points(a), arrays_from_points(b)]);
@@ -53,7 +53,7 @@ pub(crate) mod jaw_pair {
 
     pub(crate) fn deserialize<'de, D: Deserializer<'de>>(
         d: D,
-    ) -> Result<Option<[Vec<Point2<f64>>; 2]>, D::Error> {
+    ) -> Result<Option<JawPair>, D::Error> {
         let arrays = Option::<[Vec<[f64; 2]>; 2]>::deserialize(d)?;
         Ok(arrays.map(|[a, b]| [points_from_arrays(&a), points_from_arrays(&b)]))
     }

@@ -31,12 +31,12 @@ use std::sync::{Arc, RwLock};
 mod ffi {
     use std::os::raw::{c_int, c_void};
     extern "C" {
-        pub fn dup(fd: c_int) -> c_int;
-        pub fn dup2(from: c_int, to: c_int) -> c_int;
+        pub(crate) fn dup(fd: c_int) -> c_int;
+        pub(crate) fn dup2(from: c_int, to: c_int) -> c_int;
         pub fn close(fd: c_int) -> c_int;
-        pub fn fflush(stream: *mut c_void) -> c_int;
+        pub(crate) fn fflush(stream: *mut c_void) -> c_int;
         #[cfg(target_os = "linux")]
-        pub fn pipe2(fds: *mut c_int, flags: c_int) -> c_int;
+        pub(crate) fn pipe2(fds: *mut c_int, flags: c_int) -> c_int;
         #[cfg(not(target_os = "linux"))]
         pub fn pipe(fds: *mut c_int) -> c_int;
     }

@@ -158,7 +158,7 @@ pub fn select(choice: Choice, rows: usize) -> Selection {
 /// The selection for a solve with `options` of a KKT system of `rows` rows: an Ipopt option
 /// `linear_solver` among the user's entries decides (`ma27` loads the library, anything else is
 /// reported as MUMPS); else [`SolverOptions::linear_solver_choice`], else [`default_choice`].
-pub fn resolve(options: &SolverOptions, rows: usize) -> Selection {
+pub(crate) fn resolve(options: &SolverOptions, rows: usize) -> Selection {
     let explicit = options.entries().iter().rev().find_map(|(k, v)| match v {
         OptionValue::Str(s) if k == "linear_solver" => Some(s.as_str()),
         _ => None,

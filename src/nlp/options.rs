@@ -81,7 +81,7 @@ impl SolverOptions {
     /// (signed distances on ridges, QP values at active-set changes), where the KKT conditions
     /// cannot be met tightly and the dual infeasibility stalls while the iterate stops moving.
     /// Callers still check their own constraint violation before calling a point solved.
-    pub fn stall_acceptance(
+    pub(crate) fn stall_acceptance(
         self,
         constraint_tolerance: f64,
         complementarity: f64,
@@ -117,12 +117,12 @@ impl SolverOptions {
     }
 
     /// The option file named by [`SolverOptions::option_file`].
-    pub fn option_file_path(&self) -> Option<&std::path::Path> {
+    pub(crate) fn option_file_path(&self) -> Option<&std::path::Path> {
         self.option_file.as_deref()
     }
 
     /// Whether Ipopt's console output is on.
-    pub fn is_verbose(&self) -> bool {
+    pub(crate) fn is_verbose(&self) -> bool {
         self.verbose
     }
 

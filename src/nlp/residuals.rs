@@ -46,7 +46,11 @@ pub struct Multipliers<'a> {
 
 impl Residuals {
     /// All three residuals of `problem` at `x` with Ipopt's multipliers of that point.
-    pub fn kkt<P: NlpProblem + ?Sized>(problem: &mut P, x: &[f64], m: Multipliers<'_>) -> Self {
+    pub(crate) fn kkt<P: NlpProblem + ?Sized>(
+        problem: &mut P,
+        x: &[f64],
+        m: Multipliers<'_>,
+    ) -> Self {
         let mut r = Self::primal_only(problem, x, "");
         r.note = None;
         let (n, rows) = (problem.num_variables(), problem.num_constraints());

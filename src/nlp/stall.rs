@@ -225,7 +225,7 @@ impl<'a> StallDetector<'a> {
     }
 
     /// Also stops on a plateau of `best` (module docs).
-    pub fn with_best_feasible(mut self, best: BestFeasible) -> Self {
+    pub(crate) fn with_best_feasible(mut self, best: BestFeasible) -> Self {
         self.best = Some(best);
         self
     }

@@ -87,7 +87,7 @@ impl IpoptStatus {
     }
 
     /// The status of Ipopt's numeric return code.
-    pub fn from_code(code: i32) -> Self {
+    pub(crate) fn from_code(code: i32) -> Self {
         use IpoptStatus::*;
         match code {
             0 => SolveSucceeded,
@@ -233,7 +233,7 @@ pub enum StopRule {
 
 impl StopRule {
     /// The rule Ipopt's own return code stands for.
-    pub fn from_ipopt(s: IpoptStatus) -> Self {
+    pub(crate) fn from_ipopt(s: IpoptStatus) -> Self {
         use IpoptStatus::*;
         match s {
             SolveSucceeded => StopRule::Tolerance,

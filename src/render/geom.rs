@@ -45,7 +45,7 @@ pub fn signed_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {
 
 /// The convex hull of `points`, counter-clockwise, collinear points dropped (Andrew's monotone
 /// chain). Fewer than three distinct non-collinear points give a degenerate (short) list.
-pub fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
+pub(crate) fn convex_hull(points: &[Point2<f64>]) -> Vec<Point2<f64>> {
     let mut pts: Vec<Point2<f64>> = points.to_vec();
     pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     pts.dedup();
@@ -108,7 +108,7 @@ pub fn clean_loop(l: &[Point2<f64>], eps: f64) -> Vec<Point2<f64>> {
 
 /// The region with every loop cleaned by [`clean_loop`]; holes left with fewer than 3
 /// vertices are dropped, and `None` when the outer loop is.
-pub fn clean_region(r: &Region, eps: f64) -> Option<Region> {
+pub(crate) fn clean_region(r: &Region, eps: f64) -> Option<Region> {
     let outer = clean_loop(&r.outer, eps);
     (outer.len() >= 3).then(|| Region {
         outer,
@@ -129,7 +129,11 @@ pub fn clean_region(r: &Region, eps: f64) -> Option<Region> {
 /// Used before any Boolean operation so that a long obstacle (a wall, a floor) costs the
 /// engine only the part near the figure, not its full length and the coarse grid its extent
 /// would force.
-pub fn clip_to_box(l: &[Point2<f64>], lo: &Point2<f64>, hi: &Point2<f64>) -> Vec<Point2<f64>> {
+pub(crate) fn clip_to_box(
+    l: &[Point2<f64>],
+    lo: &Point2<f64>,
+    hi: &Point2<f64>,
+) -> Vec<Point2<f64>> {
     // Each side: (axis, bound, keep the side where coordinate >= bound when `lower`).
     let sides = [
         (0, lo.x, true),

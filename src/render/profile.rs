@@ -54,7 +54,7 @@ pub struct Profile {
 
 impl Profile {
     /// A profile of one simple polygon.
-    pub fn from_polygon(polygon: &Polygon) -> Profile {
+    pub(crate) fn from_polygon(polygon: &Polygon) -> Profile {
         Profile {
             regions: vec![Region {
                 outer: polygon.vertices().to_vec(),

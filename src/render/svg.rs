@@ -26,7 +26,7 @@ impl Rgb {
     }
 
     /// Linear blend: `s = 0` gives `self`, `s = 1` gives `other`.
-    pub fn lerp(self, other: Rgb, s: f64) -> Rgb {
+    pub(crate) fn lerp(self, other: Rgb, s: f64) -> Rgb {
         let s = s.clamp(0.0, 1.0);
         let m = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * s).round() as u8;
         Rgb(m(self.0, other.0), m(self.1, other.1), m(self.2, other.2))
@@ -182,7 +182,7 @@ pub(crate) struct Num(pub usize);
 
 impl Num {
     /// Decimals for a scene of size `scale`: about six significant digits.
-    pub fn for_scale(scale: f64) -> Num {
+    pub(crate) fn for_scale(scale: f64) -> Num {
         let mag = if scale > 0.0 && scale.is_finite() {
             scale.log10().floor() as i64
         } else {

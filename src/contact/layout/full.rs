@@ -49,7 +49,7 @@ impl FullLayout {
 
     /// The variable that is state entry `z`, if any.
     #[inline]
-    pub fn column_of(&self, z: usize) -> Option<usize> {
+    pub(crate) fn column_of(&self, z: usize) -> Option<usize> {
         self.z_to_x[z]
     }
 
@@ -66,7 +66,7 @@ impl FullLayout {
     }
 
     /// The variables of a state (the inverse of [`FullLayout::set_x`]).
-    pub fn x_of(&self, state: &State) -> Vec<f64> {
+    pub(crate) fn x_of(&self, state: &State) -> Vec<f64> {
         let n_pose = 3 * (state.num_intervals() + 1);
         self.x_to_z
             .iter()

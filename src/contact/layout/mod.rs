@@ -98,7 +98,7 @@ impl State {
 
     /// Sets `s_i[k]`, `k >= 1`.
     #[inline]
-    pub fn set_s(&mut self, i: usize, k: usize, v: f64) {
+    pub(crate) fn set_s(&mut self, i: usize, k: usize, v: f64) {
         self.s[i * self.n_t + k - 1] = v;
     }
 
@@ -208,7 +208,7 @@ impl Layout {
     /// Adds `coeff * dz/dx` to the dense row `row` (length `num_variables`). Touches only the
     /// columns listed by [`Layout::z_columns`].
     #[inline]
-    pub fn add_z(&self, z: usize, coeff: f64, row: &mut [f64]) {
+    pub(crate) fn add_z(&self, z: usize, coeff: f64, row: &mut [f64]) {
         match self {
             Layout::Full(l) => {
                 if let Some(j) = l.column_of(z) {
@@ -220,7 +220,7 @@ impl Layout {
     }
 
     /// `grad_x = (dz/dx)^T grad_z`.
-    pub fn pullback(&self, grad_z: &[f64], grad_x: &mut [f64]) {
+    pub(crate) fn pullback(&self, grad_z: &[f64], grad_x: &mut [f64]) {
         grad_x.fill(0.0);
         match self {
             Layout::Full(l) => {

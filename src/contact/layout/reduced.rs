@@ -335,7 +335,7 @@ impl ReducedLayout {
     }
 
     /// How many leading variables state entry `z` can depend on.
-    pub fn prefix_of(&self, z: usize) -> usize {
+    pub(crate) fn prefix_of(&self, z: usize) -> usize {
         let n_pose = 3 * (self.n_t + 1);
         if z < n_pose {
             let (k, c) = (z / 3, z % 3);
@@ -352,7 +352,7 @@ impl ReducedLayout {
 
     /// `row[..] += coeff * dz/dx`.
     #[inline]
-    pub fn add_z(&self, z: usize, coeff: f64, row: &mut [f64]) {
+    pub(crate) fn add_z(&self, z: usize, coeff: f64, row: &mut [f64]) {
         let p = self.prefix_of(z);
         let t = &self.dzdx[z * self.nx..z * self.nx + p];
         for (r, &d) in row[..p].iter_mut().zip(t) {

@@ -27,7 +27,7 @@ impl StepModel {
         self.dofs.len() + self.n_c
     }
 
-    pub fn pose_of(&self, u: &[f64]) -> Pose {
+    pub(crate) fn pose_of(&self, u: &[f64]) -> Pose {
         let mut e = self.start;
         for (t, &c) in self.dofs.iter().enumerate() {
             set_coord(&mut e, c, u[t]);

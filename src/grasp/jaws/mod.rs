@@ -118,7 +118,7 @@ pub enum Extent {
 
 impl Extent {
     /// The length for objects of size `size`.
-    pub fn resolve(self, size: f64) -> f64 {
+    pub(crate) fn resolve(self, size: f64) -> f64 {
         match self {
             Extent::Absolute(v) => v,
             Extent::Relative(f) => f * size,

@@ -178,12 +178,12 @@ impl Layout {
     }
 
     /// Number of variables `5 + 2N`.
-    pub fn n_variables(&self) -> usize {
+    pub(crate) fn n_variables(&self) -> usize {
         N_DISPLACEMENTS + 2 * self.n_contacts
     }
 
     /// Number of constraint rows.
-    pub fn n_rows(&self) -> usize {
+    pub(crate) fn n_rows(&self) -> usize {
         self.m_eq + self.m_in
     }
 
