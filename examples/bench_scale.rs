@@ -2,12 +2,28 @@
 //! slide (`contact::samples::square_slide`) generated at each `N_t` given on the command line
 //! (default 20 50 100 200 400 1000 2000), one solve each, one line per `N_t`: status, NLP
 //! variables, constraints, Jacobian non-zeros, pair rows, rounds, iterations, wall seconds,
-//! seconds per iteration and `J_d`; `--iterations N` caps each solve at `N` iterations. Peak memory is measured from outside, one `N_t` per process
+//! seconds per iteration and `J_d`; `--iterations N` caps each solve at `N` iterations and
+//! `--ipopt NAME=VALUE` (repeatable) sets an Ipopt option on every solve (an integer, else a
+//! number, else a string), to compare the linear solver's options. Peak memory is measured from outside, one `N_t` per process
 //! (`/usr/bin/time -v target/release/examples/bench_scale 1000`), as `scripts/bench` does.
 
 use std::time::Instant;
 
 use effopt::contact::{samples, solve_with_costs, SolveOptions};
+use effopt::nlp::OptionValue;
+
+/// `NAME=VALUE` as an Ipopt option: an integer, else a number, else a string.
+fn ipopt_option(arg: &str) -> Option<(String, OptionValue)> {
+    let (name, value) = arg.split_once('=')?;
+    let value = if let Ok(v) = value.parse::<i32>() {
+        OptionValue::Int(v)
+    } else if let Ok(v) = value.parse::<f64>() {
+        OptionValue::Num(v)
+    } else {
+        OptionValue::Str(value.to_owned())
+    };
+    Some((name.to_owned(), value))
+}
 
 fn main() {
     // `--iterations N` caps every solve (per-iteration time at sizes that do not converge
@@ -18,14 +34,23 @@ fn main() {
         .position(|a| a == "--iterations")
         .and_then(|i| raw.get(i + 1))
         .and_then(|v| v.parse::<usize>().ok());
+    let after = |i: usize, flag: &str| raw.get(i.wrapping_sub(1)).map(String::as_str) == Some(flag);
+    let ipopt: Vec<(String, OptionValue)> = raw
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| after(i, "--ipopt"))
+        .filter_map(|(_, a)| ipopt_option(a))
+        .collect();
     let args: Vec<usize> = raw
         .iter()
         .enumerate()
-        .filter(|(i, _)| {
-            cap.is_none() || raw.get(i.wrapping_sub(1)).map(String::as_str) != Some("--iterations")
-        })
+        .filter(|&(i, _)| !after(i, "--iterations") && !after(i, "--ipopt"))
         .filter_map(|(_, a)| a.parse().ok())
         .collect();
+    let options = SolveOptions {
+        ipopt,
+        ..SolveOptions::default()
+    };
     let sizes = if args.is_empty() {
         vec![20, 50, 100, 200, 400, 1000, 2000]
     } else {
@@ -39,7 +64,7 @@ fn main() {
             problem.solver.max_iterations = cap;
         }
         let started = Instant::now();
-        match solve_with_costs(&problem, &SolveOptions::default(), Vec::new(), None) {
+        match solve_with_costs(&problem, &options, Vec::new(), None) {
             Ok(o) => {
                 let wall = started.elapsed().as_secs_f64();
                 let s = &o.solution;

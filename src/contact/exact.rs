@@ -8,7 +8,7 @@ use crate::contact::constraints::{
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::State;
 use crate::contact::problem::ContactProblem;
-use crate::geometry::composite::SdfSettings;
+use crate::geometry::composite::{merge_coinciding, Composite, SdfSettings};
 
 /// The exact check of one state.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,6 +26,11 @@ pub(crate) fn exact_check(problem: &ContactProblem, kin: &Kinematics, state: &St
     let n_obs = problem.obstacles.len();
     let (mut objects, mut obstacles) = union_composites(problem, SdfSettings::default());
     set_union_poses(kin, state, &mut objects, obstacles.as_mut(), n_obs);
+    // Coinciding snapshots (the effector following the object) merged: the same union, built
+    // and queried in time linear in their number (see `geometry::composite::merge_coinciding`).
+    let merged = |c: &Composite| Composite::new(merge_coinciding(c.members().to_vec()));
+    let objects = merged(&objects);
+    let obstacles = obstacles.as_ref().map(merged);
     let mut v = Violations {
         continuity: continuity_violation(kin, state),
         ..Violations::default()

@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::contact::problem::{ContactProblem, CostKind};
 use crate::contact::solution::ContactSolution;
 use crate::contact::ContactError;
-use crate::geometry::composite::{Composite, Member};
+use crate::geometry::composite::{merge_coinciding, Composite, Member};
 use crate::geometry::Pose;
 
 /// The worst violation of each family (0 when satisfied).
@@ -116,7 +116,8 @@ pub fn verify(
             owner: j,
         })
         .collect();
-    let objects = Composite::new(members);
+    // Coinciding snapshots merged (the same union; see `composite::merge_coinciding`).
+    let objects = Composite::new(merge_coinciding(members));
     let mut proximity = 0.0;
     for k in 0..=n_t {
         for i in 0..n_c {
@@ -160,7 +161,7 @@ pub fn verify(
                 });
             }
         }
-        let obstacles = Composite::new(members);
+        let obstacles = Composite::new(merge_coinciding(members));
         for k in 0..=n_t {
             for i in 0..n_c {
                 let d = obstacles.signed_distance(&p_e(i, k), None).distance;

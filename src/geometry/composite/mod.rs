@@ -34,12 +34,14 @@
 
 mod boundary;
 mod frame;
+mod merge;
 mod query;
 mod smooth;
 
 use crate::geometry::{Polygon, Pose};
 use boundary::{Boundary, NO_EDGE};
 use frame::Frame;
+pub use merge::{merge_coinciding, MERGED_OWNER, MERGE_REL};
 use nalgebra::{Point2, Vector2};
 pub use query::{Crossing, Feature, SdfQuery};
 use smooth::Blend;
