@@ -160,3 +160,62 @@ fn a_time_limit_acts_while_the_problem_is_built() {
     assert!(seconds < 60.0, "the solve took {seconds} s");
     assert!(wall < Duration::from_secs(90), "{wall:?}");
 }
+
+/// Where every snapshot coincides (the square slide's start, the effector following the
+/// object), the exact check merges the coinciding copies first
+/// (`geometry::composite::merge_coinciding`): `verify` gives the same worst violation and `J_d`
+/// as the union of every unmerged snapshot, and at `N_t = 2 000` a solve stopped at once
+/// (whose written point is checked exactly) ends within seconds.
+#[test]
+fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
+    use effopt::contact::verify::verify;
+    use effopt::geometry::composite::{Composite, Member};
+    use effopt::geometry::Pose;
+    use nalgebra::Point2;
+    let stopped = SolveOptions {
+        stop: StopCheck {
+            flag: Some(Arc::new(AtomicBool::new(true))),
+            deadline: None,
+        },
+        ..SolveOptions::default()
+    };
+    let p = samples::square_slide(60);
+    let s = solve_with_costs(&p, &stopped, Vec::new(), None)
+        .unwrap()
+        .solution;
+    let v = verify(&p, &s).unwrap();
+    // The reference: every snapshot a member of its own, none merged.
+    let e: Vec<Pose> = s.effector.iter().map(|a| Pose::from_array(*a)).collect();
+    let members: Vec<Member> = (0..=60)
+        .map(|j| Member {
+            polygon: p.steps[j].object.clone(),
+            pose: e[j].inverse().compose(&p.steps[j].pose),
+            owner: j,
+        })
+        .collect();
+    assert!(members.windows(2).all(|w| w[0].pose == w[1].pose || {
+        let (a, b) = (w[0].pose, w[1].pose);
+        (a.x - b.x).abs() < 1e-12 && (a.y - b.y).abs() < 1e-12 && (a.theta - b.theta).abs() < 1e-12
+    }), "the start's snapshots coincide");
+    let union = Composite::new(members);
+    let (mut worst, mut proximity) = (f64::NEG_INFINITY, 0.0);
+    for k in 0..=60 {
+        for surface in &s.surfaces {
+            let [x, y] = surface[k];
+            let d = union.signed_distance(&Point2::new(x, y), Some(k)).distance;
+            worst = worst.max(-d);
+            proximity -= d;
+        }
+    }
+    assert!((v.non_penetration - worst).abs() <= 1e-12, "{} vs {worst}", v.non_penetration);
+    assert!((v.objective - proximity).abs() <= 1e-9, "{} vs {proximity}", v.objective);
+    // N_t = 2 000: the check is linear in N_t where the snapshots coincide.
+    let p = samples::square_slide(2000);
+    let t = Instant::now();
+    let o = solve_with_costs(&p, &stopped, Vec::new(), None).unwrap();
+    assert_eq!(o.solution.status, Status::Interrupted);
+    assert!(o.solution.max_violation.is_finite());
+    let v = verify(&p, &o.solution).unwrap();
+    assert!(v.non_penetration <= o.solution.max_violation + 1e-9, "{v:?}");
+    assert!(t.elapsed() < Duration::from_secs(15), "{:?}", t.elapsed());
+}
