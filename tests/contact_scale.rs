@@ -193,10 +193,15 @@ fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
             owner: j,
         })
         .collect();
-    assert!(members.windows(2).all(|w| w[0].pose == w[1].pose || {
-        let (a, b) = (w[0].pose, w[1].pose);
-        (a.x - b.x).abs() < 1e-12 && (a.y - b.y).abs() < 1e-12 && (a.theta - b.theta).abs() < 1e-12
-    }), "the start's snapshots coincide");
+    assert!(
+        members.windows(2).all(|w| w[0].pose == w[1].pose || {
+            let (a, b) = (w[0].pose, w[1].pose);
+            (a.x - b.x).abs() < 1e-12
+                && (a.y - b.y).abs() < 1e-12
+                && (a.theta - b.theta).abs() < 1e-12
+        }),
+        "the start's snapshots coincide"
+    );
     let union = Composite::new(members);
     let (mut worst, mut proximity) = (f64::NEG_INFINITY, 0.0);
     for k in 0..=60 {
@@ -207,8 +212,16 @@ fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
             proximity -= d;
         }
     }
-    assert!((v.non_penetration - worst).abs() <= 1e-12, "{} vs {worst}", v.non_penetration);
-    assert!((v.objective - proximity).abs() <= 1e-9, "{} vs {proximity}", v.objective);
+    assert!(
+        (v.non_penetration - worst).abs() <= 1e-12,
+        "{} vs {worst}",
+        v.non_penetration
+    );
+    assert!(
+        (v.objective - proximity).abs() <= 1e-9,
+        "{} vs {proximity}",
+        v.objective
+    );
     // N_t = 2 000: the check is linear in N_t where the snapshots coincide.
     let p = samples::square_slide(2000);
     let t = Instant::now();
@@ -216,6 +229,9 @@ fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
     assert_eq!(o.solution.status, Status::Interrupted);
     assert!(o.solution.max_violation.is_finite());
     let v = verify(&p, &o.solution).unwrap();
-    assert!(v.non_penetration <= o.solution.max_violation + 1e-9, "{v:?}");
+    assert!(
+        v.non_penetration <= o.solution.max_violation + 1e-9,
+        "{v:?}"
+    );
     assert!(t.elapsed() < Duration::from_secs(15), "{:?}", t.elapsed());
 }
