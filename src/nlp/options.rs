@@ -26,7 +26,8 @@ pub enum OptionValue {
 /// - `print_level = 0` and `sb = yes`: Ipopt prints nothing unless asked
 ///   ([`SolverOptions::verbose`]); what it says about a rejected option is captured and comes
 ///   back in the error, never on stdout;
-/// - `hessian_approximation = limited-memory` when the problem gives no Hessian.
+/// - `hessian_approximation = limited-memory` when the problem gives no Hessian;
+/// - `perturb_always_cd = yes` from [`ALWAYS_REGULARIZE_ROWS`] KKT rows on.
 ///
 /// ```
 /// use effopt::nlp::SolverOptions;
@@ -144,6 +145,29 @@ impl SolverOptions {
     }
 }
 
+/// KKT rows (`n + 2 m`, [`crate::nlp::linear_solver::kkt_rows`]) from which [`size_defaults`] always regularizes the constraint block.
+///
+/// Measured on 2026-12-16 (docs/contact-solver.md, "Scaling in N_t"): on the square slide at
+/// `N_t = 1 000` (119 050 KKT rows) MUMPS's factorization went from about 1 s to over 8 s of CPU
+/// per iteration after the sixth iteration (delayed pivots: the pair rows of coinciding
+/// snapshots are nearly dependent), and `perturb_always_cd = yes` kept it near 0.8 s. On the
+/// Chapter-2 examples (at most 2 062 rows, the square slide's) the same option changed iteration counts both ways
+/// (the square slide 195 -> 147, pickup 2 373 -> 1 874), so small problems keep Ipopt's default.
+pub const ALWAYS_REGULARIZE_ROWS: usize = 20_000;
+
+/// Ipopt options that depend on the KKT system's size, set after the linear solver's options
+/// and before the caller's (which win): from [`ALWAYS_REGULARIZE_ROWS`] rows on,
+/// `perturb_always_cd = yes` (Ipopt adds its small Jacobian regularization `delta_c` at every
+/// factorization, so that nearly dependent constraint rows do not make MUMPS delay pivots into
+/// dense fronts); nothing below.
+pub(crate) fn size_defaults(kkt_rows: usize) -> Vec<(String, OptionValue)> {
+    if kkt_rows >= ALWAYS_REGULARIZE_ROWS {
+        vec![("perturb_always_cd".into(), OptionValue::Str("yes".into()))]
+    } else {
+        Vec::new()
+    }
+}
+
 /// One line of an option file: the name, the values to try in order (an integer, a number, a
 /// string: the file does not say the type, Ipopt accepts one), and `FILE:LINE`.
 #[derive(Debug)]
@@ -194,6 +218,18 @@ pub(crate) fn read_option_file(path: &std::path::Path) -> Result<Vec<FileOption>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn large_kkt_systems_always_regularize_the_constraint_block() {
+        assert!(size_defaults(ALWAYS_REGULARIZE_ROWS - 1).is_empty());
+        assert_eq!(
+            size_defaults(ALWAYS_REGULARIZE_ROWS),
+            [(
+                "perturb_always_cd".to_owned(),
+                OptionValue::Str("yes".into())
+            )]
+        );
+    }
 
     #[test]
     fn an_option_file_gives_each_value_as_integer_number_and_string_with_its_line() {

@@ -226,8 +226,10 @@ impl Solver {
                 OptionValue::Str("limited-memory".into()),
             ));
         }
-        let selection = linear_solver::resolve(&self.options, linear_solver::kkt_rows(n, m));
+        let kkt_rows = linear_solver::kkt_rows(n, m);
+        let selection = linear_solver::resolve(&self.options, kkt_rows);
         options.extend(linear_solver::ipopt_options(selection.solver));
+        options.extend(crate::nlp::options::size_defaults(kkt_rows));
         options.extend(self.options.entries().iter().cloned());
         let file_entries = match self.options.option_file_path() {
             Some(path) => read_option_file(path)?,

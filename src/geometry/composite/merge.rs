@@ -86,17 +86,17 @@ pub fn merge_coinciding(members: Vec<Member>) -> Vec<Member> {
     let mut buckets: HashMap<(usize, i64, i64), Vec<usize>> = HashMap::new();
     // Per group: its first member and the common owner (or MERGED_OWNER).
     let mut groups: Vec<(usize, usize)> = Vec::new();
-    for i in 0..members.len() {
+    for (i, m) in members.iter().enumerate() {
         let bucket = buckets.entry(key(i)).or_default();
         match bucket.iter().find(|&&g| same(groups[g].0, i)) {
             Some(&g) => {
-                if groups[g].1 != members[i].owner {
+                if groups[g].1 != m.owner {
                     groups[g].1 = MERGED_OWNER;
                 }
             }
             None => {
                 bucket.push(groups.len());
-                groups.push((i, members[i].owner));
+                groups.push((i, m.owner));
             }
         }
     }
