@@ -117,9 +117,9 @@ fn a_stop_while_the_pairs_are_chosen_ends_the_solve_honestly() {
 
 /// `--time-limit 1` on a square slide of 4 000 steps: the pairs alone take about as long as
 /// the limit to choose (32 million pair tests); the solve ends with the time limit as its rule
-/// and a status that matches the written point's exact check. That check (the exact union
-/// SDF of Eq. (2.2) over 4 000 coinciding snapshots) is what takes most of the time after the
-/// stop: seconds, quadratic in `N_t` (docs/contact-solver.md, "Scaling in N_t").
+/// and a status that matches the written point's exact check (the exact union SDF of
+/// Eq. (2.2) over 4 000 coinciding snapshots, merged first: linear in `N_t`;
+/// docs/contact-solver.md, "Scaling in N_t").
 #[test]
 fn a_time_limit_acts_while_the_problem_is_built() {
     let dir = tempfile::tempdir().unwrap();
