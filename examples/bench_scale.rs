@@ -4,8 +4,9 @@
 //! variables, constraints, Jacobian non-zeros, pair rows, rounds, iterations, wall seconds,
 //! seconds per iteration and `J_d`; `--iterations N` caps each solve at `N` iterations and
 //! `--ipopt NAME=VALUE` (repeatable) sets an Ipopt option on every solve (an integer, else a
-//! number, else a string), to compare the linear solver's options. Peak memory is measured from outside, one `N_t` per process
-//! (`/usr/bin/time -v target/release/examples/bench_scale 1000`), as `scripts/bench` does.
+//! number, else a string), to compare the linear solver's options. Peak memory is measured
+//! from outside, one `N_t` per process (`/usr/bin/time -v target/release/examples/bench_scale
+//! 1000`), as `scripts/bench` does.
 
 use std::time::Instant;
 

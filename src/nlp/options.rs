@@ -145,14 +145,16 @@ impl SolverOptions {
     }
 }
 
-/// KKT rows (`n + 2 m`, [`crate::nlp::linear_solver::kkt_rows`]) from which [`size_defaults`] always regularizes the constraint block.
+/// KKT rows (`n + 2 m`, [`crate::nlp::linear_solver::kkt_rows`]) from which every solve sets
+/// `perturb_always_cd = yes` (Ipopt regularizes the constraint block at every factorization).
 ///
 /// Measured on 2026-12-16 (docs/contact-solver.md, "Scaling in N_t"): on the square slide at
-/// `N_t = 1 000` (119 050 KKT rows) MUMPS's factorization went from about 1 s to over 8 s of CPU
-/// per iteration after the sixth iteration (delayed pivots: the pair rows of coinciding
+/// `N_t = 1 000` (119 050 KKT rows) MUMPS's factorization went from about 1 s to over 8 s of
+/// CPU per iteration after the sixth iteration (delayed pivots: the pair rows of coinciding
 /// snapshots are nearly dependent), and `perturb_always_cd = yes` kept it near 0.8 s. On the
-/// Chapter-2 examples (at most 2 062 rows, the square slide's) the same option changed iteration counts both ways
-/// (the square slide 195 -> 147, pickup 2 373 -> 1 874), so small problems keep Ipopt's default.
+/// Chapter-2 examples (at most 2 062 rows, the square slide's) the same option changed
+/// iteration counts both ways (the square slide 195 -> 147, pickup 2 373 -> 1 874), so small
+/// problems keep Ipopt's default.
 pub const ALWAYS_REGULARIZE_ROWS: usize = 20_000;
 
 /// Ipopt options that depend on the KKT system's size, set after the linear solver's options
