@@ -63,6 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         restarts: 20,
         keep: 2,
         seed: 1,
+        margin: 0.0,
         objects: vec![square],
     };
     // Four of the problem's runs, in this process, one after the other.

@@ -43,6 +43,7 @@ fn problem(objects: Vec<DesignObject>) -> GraspProblem {
         restarts: 1,
         keep: 1,
         seed: 1,
+        margin: 0.0,
         objects,
     }
 }

@@ -59,6 +59,7 @@ fn two_objects(torque_robust: bool) -> GraspProblem {
         restarts: 4,
         keep: 2,
         seed: 7,
+        margin: 0.0,
         objects: vec![
             object(
                 &square,

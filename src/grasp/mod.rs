@@ -14,7 +14,7 @@ pub mod recheck;
 pub mod robustness;
 pub mod scale;
 pub mod solution;
-mod validate;
+pub(crate) mod validate;
 pub mod verify;
 
 pub use design::{design, DesignSettings, GraspDesign, GraspError};

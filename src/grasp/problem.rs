@@ -177,6 +177,24 @@ pub struct GraspProblem {
     pub keep: usize,
     /// Seed of the randomized starts.
     pub seed: u64,
+    /// The edge margin `f` of `[robustness] margin` (`0 <= f < 0.5`, default 0): every
+    /// contact's `t` is bounded to `[f, 1 - f]`, keeping contacts a fraction `f` of their
+    /// edge's length away from its ends (docs/robustness.md).
+    pub margin: f64,
     /// The objects to grasp.
     pub objects: Vec<DesignObject>,
+}
+
+impl GraspProblem {
+    /// The bounds `[f, 1 - f]` of every contact's edge position `t` (`f` the
+    /// [`margin`](GraspProblem::margin)): `0 <= t <= 1` of Problem (3.4) tightened by it.
+    pub fn t_bounds(&self) -> (f64, f64) {
+        (self.margin, 1.0 - self.margin)
+    }
+
+    /// `t` moved to the nearest point of [`GraspProblem::t_bounds`].
+    pub fn clamp_t(&self, t: f64) -> f64 {
+        let (lo, hi) = self.t_bounds();
+        t.max(lo).min(hi)
+    }
 }

@@ -4,6 +4,20 @@
 use crate::grasp::problem::{AutoContacts, GraspObject, GraspProblem, Jaw};
 use crate::problem::{count_in, non_negative, numbers, positive, FieldPath, ProblemError};
 
+/// The edge margin `f` of `[robustness] margin`: a finite `0 <= f < 0.5` (at `0.5` the bounds
+/// `[f, 1 - f]` of every `t` would leave only the edge's middle).
+pub(crate) fn edge_margin(f: f64, path: &FieldPath) -> Result<f64, ProblemError> {
+    if f.is_finite() && (0.0..0.5).contains(&f) {
+        Ok(f)
+    } else {
+        Err(ProblemError::new(
+            path,
+            format!("edge margin is {f}"),
+            "an edge margin f with 0 <= f < 0.5 (every contact's t is kept in [f, 1 - f])",
+        ))
+    }
+}
+
 /// The largest `restarts` [`GraspProblem::validate`] accepts: the file loader's default
 /// `Limits::max_restarts`.
 fn max_restarts() -> usize {
@@ -13,7 +27,7 @@ fn max_restarts() -> usize {
 impl GraspProblem {
     /// Checks every invariant the solver relies on, with the message the file loader gives for
     /// the same fault: `friction >= 0`, `preload > 0`, a finite wrench and finite poses,
-    /// `cost_weight >= 0`, `1 <= restarts <= Limits::max_restarts` (default), `1 <= keep <=
+    /// `cost_weight >= 0`, an edge margin `0 <= margin < 0.5`, `1 <= restarts <= Limits::max_restarts` (default), `1 <= keep <=
     /// restarts`, at least one object, and per object: the written vertices are the polygon's
     /// (in the written order), every contact on an existing edge with `t` in `[0, 1]`,
     /// contacts on both jaws, one `t_given` flag per contact. (The loader's size limits
@@ -27,6 +41,7 @@ impl GraspProblem {
         positive(self.preload, &root.key("preload"), "preload")?;
         numbers(self.wrench, &root.key("wrench"))?;
         non_negative(self.cost_weight, &root.key("cost_weight"), "cost weight")?;
+        edge_margin(self.margin, &root.key("robustness").key("margin"))?;
         count_in(
             self.restarts,
             1,

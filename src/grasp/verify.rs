@@ -9,7 +9,9 @@
 //!   distance, the violation its negative part. A contact lies on its own object's boundary,
 //!   so `worst` is about 0 for a good solution and negative when a contact lies inside some
 //!   object's sweep.
-//! - `edge_positions`: every `t` in `[0, 1]`; the violation is the largest excess.
+//! - `edge_positions`: every `t` in `[f, 1 - f]`, `f` the problem's edge margin
+//!   ([`GraspProblem::margin`], 0 unless the file sets `[robustness] margin`); the violation
+//!   is the largest excess.
 //! - `grasp_feasibility`: Problem (3.1) re-solved with [`GraspQp`] per object at its
 //!   orientation relative to the object `theta_E - theta_O`, the problem's preload and wrench;
 //!   the violation is the number of objects whose QP has no solution. It counts toward the
@@ -113,7 +115,7 @@ pub struct GraspVerification {
     pub errors: Vec<String>,
     /// Eq. (3.3) for every contact.
     pub contact_clearance: Option<FamilyCheck>,
-    /// `t` within `[0, 1]`.
+    /// `t` within `[f, 1 - f]` (`f` the problem's edge margin).
     pub edge_positions: Option<FamilyCheck>,
     /// Problem (3.1) feasible per object.
     pub grasp_feasibility: Option<FamilyCheck>,
@@ -212,7 +214,7 @@ pub fn verify_grasp_with(
         return v;
     }
 
-    v.edge_positions = Some(edge_positions(grasps, tolerance));
+    v.edge_positions = Some(edge_positions(problem, grasps, tolerance));
     let clearances = match contact_clearance(problem, grasps, sweep_length) {
         Ok(c) => c,
         Err(e) => {
@@ -261,12 +263,13 @@ pub fn verify_grasp_with(
     v
 }
 
-fn edge_positions(grasps: &[ObjectGrasp], tolerance: f64) -> FamilyCheck {
+fn edge_positions(problem: &GraspProblem, grasps: &[ObjectGrasp], tolerance: f64) -> FamilyCheck {
+    let (lo, hi) = problem.t_bounds();
     let mut worst = 0.0_f64;
     let mut at = None;
     for (k, g) in grasps.iter().enumerate() {
         for (i, &t) in g.t.iter().enumerate() {
-            let excess = (-t).max(t - 1.0).max(0.0);
+            let excess = (lo - t).max(t - hi).max(0.0);
             if excess > worst {
                 worst = excess;
                 at = Some(format!("object {k} contact {i}: t = {t}"));

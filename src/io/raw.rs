@@ -218,11 +218,12 @@ pub(crate) struct RawGraspFile {
     pub(crate) robustness: Option<RawRobustness>,
 }
 
-/// `[robustness]` of a grasp design file: perturbed copies of every object.
+/// `[robustness]` of a grasp design file: perturbed copies of every object, an edge margin.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawRobustness {
-    pub(crate) variations: i64,
+    pub(crate) variations: Option<i64>,
+    pub(crate) margin: Option<f64>,
     pub(crate) shape: Option<f64>,
     pub(crate) seed: Option<i64>,
 }

@@ -486,8 +486,15 @@ fn grasp_out(p: &GraspProblem) -> Out {
         ("restarts", Out::Int(p.restarts as u64)),
         ("keep", Out::Int(p.keep as u64)),
         ("seed", Out::Int(p.seed)),
-        ("objects", Out::List(objects)),
     ]);
+    if p.margin > 0.0 {
+        // The copies of `[robustness] variations` are among the objects already.
+        top.push((
+            "robustness",
+            Out::Table(vec![("margin", Out::Num(p.margin))]),
+        ));
+    }
+    top.push(("objects", Out::List(objects)));
     Out::Table(top)
 }
 

@@ -168,6 +168,7 @@ pub fn two_object_grasp() -> (GraspProblem, GraspDesign) {
         restarts: 1,
         keep: 1,
         seed: 1,
+        margin: 0.0,
         objects: vec![square, bar],
     };
     let design = GraspDesign {

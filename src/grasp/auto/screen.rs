@@ -137,12 +137,12 @@ pub fn candidates(problem: &GraspProblem, k: usize, settings: &AutoSettings) -> 
                 .iter()
                 .map(|&(edge, t)| EdgeContact {
                     edge,
-                    t,
+                    t: problem.clamp_t(t),
                     jaw: Jaw::Zero,
                 })
                 .chain(p1.contacts.iter().map(|&(edge, t)| EdgeContact {
                     edge,
-                    t,
+                    t: problem.clamp_t(t),
                     jaw: Jaw::One,
                 }))
                 .collect();

@@ -28,6 +28,7 @@ fn square_problem(restarts: usize) -> GraspProblem {
         restarts,
         keep: 2,
         seed: 1,
+        margin: 0.0,
         objects: vec![DesignObject {
             object: GraspObject {
                 polygon,

@@ -20,7 +20,8 @@
 //! `a` is the normalized sum of `s_j n_i` (jaw 0's inward normals should point along `+x` of
 //! `E`, jaw 1's along `-x`); it is jittered randomly and accepted when every grasp QP of the
 //! object is feasible, with shrinking jitter, then uniformly random orientations as fallback.
-//! The contacts' `t` are the file's guesses where given, else uniform in `[0.2, 0.8]`. The
+//! The contacts' `t` are the file's guesses where given, else uniform in `[0.2, 0.8]`, both
+//! kept within the edge margin's `[f, 1 - f]` ([`GraspProblem::margin`]). The
 //! vertical coordinates are randomized (Sec. 3.3: the vertical order of the objects in the jaw
 //! frames does not change during a solve): the objects are stacked along `E`'s y axis in a
 //! random order with random gaps, each centred between the jaws, the opening equal to the

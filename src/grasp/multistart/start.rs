@@ -47,10 +47,12 @@ pub fn make_start(problem: &GraspProblem, run: usize, settings: &MultistartSetti
             .iter()
             .zip(&o.t_given)
             .map(|(c, &given)| {
+                // Within the edge margin's bounds [f, 1 - f] (f < 0.5, so lo < hi).
                 if given {
-                    c.t
+                    problem.clamp_t(c.t)
                 } else {
-                    rng.random_range(0.2..0.8)
+                    let (lo, hi) = problem.t_bounds();
+                    rng.random_range(lo.max(0.2)..hi.min(0.8))
                 }
             })
             .collect();

@@ -5,6 +5,7 @@
 //! s.t.  phi_j(p_i^{E_j}[k]) >= 0   for all j, k, i in M_j[k]                          (3.4b)
 //!       0 <= t_i[k] <= 1,  gamma[k] >= 0
 //! ```
+//! With an edge margin `f` ([`GraspProblem::margin`]) the bounds on `t` are `f <= t_i[k] <= 1 - f`.
 //! With `torque_robust`, `J_G*[k]` is replaced by the sum of Problem (3.5) at `w = [0, 0, +1]`
 //! and `[0, 0, -1]` (Sec. 3.5.2), two free-preload QP workspaces per object.
 //!
@@ -514,11 +515,13 @@ impl NlpProblem for GraspNlp<'_> {
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
         lower.fill(f64::NEG_INFINITY);
         upper.fill(f64::INFINITY);
+        // 0 <= t <= 1 of (3.4), tightened to [f, 1 - f] by the problem's edge margin f.
+        let (t_lo, t_hi) = self.problem.t_bounds();
         for k in 0..self.layout.objects() {
             lower[self.layout.gamma(k)] = 0.0;
             for i in 0..self.layout.contacts(k) {
-                lower[self.layout.t(k, i)] = 0.0;
-                upper[self.layout.t(k, i)] = 1.0;
+                lower[self.layout.t(k, i)] = t_lo;
+                upper[self.layout.t(k, i)] = t_hi;
             }
         }
         if self.fix_gauge {

@@ -119,6 +119,13 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
         restarts: restarts as usize,
         keep: keep as usize,
         seed: seed as u64,
+        margin: match &raw.robustness {
+            Some(r) => crate::grasp::validate::edge_margin(
+                r.margin.unwrap_or(0.0),
+                &root.key("robustness").key("margin"),
+            )?,
+            None => 0.0,
+        },
         objects,
     };
     // The domain's own invariants (all met by the checks above; kept as the single statement
@@ -127,8 +134,10 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
     Ok(problem)
 }
 
-/// The `[robustness]` section (`None` when absent): at most `max_objects` objects after the
-/// expansion of [`crate::grasp::robustness::expand`].
+/// The perturbed copies of the `[robustness]` section (`None` when the section is absent or
+/// asks for none: `variations` absent or 0): at most `max_objects` objects after the
+/// expansion of [`crate::grasp::robustness::expand`]. (Its `margin` is the problem's, read by
+/// [`grasp_problem`].)
 pub(crate) fn variations(
     raw: &RawGraspFile,
     ctx: &Ctx<'_>,
@@ -140,8 +149,8 @@ pub(crate) fn variations(
     let k = raw.objects.len().max(1) as i64;
     let max = (ctx.limits.max_objects as i64 / k - 1).max(1);
     let count = int_in(
-        r.variations,
-        1,
+        r.variations.unwrap_or(0),
+        0,
         max,
         &path.key("variations"),
         "number of perturbed copies per object (objects times copies plus one at most max_objects)",
@@ -158,6 +167,9 @@ pub(crate) fn variations(
         &path.key("seed"),
         "seed",
     )?;
+    if count == 0 {
+        return Ok(None);
+    }
     Ok(Some(crate::grasp::robustness::expand::Variations {
         count: count as usize,
         shape,
