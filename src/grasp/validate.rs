@@ -193,11 +193,53 @@ mod tests {
             bad.validate().unwrap_err().field.to_string(),
             "objects[0].contacts[0].t"
         );
-        let mut bad = p;
+        let mut bad = p.clone();
         bad.objects[0].object.vertices_as_written.pop();
         assert_eq!(
             bad.validate().unwrap_err().field.to_string(),
             "objects[0].polygon"
         );
+        // The edge margin: the loader's message for `[robustness] margin = 0.5`.
+        let mut bad = p;
+        bad.margin = 0.5;
+        let text = format!(
+            "{}\n[robustness]\nmargin = 0.5\n",
+            include_str!("../../problems/grasp-torque.toml")
+        );
+        let loaded = match parse_str(&text, Format::Toml, "g.toml".as_ref()) {
+            Err(crate::io::LoadError::Invalid {
+                field,
+                problem,
+                expected,
+                ..
+            }) => (field.to_string(), problem, expected),
+            other => panic!("a margin of 0.5 is refused: {other:?}"),
+        };
+        let e = bad.validate().unwrap_err();
+        assert_eq!((e.field.to_string(), e.problem, e.expected), loaded);
+        bad.margin = f64::NAN;
+        assert!(bad.validate().is_err());
+        bad.margin = 0.49;
+        assert_eq!(bad.validate(), Ok(()));
+    }
+
+    proptest::proptest! {
+        /// Any accepted margin gives non-empty bounds inside [0, 1], and clamping lands in them.
+        #[test]
+        fn an_accepted_margin_bounds_t_within_the_edge(f in -1.0f64..1.0, t in -2.0f64..3.0) {
+            let mut p = problem();
+            p.margin = f;
+            if p.validate().is_ok() {
+                let (lo, hi) = p.t_bounds();
+                proptest::prop_assert!(0.0 <= lo && lo < hi && hi <= 1.0);
+                let c = p.clamp_t(t);
+                proptest::prop_assert!(lo <= c && c <= hi);
+                if (lo..=hi).contains(&t) {
+                    proptest::prop_assert_eq!(c, t);
+                }
+            } else {
+                proptest::prop_assert!(!(0.0..0.5).contains(&f));
+            }
+        }
     }
 }
