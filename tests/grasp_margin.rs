@@ -69,7 +69,7 @@ fn contacts_pushed_to_the_corners_stay_within_the_margin() {
     let t_free = &free_best.grasps[0].t;
     // Without a margin the optimum spreads each jaw's contacts to the face's two corners.
     assert!(
-        t_free.iter().all(|&t| t < 1e-6 || t > 1.0 - 1e-6),
+        t_free.iter().all(|&t| !(1e-6..=1.0 - 1e-6).contains(&t)),
         "the unconstrained optimum sits at the corners: {t_free:?}"
     );
 
@@ -86,17 +86,28 @@ fn contacts_pushed_to_the_corners_stay_within_the_margin() {
     );
     // The margin is active: the contacts go as far apart as it allows.
     assert!(
-        t.iter().all(|&t| (t - f).abs() < 1e-6 || (t - (1.0 - f)).abs() < 1e-6),
+        t.iter()
+            .all(|&t| (t - f).abs() < 1e-6 || (t - (1.0 - f)).abs() < 1e-6),
         "the contacts sit on the margin's bounds: {t:?}"
     );
     // Spreading the contacts less costs quality (a higher J_G).
-    assert!(m_best.cost > free_best.cost, "{} vs {}", m_best.cost, free_best.cost);
+    assert!(
+        m_best.cost > free_best.cost,
+        "{} vs {}",
+        m_best.cost,
+        free_best.cost
+    );
 
     // The verifier checks the margin on the written design.
     let jaws = m_best.jaws.as_ref();
     let ok = verify_grasp(&margined, &grasps(&m_best), jaws, 1e-6);
     assert!(ok.passed, "{ok:?}");
-    let corner = verify_grasp(&margined, &grasps(&free_best), free_best.jaws.as_ref(), 1e-6);
+    let corner = verify_grasp(
+        &margined,
+        &grasps(&free_best),
+        free_best.jaws.as_ref(),
+        1e-6,
+    );
     let edge = corner.edge_positions.as_ref().unwrap();
     assert!(!corner.passed && !edge.passed, "{corner:?}");
     assert!((edge.violation - f).abs() < 1e-6, "{edge:?}");
