@@ -147,7 +147,27 @@ fn a_margin_combines_with_variations_and_round_trips() {
     let written = toml::to_string(&p).unwrap();
     let back = parse(&written).unwrap();
     assert_eq!(back, p);
-    // `variations = 0` is no copies at all.
-    let none = parse(&square_text("[robustness]\nvariations = 0\n")).unwrap();
+    // A section without `variations` makes no copies (`variations = 0` is refused:
+    // tests/grasp_robustness.rs).
+    let none = parse(&square_text("[robustness]\nshape = 0.02\n")).unwrap();
     assert_eq!((none.objects.len(), none.margin), (1, 0.0));
+}
+
+#[test]
+fn auto_contacts_keep_the_margin() {
+    let f = 0.4;
+    let text = square_text(&format!("[robustness]\nmargin = {f}\n")).replace(
+        "contacts = [{ edge = 3, jaw = 0, t = 0.4 }, { edge = 3, jaw = 0, t = 0.6 }, { edge = 1, jaw = 1, t = 0.4 }, { edge = 1, jaw = 1, t = 0.6 }]",
+        "contacts = { auto = [2, 2] }",
+    );
+    let p = parse(&text).unwrap();
+    assert!(p.objects[0].auto.is_some());
+    let s = best(&p);
+    assert!(s.status.is_usable(), "{s:?}");
+    let t = &s.grasps[0].t;
+    assert_eq!(t.len(), 4);
+    assert!(
+        t.iter().all(|&t| (f..=1.0 - f).contains(&t)),
+        "every t within [f, 1 - f]: {t:?}"
+    );
 }

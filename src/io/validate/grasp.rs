@@ -134,8 +134,8 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
     Ok(problem)
 }
 
-/// The perturbed copies of the `[robustness]` section (`None` when the section is absent or
-/// asks for none: `variations` absent or 0): at most `max_objects` objects after the
+/// The perturbed copies of the `[robustness]` section (`None` when the section or its
+/// `variations` is absent): at most `max_objects` objects after the
 /// expansion of [`crate::grasp::robustness::expand`]. (Its `margin` is the problem's, read by
 /// [`grasp_problem`].)
 pub(crate) fn variations(
@@ -148,13 +148,6 @@ pub(crate) fn variations(
     let path = FieldPath::root().key("robustness");
     let k = raw.objects.len().max(1) as i64;
     let max = (ctx.limits.max_objects as i64 / k - 1).max(1);
-    let count = int_in(
-        r.variations.unwrap_or(0),
-        0,
-        max,
-        &path.key("variations"),
-        "number of perturbed copies per object (objects times copies plus one at most max_objects)",
-    )?;
     let shape = non_negative(
         r.shape.unwrap_or(0.01),
         &path.key("shape"),
@@ -167,9 +160,16 @@ pub(crate) fn variations(
         &path.key("seed"),
         "seed",
     )?;
-    if count == 0 {
+    let Some(variations) = r.variations else {
         return Ok(None);
-    }
+    };
+    let count = int_in(
+        variations,
+        1,
+        max,
+        &path.key("variations"),
+        "number of perturbed copies per object (objects times copies plus one at most max_objects)",
+    )?;
     Ok(Some(crate::grasp::robustness::expand::Variations {
         count: count as usize,
         shape,
