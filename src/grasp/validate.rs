@@ -4,6 +4,20 @@
 use crate::grasp::problem::{AutoContacts, GraspObject, GraspProblem, Jaw};
 use crate::problem::{count_in, non_negative, numbers, positive, FieldPath, ProblemError};
 
+/// The edge margin `f` of `[robustness] margin`: a finite `0 <= f < 0.5` (at `0.5` the bounds
+/// `[f, 1 - f]` of every `t` would leave only the edge's middle).
+pub(crate) fn edge_margin(f: f64, path: &FieldPath) -> Result<f64, ProblemError> {
+    if f.is_finite() && (0.0..0.5).contains(&f) {
+        Ok(f)
+    } else {
+        Err(ProblemError::new(
+            path,
+            format!("edge margin is {f}"),
+            "an edge margin f with 0 <= f < 0.5 (every contact's t is kept in [f, 1 - f])",
+        ))
+    }
+}
+
 /// The largest `restarts` [`GraspProblem::validate`] accepts: the file loader's default
 /// `Limits::max_restarts`.
 fn max_restarts() -> usize {
@@ -13,7 +27,7 @@ fn max_restarts() -> usize {
 impl GraspProblem {
     /// Checks every invariant the solver relies on, with the message the file loader gives for
     /// the same fault: `friction >= 0`, `preload > 0`, a finite wrench and finite poses,
-    /// `cost_weight >= 0`, `1 <= restarts <= Limits::max_restarts` (default), `1 <= keep <=
+    /// `cost_weight >= 0`, an edge margin `0 <= margin < 0.5`, `1 <= restarts <= Limits::max_restarts` (default), `1 <= keep <=
     /// restarts`, at least one object, and per object: the written vertices are the polygon's
     /// (in the written order), every contact on an existing edge with `t` in `[0, 1]`,
     /// contacts on both jaws, one `t_given` flag per contact. (The loader's size limits
@@ -27,6 +41,7 @@ impl GraspProblem {
         positive(self.preload, &root.key("preload"), "preload")?;
         numbers(self.wrench, &root.key("wrench"))?;
         non_negative(self.cost_weight, &root.key("cost_weight"), "cost weight")?;
+        edge_margin(self.margin, &root.key("robustness").key("margin"))?;
         count_in(
             self.restarts,
             1,
@@ -178,11 +193,53 @@ mod tests {
             bad.validate().unwrap_err().field.to_string(),
             "objects[0].contacts[0].t"
         );
-        let mut bad = p;
+        let mut bad = p.clone();
         bad.objects[0].object.vertices_as_written.pop();
         assert_eq!(
             bad.validate().unwrap_err().field.to_string(),
             "objects[0].polygon"
         );
+        // The edge margin: the loader's message for `[robustness] margin = 0.5`.
+        let mut bad = p;
+        bad.margin = 0.5;
+        let text = format!(
+            "{}\n[robustness]\nmargin = 0.5\n",
+            include_str!("../../problems/grasp-torque.toml")
+        );
+        let loaded = match parse_str(&text, Format::Toml, "g.toml".as_ref()) {
+            Err(crate::io::LoadError::Invalid {
+                field,
+                problem,
+                expected,
+                ..
+            }) => (field.to_string(), problem, expected),
+            other => panic!("a margin of 0.5 is refused: {other:?}"),
+        };
+        let e = bad.validate().unwrap_err();
+        assert_eq!((e.field.to_string(), e.problem, e.expected), loaded);
+        bad.margin = f64::NAN;
+        assert!(bad.validate().is_err());
+        bad.margin = 0.49;
+        assert_eq!(bad.validate(), Ok(()));
+    }
+
+    proptest::proptest! {
+        /// Any accepted margin gives non-empty bounds inside [0, 1], and clamping lands in them.
+        #[test]
+        fn an_accepted_margin_bounds_t_within_the_edge(f in -1.0f64..1.0, t in -2.0f64..3.0) {
+            let mut p = problem();
+            p.margin = f;
+            if p.validate().is_ok() {
+                let (lo, hi) = p.t_bounds();
+                proptest::prop_assert!(0.0 <= lo && lo < hi && hi <= 1.0);
+                let c = p.clamp_t(t);
+                proptest::prop_assert!(lo <= c && c <= hi);
+                if (lo..=hi).contains(&t) {
+                    proptest::prop_assert_eq!(c, t);
+                }
+            } else {
+                proptest::prop_assert!(!(0.0..0.5).contains(&f));
+            }
+        }
     }
 }

@@ -147,7 +147,7 @@ mod tests {
         o.cost = Some(cost);
         o.jaws = Some([Vec::new(), Vec::new()]);
         o.grasps = vec![GraspRecord {
-            effector: [0.0; 3],
+            effector: crate::geometry::Pose::default(),
             opening: 1.0,
             t: vec![0.5, 0.5],
             quality: None,

@@ -156,12 +156,12 @@ fn assignments(problem: &GraspProblem, k: usize, thetas: &[f64]) -> (Vec<Reachab
                 .iter()
                 .map(|&(edge, t)| EdgeContact {
                     edge,
-                    t,
+                    t: problem.clamp_t(t),
                     jaw: Jaw::Zero,
                 })
                 .chain(p1.contacts.iter().map(|&(edge, t)| EdgeContact {
                     edge,
-                    t,
+                    t: problem.clamp_t(t),
                     jaw: Jaw::One,
                 }))
                 .collect();

@@ -79,9 +79,13 @@ pub fn make_start_from(
             .zip(&o.t_given)
             .enumerate()
             .map(|(i, (c, &given))| match hint {
-                _ if given => c.t,
-                Some(h) => (h.t[i] + HINT_T_JITTER * rng.random_range(-1.0..1.0)).clamp(0.0, 1.0),
-                None => rng.random_range(0.2..0.8),
+                // Within the edge margin's bounds [f, 1 - f] (f < 0.5, so lo < hi).
+                _ if given => problem.clamp_t(c.t),
+                Some(h) => problem.clamp_t(h.t[i] + HINT_T_JITTER * rng.random_range(-1.0..1.0)),
+                None => {
+                    let (lo, hi) = problem.t_bounds();
+                    rng.random_range(lo.max(0.2)..hi.min(0.8))
+                }
             })
             .collect();
         let phi0 = match hint {

@@ -119,6 +119,13 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
         restarts: restarts as usize,
         keep: keep as usize,
         seed: seed as u64,
+        margin: match &raw.robustness {
+            Some(r) => crate::grasp::validate::edge_margin(
+                r.margin.unwrap_or(0.0),
+                &root.key("robustness").key("margin"),
+            )?,
+            None => 0.0,
+        },
         objects,
     };
     // The domain's own invariants (all met by the checks above; kept as the single statement
@@ -127,8 +134,10 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
     Ok(problem)
 }
 
-/// The `[robustness]` section (`None` when absent): at most `max_objects` objects after the
-/// expansion of [`crate::grasp::robustness::expand`].
+/// The perturbed copies of the `[robustness]` section (`None` when the section or its
+/// `variations` is absent): at most `max_objects` objects after the
+/// expansion of [`crate::grasp::robustness::expand`]. (Its `margin` is the problem's, read by
+/// [`grasp_problem`].)
 pub(crate) fn variations(
     raw: &RawGraspFile,
     ctx: &Ctx<'_>,
@@ -139,13 +148,6 @@ pub(crate) fn variations(
     let path = FieldPath::root().key("robustness");
     let k = raw.objects.len().max(1) as i64;
     let max = (ctx.limits.max_objects as i64 / k - 1).max(1);
-    let count = int_in(
-        r.variations,
-        1,
-        max,
-        &path.key("variations"),
-        "number of perturbed copies per object (objects times copies plus one at most max_objects)",
-    )?;
     let shape = non_negative(
         r.shape.unwrap_or(0.01),
         &path.key("shape"),
@@ -157,6 +159,16 @@ pub(crate) fn variations(
         i64::MAX,
         &path.key("seed"),
         "seed",
+    )?;
+    let Some(variations) = r.variations else {
+        return Ok(None);
+    };
+    let count = int_in(
+        variations,
+        1,
+        max,
+        &path.key("variations"),
+        "number of perturbed copies per object (objects times copies plus one at most max_objects)",
     )?;
     Ok(Some(crate::grasp::robustness::expand::Variations {
         count: count as usize,
