@@ -67,7 +67,8 @@ pub fn run(args: &Args) -> Outcome {
                     return Outcome::InvalidInput;
                 }
             };
-            let tol = problem.solver.tolerance;
+            // A length: the tolerance times the characteristic length (`contact::scale`).
+            let tol = effopt::contact::scale::ContactScale::tolerance(&problem);
             let rows = [
                 ("continuity (2.1)", v.continuity),
                 ("non-penetration (2.2)", v.non_penetration),

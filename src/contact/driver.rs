@@ -412,11 +412,12 @@ pub(crate) fn solve_problem<'o>(
                     && chosen.violations.continuity > tol)
                     .then(|| {
                         format!(
-                            "continuity over-determined (N_c = {} > N_d = {}) and not satisfiable \
-                             here: residual {:.2e}",
+                            "the continuity rows are over-determined (N_c = {} > N_d = {}) and \
+                             no point meeting them was found from this start; that does not show \
+                             that none exists: the default start or another initial_guess may \
+                             find one",
                             problem.num_contacts(),
                             problem.effector.dofs.count(),
-                            chosen.violations.continuity
                         )
                     });
                 // KKT residuals at Ipopt's own last iterate; the best feasible point of an
@@ -575,9 +576,13 @@ fn finish(
     // The one termination model: `solved` only at Ipopt's own converged iterate within
     // tolerance; the best feasible point of another iterate is at most `feasible`.
     solution.conclude(Termination::ipopt(result.ipopt_status), tol, best_feasible);
+    // The status stays the termination model's (an iteration cap is `not_converged`, only
+    // Ipopt's local infeasibility is `infeasible`); the continuity remark only adds to why.
     if let Some(r) = &reason {
-        solution.status = Status::Infeasible;
-        solution.reason = Some(r.clone());
+        solution.reason = Some(match solution.reason.take() {
+            Some(why) => format!("{why}; {r}"),
+            None => r.clone(),
+        });
     }
     solution.seconds = started.elapsed().as_secs_f64();
     ContactOutcome {

@@ -78,6 +78,7 @@ pub(crate) mod pairs;
 pub mod problem;
 pub mod robustness;
 pub mod samples;
+pub mod scale;
 pub mod solution;
 pub(crate) mod validate;
 pub mod verify;
@@ -133,6 +134,12 @@ pub enum ContactError {
     /// instead).
     #[error("stopped while the NLP was built ({0:?})")]
     Stopped(budget::StopCause),
+    /// The problem could not be mapped to internal units (see [`scale`]).
+    #[error("the problem cannot be put in internal units: {reason}")]
+    Scale {
+        /// What failed.
+        reason: String,
+    },
     /// A solution's lists do not match the problem's sizes.
     #[error("the solution does not fit the problem: {reason}")]
     SolutionShape {
@@ -301,5 +308,38 @@ pub fn solve_with_costs(
     observer: Option<&mut dyn Observer>,
 ) -> Result<ContactOutcome, ContactError> {
     problem.validate()?;
-    driver::solve_problem(problem, options, extra, observer)
+    // Solved in internal units, reported in the file's (see `scale`).
+    let scale = scale::ContactScale::of(problem);
+    let internal = scale.to_internal(problem)?;
+    let mut inner = options.clone();
+    inner.smoothed_first = options
+        .smoothed_first
+        .map(|s| scale.smoothing_to_internal(s));
+    let mut outcome = driver::solve_problem(&internal, &inner, extra, observer)?;
+    let l = scale.length;
+    let mut solution = scale.solution_to_file(&outcome.solution);
+    if solution.reason.is_some() {
+        // The reason's figures in the file's units; the status stays the internal check's.
+        let mut file = solution.clone();
+        let tolerance = problem.solver.tolerance * l;
+        file.conclude(
+            solution.termination.clone(),
+            tolerance,
+            outcome.best_feasible,
+        );
+        let remark = outcome.reason.as_ref();
+        let kept = remark.filter(|r| solution.reason.as_ref().is_some_and(|w| w.ends_with(*r)));
+        solution.reason = match (file.reason, kept) {
+            (Some(why), Some(r)) => Some(format!("{why}; {r}")),
+            (why, _) => why.or(solution.reason),
+        };
+    }
+    outcome.solution = solution;
+    let v = &mut outcome.violations;
+    // Lengths; a rate excess in angle counts as its arc at radius `l` (see `scale`).
+    v.continuity *= l;
+    v.non_penetration *= l;
+    v.obstacles *= l;
+    v.rates *= l;
+    Ok(outcome)
 }

@@ -8,6 +8,7 @@ use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
 use crate::contact::problem::{ContactProblem, CostKind};
+use crate::contact::scale::ContactScale;
 use crate::contact::solution::ContactSolution;
 use crate::contact::ContactError;
 use crate::geometry::composite::{Composite, Member};
@@ -22,10 +23,11 @@ pub struct Verification {
     pub non_penetration: f64,
     /// The largest `-phi_Omega(p_i^E[k])` (Eq. (2.3d)).
     pub obstacles: f64,
-    /// The largest rate-limit excess (Eq. (2.3e), (2.3f)).
+    /// The largest rate-limit excess (Eq. (2.3e), (2.3f); a turn-rate excess as its arc at the
+    /// characteristic length, see [`crate::contact::scale`]).
     pub rates: f64,
     /// The largest deviation of a coordinate that may not move from `start` (and of `E[0]`
-    /// from `start` when the start is fixed).
+    /// from `start` when the start is fixed); an angle as its arc at the characteristic length.
     pub fixed_dofs: f64,
     /// The largest distance between a reported surface point and `p_i^E[k]` recomputed from
     /// the reported effector poses.
@@ -46,9 +48,17 @@ impl Verification {
             .max(0.0)
     }
 
-    /// True when every family, including the consistency checks, is within `tol`.
+    /// True when every family, including the consistency checks, is within `tol` (a length in
+    /// the problem's units; the problem's own is [`ContactScale::tolerance`], see
+    /// [`Verification::passed_for`]).
     pub fn passed(&self, tol: f64) -> bool {
         self.largest() <= tol
+    }
+
+    /// [`Verification::passed`] at the problem's tolerance times its characteristic length
+    /// ([`ContactScale::tolerance`]): the exact check of `solved` and `feasible`.
+    pub fn passed_for(&self, problem: &ContactProblem) -> bool {
+        self.passed(ContactScale::tolerance(problem))
     }
 
     /// The largest value over every family, the consistency checks included (what the summary
@@ -169,6 +179,7 @@ pub fn verify(
         }
     }
     let eff = &problem.effector;
+    let l = ContactScale::of(problem).length;
     for k in 1..=n_t {
         let h = problem.steps[k].h;
         if let Some(vmax) = eff.max_speed {
@@ -176,14 +187,18 @@ pub fn verify(
             v.rates = v.rates.max(d - h * vmax);
         }
         if let Some(w) = eff.max_turn_rate {
-            v.rates = v.rates.max((e[k].theta - e[k - 1].theta).abs() - h * w);
+            // An angle counts as its arc at radius `l` (`crate::contact::scale`).
+            v.rates = v
+                .rates
+                .max(((e[k].theta - e[k - 1].theta).abs() - h * w) * l);
         }
     }
     let start = eff.start.to_array();
     for (k, pose) in solution.effector.iter().enumerate() {
         for c in 0..3 {
             if !eff.dofs.allows(c) || (k == 0 && eff.fix_start) {
-                v.fixed_dofs = v.fixed_dofs.max((pose[c] - start[c]).abs());
+                let arc = if c == 2 { l } else { 1.0 };
+                v.fixed_dofs = v.fixed_dofs.max((pose[c] - start[c]).abs() * arc);
             }
         }
     }

@@ -1,0 +1,265 @@
+//! The internal units of a contact-trajectory problem (Problem (2.3)): lengths in units of the
+//! problem's characteristic length `l`, the objective in units of its largest weighted term.
+//!
+//! Units are arbitrary, but Ipopt's tolerances are absolute: a convergence tolerance of `1e-8`
+//! is a different demand on a problem in metres and on the same problem in millimetres, and
+//! so are the smoothing radius, the dual infeasibility of an objective that grows as `l` (J_d)
+//! or `l^2` (J_y, J_s), and every step-length safeguard. [`crate::contact::solve`] therefore
+//! solves [`ContactScale::to_internal`] of the problem, whose object has radius 1, and maps the
+//! solution back ([`ContactScale::solution_to_file`]). Multiplying every length of a file by
+//! 10 gives the same internal problem up to rounding, hence the same design scaled by 10, the
+//! same status and the same iterations.
+//!
+//! # The characteristic length
+//! `l` is the object's radius: half the largest vertex-to-vertex distance of its polygon (the
+//! largest over the steps when the polygon changes). The object is the one length every
+//! problem has and that is never zero (a motion may be a pure rotation, an effector may have no
+//! rate limit, obstacles are optional), and the contact points, the signed distances and a
+//! smoothing radius all live on its scale. The thesis's examples have objects of size about 1,
+//! so they keep the balance of their own units.
+//!
+//! # The grid
+//! Internal lengths are rounded to a grid of `2^-36` (a relative `1.5e-11` of the object, far
+//! below every tolerance). `1000 x / (1000 l)` and `x / l` differ in their last bits, which on
+//! these non-smooth NLPs is enough to send Ipopt elsewhere; on the grid they are the same number
+//! (unless they straddle a grid midpoint), so a problem and its scaled copy run the same
+//! iterations. `l` itself is not rounded to a power of two: that would give the millimetre and
+//! the metre copies internal problems that differ by `1000 / 1024`.
+//!
+//! # The objective
+//! A term of Sec. 2.5 scales as a power `p` of length: `J_d` as `l`, `J_y` and `J_s` as `l^2`,
+//! `J_const` as 1. Internally the term's weight is `w l^p / S`, with `S` the largest `w l^p`
+//! over the length-dependent terms (1 when there is none): the internal objective is the
+//! file's objective divided by `S`, with the same minimizers, and a single-term problem has
+//! internal weight 1 in every unit. The reported objective is in the file's units (`S` times
+//! the internal value): `J_d` a length, `J_y` a squared length.
+//!
+//! # Tolerances
+//! `max_violation` is a length in the file's units: the internal value times `l`. An angle
+//! (a turn-rate excess, a fixed `theta` that moved) counts as the arc it sweeps at radius `l`,
+//! in the internal check as in [`crate::contact::verify`]. The exact check passes when
+//! `max_violation <= tolerance * l` ([`ContactScale::tolerance`]).
+//!
+//! # What stays internal
+//! The KKT residuals of the solution describe the internal NLP (its multipliers belong to it).
+//! A user [`crate::contact::costs::CostFunction`] given to [`crate::contact::solve_with_costs`]
+//! is evaluated on the internal problem and state (its [`crate::contact::costs::CostContext`]
+//! reads internal lengths: [`ContactScale::of`] the file's problem gives `l`), its weighted
+//! value is added to the internal objective as is, and the reported objective carries it times
+//! `S` ([`ContactScale::objective`]). Mapping a user term's inputs and derivatives to the
+//! file's units would need the term's own power of length, which the trait does not declare.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use nalgebra::Point2;
+
+use crate::contact::problem::{ContactProblem, CostKind};
+use crate::contact::solution::ContactSolution;
+use crate::contact::ContactError;
+use crate::geometry::composite::Smoothing;
+use crate::geometry::{Polygon, Pose};
+
+/// The characteristic length and objective scale of a contact problem (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactScale {
+    /// The characteristic length `l`: the object's radius.
+    pub length: f64,
+    /// The objective scale `S`: the largest `w l^p` over the length-dependent cost terms.
+    pub objective: f64,
+}
+
+/// The power of length of a cost term's value (module docs).
+fn power(kind: &CostKind) -> i32 {
+    match kind {
+        CostKind::Proximity => 1,
+        CostKind::Motion { .. } | CostKind::PathLength { .. } => 2,
+        CostKind::Constant => 0,
+    }
+}
+
+/// Half the largest vertex-to-vertex distance of `polygon`.
+fn radius(polygon: &Polygon) -> f64 {
+    let v = polygon.vertices();
+    let mut d: f64 = 0.0;
+    for (n, a) in v.iter().enumerate() {
+        for b in &v[n + 1..] {
+            d = d.max((a - b).norm());
+        }
+    }
+    0.5 * d
+}
+
+/// `v` positive and finite, else 1.
+fn usable(v: f64) -> f64 {
+    if v.is_finite() && v > 0.0 {
+        v
+    } else {
+        1.0
+    }
+}
+
+impl ContactScale {
+    /// The scale of `problem` (module docs); `l` and `S` are 1 where they would not be positive
+    /// and finite (validation lets no such problem through).
+    pub fn of(problem: &ContactProblem) -> Self {
+        let mut seen: Vec<*const Polygon> = Vec::new();
+        let mut l: f64 = 0.0;
+        for step in &problem.steps {
+            let ptr = Arc::as_ptr(&step.object);
+            if seen.last() != Some(&ptr) {
+                seen.push(ptr);
+                l = l.max(radius(&step.object));
+            }
+        }
+        let l = usable(l);
+        let s = problem
+            .cost
+            .iter()
+            .filter(|t| power(&t.kind) > 0)
+            .map(|t| t.weight * l.powi(power(&t.kind)))
+            .fold(0.0, f64::max);
+        Self {
+            length: l,
+            objective: usable(s),
+        }
+    }
+
+    /// The file's exact-check tolerance: `problem.solver.tolerance * l` (module docs).
+    pub fn tolerance(problem: &ContactProblem) -> f64 {
+        problem.solver.tolerance * Self::of(problem).length
+    }
+
+    /// A length from file to internal units, on the grid.
+    pub fn length_to_internal(&self, v: f64) -> f64 {
+        snap(v / self.length)
+    }
+
+    /// A pose from file to internal units (the angle unchanged).
+    fn pose_to_internal(&self, p: &Pose) -> Pose {
+        Pose::new(
+            self.length_to_internal(p.x),
+            self.length_to_internal(p.y),
+            p.theta,
+        )
+    }
+
+    /// A polygon from file to internal units.
+    fn polygon_to_internal(&self, p: &Polygon) -> Result<Polygon, ContactError> {
+        let v = p
+            .vertices()
+            .iter()
+            .map(|q| Point2::new(self.length_to_internal(q.x), self.length_to_internal(q.y)))
+            .collect();
+        Polygon::new(v).map_err(|e| ContactError::Scale {
+            reason: format!("a polygon in internal units: {e}"),
+        })
+    }
+
+    /// The problem in internal units (module docs): every length divided by `l` and put on
+    /// the grid, the cost weights `w l^p / S`; times, angles, tangents and the tolerance as
+    /// they are. Steps that share a polygon still share it.
+    ///
+    /// # Errors
+    /// [`ContactError::Scale`] when a polygon is no longer simple on the grid (a polygon whose
+    /// features are below `1.5e-11` of the object).
+    pub fn to_internal(&self, problem: &ContactProblem) -> Result<ContactProblem, ContactError> {
+        let mut p = problem.clone();
+        let mut polygons: HashMap<*const Polygon, Arc<Polygon>> = HashMap::new();
+        for step in &mut p.steps {
+            let key = Arc::as_ptr(&step.object);
+            let object = match polygons.get(&key) {
+                Some(o) => o.clone(),
+                None => {
+                    let o = Arc::new(self.polygon_to_internal(&step.object)?);
+                    polygons.insert(key, o.clone());
+                    o
+                }
+            };
+            step.object = object;
+            step.pose = self.pose_to_internal(&step.pose);
+            for c in &mut step.contacts {
+                c.point_o = Point2::new(
+                    self.length_to_internal(c.point_o.x),
+                    self.length_to_internal(c.point_o.y),
+                );
+            }
+        }
+        p.obstacles = problem
+            .obstacles
+            .iter()
+            .map(|o| self.polygon_to_internal(o))
+            .collect::<Result<_, _>>()?;
+        let e = &mut p.effector;
+        e.start = self.pose_to_internal(&problem.effector.start);
+        e.max_speed = problem
+            .effector
+            .max_speed
+            .map(|v| self.length_to_internal(v));
+        for t in &mut p.cost {
+            t.weight = t.weight * self.length.powi(power(&t.kind)) / self.objective;
+        }
+        p.solver.initial_guess = problem
+            .solver
+            .initial_guess
+            .as_ref()
+            .map(|g| g.iter().map(|q| self.pose_to_internal(q)).collect());
+        p.solver.smoothing = problem.solver.smoothing.map(|r| self.length_to_internal(r));
+        Ok(p)
+    }
+
+    /// A smoothing of the signed distances from file to internal units.
+    pub fn smoothing_to_internal(&self, s: Smoothing) -> Smoothing {
+        match s {
+            Smoothing::None => Smoothing::None,
+            Smoothing::SoftMin { radius } => Smoothing::SoftMin {
+                radius: self.length_to_internal(radius),
+            },
+            Smoothing::Rounded { radius } => Smoothing::Rounded {
+                radius: self.length_to_internal(radius),
+            },
+        }
+    }
+
+    /// An objective from internal to file units.
+    pub fn objective(&self, internal: f64) -> f64 {
+        internal * self.objective
+    }
+
+    /// A solution of the internal problem in the file's units: poses, path lengths, surfaces
+    /// and `max_violation` times `l`, the objective times `S`; the status, termination,
+    /// residuals and the reason's words as they are.
+    pub fn solution_to_file(&self, s: &ContactSolution) -> ContactSolution {
+        let l = self.length;
+        let mut f = s.clone();
+        f.effector = s
+            .effector
+            .iter()
+            .map(|p| [p[0] * l, p[1] * l, p[2]])
+            .collect();
+        f.path_length = s
+            .path_length
+            .iter()
+            .map(|c| c.iter().map(|v| v * l).collect())
+            .collect();
+        f.surfaces = s
+            .surfaces
+            .iter()
+            .map(|c| c.iter().map(|p| [p[0] * l, p[1] * l]).collect())
+            .collect();
+        f.max_violation = s.max_violation * l;
+        f.objective = self.objective(s.objective);
+        f
+    }
+}
+
+/// `v` rounded to the internal grid `2^-36` (module docs); values too large for the grid to
+/// matter (above `2^16`) are kept.
+fn snap(v: f64) -> f64 {
+    const GRID: f64 = (1u64 << 36) as f64;
+    if v.abs() < 65536.0 {
+        (v * GRID).round() / GRID
+    } else {
+        v
+    }
+}
