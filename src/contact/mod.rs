@@ -60,7 +60,7 @@
 //! // The effector turns backwards as the wall recedes (a logarithmic spiral).
 //! assert!(solution.effector[10][2] < 0.0);
 //! let check = contact::verify::verify(&problem, &solution).unwrap();
-//! assert!(check.passed(1e-8));
+//! assert!(check.passed_for(&problem));
 //! ```
 
 pub mod budget;

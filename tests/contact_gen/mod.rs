@@ -487,7 +487,7 @@ pub fn run(case: &Case, cpu_limit: Option<f64>) -> Run {
                 seconds,
                 cpu_seconds,
                 max_violation: check.map_or(f64::NAN, |v| v.max_violation()),
-                verified: check.is_some_and(|v| v.passed(case.problem.solver.tolerance)),
+                verified: check.is_some_and(|v| v.passed_for(&case.problem)),
                 ipopt_status: Some(outcome.ipopt_status),
                 error: None,
             }
