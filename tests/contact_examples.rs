@@ -35,7 +35,7 @@ fn solve_with(name: &str, options: &SolveOptions) -> (ContactProblem, ContactOut
         out.ipopt_status
     );
     let v = verify::verify(&p, s).unwrap();
-    assert!(v.passed(p.solver.tolerance), "{name}: {v:?}");
+    assert!(v.passed_for(&p), "{name}: {v:?}");
     (p, out)
 }
 

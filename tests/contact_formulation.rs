@@ -93,11 +93,14 @@ fn consistent_over_determined_continuity_solves() {
 }
 
 #[test]
-fn inconsistent_over_determined_continuity_is_infeasible_with_a_reason() {
-    // A rotating square cannot be followed by a translating effector at three contacts.
+fn inconsistent_over_determined_continuity_is_not_usable_with_a_reason() {
+    // A rotating square cannot be followed by a translating effector at three contacts. The
+    // status is the termination model's: `infeasible` only when Ipopt declared it.
     let p = three_contacts(|t| Pose::new(0.0, 0.0, 0.5 * t));
     let out = contact::solve_with_costs(&p, &SolveOptions::default(), vec![], None).unwrap();
-    assert_eq!(out.solution.status, Status::Infeasible);
+    let s = &out.solution;
+    assert_eq!(s.status, effopt::nlp::classify(s.termination.rule, false));
+    assert!(!s.status.is_usable());
     let reason = out.reason.expect("a reason");
     assert!(reason.contains("over-determined"), "{reason}");
     assert!(out.violations.continuity > 1e-6);
@@ -116,7 +119,7 @@ fn a_feasible_start_is_never_reported_worse() {
     assert!(out.best_feasible);
     assert!(out.solution.max_violation <= p.solver.tolerance);
     let check = contact::verify::verify(&p, &out.solution).unwrap();
-    assert!(check.passed(p.solver.tolerance), "{check:?}");
+    assert!(check.passed_for(&p), "{check:?}");
 }
 
 /// `grad f + J^T lambda` at `x`.

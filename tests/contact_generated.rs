@@ -46,7 +46,7 @@ fn verify_failures(families: &[Family]) -> Vec<String> {
         for seed in 0..KNOWN {
             let case = generate(family, seed);
             let v: verify::Verification = check_known(&case);
-            if !v.passed(case.problem.solver.tolerance) {
+            if !v.passed_for(&case.problem) {
                 failures.push(format!("{case}: {v:?}"));
             }
         }
@@ -331,7 +331,7 @@ fn a_feasible_start_never_ends_at_an_infeasible_point() {
             let s = contact::solve(&problem, &SolveOptions::default(), None).unwrap();
             let check = verify::verify(&problem, &s).unwrap();
             assert!(
-                check.passed(problem.solver.tolerance) && s.status.is_usable(),
+                check.passed_for(&problem) && s.status.is_usable(),
                 "{name}, cap {cap}: {} after {} iterations, verify {:.2e}",
                 s.status,
                 s.iterations,

@@ -30,7 +30,7 @@ fn assert_solved_and_verified(problem: &contact::ContactProblem, out: &ContactOu
         out.ipopt_status
     );
     let v = verify::verify(problem, s).unwrap();
-    assert!(v.passed(problem.solver.tolerance), "{v:?}");
+    assert!(v.passed_for(&problem), "{v:?}");
     assert!(
         (v.max_violation() - s.max_violation).abs() < 1e-12,
         "{v:?} vs {}",

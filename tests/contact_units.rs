@@ -96,10 +96,20 @@ fn same_design_in_every_unit(name: &str, problem: &ContactProblem) {
         }
         for (c, d) in base.path_length.iter().zip(&s.path_length) {
             for (u, v) in c.iter().zip(d) {
-                assert!((v / a - u).abs() <= 1e-6 * l, "{at}: path length {u} vs {v}");
+                assert!(
+                    (v / a - u).abs() <= 1e-6 * l,
+                    "{at}: path length {u} vs {v}"
+                );
             }
         }
-        let expected = base.objective * a.powi(p);
+        // A constant term keeps its value; the length-dependent one scales as `a^p`.
+        let c: f64 = problem
+            .cost
+            .iter()
+            .filter(|t| matches!(t.kind, CostKind::Constant))
+            .map(|t| t.weight)
+            .sum();
+        let expected = c + (base.objective - c) * a.powi(p);
         assert!(
             (s.objective - expected).abs() <= 1e-6 * expected.abs().max(a.powi(p) * 1e-3),
             "{at}: objective {} vs {expected}",

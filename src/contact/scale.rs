@@ -28,11 +28,12 @@
 //!
 //! # The objective
 //! A term of Sec. 2.5 scales as a power `p` of length: `J_d` as `l`, `J_y` and `J_s` as `l^2`,
-//! `J_const` as 1. Internally the term's weight is `w l^p / S`, with `S` the largest `w l^p`
-//! over the length-dependent terms (1 when there is none): the internal objective is the
-//! file's objective divided by `S`, with the same minimizers, and a single-term problem has
-//! internal weight 1 in every unit. The reported objective is in the file's units (`S` times
-//! the internal value): `J_d` a length, `J_y` a squared length.
+//! `J_const` as 1. Internally a length-dependent term's weight is `w l^p / S`, with `S` the
+//! largest `w l^p` over those terms (1 when there is none); `J_const` keeps its weight `C`, so
+//! that the internal objective does not depend on the unit either. The internal objective is
+//! `(J - C) / S + C` of the file's `J`, with the same minimizers, and a single-term problem
+//! has internal weight 1 in every unit. The reported objective is in the file's units
+//! (`S (J_internal - C) + C`): `J_d` a length, `J_y` a squared length.
 //!
 //! # Tolerances
 //! `max_violation` is a length in the file's units: the internal value times `l`. An angle
@@ -67,6 +68,8 @@ pub struct ContactScale {
     pub length: f64,
     /// The objective scale `S`: the largest `w l^p` over the length-dependent cost terms.
     pub objective: f64,
+    /// `C`, the summed weights of the constant terms (kept as they are).
+    pub constant: f64,
 }
 
 /// The power of length of a cost term's value (module docs).
@@ -119,9 +122,16 @@ impl ContactScale {
             .filter(|t| power(&t.kind) > 0)
             .map(|t| t.weight * l.powi(power(&t.kind)))
             .fold(0.0, f64::max);
+        let constant = problem
+            .cost
+            .iter()
+            .filter(|t| power(&t.kind) == 0)
+            .map(|t| t.weight)
+            .sum();
         Self {
             length: l,
             objective: usable(s),
+            constant,
         }
     }
 
@@ -196,7 +206,7 @@ impl ContactScale {
             .effector
             .max_speed
             .map(|v| self.length_to_internal(v));
-        for t in &mut p.cost {
+        for t in p.cost.iter_mut().filter(|t| power(&t.kind) > 0) {
             t.weight = t.weight * self.length.powi(power(&t.kind)) / self.objective;
         }
         p.solver.initial_guess = problem
@@ -221,13 +231,13 @@ impl ContactScale {
         }
     }
 
-    /// An objective from internal to file units.
+    /// An objective from internal to file units: `S (J_internal - C) + C`.
     pub fn objective(&self, internal: f64) -> f64 {
-        internal * self.objective
+        (internal - self.constant) * self.objective + self.constant
     }
 
     /// A solution of the internal problem in the file's units: poses, path lengths, surfaces
-    /// and `max_violation` times `l`, the objective times `S`; the status, termination,
+    /// and `max_violation` times `l`, the objective by [`ContactScale::objective`]; the status, termination,
     /// residuals and the reason's words as they are.
     pub fn solution_to_file(&self, s: &ContactSolution) -> ContactSolution {
         let l = self.length;
@@ -261,5 +271,126 @@ fn snap(v: f64) -> f64 {
         (v * GRID).round() / GRID
     } else {
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::problem::{Contact, CostTerm, DofSet, EffectorSpec, SolverSpec, Step};
+    use nalgebra::Vector2;
+
+    /// A 2 x 1 box (radius `sqrt(5) / 2`) times `a` sliding right, one contact, a motion cost.
+    fn slide(a: f64) -> ContactProblem {
+        let box_ = Arc::new(
+            Polygon::new(vec![
+                Point2::new(-a, -0.5 * a),
+                Point2::new(a, -0.5 * a),
+                Point2::new(a, 0.5 * a),
+                Point2::new(-a, 0.5 * a),
+            ])
+            .unwrap(),
+        );
+        let steps = (0..=4)
+            .map(|k| Step {
+                object: box_.clone(),
+                pose: Pose::new(0.3 * a * k as f64, 0.0, 0.1 * k as f64),
+                h: 1.0,
+                contacts: vec![Contact {
+                    point_o: Point2::new(-a, 0.1 * a),
+                    tangent_o: Vector2::new(0.0, 1.0),
+                }],
+            })
+            .collect();
+        ContactProblem {
+            name: None,
+            effector: EffectorSpec {
+                dofs: DofSet::ALL,
+                start: Pose::new(-1.7 * a, 0.2 * a, 0.0),
+                fix_start: true,
+                max_speed: Some(0.7 * a),
+                max_turn_rate: Some(0.3),
+            },
+            steps,
+            obstacles: vec![],
+            cost: vec![
+                CostTerm {
+                    weight: 2.0,
+                    kind: CostKind::Motion {
+                        direction: Vector2::new(0.0, 1.0),
+                    },
+                },
+                CostTerm {
+                    weight: 5.0,
+                    kind: CostKind::Constant,
+                },
+            ],
+            solver: SolverSpec {
+                smoothing: Some(0.05 * a),
+                ..SolverSpec::default()
+            },
+        }
+    }
+
+    #[test]
+    fn the_length_is_the_object_radius_and_the_objective_its_largest_term() {
+        let s = ContactScale::of(&slide(1.0));
+        assert!((s.length - 5f64.sqrt() / 2.0).abs() < 1e-15);
+        assert!((s.objective - 2.0 * 1.25).abs() < 1e-14);
+        let t = ContactScale::of(&slide(1000.0));
+        assert!((t.length / s.length - 1000.0).abs() < 1e-9);
+        assert!((ContactScale::tolerance(&slide(1000.0)) - 1e-8 * t.length).abs() < 1e-20);
+    }
+
+    #[test]
+    fn scaled_copies_are_the_same_internal_problem() {
+        let base = slide(1.0);
+        let internal = ContactScale::of(&base).to_internal(&base).unwrap();
+        for a in [1e-3, 25.4, 1000.0, 1024.0] {
+            let p = slide(a);
+            let q = ContactScale::of(&p).to_internal(&p).unwrap();
+            assert_eq!(q, internal, "x {a}");
+        }
+        // The single length-dependent term has internal weight 1; the constant one its own.
+        assert_eq!(internal.cost[0].weight, 1.0);
+        assert_eq!(internal.cost[1].weight, 5.0);
+        // Shared polygons stay shared.
+        assert!(Arc::ptr_eq(
+            &internal.steps[0].object,
+            &internal.steps[4].object
+        ));
+    }
+
+    #[test]
+    fn solutions_map_back_to_the_file_units() {
+        let s = ContactScale {
+            length: 4.0,
+            objective: 16.0,
+            constant: 0.25,
+        };
+        let mut internal = ContactSolution {
+            kind: Default::default(),
+            status: crate::nlp::Status::Solved,
+            termination: crate::nlp::Termination::not_run(),
+            residuals: crate::nlp::Residuals::unknown("test"),
+            parameterization: None,
+            reason: None,
+            objective: 0.5,
+            iterations: 3,
+            linear_solver: None,
+            seconds: 0.0,
+            max_violation: 1e-9,
+            effector: vec![[1.0, -2.0, 0.25]],
+            path_length: vec![vec![0.5]],
+            surfaces: vec![vec![[0.25, 1.0]]],
+        };
+        let file = s.solution_to_file(&internal);
+        assert_eq!(file.effector, vec![[4.0, -8.0, 0.25]]);
+        assert_eq!(file.path_length, vec![vec![2.0]]);
+        assert_eq!(file.surfaces, vec![vec![[1.0, 4.0]]]);
+        assert_eq!(file.objective, 16.0 * 0.25 + 0.25);
+        assert_eq!(file.max_violation, 4e-9);
+        internal.effector.clear();
+        assert!(s.solution_to_file(&internal).effector.is_empty());
     }
 }
