@@ -30,16 +30,19 @@ fn assert_solved_and_verified(problem: &contact::ContactProblem, out: &ContactOu
         out.ipopt_status
     );
     let v = verify::verify(problem, s).unwrap();
-    assert!(v.passed_for(&problem), "{v:?}");
+    assert!(v.passed_for(problem), "{v:?}");
+    // The solve ran on the internal problem, whose data are on a grid of 2^-36 of the object
+    // radius (`contact::scale`): against the file's problem its figures differ by about that.
+    let grid = 1e-10 * effopt::contact::scale::ContactScale::of(problem).length;
     assert!(
-        (v.max_violation() - s.max_violation).abs() < 1e-12,
+        (v.max_violation() - s.max_violation).abs() < grid,
         "{v:?} vs {}",
         s.max_violation
     );
-    assert!((v.continuity - out.violations.continuity).abs() < 1e-12);
-    assert!((v.non_penetration - out.violations.non_penetration).abs() < 1e-12);
-    assert!((v.obstacles - out.violations.obstacles).abs() < 1e-12);
-    assert!((v.rates - out.violations.rates).abs() < 1e-12);
+    assert!((v.continuity - out.violations.continuity).abs() < grid);
+    assert!((v.non_penetration - out.violations.non_penetration).abs() < grid);
+    assert!((v.obstacles - out.violations.obstacles).abs() < grid);
+    assert!((v.rates - out.violations.rates).abs() < grid);
 }
 
 #[test]

@@ -7,6 +7,7 @@
 mod contact_gen;
 
 use std::collections::HashMap;
+use std::path::Path;
 use std::sync::Arc;
 
 use contact_gen::{generate, Family};
@@ -195,7 +196,12 @@ initial_guess = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0
 
 #[test]
 fn an_iteration_cap_is_never_reported_infeasible() {
-    let Problem::Contact(p) = parse_str(TRIANGLE_PIVOT_REST, Format::Toml).unwrap() else {
+    let Problem::Contact(p) = parse_str(
+        TRIANGLE_PIVOT_REST,
+        Format::Toml,
+        Path::new("triangle-pivot-rest.toml"),
+    )
+    .unwrap() else {
         panic!("a contact problem");
     };
     let s = solve(&p);

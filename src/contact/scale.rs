@@ -35,6 +35,10 @@
 //! has internal weight 1 in every unit. The reported objective is in the file's units
 //! (`S (J_internal - C) + C`): `J_d` a length, `J_y` a squared length.
 //!
+//! The grid is also why the written point, checked against the file's own problem (whose data
+//! are not on it), shows violations that differ from the written `max_violation` by about
+//! `1e-11 l`: four orders below the tolerance.
+//!
 //! # Tolerances
 //! `max_violation` is a length in the file's units: the internal value times `l`. An angle
 //! (a turn-rate excess, a fixed `theta` that moved) counts as the arc it sweeps at radius `l`,
