@@ -484,7 +484,7 @@ fn solve_contact(
     if solution.status == Status::Interrupted
         && observer.stop_reason() == Some(StopReason::TimeLimit)
     {
-        solution.time_limited(effopt::contact::scale::ContactScale::tolerance(&problem));
+        solution.time_limited(effopt::contact::scale::ContactScale::tolerance(problem));
     }
     let path = job.out.join("solution.json");
     if let Err(e) = write_json_atomic(&path, &solution) {
