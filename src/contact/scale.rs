@@ -51,7 +51,7 @@
 //! is evaluated on the internal problem and state (its [`crate::contact::costs::CostContext`]
 //! reads internal lengths: [`ContactScale::of`] the file's problem gives `l`), its weighted
 //! value is added to the internal objective as is, and the reported objective carries it times
-//! `S` ([`ContactScale::objective`]). Mapping a user term's inputs and derivatives to the
+//! `S` ([`ContactScale::objective_to_file`]). Mapping a user term's inputs and derivatives to the
 //! file's units would need the term's own power of length, which the trait does not declare.
 
 use std::collections::HashMap;
@@ -236,13 +236,13 @@ impl ContactScale {
     }
 
     /// An objective from internal to file units: `S (J_internal - C) + C`.
-    pub fn objective(&self, internal: f64) -> f64 {
+    pub fn objective_to_file(&self, internal: f64) -> f64 {
         (internal - self.constant) * self.objective + self.constant
     }
 
     /// A solution of the internal problem in the file's units: poses, path lengths, surfaces
-    /// and `max_violation` times `l`, the objective by [`ContactScale::objective`]; the status, termination,
-    /// residuals and the reason's words as they are.
+    /// and `max_violation` times `l`, the objective by [`ContactScale::objective_to_file`];
+    /// the status, termination, residuals and the reason's words as they are.
     pub fn solution_to_file(&self, s: &ContactSolution) -> ContactSolution {
         let l = self.length;
         let mut f = s.clone();
@@ -262,7 +262,7 @@ impl ContactScale {
             .map(|c| c.iter().map(|p| [p[0] * l, p[1] * l]).collect())
             .collect();
         f.max_violation = s.max_violation * l;
-        f.objective = self.objective(s.objective);
+        f.objective = self.objective_to_file(s.objective);
         f
     }
 }
