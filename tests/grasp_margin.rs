@@ -6,7 +6,6 @@
 
 use std::path::Path;
 
-use effopt::geometry::Pose;
 use effopt::grasp::config::ObjectGrasp;
 use effopt::grasp::design::{design, DesignSettings, Sequential};
 use effopt::grasp::problem::GraspProblem;
@@ -49,11 +48,18 @@ fn best(problem: &GraspProblem) -> GripperSolution {
     result.solution.solutions.into_iter().next().unwrap()
 }
 
+/// The written jaws as the verifier takes them (vertex arrays).
+fn jaw_arrays(s: &GripperSolution) -> Option<[Vec<[f64; 2]>; 2]> {
+    s.jaws
+        .as_ref()
+        .map(|j| j.clone().map(|v| v.iter().map(|p| [p.x, p.y]).collect()))
+}
+
 fn grasps(s: &GripperSolution) -> Vec<ObjectGrasp> {
     s.grasps
         .iter()
         .map(|g| ObjectGrasp {
-            effector: Pose::from_array(g.effector),
+            effector: g.effector,
             opening: g.opening,
             t: g.t.clone(),
         })
@@ -99,20 +105,20 @@ fn contacts_pushed_to_the_corners_stay_within_the_margin() {
     );
 
     // The verifier checks the margin on the written design.
-    let jaws = m_best.jaws.as_ref();
-    let ok = verify_grasp(&margined, &grasps(&m_best), jaws, 1e-6);
+    let jaws = jaw_arrays(&m_best);
+    let ok = verify_grasp(&margined, &grasps(&m_best), jaws.as_ref(), 1e-6);
     assert!(ok.passed, "{ok:?}");
     let corner = verify_grasp(
         &margined,
         &grasps(&free_best),
-        free_best.jaws.as_ref(),
+        jaw_arrays(&free_best).as_ref(),
         1e-6,
     );
     let edge = corner.edge_positions.as_ref().unwrap();
     assert!(!corner.passed && !edge.passed, "{corner:?}");
     assert!((edge.violation - f).abs() < 1e-6, "{edge:?}");
     // ... and the same corner design passes without it.
-    let plain = verify_grasp(&free, &grasps(&free_best), free_best.jaws.as_ref(), 1e-6);
+    let plain = verify_grasp(&free, &grasps(&free_best), jaw_arrays(&free_best).as_ref(), 1e-6);
     assert!(plain.passed, "{plain:?}");
 }
 
