@@ -171,7 +171,6 @@ fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
     use effopt::contact::verify::verify;
     use effopt::geometry::composite::{Composite, Member};
     use effopt::geometry::Pose;
-    use nalgebra::Point2;
     let stopped = SolveOptions {
         stop: StopCheck {
             flag: Some(Arc::new(AtomicBool::new(true))),
@@ -185,7 +184,7 @@ fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
         .solution;
     let v = verify(&p, &s).unwrap();
     // The reference: every snapshot a member of its own, none merged.
-    let e: Vec<Pose> = s.effector.iter().map(|a| Pose::from_array(*a)).collect();
+    let e: Vec<Pose> = s.effector.clone();
     let members: Vec<Member> = (0..=60)
         .map(|j| Member {
             polygon: p.steps[j].object.clone(),
@@ -206,8 +205,7 @@ fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
     let (mut worst, mut proximity) = (f64::NEG_INFINITY, 0.0);
     for k in 0..=60 {
         for surface in &s.surfaces {
-            let [x, y] = surface[k];
-            let d = union.signed_distance(&Point2::new(x, y), Some(k)).distance;
+            let d = union.signed_distance(&surface[k], Some(k)).distance;
             worst = worst.max(-d);
             proximity -= d;
         }

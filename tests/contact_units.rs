@@ -89,10 +89,10 @@ fn same_design_in_every_unit(name: &str, problem: &ContactProblem) {
         assert_eq!(s.status, base.status, "{at}: {:?}", s.reason);
         assert_eq!(s.iterations, base.iterations, "{at}: iterations");
         for (k, (e, f)) in base.effector.iter().zip(&s.effector).enumerate() {
-            let d = (f[0] / a - e[0])
+            let d = (f.x / a - e.x)
                 .abs()
-                .max((f[1] / a - e[1]).abs())
-                .max((f[2] - e[2]).abs() * l);
+                .max((f.y / a - e.y).abs())
+                .max((f.theta - e.theta).abs() * l);
             assert!(d <= 1e-6 * l, "{at}: pose {k}: {e:?} vs {f:?} / {a}");
         }
         for (c, d) in base.path_length.iter().zip(&s.path_length) {

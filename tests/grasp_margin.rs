@@ -118,7 +118,12 @@ fn contacts_pushed_to_the_corners_stay_within_the_margin() {
     assert!(!corner.passed && !edge.passed, "{corner:?}");
     assert!((edge.violation - f).abs() < 1e-6, "{edge:?}");
     // ... and the same corner design passes without it.
-    let plain = verify_grasp(&free, &grasps(&free_best), jaw_arrays(&free_best).as_ref(), 1e-6);
+    let plain = verify_grasp(
+        &free,
+        &grasps(&free_best),
+        jaw_arrays(&free_best).as_ref(),
+        1e-6,
+    );
     assert!(plain.passed, "{plain:?}");
 }
 

@@ -249,7 +249,7 @@ impl ContactScale {
         f.effector = s
             .effector
             .iter()
-            .map(|p| [p[0] * l, p[1] * l, p[2]])
+            .map(|p| Pose::new(p.x * l, p.y * l, p.theta))
             .collect();
         f.path_length = s
             .path_length
@@ -259,7 +259,7 @@ impl ContactScale {
         f.surfaces = s
             .surfaces
             .iter()
-            .map(|c| c.iter().map(|p| [p[0] * l, p[1] * l]).collect())
+            .map(|c| c.iter().map(|p| Point2::new(p.x * l, p.y * l)).collect())
             .collect();
         f.max_violation = s.max_violation * l;
         f.objective = self.objective_to_file(s.objective);
@@ -384,14 +384,14 @@ mod tests {
             linear_solver: None,
             seconds: 0.0,
             max_violation: 1e-9,
-            effector: vec![[1.0, -2.0, 0.25]],
+            effector: vec![Pose::new(1.0, -2.0, 0.25)],
             path_length: vec![vec![0.5]],
-            surfaces: vec![vec![[0.25, 1.0]]],
+            surfaces: vec![vec![Point2::new(0.25, 1.0)]],
         };
         let file = s.solution_to_file(&internal);
-        assert_eq!(file.effector, vec![[4.0, -8.0, 0.25]]);
+        assert_eq!(file.effector, vec![Pose::new(4.0, -8.0, 0.25)]);
         assert_eq!(file.path_length, vec![vec![2.0]]);
-        assert_eq!(file.surfaces, vec![vec![[1.0, 4.0]]]);
+        assert_eq!(file.surfaces, vec![vec![Point2::new(1.0, 4.0)]]);
         assert_eq!(file.objective, 16.0 * 0.25 + 0.25);
         assert_eq!(file.max_violation, 4e-9);
         internal.effector.clear();
