@@ -58,7 +58,7 @@
 //! let solution = contact::solve(&problem, &contact::SolveOptions::default(), None).unwrap();
 //! assert_eq!(solution.status, Status::Solved);
 //! // The effector turns backwards as the wall recedes (a logarithmic spiral).
-//! assert!(solution.effector[10][2] < 0.0);
+//! assert!(solution.effector[10].theta < 0.0);
 //! let check = contact::verify::verify(&problem, &solution).unwrap();
 //! assert!(check.passed_for(&problem));
 //! ```
