@@ -63,6 +63,7 @@ use crate::contact::problem::{ContactProblem, CostKind};
 use crate::contact::solution::ContactSolution;
 use crate::contact::ContactError;
 use crate::geometry::composite::Smoothing;
+use crate::geometry::snap_to_grid as snap;
 use crate::geometry::{Polygon, Pose};
 
 /// The characteristic length and objective scale of a contact problem (module docs).
@@ -264,17 +265,6 @@ impl ContactScale {
         f.max_violation = s.max_violation * l;
         f.objective = self.objective_to_file(s.objective);
         f
-    }
-}
-
-/// `v` rounded to the internal grid `2^-36` (module docs); values too large for the grid to
-/// matter (above `2^16`) are kept.
-fn snap(v: f64) -> f64 {
-    const GRID: f64 = (1u64 << 36) as f64;
-    if v.abs() < 65536.0 {
-        (v * GRID).round() / GRID
-    } else {
-        v
     }
 }
 

@@ -29,6 +29,7 @@
 
 use nalgebra::Point2;
 
+use crate::geometry::snap_to_grid as snap;
 use crate::geometry::{Polygon, Pose};
 use crate::grasp::config::ObjectGrasp;
 use crate::grasp::problem::GraspProblem;
@@ -125,17 +126,6 @@ impl Scale {
     /// A length from internal to file units.
     pub(crate) fn length_to_file(&self, v: f64) -> f64 {
         v * self.length
-    }
-}
-
-/// `v` rounded to the internal grid `2^-36` (module docs); values too large for the grid to
-/// matter (above `2^16`) are kept.
-fn snap(v: f64) -> f64 {
-    const GRID: f64 = (1u64 << 36) as f64;
-    if v.abs() < 65536.0 {
-        (v * GRID).round() / GRID
-    } else {
-        v
     }
 }
 
