@@ -291,6 +291,9 @@ fn the_converging_examples_end_solved_within_a_generous_cap() {
         ("box-tipping.toml", 200),
         ("box-tipping-slow.toml", 200),
         ("square-slide.toml", 400),
+        // A constant cost: the first point meeting every constraint is optimal (rule
+        // `feasible_point`), not a reason to run the fallbacks for hundreds of iterations.
+        ("screwdriver.toml", 100),
     ] {
         let (_, out) = solve(name);
         let s = &out.solution;

@@ -151,11 +151,11 @@ fn assert_family_solves_but(family: Family, known: &[u64]) {
 
 #[test]
 fn translate_xy_solves() {
-    // Seeds 0 (proximity) and 3 (constant cost) end `feasible` since the problems are solved
-    // in internal units (contact::scale, 2026-12-16): Ipopt stops at the acceptable level
-    // (51 and 14 iterations) at a point that verifies to 7e-12 and 1e-12, where before they
-    // converged. Open (issue #11); every other seed must still end `solved`.
-    assert_family_solves_but(Family::TranslateXy, &[0, 3]);
+    // Seed 0 (proximity) ends `feasible` since the problems are solved in internal units
+    // (contact::scale, 2026-12-16): Ipopt stops at the acceptable level after 51 iterations
+    // at a point that verifies to 7e-12, where before it converged. Open (issue #11); every
+    // other seed must still end `solved`.
+    assert_family_solves_but(Family::TranslateXy, &[0]);
 }
 
 #[test]

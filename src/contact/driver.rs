@@ -304,6 +304,13 @@ pub(crate) fn solve_problem<'o>(
             consider(&mut best, c);
         }
         let last = candidate_at(&mut nlp, problem, &kin, &result.x)?;
+        // With a constant cost (Eq. 2.3a) every feasible point is optimal, so Ipopt's
+        // acceptable stop at a point that passes the exact check is a converged solve.
+        let feasibility_met = feasibility_only
+            && result.ipopt_status == crate::nlp::IpoptStatus::SolvedToAcceptableLevel
+            && last.max_violation <= tol;
+        let converged_here =
+            (result.status == Status::Solved || feasibility_met) && last.max_violation <= tol;
         let n_layout = nlp.num_layout_variables();
         let t = nlp.has_epigraph().then(|| result.x[n_layout..].to_vec());
         let rows: HashSet<Pair> = nlp
@@ -335,9 +342,7 @@ pub(crate) fn solve_problem<'o>(
                 &options.stop,
             )
         };
-        let failed = !stopped
-            && add.is_none()
-            && !(result.status == Status::Solved && last.max_violation <= tol);
+        let failed = !stopped && add.is_none() && !converged_here;
         if failed
             && narrowed
             && !union_form
@@ -395,7 +400,7 @@ pub(crate) fn solve_problem<'o>(
                 consider(&mut best, last);
             }
             None => {
-                let converged = result.status == Status::Solved && last.max_violation <= tol;
+                let converged = converged_here;
                 let dropped = nlp.dropped_continuity_rows();
                 let hessian = nlp.has_exact_hessian();
                 let (chosen, from_best) = if converged {
@@ -454,6 +459,10 @@ pub(crate) fn solve_problem<'o>(
                     from_best,
                     sizes(&nlp),
                 );
+                if feasibility_met && !from_best {
+                    let rule = Termination::by(StopRule::FeasiblePoint, result.ipopt_status);
+                    outcome.solution.conclude(rule, tol, false);
+                }
                 if let Some(cause) = cause.or_else(|| options.stop.cause()) {
                     stopped_by(&mut outcome.solution, cause, tol, from_best);
                 }

@@ -206,6 +206,10 @@ pub enum StopRule {
     Tolerance,
     /// Ipopt's acceptable-level test (`Solved_To_Acceptable_Level`, `Feasible_Point_Found`).
     AcceptableLevel,
+    /// A problem whose cost is constant reached a point that meets every constraint: every
+    /// such point is optimal (the KKT conditions hold there with zero multipliers), so it is
+    /// converged whatever Ipopt's dual infeasibility (Ipopt ended at its acceptable level).
+    FeasiblePoint,
     /// The plateau rule of [`crate::nlp::stall`]: a window of iterations without progress.
     Plateau,
     /// The no-step rule of [`crate::nlp::stall`]: the line search stopped moving the iterate.
@@ -266,15 +270,15 @@ pub fn classify(rule: StopRule, passes_exact_check: bool) -> Status {
     use StopRule::*;
     match (rule, passes_exact_check) {
         (Interrupted, _) => Status::Interrupted,
-        (Tolerance, true) => Status::Solved,
+        (Tolerance | FeasiblePoint, true) => Status::Solved,
         (NotRun, _) => Status::Failed,
         (_, true) => Status::Feasible,
         (TimeLimit, false) => Status::TimeLimit,
         (LocalInfeasibility, false) => Status::Infeasible,
         (SolverError, false) => Status::Failed,
         (
-            Tolerance | AcceptableLevel | Plateau | NoStep | SmallStep | IterationLimit | Diverging
-            | RestorationFailed,
+            Tolerance | AcceptableLevel | FeasiblePoint | Plateau | NoStep | SmallStep
+            | IterationLimit | Diverging | RestorationFailed,
             false,
         ) => Status::NotConverged,
     }
@@ -351,6 +355,7 @@ mod tests {
         let rules = [
             Tolerance,
             AcceptableLevel,
+            FeasiblePoint,
             Plateau,
             NoStep,
             SmallStep,
@@ -365,9 +370,13 @@ mod tests {
         ];
         for rule in rules {
             let (pass, fail) = (classify(rule, true), classify(rule, false));
-            assert_eq!(pass == Status::Solved, rule == Tolerance, "{rule:?}");
+            assert_eq!(
+                pass == Status::Solved,
+                matches!(rule, Tolerance | FeasiblePoint),
+                "{rule:?}"
+            );
             assert!(!fail.is_usable(), "{rule:?}: {fail}");
-            if !matches!(rule, Tolerance | Interrupted | NotRun) {
+            if !matches!(rule, Tolerance | FeasiblePoint | Interrupted | NotRun) {
                 assert_eq!(pass, Status::Feasible, "{rule:?}");
             }
         }
