@@ -187,17 +187,9 @@ pub unsafe extern "C" fn ma27ad_(
     let info = unsafe { slice::from_raw_parts_mut(info, 20) };
     info.fill(0);
     let (n, nz) = unsafe { (*n, *nz) };
-    if n < 1 {
-        info[0] = -1;
-        info[1] = n;
+    let Some((n, nz)) = order_and_entries(info, n, nz) else {
         return;
-    }
-    if nz < 0 {
-        info[0] = -2;
-        info[1] = nz;
-        return;
-    }
-    let (n, nz) = (n as usize, nz as usize);
+    };
     // SAFETY: IRN, ICN of NZ and IKEEP of 3N integers, the caller's contract.
     let (irn, icn, ikeep) = unsafe {
         (
@@ -294,17 +286,9 @@ pub unsafe extern "C" fn ma27bd_(
     let info = unsafe { slice::from_raw_parts_mut(info, 20) };
     info.fill(0);
     let (n, nz, la, liw) = unsafe { (*n, *nz, *la, *liw) };
-    if n < 1 {
-        info[0] = -1;
-        info[1] = n;
+    let Some((n, nz)) = order_and_entries(info, n, nz) else {
         return;
-    }
-    if nz < 0 {
-        info[0] = -2;
-        info[1] = nz;
-        return;
-    }
-    let (n, nz) = (n as usize, nz as usize);
+    };
     let started = std::time::Instant::now();
     // SAFETY: IKEEP of 3N, the caller's contract.
     let ikeep_all = unsafe { slice::from_raw_parts_mut(ikeep, 3 * n) };
@@ -531,4 +515,20 @@ pub unsafe extern "C" fn ma27cd_(
         rhs[p as usize] = y[k];
     }
     set_info(0);
+}
+
+/// MA27's checks of `N` and `NZ` shared by `ma27ad_` and `ma27bd_`: `INFO(1) = -1` for
+/// `N < 1`, `-2` for `NZ < 0` (with the value in `INFO(2)`), else both as sizes.
+fn order_and_entries(info: &mut [i32], n: i32, nz: i32) -> Option<(usize, usize)> {
+    if n < 1 {
+        info[0] = -1;
+        info[1] = n;
+        None
+    } else if nz < 0 {
+        info[0] = -2;
+        info[1] = nz;
+        None
+    } else {
+        Some((n as usize, nz as usize))
+    }
 }
