@@ -163,15 +163,8 @@ pub fn run(args: &Args) -> Outcome {
             return Outcome::InvalidInput;
         }
     };
-    let json = match serde_json::to_string_pretty(&report) {
-        Ok(j) => j,
-        Err(e) => {
-            eprintln!("error: cannot serialize the report: {e}");
-            return Outcome::Error;
-        }
-    };
     let svg = effopt::render::robustness::robustness_svg(&problem, &report);
-    if let Err(o) = write_outputs(&args.out, json, svg) {
+    if let Err(o) = write_outputs(&args.out, &report, svg) {
         return o;
     }
     for (k, o) in report.objects.iter().enumerate() {
@@ -209,7 +202,19 @@ fn threads(args: &Args) -> usize {
 }
 
 /// Writes `robustness.json` and `robustness.svg` into `out` (created when missing).
-fn write_outputs(out: &std::path::Path, json: String, svg: String) -> Result<(), Outcome> {
+/// Writes `robustness.json` (the report) and `robustness.svg` into `out`.
+fn write_outputs(
+    out: &std::path::Path,
+    report: &impl serde::Serialize,
+    svg: String,
+) -> Result<(), Outcome> {
+    let json = match serde_json::to_string_pretty(report) {
+        Ok(j) => j,
+        Err(e) => {
+            eprintln!("error: cannot serialize the report: {e}");
+            return Err(Outcome::Error);
+        }
+    };
     if let Err(e) = std::fs::create_dir_all(out) {
         eprintln!("error: {}: cannot create: {e}", out.display());
         return Err(Outcome::Error);
@@ -265,15 +270,8 @@ fn contact(args: &Args, problem: &effopt::contact::problem::ContactProblem) -> O
             return Outcome::InvalidInput;
         }
     };
-    let json = match serde_json::to_string_pretty(&report) {
-        Ok(j) => j,
-        Err(e) => {
-            eprintln!("error: cannot serialize the report: {e}");
-            return Outcome::Error;
-        }
-    };
     let svg = effopt::render::robustness::contact_robustness_svg(&report);
-    if let Err(o) = write_outputs(&args.out, json, svg) {
+    if let Err(o) = write_outputs(&args.out, &report, svg) {
         return o;
     }
     let a = report.all_steps;
