@@ -18,7 +18,7 @@
 //! Run: `cargo bench --bench parry`. Results: docs/geometry.md ("parry2d-f64 measured").
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use effopt::geometry::composite::{Composite, Member};
+use effopt::geometry::composite::Composite;
 use effopt::geometry::{Polygon, Pose};
 use nalgebra::Point2;
 use parry2d_f64::bounding_volume::Aabb;
@@ -27,58 +27,11 @@ use parry2d_f64::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d_f64::query::PointQuery;
 use parry2d_f64::shape::{Polyline, Segment};
 use parry2d_f64::utils::point_in_poly2d;
-use std::f64::consts::PI;
 use std::hint::black_box;
-use std::sync::Arc;
 use std::time::Duration;
 
-/// The non-convex 24-gon of benches/composite.rs (radii alternating 1.0 and 0.7).
-fn gon24() -> Polygon {
-    let v = (0..24)
-        .map(|i| {
-            let a = 2.0 * PI * i as f64 / 24.0;
-            let r = if i % 2 == 0 { 1.0 } else { 0.7 };
-            Point2::new(r * a.cos(), r * a.sin())
-        })
-        .collect();
-    Polygon::new(v).unwrap()
-}
-
-/// Snapshot `k` of benches/composite.rs's motion.
-fn pose(k: usize, phase: f64) -> Pose {
-    let s = k as f64;
-    Pose::new(0.25 * s, 0.8 * (0.05 * s + phase).sin(), 0.05 * s + phase)
-}
-
-fn composite(n: usize, phase: f64) -> Composite {
-    let poly = Arc::new(gon24());
-    Composite::new(
-        (0..n)
-            .map(|k| Member {
-                polygon: poly.clone(),
-                pose: pose(k, phase),
-                owner: k,
-            })
-            .collect(),
-    )
-}
-
-/// benches/composite.rs's queries: two per member `k`, excluding owner `k`, every tenth at the
-/// member's centre (inside its neighbours), the rest 2.2 above it (outside).
-fn queries(c: &Composite) -> Vec<(Point2<f64>, usize)> {
-    (0..2 * c.len())
-        .map(|j| {
-            let k = j / 2;
-            let centre = c.member(k).pose.transform_point(&Point2::origin());
-            let p = if j % 10 == 0 {
-                centre
-            } else {
-                centre + nalgebra::Vector2::new(0.1 * (j % 7) as f64, 2.2)
-            };
-            (p, k)
-        })
-        .collect()
-}
+mod workload;
+use workload::{composite, gon24, pose, queries};
 
 fn vector(p: &Point2<f64>) -> Vector {
     Vector::new(p.x, p.y)
