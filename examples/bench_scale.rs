@@ -4,7 +4,8 @@
 //! variables, constraints, Jacobian non-zeros, pair rows, rounds, iterations, wall seconds,
 //! seconds per iteration and `J_d`; `--iterations N` caps each solve at `N` iterations and
 //! `--ipopt NAME=VALUE` (repeatable) sets an Ipopt option on every solve (an integer, else a
-//! number, else a string), to compare the linear solver's options. Peak memory is measured
+//! number, else a string), to compare the linear solver's options; `--linear-solver NAME`
+//! (`mumps`, `ldl` or `auto`, as `effopt solve` takes it) picks the linear solver. Peak memory is measured
 //! from outside, one `N_t` per process (`/usr/bin/time -v target/release/examples/bench_scale
 //! 1000`), as `scripts/bench` does.
 
@@ -45,9 +46,24 @@ fn main() {
     let args: Vec<usize> = raw
         .iter()
         .enumerate()
-        .filter(|&(i, _)| !after(i, "--iterations") && !after(i, "--ipopt"))
+        .filter(|&(i, _)| {
+            !after(i, "--iterations") && !after(i, "--ipopt") && !after(i, "--linear-solver")
+        })
         .filter_map(|(_, a)| a.parse().ok())
         .collect();
+    if let Some(choice) = raw
+        .iter()
+        .position(|a| a == "--linear-solver")
+        .and_then(|i| raw.get(i + 1))
+    {
+        match choice.parse() {
+            Ok(c) => effopt::nlp::linear_solver::set_default(c),
+            Err(e) => {
+                eprintln!("{e}");
+                std::process::exit(2);
+            }
+        }
+    }
     let options = SolveOptions {
         ipopt,
         ..SolveOptions::default()

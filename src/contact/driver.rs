@@ -15,11 +15,11 @@
 //!    infeasible last iterate after a feasible point was seen).
 
 use std::collections::HashSet;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use crate::contact::budget::{self, StopCause};
 use crate::contact::costs::CostFunction;
-use crate::contact::exact::exact_check;
+use crate::contact::exact::{exact_check, exact_check_until};
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::State;
 use crate::contact::nlp::{pair_margin, select_pairs, ContactNlp, NlpSettings};
@@ -95,6 +95,9 @@ fn run_ipopt<'o>(
     if let Some(path) = &options.ipopt_option_file {
         opts = opts.option_file(path);
     }
+    // The stop flag and deadline also act before the first iteration and inside a line search.
+    let stop = options.stop.clone();
+    opts = opts.stop_when(move || stop.cause().is_some());
     Ok(crate::nlp::Solver::new(opts).solve(nlp, observer)?)
 }
 
@@ -121,6 +124,41 @@ fn candidate_at(
         max_violation: exact.violations.max(),
         violations: exact.violations,
     })
+}
+
+/// How long an exact check may still run once `SolveOptions::stop` has fired: the points a
+/// stopped solve found are still checked (Ipopt's last iterate is often the best one), but a
+/// check slower than this (many overlapping snapshots) is abandoned.
+const STOP_GRACE: Duration = Duration::from_millis(500);
+
+/// [`candidate_at`], with the exact check polling `stop`: `None` when the check was still
+/// running [`STOP_GRACE`] after the stop fired (the candidate is then not known).
+fn candidate_until(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    x: &[f64],
+    stop: &budget::StopCheck,
+) -> Result<Option<Candidate>, ContactError> {
+    if nlp.evaluate(x).is_err() {
+        return candidate_at(nlp, problem, kin, x).map(Some);
+    }
+    let mut grace: Option<Instant> = None;
+    let mut poll = || {
+        if grace.is_none() && stop.cause().is_some() {
+            grace = Some(Instant::now() + STOP_GRACE);
+        }
+        grace.is_some_and(|g| Instant::now() >= g)
+    };
+    let Some(exact) = exact_check_until(problem, kin, nlp.state(), &mut poll) else {
+        return Ok(None);
+    };
+    Ok(Some(Candidate {
+        state: nlp.state().clone(),
+        objective: nlp.cost_at(Some(&exact.phi)),
+        max_violation: exact.violations.max(),
+        violations: exact.violations,
+    }))
 }
 
 /// The pairs to add after a round: `None` when no pair outside `rows` is violated at `state`
@@ -282,7 +320,17 @@ pub(crate) fn solve_problem<'o>(
         }
         nlp.track_feasible(tol);
         let x0 = nlp.initial_x().to_vec();
-        let start = candidate_at(&mut nlp, problem, &kin, &x0)?;
+        // A stop during this check ends the solve at the best point seen (else the initial
+        // guess, checked in full: the written point's numbers must describe it).
+        let Some(start) = candidate_until(&mut nlp, problem, &kin, &x0, &options.stop)? else {
+            let stop = budget::Stopped {
+                cause: options.stop.cause().unwrap_or(StopCause::Interrupted),
+                iterations: used,
+                rounds: rounds - 1,
+                started,
+            };
+            return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
+        };
         if rounds == 1 {
             start_poses = start.state.poses.clone();
         }
@@ -300,10 +348,26 @@ pub(crate) fn solve_problem<'o>(
         callback_seconds += result.callback_seconds;
         let best_seen = nlp.best_feasible().map(|(_, x)| x.to_vec());
         if let Some(x) = best_seen {
-            let c = candidate_at(&mut nlp, problem, &kin, &x)?;
-            consider(&mut best, c);
+            // Unknown when a stop cut its check short: then not a candidate.
+            if let Some(c) = candidate_until(&mut nlp, problem, &kin, &x, &options.stop)? {
+                consider(&mut best, c);
+            }
         }
-        let last = candidate_at(&mut nlp, problem, &kin, &result.x)?;
+        // When a stop cut this check short, the best point seen is written if there is one;
+        // otherwise Ipopt's last point, checked in full (the written numbers describe it).
+        let last = match candidate_until(&mut nlp, problem, &kin, &result.x, &options.stop)? {
+            Some(c) => c,
+            None if best.is_some() => {
+                let stop = budget::Stopped {
+                    cause: options.stop.cause().unwrap_or(StopCause::Interrupted),
+                    iterations: used,
+                    rounds,
+                    started,
+                };
+                return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
+            }
+            None => candidate_at(&mut nlp, problem, &kin, &result.x)?,
+        };
         // With a constant cost (Eq. 2.3a) every feasible point is optimal, so Ipopt's
         // acceptable stop at a point that passes the exact check is a converged solve.
         let feasibility_met = feasibility_only
@@ -486,8 +550,8 @@ fn stopped_by(solution: &mut ContactSolution, cause: StopCause, tol: f64, best_f
     solution.conclude(termination, tol, best_feasible);
 }
 
-/// The outcome of a solve stopped while an NLP was built: the best feasible point seen, else
-/// the initial guess (Ipopt did not run on this round's NLP), with the exact check.
+/// The outcome of a solve stopped while an NLP was built or a point was checked: the best
+/// feasible point seen, else the initial guess, with the exact check.
 fn stopped_outcome(
     problem: &ContactProblem,
     kin: &Kinematics,
@@ -515,9 +579,8 @@ fn stopped_outcome(
     solution.objective = c.objective;
     solution.iterations = stop.iterations;
     solution.max_violation = c.max_violation;
-    solution.residuals = Residuals::unknown(
-        "the solve was stopped while its NLP was built: the written point is the best one seen",
-    );
+    solution.residuals =
+        Residuals::unknown("the solve was stopped: the written point is the best one seen");
     stopped_by(&mut solution, stop.cause, tol, true);
     solution.seconds = stop.started.elapsed().as_secs_f64();
     let (variables, constraints, jacobian_nonzeros) = sizes(&nlp);

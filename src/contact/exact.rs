@@ -21,9 +21,26 @@ pub(crate) struct ExactCheck {
 
 /// Checks `state` against every row of Problem (2.3) with the exact union SDF.
 pub(crate) fn exact_check(problem: &ContactProblem, kin: &Kinematics, state: &State) -> ExactCheck {
+    match exact_check_until(problem, kin, state, &mut || false) {
+        Some(c) => c,
+        None => unreachable!("a poll that never stops stopped the check"),
+    }
+}
+
+/// [`exact_check`], polling `stop` at every point and while a union's boundary is built (see
+/// [`Composite::signed_distance_until`]): `None` as soon as it returns true.
+pub(crate) fn exact_check_until(
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    state: &State,
+    stop: &mut dyn FnMut() -> bool,
+) -> Option<ExactCheck> {
     let n_t = problem.num_intervals();
     let n_c = problem.num_contacts();
     let n_obs = problem.obstacles.len();
+    if stop() {
+        return None;
+    }
     let (mut objects, mut obstacles) = union_composites(problem, SdfSettings::default());
     set_union_poses(kin, state, &mut objects, obstacles.as_mut(), n_obs);
     // Coinciding snapshots (the effector following the object) merged: the same union, built
@@ -38,12 +55,16 @@ pub(crate) fn exact_check(problem: &ContactProblem, kin: &Kinematics, state: &St
     let mut phi = Vec::with_capacity((n_t + 1) * n_c);
     for k in 0..=n_t {
         for i in 0..n_c {
+            if stop() {
+                return None;
+            }
             let q = kin.point_e(&state.poses[k], i, k);
-            let d = objects.signed_distance(&q, Some(k)).distance;
+            let d = objects.signed_distance_until(&q, Some(k), stop)?.distance;
             v.non_penetration = v.non_penetration.max(-d);
             phi.push(d);
             if let Some(obs) = obstacles.as_ref() {
-                v.obstacles = v.obstacles.max(-obs.signed_distance(&q, None).distance);
+                let d = obs.signed_distance_until(&q, None, stop)?.distance;
+                v.obstacles = v.obstacles.max(-d);
             }
         }
     }
@@ -58,5 +79,5 @@ pub(crate) fn exact_check(problem: &ContactProblem, kin: &Kinematics, state: &St
             v.rates = v.rates.max((b.theta - a.theta).abs() - h * w);
         }
     }
-    ExactCheck { violations: v, phi }
+    Some(ExactCheck { violations: v, phi })
 }

@@ -10,6 +10,7 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
+use crate::nlp::options::StopPoll;
 use crate::nlp::problem::NlpProblem;
 use crate::nlp::solver::{IterationInfo, Observer, ObserverAction};
 use crate::nlp::sys;
@@ -23,23 +24,39 @@ pub(crate) struct Context<'a, 'o, P: ?Sized> {
     pub(crate) panic: Option<String>,
     pub(crate) iterations: usize,
     pub(crate) callback_time: Duration,
+    /// Polled before every evaluation and at every iteration.
+    pub(crate) stop: Option<StopPoll>,
+    /// Set once `stop` asked to stop: every later callback fails at once.
+    pub(crate) stopped: bool,
+}
+
+impl<P: ?Sized> Context<'_, '_, P> {
+    /// Whether the solve is to stop (polling `stop` until it says so once).
+    fn stop_requested(&mut self) -> bool {
+        if !self.stopped && self.stop.as_ref().is_some_and(StopPoll::requested) {
+            self.stopped = true;
+        }
+        self.stopped
+    }
 }
 
 const TRUE: sys::Bool = 1;
 const FALSE: sys::Bool = 0;
 
-/// Runs one callback body with panic capture, timing and the "already panicked" short cut.
+/// Runs one callback body with panic capture, timing and the "already panicked" short cut;
+/// with `poll`, the stop request is polled first and a stop fails the callback at once.
 ///
 /// # Safety
 /// `user_data` must be the pointer to a live `Context<P>` passed to `IpoptSolve`.
 unsafe fn with_context<P: NlpProblem + ?Sized>(
     user_data: sys::UserDataPtr,
+    poll: bool,
     body: impl FnOnce(&mut Context<'_, '_, P>) -> bool,
 ) -> sys::Bool {
     // SAFETY: guaranteed by the caller; Ipopt calls back on the solving thread only, so this is
     // the only live reference to the context.
     let ctx = unsafe { &mut *(user_data as *mut Context<'_, '_, P>) };
-    if ctx.panic.is_some() {
+    if ctx.panic.is_some() || (poll && ctx.stop_requested()) {
         return FALSE;
     }
     let started = Instant::now();
@@ -125,7 +142,7 @@ pub(crate) unsafe extern "C" fn eval_f<P: NlpProblem + ?Sized>(
     // through the raw pointer.
     unsafe {
         let x = point(x, n);
-        with_context::<P>(user_data, |ctx| match ctx.problem.objective(x) {
+        with_context::<P>(user_data, true, |ctx| match ctx.problem.objective(x) {
             Ok(f) if f.is_finite() => {
                 *obj_value = f;
                 true
@@ -149,7 +166,7 @@ pub(crate) unsafe extern "C" fn eval_grad_f<P: NlpProblem + ?Sized>(
     unsafe {
         let x = point(x, n);
         let grad = zeroed_mut(grad_f, n.max(0) as usize);
-        with_context::<P>(user_data, |ctx| {
+        with_context::<P>(user_data, true, |ctx| {
             ctx.problem.gradient(x, grad).is_ok() && all_finite(grad)
         })
     }
@@ -173,7 +190,7 @@ pub(crate) unsafe extern "C" fn eval_g<P: NlpProblem + ?Sized>(
     unsafe {
         let x = point(x, n);
         let g = zeroed_mut(g, m as usize);
-        with_context::<P>(user_data, |ctx| {
+        with_context::<P>(user_data, true, |ctx| {
             ctx.problem.constraints(x, g).is_ok() && all_finite(g)
         })
     }
@@ -203,14 +220,14 @@ pub(crate) unsafe extern "C" fn eval_jac_g<P: NlpProblem + ?Sized>(
     // then. Every output is zeroed before it is seen as a slice.
     unsafe {
         if values.is_null() {
-            with_context::<P>(user_data, |ctx| {
+            with_context::<P>(user_data, false, |ctx| {
                 write_structure(&ctx.jacobian_structure, i_row, j_col, len);
                 true
             })
         } else {
             let x = point(x, n);
             let vals = zeroed_mut(values, len);
-            with_context::<P>(user_data, |ctx| {
+            with_context::<P>(user_data, true, |ctx| {
                 ctx.problem.jacobian_values(x, vals).is_ok() && all_finite(vals)
             })
         }
@@ -244,7 +261,7 @@ pub(crate) unsafe extern "C" fn eval_h<P: NlpProblem + ?Sized>(
     // SAFETY: as in `eval_jac_g`; `lambda` holds m initialised multipliers.
     unsafe {
         if values.is_null() {
-            with_context::<P>(user_data, |ctx| {
+            with_context::<P>(user_data, false, |ctx| {
                 write_structure(&ctx.hessian_structure, i_row, j_col, len);
                 true
             })
@@ -252,7 +269,7 @@ pub(crate) unsafe extern "C" fn eval_h<P: NlpProblem + ?Sized>(
             let x = point(x, n);
             let lambda = point(lambda, m);
             let vals = zeroed_mut(values, len);
-            with_context::<P>(user_data, |ctx| {
+            with_context::<P>(user_data, true, |ctx| {
                 ctx.problem
                     .hessian_values(x, obj_factor, lambda, vals)
                     .is_ok()
@@ -294,7 +311,7 @@ pub(crate) unsafe extern "C" fn intermediate<P: NlpProblem + ?Sized>(
     // SAFETY: forwarded from Ipopt, see above. A recorded panic makes this return FALSE, which
     // stops the solve.
     unsafe {
-        with_context::<P>(user_data, |ctx| {
+        with_context::<P>(user_data, true, |ctx| {
             ctx.iterations = info.iteration;
             match ctx.observer.as_mut() {
                 Some(obs) => obs.on_iteration(&info) == ObserverAction::Continue,

@@ -46,7 +46,7 @@ mod sys;
 
 pub use capture::{set_log_sink, LogSink};
 pub use error::{BoundKind, ProblemError, SolverError};
-pub use options::{OptionValue, SolverOptions};
+pub use options::{OptionValue, SolverOptions, StopPoll};
 pub use problem::{EvalFailure, EvalResult, NlpProblem};
 pub use residuals::Residuals;
 pub use solver::{IterationInfo, Observer, ObserverAction, SolveResult, Solver};

@@ -1,8 +1,34 @@
 //! Typed Ipopt options with effopt's defaults, and the reading of an option file.
 
+use std::sync::Arc;
+
 use crate::nlp::solver::SolverError;
 
 use crate::nlp::linear_solver::Choice;
+
+/// A stop request the solver polls before every evaluation and at every iteration
+/// ([`SolverOptions::stop_when`]). Two polls are equal when they are the same closure.
+#[derive(Clone)]
+pub struct StopPoll(Arc<dyn Fn() -> bool + Send + Sync>);
+
+impl StopPoll {
+    /// Whether to stop now.
+    pub(crate) fn requested(&self) -> bool {
+        (self.0)()
+    }
+}
+
+impl std::fmt::Debug for StopPoll {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("StopPoll")
+    }
+}
+
+impl PartialEq for StopPoll {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
 
 /// One option value, passed to Ipopt's typed setter.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,7 +53,8 @@ pub enum OptionValue {
 ///   ([`SolverOptions::verbose`]); what it says about a rejected option is captured and comes
 ///   back in the error, never on stdout;
 /// - `hessian_approximation = limited-memory` when the problem gives no Hessian;
-/// - `perturb_always_cd = yes` from [`ALWAYS_REGULARIZE_ROWS`] KKT rows on.
+/// - `perturb_always_cd = yes` and `mumps_pivot_order = 6` (QAMD) from
+///   [`ALWAYS_REGULARIZE_ROWS`] KKT rows on.
 ///
 /// ```
 /// use effopt::nlp::SolverOptions;
@@ -40,6 +67,7 @@ pub struct SolverOptions {
     verbose: bool,
     option_file: Option<std::path::PathBuf>,
     linear_solver: Option<Choice>,
+    stop: Option<StopPoll>,
 }
 
 impl SolverOptions {
@@ -139,6 +167,22 @@ impl SolverOptions {
         self.linear_solver
     }
 
+    /// Polls `stop` before every evaluation callback and at every iteration: once it returns
+    /// true, every later callback fails at once and the solve ends with
+    /// [`crate::nlp::IpoptStatus::UserRequestedStop`], also before the first iteration (while
+    /// Ipopt evaluates the starting point) and inside a line search, where an observer, called
+    /// once per iteration, cannot act. What Ipopt is doing between two callbacks (a
+    /// factorization) is not interrupted.
+    pub fn stop_when(mut self, stop: impl Fn() -> bool + Send + Sync + 'static) -> Self {
+        self.stop = Some(StopPoll(Arc::new(stop)));
+        self
+    }
+
+    /// The poll set by [`SolverOptions::stop_when`], if any.
+    pub(crate) fn stop_poll(&self) -> Option<&StopPoll> {
+        self.stop.as_ref()
+    }
+
     /// The user's options in the order they were set.
     pub fn entries(&self) -> &[(String, OptionValue)] {
         &self.entries
@@ -161,10 +205,17 @@ pub const ALWAYS_REGULARIZE_ROWS: usize = 20_000;
 /// and before the caller's (which win): from [`ALWAYS_REGULARIZE_ROWS`] rows on,
 /// `perturb_always_cd = yes` (Ipopt adds its small Jacobian regularization `delta_c` at every
 /// factorization, so that nearly dependent constraint rows do not make MUMPS delay pivots into
-/// dense fronts); nothing below.
+/// dense fronts) and `mumps_pivot_order = 6` (MUMPS's QAMD ordering instead of its automatic
+/// choice, which took AMF: measured on 2026-12-17, load 10-13, on the square slide's first 10
+/// iterations, CPU per iteration 0.47 -> 0.25 s at `N_t = 400`, 0.92 -> 0.54 s at 1 000 and
+/// 1.45 -> 0.80 s at 2 000; AMD 0.37 and PORD 0.30 at 400; docs/benchmarks.md); nothing below.
+/// The ordering is MUMPS's only: the LDLᵀ ignores it.
 pub(crate) fn size_defaults(kkt_rows: usize) -> Vec<(String, OptionValue)> {
     if kkt_rows >= ALWAYS_REGULARIZE_ROWS {
-        vec![("perturb_always_cd".into(), OptionValue::Str("yes".into()))]
+        vec![
+            ("perturb_always_cd".into(), OptionValue::Str("yes".into())),
+            ("mumps_pivot_order".into(), OptionValue::Int(6)),
+        ]
     } else {
         Vec::new()
     }
@@ -264,10 +315,13 @@ mod tests {
         assert!(size_defaults(ALWAYS_REGULARIZE_ROWS - 1).is_empty());
         assert_eq!(
             size_defaults(ALWAYS_REGULARIZE_ROWS),
-            [(
-                "perturb_always_cd".to_owned(),
-                OptionValue::Str("yes".into())
-            )]
+            [
+                (
+                    "perturb_always_cd".to_owned(),
+                    OptionValue::Str("yes".into())
+                ),
+                ("mumps_pivot_order".to_owned(), OptionValue::Int(6)),
+            ]
         );
     }
 

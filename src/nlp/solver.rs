@@ -14,7 +14,10 @@
 //! evaluation is reported to Ipopt as a failed evaluation, so that Ipopt backtracks; so is an
 //! [`crate::nlp::EvalFailure`]. The buffers Ipopt hands to a callback are zeroed before the
 //! problem sees them (see `callbacks`), and a solve started from inside a callback on the same
-//! thread is refused with [`SolverError::NestedSolve`] (the lock is this thread's).
+//! thread is refused with [`SolverError::NestedSolve`] (the lock is this thread's). A
+//! [`SolverOptions::stop_when`] poll is checked before every evaluation and at every
+//! iteration: once it fires, every later callback fails at once and the solve ends with
+//! [`IpoptStatus::UserRequestedStop`].
 //!
 //! # Checks and output
 //! The problem's definition is checked before Ipopt sees it ([`ProblemError`]). Nothing Ipopt
@@ -257,6 +260,8 @@ impl Solver {
             panic: None,
             iterations: 0,
             callback_time: Duration::ZERO,
+            stop: self.options.stop_poll().cloned(),
+            stopped: false,
         };
         let mut g = vec![0.0; m];
         let mut lambda = vec![0.0; m];
@@ -364,7 +369,13 @@ impl Solver {
         if let Some(message) = ctx.panic.take() {
             return Err(SolverError::CallbackPanicked(message));
         }
-        let ipopt_status = IpoptStatus::from_code(code.0);
+        // A requested stop failed every later callback: whatever Ipopt made of that (a failed
+        // evaluation of the starting point, a line search cut short), the user stopped it.
+        let ipopt_status = if ctx.stopped {
+            IpoptStatus::UserRequestedStop
+        } else {
+            IpoptStatus::from_code(code.0)
+        };
         Ok(SolveResult {
             ipopt_status,
             status: Status::from(ipopt_status),
@@ -412,5 +423,107 @@ impl Drop for ProblemHandle {
     fn drop(&mut self) {
         // SAFETY: the handle came from `CreateIpoptProblem`, is non-null and freed only here.
         unsafe { sys::FreeIpoptProblem(self.0) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nlp::problem::EvalResult;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+
+    /// min sum (x_i - 1)^4 from 0, which takes Ipopt a few dozen iterations; the stop flag is
+    /// set by the `stop_at`-th evaluation of any kind (a Ctrl-C arriving then).
+    struct Quartic {
+        evaluations: usize,
+        stop_at: usize,
+        flag: Arc<AtomicBool>,
+    }
+
+    impl Quartic {
+        fn count(&mut self) {
+            self.evaluations += 1;
+            if self.evaluations == self.stop_at {
+                self.flag.store(true, Ordering::SeqCst);
+            }
+        }
+    }
+
+    impl NlpProblem for Quartic {
+        fn num_variables(&self) -> usize {
+            3
+        }
+        fn num_constraints(&self) -> usize {
+            0
+        }
+        fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
+            l.fill(-10.0);
+            u.fill(10.0);
+        }
+        fn constraint_bounds(&self, _: &mut [f64], _: &mut [f64]) {}
+        fn initial_point(&self, x: &mut [f64]) {
+            x.fill(0.0);
+        }
+        fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
+            self.count();
+            Ok(x.iter().map(|v| (v - 1.0).powi(4)).sum())
+        }
+        fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
+            self.count();
+            for (g, v) in g.iter_mut().zip(x) {
+                *g = 4.0 * (v - 1.0).powi(3);
+            }
+            Ok(())
+        }
+        fn constraints(&mut self, _: &[f64], _: &mut [f64]) -> EvalResult<()> {
+            self.count();
+            Ok(())
+        }
+        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+            Vec::new()
+        }
+        fn jacobian_values(&mut self, _: &[f64], _: &mut [f64]) -> EvalResult<()> {
+            self.count();
+            Ok(())
+        }
+    }
+
+    fn solve_stopped_at(stop_at: usize) -> (SolveResult, usize) {
+        let flag = Arc::new(AtomicBool::new(false));
+        let mut p = Quartic {
+            evaluations: 0,
+            stop_at,
+            flag: flag.clone(),
+        };
+        let options = SolverOptions::default().stop_when(move || flag.load(Ordering::SeqCst));
+        let r = Solver::new(options).solve(&mut p, None).unwrap();
+        (r, p.evaluations)
+    }
+
+    #[test]
+    fn a_stop_during_the_first_evaluation_ends_the_solve_before_any_iteration() {
+        let (r, evaluations) = solve_stopped_at(1);
+        assert_eq!(r.ipopt_status, IpoptStatus::UserRequestedStop);
+        assert_eq!(r.status, Status::Interrupted);
+        assert_eq!(r.iterations, 0);
+        // Every callback after the stop failed at once, without evaluating.
+        assert_eq!(evaluations, 1);
+    }
+
+    #[test]
+    fn a_stop_between_iterations_is_not_evaluated_past() {
+        let (free, total) = solve_stopped_at(0);
+        assert_eq!(free.status, Status::Solved);
+        assert!(total > 40, "{total} evaluations");
+        let (r, evaluations) = solve_stopped_at(20);
+        assert_eq!(r.ipopt_status, IpoptStatus::UserRequestedStop);
+        assert!(
+            r.iterations < free.iterations,
+            "{} {}",
+            r.iterations,
+            free.iterations
+        );
+        assert_eq!(evaluations, 20);
     }
 }

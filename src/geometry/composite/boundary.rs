@@ -204,6 +204,17 @@ pub(crate) struct Boundary {
 
 impl Boundary {
     pub fn build(frame: &Frame) -> Self {
+        match Self::build_until(frame, &mut || false) {
+            Some(b) => b,
+            None => unreachable!("a poll that never stops stopped the build"),
+        }
+    }
+
+    /// [`Boundary::build`], polling `stop` before each member edge: `None` as soon as it
+    /// returns true. Where many members overlap without coinciding (collinear overlapping
+    /// edges, vertices on other members' edges) each degenerate edge's pieces are classified
+    /// directly, and the build grows about as the cube of the number of members.
+    pub fn build_until(frame: &Frame, stop: &mut dyn FnMut() -> bool) -> Option<Self> {
         let mut pieces = Vec::with_capacity(frame.edges.len() * 2);
         let mut cuts: Vec<Cut> = Vec::with_capacity(32);
         let mut cover = CoverSet::new(frame);
@@ -220,6 +231,9 @@ impl Boundary {
             let mut cover_valid = false;
             let mut first_clean = false;
             for g in edges.clone() {
+                if stop() {
+                    return None;
+                }
                 let degenerate = Self::crossings(frame, g, &mut cuts);
                 if !degenerate {
                     if !cover_valid {
@@ -261,10 +275,10 @@ impl Boundary {
             .iter()
             .map(|p| Aabb::of_segment(&p.a, &p.b))
             .collect();
-        Self {
+        Some(Self {
             bvh: Bvh::build(&boxes),
             pieces,
-        }
+        })
     }
 
     /// The crossings of edge `g` with other members' edges, sorted along `g`; true when the edge

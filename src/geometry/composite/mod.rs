@@ -257,6 +257,34 @@ impl Composite {
         }
     }
 
+    /// [`Composite::signed_distance`], polling `stop` while the union's boundary is built when
+    /// the query needs it (a point inside a member or within the touch tolerance of one: where
+    /// many members overlap without coinciding, that build can take minutes); `None` when
+    /// `stop` returned true first (nothing is kept of the unfinished build). Points clear of
+    /// every member need only the members' edges and never build the boundary.
+    pub fn signed_distance_until(
+        &self,
+        p: &Point2<f64>,
+        exclude: Option<usize>,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> Option<SdfQuery> {
+        if self.boundary.get().is_none() && self.needs_boundary(p, exclude) {
+            let built = Boundary::build_until(self.frame(), stop)?;
+            let _ = self.boundary.set(built);
+        }
+        Some(self.signed_distance(p, exclude))
+    }
+
+    /// Whether [`Composite::signed_distance`] at `p` may reach the union's boundary: with
+    /// smoothing always, else inside a member or within the touch tolerance of one (its
+    /// tests, in the same order).
+    fn needs_boundary(&self, p: &Point2<f64>, exclude: Option<usize>) -> bool {
+        let frame = self.frame();
+        self.settings.smoothing != Smoothing::None
+            || frame.contains(p, exclude)
+            || self.outside_query(frame, p, exclude).distance <= frame.tol
+    }
+
     fn outside_query(&self, frame: &Frame, p: &Point2<f64>, exclude: Option<usize>) -> SdfQuery {
         let Some((d2, g, t)) = frame.nearest_edge(p, exclude) else {
             return SdfQuery::empty();
@@ -431,5 +459,72 @@ impl Composite {
             exact: distance,
             blend: Blend::EMPTY,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Polygon;
+
+    /// `n + 1` unit squares shifted along x by `1 / n` each: they overlap without coinciding,
+    /// and their top and bottom edges are collinear (an object sliding along its own edge).
+    fn sliding_squares(n: usize) -> Composite {
+        let square = Arc::new(
+            Polygon::new(vec![
+                Point2::new(0.0, 0.0),
+                Point2::new(1.0, 0.0),
+                Point2::new(1.0, 1.0),
+                Point2::new(0.0, 1.0),
+            ])
+            .unwrap(),
+        );
+        Composite::new(
+            (0..=n)
+                .map(|j| Member {
+                    polygon: square.clone(),
+                    pose: Pose::new(j as f64 / n as f64, 0.0, 0.0),
+                    owner: j,
+                })
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn a_stop_polled_while_the_boundary_is_built_ends_the_query() {
+        // On the shared top edge: the union's boundary decides, and its build polls per edge.
+        let on_edge = Point2::new(1.2, 1.0);
+        let mut polls = 0usize;
+        let stopped = sliding_squares(40).signed_distance_until(&on_edge, Some(3), &mut || {
+            polls += 1;
+            polls > 10
+        });
+        assert!(stopped.is_none());
+        assert_eq!(polls, 11);
+        // Never stopped: the same value as the unpolled query, one poll per member edge.
+        let c = sliding_squares(40);
+        let mut polls = 0usize;
+        let q = c
+            .signed_distance_until(&on_edge, Some(3), &mut || {
+                polls += 1;
+                false
+            })
+            .unwrap();
+        assert_eq!(polls, 41 * 4);
+        let reference = sliding_squares(40).signed_distance(&on_edge, Some(3));
+        assert_eq!(q.distance, reference.distance);
+        assert!(q.distance.abs() <= 1e-12, "{}", q.distance);
+        // Inside the union: negative, as unpolled.
+        let inside = Point2::new(1.0, 0.5);
+        let qi = c
+            .signed_distance_until(&inside, None, &mut || true)
+            .unwrap();
+        assert_eq!(qi.distance, c.signed_distance(&inside, None).distance);
+        assert!(qi.distance < -0.4, "{}", qi.distance);
+        // Clear of every member the boundary is not needed: a stop does not end the query.
+        let far = Point2::new(0.5, 3.0);
+        let c = sliding_squares(40);
+        let qf = c.signed_distance_until(&far, None, &mut || true).unwrap();
+        assert!((qf.distance - 2.0).abs() <= 1e-12, "{}", qf.distance);
     }
 }
