@@ -1,7 +1,8 @@
 //! The contact solver in `N_t` (issue 11, item 6): the pair rows grow linearly where every
 //! snapshot coincides (the square slide's start), a problem too large for the limits of
 //! `contact::budget` is refused at once with its size and the limit, and a stop (the flag or
-//! `--time-limit`) acts while the NLP is still being built.
+//! `--time-limit`) acts while the NLP is still being built, during Ipopt's first evaluation
+//! and between its iterations.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -13,7 +14,7 @@ use effopt::contact::budget::{self, SizeLimits, StopCheck};
 use effopt::contact::nlp::{ContactNlp, NlpSettings};
 use effopt::contact::{samples, solve_with_costs, ContactError, SolveOptions};
 use effopt::io::{write_problem, Format, Problem};
-use effopt::nlp::{NlpProblem, Status};
+use effopt::nlp::{NlpProblem, Status, StopRule};
 
 fn effopt_path() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_effopt"))
@@ -232,4 +233,40 @@ fn the_exact_check_of_coinciding_snapshots_is_unchanged_and_fast() {
         "{v:?}"
     );
     assert!(t.elapsed() < Duration::from_secs(15), "{:?}", t.elapsed());
+}
+
+/// A deadline (the library's `--time-limit`) that falls while the pairs are chosen, while the
+/// NLP is built or Ipopt evaluates the start, and during Ipopt's iterations, at
+/// `N_t = 2 000`: each solve ends with the time limit as its rule, a status matching the
+/// written point's exact check, and soon after the deadline (a generous bound for a loaded
+/// machine; the lateness is printed: Ipopt's factorizations, about 0.5-1.5 s of CPU each at
+/// this size, are not interrupted).
+#[test]
+fn a_deadline_acts_in_every_phase_at_two_thousand_steps() {
+    let p = samples::square_slide(2000);
+    let tol = p.solver.tolerance;
+    for delay in [0.2, 1.5, 4.0] {
+        let t = Instant::now();
+        let options = SolveOptions {
+            stop: StopCheck {
+                flag: None,
+                deadline: Some(t + Duration::from_secs_f64(delay)),
+            },
+            ..SolveOptions::default()
+        };
+        let o = solve_with_costs(&p, &options, Vec::new(), None).unwrap();
+        let late = t.elapsed().as_secs_f64() - delay;
+        let s = &o.solution;
+        eprintln!(
+            "deadline {delay} s: {} after {} iterations, {late:.2} s late",
+            s.status, s.iterations
+        );
+        assert_eq!(s.termination.rule, StopRule::TimeLimit, "{:?}", s.reason);
+        match s.status {
+            Status::Feasible => assert!(s.max_violation <= tol, "{}", s.max_violation),
+            Status::TimeLimit => assert!(s.max_violation > tol, "{}", s.max_violation),
+            other => panic!("status {other}"),
+        }
+        assert!(late < 20.0, "{late} s late");
+    }
 }
