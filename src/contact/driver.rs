@@ -15,11 +15,11 @@
 //!    infeasible last iterate after a feasible point was seen).
 
 use std::collections::HashSet;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use crate::contact::budget::{self, StopCause};
 use crate::contact::costs::CostFunction;
-use crate::contact::exact::{exact_check, exact_check_until};
+use crate::contact::exact::{exact_check, exact_check_stopping};
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::State;
 use crate::contact::nlp::{pair_margin, select_pairs, ContactNlp, NlpSettings};
@@ -126,13 +126,8 @@ fn candidate_at(
     })
 }
 
-/// How long an exact check may still run once `SolveOptions::stop` has fired: the points a
-/// stopped solve found are still checked (Ipopt's last iterate is often the best one), but a
-/// check slower than this (many overlapping snapshots) is abandoned.
-const STOP_GRACE: Duration = Duration::from_millis(500);
-
-/// [`candidate_at`], with the exact check polling `stop`: `None` when the check was still
-/// running [`STOP_GRACE`] after the stop fired (the candidate is then not known).
+/// [`candidate_at`], with the exact check polling `stop`
+/// ([`crate::contact::exact::exact_check_stopping`]): `None` when a stop cut it short.
 fn candidate_until(
     nlp: &mut ContactNlp<'_>,
     problem: &ContactProblem,
@@ -143,22 +138,14 @@ fn candidate_until(
     if nlp.evaluate(x).is_err() {
         return candidate_at(nlp, problem, kin, x).map(Some);
     }
-    let mut grace: Option<Instant> = None;
-    let mut poll = || {
-        if grace.is_none() && stop.cause().is_some() {
-            grace = Some(Instant::now() + STOP_GRACE);
-        }
-        grace.is_some_and(|g| Instant::now() >= g)
-    };
-    let Some(exact) = exact_check_until(problem, kin, nlp.state(), &mut poll) else {
-        return Ok(None);
-    };
-    Ok(Some(Candidate {
-        state: nlp.state().clone(),
-        objective: nlp.cost_at(Some(&exact.phi)),
-        max_violation: exact.violations.max(),
-        violations: exact.violations,
-    }))
+    Ok(
+        exact_check_stopping(problem, kin, nlp.state(), stop).map(|exact| Candidate {
+            state: nlp.state().clone(),
+            objective: nlp.cost_at(Some(&exact.phi)),
+            max_violation: exact.violations.max(),
+            violations: exact.violations,
+        }),
+    )
 }
 
 /// The pairs to add after a round: `None` when no pair outside `rows` is violated at `state`
@@ -261,7 +248,7 @@ pub(crate) fn solve_problem<'o>(
             let c = best
                 .take()
                 .map_or_else(|| candidate_at(&mut nlp, problem, &kin, &result.x), Ok)?;
-            return Ok(finish(
+            let mut outcome = finish(
                 problem,
                 &kin,
                 c,
@@ -279,7 +266,12 @@ pub(crate) fn solve_problem<'o>(
                 None,
                 true,
                 sizes(&nlp),
-            ));
+            );
+            // Ipopt's stop can be `options.stop`'s (polled before every evaluation): its cause.
+            if let Some(cause) = options.stop.cause() {
+                stopped_by(&mut outcome.solution, cause, tol, true);
+            }
+            return Ok(outcome);
         }
     }
     // 2. Constraint generation over pairs.

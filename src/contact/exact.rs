@@ -2,6 +2,9 @@
 //! distance of Eq. (2.2) (`geometry::composite`), whatever rows the NLP used, and the exact
 //! `phi[k](p_i^E[k])` values the costs are reported with.
 
+use std::time::{Duration, Instant};
+
+use crate::contact::budget::StopCheck;
 use crate::contact::constraints::{
     continuity_violation, set_union_poses, union_composites, Violations,
 };
@@ -25,6 +28,29 @@ pub(crate) fn exact_check(problem: &ContactProblem, kin: &Kinematics, state: &St
         Some(c) => c,
         None => unreachable!("a poll that never stops stopped the check"),
     }
+}
+
+/// How long an exact check may still run once a solve's stop has fired: the points a stopped
+/// solve found are still checked (Ipopt's last iterate is often the best one), but a check
+/// slower than this (many overlapping snapshots) is abandoned.
+pub(crate) const STOP_GRACE: Duration = Duration::from_millis(500);
+
+/// [`exact_check_until`] polling `stop`: `None` when the check was still running
+/// [`STOP_GRACE`] after the stop fired (before or during the check).
+pub(crate) fn exact_check_stopping(
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    state: &State,
+    stop: &StopCheck,
+) -> Option<ExactCheck> {
+    let mut grace: Option<Instant> = None;
+    let mut poll = || {
+        if grace.is_none() && stop.cause().is_some() {
+            grace = Some(Instant::now() + STOP_GRACE);
+        }
+        grace.is_some_and(|g| Instant::now() >= g)
+    };
+    exact_check_until(problem, kin, state, &mut poll)
 }
 
 /// [`exact_check`], polling `stop` at every point and while a union's boundary is built (see
@@ -80,4 +106,38 @@ pub(crate) fn exact_check_until(
         }
     }
     Some(ExactCheck { violations: v, phi })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::nlp::{ContactNlp, NlpSettings};
+    use crate::contact::samples;
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+
+    #[test]
+    fn a_stopped_check_is_unknown_and_an_unstopped_one_is_the_check() {
+        let p = samples::square_slide(30);
+        let kin = Kinematics::new(&p);
+        let mut nlp = ContactNlp::new(&p, &NlpSettings::default(), Vec::new()).unwrap();
+        let x0 = nlp.initial_x().to_vec();
+        nlp.evaluate(&x0).unwrap();
+        let state = nlp.state().clone();
+        let full = exact_check(&p, &kin, &state);
+        let mut polls = 0;
+        let polled = exact_check_until(&p, &kin, &state, &mut || {
+            polls += 1;
+            false
+        });
+        assert_eq!(polled.as_ref(), Some(&full));
+        assert!(polls > 31 * 2, "{polls} polls");
+        assert!(exact_check_until(&p, &kin, &state, &mut || true).is_none());
+        // A stop that has fired leaves a quick check its grace to finish.
+        let stop = StopCheck {
+            flag: Some(Arc::new(AtomicBool::new(true))),
+            deadline: None,
+        };
+        assert_eq!(exact_check_stopping(&p, &kin, &state, &stop), Some(full));
+    }
 }
