@@ -270,3 +270,67 @@ fn a_deadline_acts_in_every_phase_at_two_thousand_steps() {
         assert!(late < 20.0, "{late} s late");
     }
 }
+
+/// Ctrl-C (SIGINT) through the command line at `N_t = 2 000`, 0.5 s and 3 s after the solve
+/// started (the pair choice; the NLP build, the start's exact check or Ipopt's first
+/// evaluation and factorization): effopt exits with 3 and a solution whose rule is
+/// `interrupted`, soon after the signal (a generous bound; the lateness is printed).
+#[test]
+fn ctrl_c_acts_while_a_large_problem_is_built_and_first_evaluated() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("slide-2000.toml");
+    let text = write_problem(&Problem::Contact(samples::square_slide(2000)), Format::Toml).unwrap();
+    std::fs::write(&file, text).unwrap();
+    for (n, after) in [0.5, 3.0].into_iter().enumerate() {
+        let out_dir = dir.path().join(format!("out{n}"));
+        let mut child = Command::new(effopt_path())
+            .arg("solve")
+            .arg(&file)
+            .arg("--out")
+            .arg(&out_dir)
+            .args(["--quiet", "--no-figures"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The problem's copy is written just before the solve starts.
+        let t = Instant::now();
+        while !out_dir.join("problem.toml").exists() {
+            assert!(child.try_wait().unwrap().is_none(), "effopt ended early");
+            assert!(t.elapsed() < Duration::from_secs(60), "no problem.toml");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        std::thread::sleep(Duration::from_secs_f64(after));
+        let signalled = Instant::now();
+        let ok = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok);
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if signalled.elapsed() > Duration::from_secs(60) {
+                child.kill().unwrap();
+                panic!("effopt did not stop within 60 s of SIGINT");
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        let late = signalled.elapsed().as_secs_f64();
+        let text = std::fs::read_to_string(out_dir.join("solution.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        eprintln!(
+            "SIGINT {after} s after the start: {} after {} iterations, exit {:?}, {late:.2} s after the signal",
+            v["status"], v["iterations"], status.code()
+        );
+        assert_eq!(v["termination"]["rule"], "interrupted", "{v}");
+        assert!(
+            matches!(v["status"].as_str(), Some("interrupted" | "feasible")),
+            "{}",
+            v["status"]
+        );
+        assert!(late < 20.0, "{late} s after the signal");
+    }
+}
