@@ -247,3 +247,41 @@ fn a_float_edge_is_asked_for_as_a_whole_number_with_its_place() {
     assert!(err.contains("e.g. `edge = 3`"), "{err}");
     assert!(!err.contains("i64"), "{err}");
 }
+
+#[test]
+fn export_out_is_a_file_with_the_formats_extension_and_otherwise_a_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let out = dir.path().join("o");
+    let o = solve_quiet(&problem, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let export = |format: &str, to: &Path| {
+        run(effopt()
+            .arg("export")
+            .arg(out.join("solution.json"))
+            .args(["--format", format, "--out"])
+            .arg(to))
+    };
+    // A folder that does not exist yet, one that does, and a file name.
+    let fresh = dir.path().join("profiles");
+    let o = export("stl", &fresh);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(fresh.join("profile.stl").is_file());
+    let o = export("dxf", &fresh);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(fresh.join("profile.dxf").is_file() && fresh.join("profile.stl").is_file());
+    let file = dir.path().join("cut.SVG");
+    let o = export("svg", &file);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(file.is_file());
+    assert!(
+        text(&o.stdout).contains("cut.SVG: profile"),
+        "{}",
+        text(&o.stdout)
+    );
+    // A name with another extension is a folder: an STL is never written under `.dxf`.
+    let other = dir.path().join("part.dxf");
+    let o = export("stl", &other);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(other.join("profile.stl").is_file());
+}

@@ -275,8 +275,10 @@ pub struct ExportArgs {
     /// `grasp-N.svg` (1 = the best).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     rank: u64,
-    /// Output file or folder (default: beside the solution, `profile.<ext>`, a name no figure
-    /// uses, or `jaw-0.<ext>` and `jaw-1.<ext>`).
+    /// Output: for a contact solution a file named `*.<ext>` (the format's extension, any
+    /// case), or any other path as a folder (created when missing) that receives
+    /// `profile.<ext>`; for a gripper a folder that receives `jaw-0.<ext>` and `jaw-1.<ext>`.
+    /// Default: the solution's folder (`profile.<ext>` is a name no figure uses).
     #[arg(long, short)]
     out: Option<PathBuf>,
     /// Export even when the solution's status (the best design's, for a gripper) is not
@@ -304,6 +306,22 @@ fn extension(format: Format) -> &'static str {
         Format::Stl => "stl",
         Format::Dxf => "dxf",
         Format::Svg => "svg",
+    }
+}
+
+/// Where a contact solution's profile goes: `out` itself when its name ends in `.<ext>` (any
+/// case) and it is not a folder already, else `profile.<ext>` inside the folder `out` (or `dir`, the solution's, without one).
+fn profile_path(out: Option<&Path>, dir: &Path, ext: &str) -> PathBuf {
+    match out {
+        Some(o) if o.is_dir() => o.join(format!("profile.{ext}")),
+        Some(o)
+            if o.extension()
+                .is_some_and(|e| e.to_string_lossy().eq_ignore_ascii_case(ext)) =>
+        {
+            o.to_path_buf()
+        }
+        Some(o) => o.join(format!("profile.{ext}")),
+        None => dir.join(format!("profile.{ext}")),
     }
 }
 
@@ -388,10 +406,7 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
                 let stop = StopCheck::new(None);
                 let (_, profile, report, passed) = contact_profile(p, &s, args.thickness, &stop)?;
                 let title = p.name.clone().unwrap_or_else(|| "effector".into());
-                let path = args
-                    .out
-                    .clone()
-                    .unwrap_or_else(|| dir.join(format!("profile.{ext}")));
+                let path = profile_path(args.out.as_deref(), dir, ext);
                 Ok(vec![(
                     path,
                     encode(args.format, &profile, args.depth, &title)?,
