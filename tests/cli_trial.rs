@@ -285,3 +285,40 @@ fn export_out_is_a_file_with_the_formats_extension_and_otherwise_a_folder() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(other.join("profile.stl").is_file());
 }
+
+#[test]
+fn robustness_refuses_a_design_that_misses_its_constraints_unless_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let out = dir.path().join("o");
+    let o = solve_quiet(&problem, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    // The same design, as a solve that ended short of the constraints would write it.
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    s["status"] = "not_converged".into();
+    let unusable = dir.path().join("not-converged.json");
+    std::fs::write(&unusable, s.to_string()).unwrap();
+    let measure = |rob: &Path, extra: &[&str]| {
+        run(effopt()
+            .arg("robustness")
+            .arg(&problem)
+            .arg(&unusable)
+            .args(["--samples", "4", "--jobs", "1", "--out"])
+            .arg(rob)
+            .args(extra))
+    };
+    let refused = dir.path().join("refused");
+    let o = measure(&refused, &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("`not_converged`") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(!refused.exists());
+    let forced = dir.path().join("forced");
+    let o = measure(&forced, &["--force"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(forced.join("robustness.json").is_file() && forced.join("robustness.svg").is_file());
+}

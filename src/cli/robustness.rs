@@ -2,7 +2,9 @@
 //! Carlo robustness of a gripper design ([`effopt::grasp::robustness`]), written as
 //! `DIR/robustness.json` and `DIR/robustness.svg`. Exit 0 when written (also when stopped by a
 //! signal: the report says `stopped` and covers the samples done), 2 for invalid input, 1 when
-//! an output cannot be written.
+//! an output cannot be written, 3 (nothing measured) for a design whose status is not `solved`
+//! or `feasible` unless `--force`: the success rate of a design that misses its own constraints
+//! would describe no design the problem allows.
 
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -10,6 +12,7 @@ use std::sync::atomic::AtomicBool;
 use effopt::grasp::robustness::{robustness, Perturbation, RobustnessSettings, Tolerances};
 use effopt::grasp::solution::GraspSolution;
 use effopt::io::{load_problem, load_problem_with, LoadOptions, Problem};
+use effopt::nlp::Status;
 
 use super::Outcome;
 
@@ -62,9 +65,24 @@ pub struct Args {
     /// How far behind its planned place each jaw starts closing, fraction of the object's size.
     #[arg(long, default_value_t = Tolerances::default().clearance)]
     clearance: f64,
+    /// Measure even a design whose status is not `solved` or `feasible`.
+    #[arg(long)]
+    force: bool,
     /// The flags of [`GRASP_ONLY`] given on the command line (filled in after parsing).
     #[arg(skip)]
     pub given: Vec<String>,
+}
+
+/// Refuses a design that is not usable (exit status 3, nothing written) unless `--force`.
+fn refuse_unusable(args: &Args, what: &str, status: Status) -> Result<(), Outcome> {
+    if status.is_usable() || args.force {
+        return Ok(());
+    }
+    eprintln!(
+        "error: {}: {what} has status `{status}`, not `solved` or `feasible`: it does not meet the problem's constraints, so its success rate would describe no allowed design; nothing measured (--force measures it anyway)",
+        args.solution.display()
+    );
+    Err(Outcome::NoSolution)
 }
 
 /// The arguments (ids) that apply to grippers only.
@@ -120,6 +138,9 @@ pub fn run(args: &Args) -> Outcome {
         );
         return Outcome::InvalidInput;
     };
+    if let Err(o) = refuse_unusable(args, &format!("design {}", args.rank), design.status) {
+        return o;
+    }
     let mut design = design.clone();
     let k = problem.objects.len();
     if design.grasps.len() > k {
@@ -201,8 +222,8 @@ fn threads(args: &Args) -> usize {
     })
 }
 
-/// Writes `robustness.json` and `robustness.svg` into `out` (created when missing).
-/// Writes `robustness.json` (the report) and `robustness.svg` into `out`.
+/// Writes `robustness.json` (the report) and `robustness.svg` into `out` (created when
+/// missing), each atomically.
 fn write_outputs(
     out: &std::path::Path,
     report: &impl serde::Serialize,
@@ -215,13 +236,14 @@ fn write_outputs(
             return Err(Outcome::Error);
         }
     };
-    if let Err(e) = std::fs::create_dir_all(out) {
-        eprintln!("error: {}: cannot create: {e}", out.display());
-        return Err(Outcome::Error);
-    }
+    // The folder is held while the report is written (as `effopt solve` holds its own).
+    let _lock = super::outdir::claim(out).map_err(|e| {
+        eprintln!("error: {e}");
+        Outcome::Error
+    })?;
     for (name, text) in [("robustness.json", json), ("robustness.svg", svg)] {
         let path = out.join(name);
-        if let Err(e) = std::fs::write(&path, text + "\n") {
+        if let Err(e) = super::solve::write_bytes_atomic(&path, (text + "\n").as_bytes()) {
             eprintln!("error: {}: cannot write: {e}", path.display());
             return Err(Outcome::Error);
         }
@@ -248,6 +270,9 @@ fn contact(args: &Args, problem: &effopt::contact::problem::ContactProblem) -> O
                 return Outcome::InvalidInput;
             }
         };
+    if let Err(o) = refuse_unusable(args, "the solution", solution.status) {
+        return o;
+    }
     let p = ContactPerturbation {
         shape: args.shape,
         position: args.position,
