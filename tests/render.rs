@@ -226,6 +226,14 @@ fn separated_surfaces_are_joined_by_a_sleeve() {
         1,
         "the bar is a hole of the sleeve"
     );
+    // The report says so, in its line too: a sleeve holds the object in the plane.
+    assert_eq!(report.holes, 1, "{report}");
+    assert!(
+        report
+            .to_string()
+            .contains("encloses the object in 1 hole(s)"),
+        "{report}"
+    );
     assert!(!profile.contains(&Point2::new(1.5, 0.1)));
     assert!(
         profile.contains(&Point2::new(0.0, -0.05)) && profile.contains(&Point2::new(0.0, 0.25))

@@ -136,6 +136,10 @@ pub struct ProfileReport {
     pub touches_all_contacts: bool,
     /// The number of connected regions of the profile (1 = one body).
     pub pieces: usize,
+    /// The number of holes in those regions. The body is the bands minus the snapshots, so a
+    /// hole is part of the composite shape enclosed by the body (a sleeve, step 6): in the
+    /// plane the object can neither enter nor leave such an effector.
+    pub holes: usize,
 }
 
 impl ProfileReport {
@@ -159,7 +163,15 @@ impl std::fmt::Display for ProfileReport {
             self.worst_contact.0,
             self.worst_contact.1,
             self.tolerance
-        )
+        )?;
+        if self.holes > 0 {
+            write!(
+                f,
+                "; the body encloses the object in {} hole(s) (a sleeve: in the plane the object cannot enter or leave it)",
+                self.holes
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -460,5 +472,6 @@ pub(crate) fn check_against(
         worst_contact,
         touches_all_contacts: max_gap <= tol,
         pieces: profile.regions.len(),
+        holes: profile.regions.iter().map(|r| r.holes.len()).sum(),
     }
 }
