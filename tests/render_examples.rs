@@ -159,6 +159,22 @@ fn every_grasp_example_renders() {
         };
         let fig = grasp_figure(&problem, &design, 0, &FigureOptions::default()).unwrap();
         assert_eq!(fig.panels.len(), problem.objects.len() + 2);
+        // The legend names every object's shade (up to five), none skipped.
+        let n = problem.objects.len();
+        if n <= 5 {
+            for o in 0..n {
+                assert!(
+                    fig.svg.contains(&format!(">object {o}<")),
+                    "{name}: legend object {o}"
+                );
+            }
+        } else {
+            assert!(fig.svg.contains(">object 0 (first)<"), "{name}");
+            assert!(
+                fig.svg.contains(&format!(">object {} (last)<", n - 1)),
+                "{name}"
+            );
+        }
         let r = rasterize_at(&fig, dir.path(), &format!("{name}-grasp"), 3 * WIDTH);
         for (o, (obj, g)) in problem.objects.iter().zip(&design.grasps).enumerate() {
             let pose = g.effector.inverse().compose(&obj.pose);

@@ -28,6 +28,9 @@ fn jaw_colour(jaw: usize) -> Rgb {
 
 /// Object colour in grasp figures: light blue to blue over the object index (never white, so
 /// the first object stays visible on the page).
+/// Up to this many objects the legend names each one's shade.
+const LEGEND_OBJECTS: usize = 5;
+
 fn object_shade(o: usize, n: usize) -> Rgb {
     let s = if n <= 1 {
         1.0
@@ -230,13 +233,24 @@ pub fn grasp_figure(
     if let Some(c) = design.cost {
         title.push_str(&format!(" (cost {c:.4})"));
     }
-    let mut legend = vec![(Swatch::Fill(object_shade(0, n)), "object 0".to_string())];
-    if n > 1 {
-        legend.push((
-            Swatch::Fill(object_shade(n - 1, n)),
-            format!("object {}", n - 1),
-        ));
-    }
+    // Every object's shade up to LEGEND_OBJECTS objects; beyond, the two ends of the ramp,
+    // marked as such so that no object between them looks missing.
+    let mut legend: Vec<(Swatch, String)> = if n <= LEGEND_OBJECTS {
+        (0..n)
+            .map(|o| (Swatch::Fill(object_shade(o, n)), format!("object {o}")))
+            .collect()
+    } else {
+        vec![
+            (
+                Swatch::Fill(object_shade(0, n)),
+                "object 0 (first)".to_string(),
+            ),
+            (
+                Swatch::Fill(object_shade(n - 1, n)),
+                format!("object {} (last)", n - 1),
+            ),
+        ]
+    };
     legend.extend([
         (Swatch::Fill(palette::RED), "jaw 0 (left)".to_string()),
         (Swatch::Fill(palette::ORANGE), "jaw 1 (right)".to_string()),
