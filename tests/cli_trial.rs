@@ -322,3 +322,44 @@ fn robustness_refuses_a_design_that_misses_its_constraints_unless_forced() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(forced.join("robustness.json").is_file() && forced.join("robustness.svg").is_file());
 }
+
+#[test]
+fn list_entries_lists_and_booleans_are_asked_for_as_they_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(triangle(dir.path(), "tri", 1.5)).unwrap();
+    let check = |name: &str, body: String| {
+        let bad = dir.path().join(name);
+        std::fs::write(&bad, body).unwrap();
+        let o = run(effopt().arg("check").arg(&bad));
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+        text(&o.stderr)
+    };
+    let cost = "term = \"path_length\"\n";
+    // A float inside a list of indices: the example keeps the brackets.
+    let err = check(
+        "entry.toml",
+        good.replacen(cost, "term = \"path_length\"\ncontacts = [1.0]\n", 1),
+    );
+    assert!(err.contains("cost[0].contacts[0]"), "{err}");
+    assert!(
+        err.contains("each entry of contacts must be a whole number"),
+        "{err}"
+    );
+    assert!(err.contains("e.g. `contacts = [0, 3]`"), "{err}");
+    // A bare number where a list is expected.
+    let err = check(
+        "list.toml",
+        good.replacen(cost, "term = \"path_length\"\ncontacts = 1\n", 1),
+    );
+    assert!(err.contains("cost[0].contacts"), "{err}");
+    assert!(err.contains("a list in square brackets"), "{err}");
+    assert!(!err.contains("a sequence"), "{err}");
+    // A quoted truth value.
+    let err = check(
+        "bool.toml",
+        good.replacen("[effector]\n", "[effector]\nfix_start = \"yes\"\n", 1),
+    );
+    assert!(err.contains("effector.fix_start"), "{err}");
+    assert!(err.contains("`true` or `false`"), "{err}");
+    assert!(!err.contains("a boolean"), "{err}");
+}

@@ -220,22 +220,37 @@ impl<'a> Source<'a> {
             .filter(|(_, x)| matches!(*x, "i64" | "u64" | "i32" | "u32" | "usize"))
         {
             // An index or count: say so in words, not in Rust's type name.
-            let name = match path.0.iter().rev().find_map(|s| match s {
-                Segment::Key(k) => Some(k.as_str()),
-                Segment::Index(_) => None,
-            }) {
-                Some(k) => k.to_owned(),
-                None => "the value".to_owned(),
-            };
+            let name = last_key(&path);
             let got = p.strip_prefix("invalid type: ").unwrap_or(p);
+            // An entry of a list (`contacts = [1.0]`) is asked for inside its brackets.
+            let (whose, what, value) = match path.0.last() {
+                Some(Segment::Index(_)) => ("each entry of ", "a list of whole numbers", "[0, 3]"),
+                _ => ("", "a whole number", "3"),
+            };
             let example = match self.format {
-                Format::Toml => format!("`{name} = 3`"),
-                Format::Json => format!("`\"{name}\": 3`"),
+                Format::Toml => format!("`{name} = {value}`"),
+                Format::Json => format!("`\"{name}\": {value}`"),
             };
             (
-                format!("{name} must be a whole number, not {got}"),
-                format!("a whole number, e.g. {example}"),
+                format!("{whose}{name} must be a whole number, not {got}"),
+                format!("{what}, e.g. {example}"),
             )
+        } else if let Some((p, x)) = message
+            .split_once(", expected ")
+            .filter(|(_, x)| matches!(*x, "a sequence" | "a boolean"))
+        {
+            // A list or a truth value: say how it is written, not serde's name for it.
+            let name = last_key(&path);
+            let (sep, key) = match self.format {
+                Format::Toml => (" = ", name.clone()),
+                Format::Json => (": ", format!("\"{name}\"")),
+            };
+            let expected = if x == "a boolean" {
+                format!("`true` or `false` (no quotes), e.g. `{key}{sep}true`")
+            } else {
+                format!("a list in square brackets, e.g. `{key}{sep}[...]`, even of one entry")
+            };
+            (p.to_owned(), expected)
         } else if let Some((p, x)) = message.split_once(", expected ") {
             (p.to_owned(), x.to_owned())
         } else {
@@ -529,6 +544,19 @@ fn json_element(b: &[u8], pos: usize, index: usize) -> Option<Option<usize>> {
         }
     }
     Some(Some(i))
+}
+
+/// The name of the innermost field of `path` (`contacts` for `cost[0].contacts[1]`), or "the
+/// value" at the top level.
+fn last_key(path: &FieldPath) -> String {
+    path.0
+        .iter()
+        .rev()
+        .find_map(|s| match s {
+            Segment::Key(k) => Some(k.clone()),
+            Segment::Index(_) => None,
+        })
+        .unwrap_or_else(|| "the value".to_owned())
 }
 
 #[cfg(test)]
