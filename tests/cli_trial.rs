@@ -1,8 +1,10 @@
 //! What a new user hit: robustness of a design with automatic contacts, the exit status of a
 //! grasp multi-start stopped by `--time-limit`, `--json` with `--verbose`, the grasp `--json`
 //! summary alone on stdout, grasp-only flags refused on contact problems, the Hessian label
-//! under `--ipopt-options`, `render` of another problem's solution, and the message of a
-//! float where a whole number is expected.
+//! under `--ipopt-options`, `render` of another problem's solution, the message of a
+//! float where a whole number is expected (and of a list entry, a list, a boolean), `export
+//! --out` as a file or a folder, `robustness` of a design that misses its constraints, and the
+//! label of an unnamed grasp problem.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -362,4 +364,22 @@ fn list_entries_lists_and_booleans_are_asked_for_as_they_are_written() {
     assert!(err.contains("effector.fix_start"), "{err}");
     assert!(err.contains("`true` or `false`"), "{err}");
     assert!(!err.contains("a boolean"), "{err}");
+}
+
+#[test]
+fn an_unnamed_grasp_problem_is_labelled_by_the_path_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = auto_square(dir.path(), 2);
+    let out = dir.path().join("o");
+    let o = run(effopt()
+        .arg("solve")
+        .arg(&problem)
+        .args(["--no-figures", "--jobs", "1", "--out"])
+        .arg(&out));
+    let err = text(&o.stderr);
+    assert!(
+        err.starts_with(&format!("{}: 2 of 2 runs done", problem.display())),
+        "{err}"
+    );
+    assert!(!err.contains("problem.toml:"), "{err}");
 }

@@ -240,8 +240,11 @@ pub struct RunOptions {
 }
 
 /// Solves a grasp design problem: the shard's runs, the selection, the jaws and the files.
+/// `problem_path` is the copy the workers read; `given` the path the user gave, which labels
+/// the summary of an unnamed problem and its errors.
 pub fn solve(
     problem_path: &Path,
+    given: &Path,
     problem: &GraspProblem,
     out: &Path,
     options: &RunOptions,
@@ -352,7 +355,7 @@ pub fn solve(
             &problem
                 .name
                 .clone()
-                .unwrap_or_else(|| problem_path.display().to_string()),
+                .unwrap_or_else(|| given.display().to_string()),
         );
         eprintln!(
             "{label}: {} of {} runs done{}{} | {} failed, {} starts not QP-feasible | best {}{} | cost {} | max violation {} | {:.2} s\n  wrote {}",
@@ -392,7 +395,7 @@ pub fn solve(
         }
     }
     if let Some(e) = figure_error {
-        eprintln!("error: {}: no figures: {e}", problem_path.display());
+        eprintln!("error: {}: no figures: {e}", given.display());
         return Outcome::Error;
     }
     // A multi-start stopped early (a signal or `--time-limit`) did not do the runs asked for:

@@ -331,7 +331,7 @@ pub fn run(args: &Args) -> Outcome {
                     };
                     // The workers and the shard's fingerprint read the copy: the problem
                     // file itself is read once (it may be a FIFO).
-                    let result = super::grasp::solve(&copy, p, &job.out, &options);
+                    let result = super::grasp::solve(&copy, &job.path, p, &job.out, &options);
                     summaries.push(grasp_summary(job));
                     result
                 }
