@@ -95,6 +95,39 @@ fn robustness_reads_the_contacts_an_auto_design_recorded() {
     )
     .unwrap();
     assert_eq!(report["samples"], 20, "{report}");
+    // One object: the figure is one column wide, and the title must still fit.
+    texts_fit(&std::fs::read_to_string(dir.path().join("rob/robustness.svg")).unwrap());
+}
+
+/// The value of attribute `name` in the tag `tag` (`<svg ...>`, `<text ...>`).
+fn attr(tag: &str, name: &str) -> Option<f64> {
+    let start = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+    tag[start..].split('"').next()?.parse().ok()
+}
+
+/// Every `<text>` of `svg` lies inside its picture: its baseline above the bottom edge and its
+/// estimated width (0.55 em a character, sans-serif) left of the right edge.
+fn texts_fit(svg: &str) {
+    let root = &svg[..svg.find('>').unwrap()];
+    let (w, h) = (attr(root, "width").unwrap(), attr(root, "height").unwrap());
+    let mut count = 0;
+    for part in svg.split("<text").skip(1) {
+        let (tag, rest) = part.split_once('>').unwrap();
+        let content = rest.split("</text>").next().unwrap();
+        let (x, y) = (attr(tag, "x").unwrap(), attr(tag, "y").unwrap());
+        let size = attr(tag, "font-size").unwrap_or(11.0);
+        let right = x + 0.55 * size * content.chars().count() as f64;
+        assert!(
+            y <= h,
+            "{content:?} at y = {y} below the picture ({h} high)"
+        );
+        assert!(
+            right <= w,
+            "{content:?} reaches x = {right}, the picture is {w} wide"
+        );
+        count += 1;
+    }
+    assert!(count > 0, "no text in the figure");
 }
 
 #[test]
@@ -323,6 +356,8 @@ fn robustness_refuses_a_design_that_misses_its_constraints_unless_forced() {
     let o = measure(&forced, &["--force"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(forced.join("robustness.json").is_file() && forced.join("robustness.svg").is_file());
+    // The contact report's title and legend lie inside the picture.
+    texts_fit(&std::fs::read_to_string(forced.join("robustness.svg")).unwrap());
 }
 
 #[test]

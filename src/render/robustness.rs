@@ -32,10 +32,31 @@ fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// The title line of a gripper's robustness figure.
+fn grasp_title(problem: &GraspProblem, report: &RobustnessReport) -> String {
+    let a = report.all_objects;
+    format!(
+        "{}robustness: {} samples, seed {}; all objects {:.1}% [{:.1}, {:.1}]{}",
+        problem
+            .name
+            .as_deref()
+            .map(|v| format!("{v}: "))
+            .unwrap_or_default(),
+        report.samples,
+        report.seed,
+        100.0 * a.probability,
+        100.0 * a.wilson95[0],
+        100.0 * a.wilson95[1],
+        if report.stopped { " (stopped)" } else { "" }
+    )
+}
+
 /// The figure of `report` for `problem` (its objects in the report's order).
 pub fn robustness_svg(problem: &GraspProblem, report: &RobustnessReport) -> String {
     let k = report.objects.len().max(1);
-    let width = PAD * 2.0 + COLUMN * k as f64;
+    let title = grasp_title(problem, report);
+    // Wide enough for the title too (13 px sans-serif: at most ~7.5 px a character).
+    let width = (PAD * 2.0 + COLUMN * k as f64).max(PAD * 2.0 + 7.5 * title.chars().count() as f64);
     let title_h = 28.0;
     let height = PAD * 2.0 + title_h + ROWS.iter().sum::<f64>();
     let mut s = String::new();
@@ -52,21 +73,6 @@ pub fn robustness_svg(problem: &GraspProblem, report: &RobustnessReport) -> Stri
         r#"<rect width="{}" height="{}" fill="white"/>"#,
         n(width),
         n(height)
-    );
-    let a = report.all_objects;
-    let title = format!(
-        "{}robustness: {} samples, seed {}; all objects {:.1}% [{:.1}, {:.1}]{}",
-        problem
-            .name
-            .as_deref()
-            .map(|v| format!("{v}: "))
-            .unwrap_or_default(),
-        report.samples,
-        report.seed,
-        100.0 * a.probability,
-        100.0 * a.wilson95[0],
-        100.0 * a.wilson95[1],
-        if report.stopped { " (stopped)" } else { "" }
     );
     let _ = write!(
         s,
@@ -231,7 +237,11 @@ pub fn contact_robustness_svg(
     report: &crate::contact::robustness::ContactRobustnessReport,
 ) -> String {
     let steps = report.steps.len().max(1);
-    let (w, h) = (PAD * 2.0 + (24.0 * steps as f64).max(360.0), 420.0);
+    // Two title lines, the upper panel, its caption, the lower panel and its legend line.
+    let (y0, ph) = (PAD + 44.0, 150.0);
+    let (y1, ph1) = (y0 + ph + 40.0, 170.0);
+    let legend_y = y1 + ph1 + 16.0;
+    let (w, h) = (PAD * 2.0 + (24.0 * steps as f64).max(400.0), legend_y + PAD);
     let mut s = String::new();
     let _ = write!(
         s,
@@ -244,26 +254,33 @@ pub fn contact_robustness_svg(
         n(h)
     );
     let a = report.all_steps;
-    let title = format!(
-        "contact robustness: {} samples, seed {}; every step in contact {:.1}% [{:.1}, {:.1}]{}",
-        report.samples,
-        report.seed,
-        100.0 * a.probability,
-        100.0 * a.wilson95[0],
-        100.0 * a.wilson95[1],
-        if report.stopped { " (stopped)" } else { "" }
-    );
-    let _ = write!(
-        s,
-        r#"<text x="{}" y="{}" font-size="13">{}</text>"#,
-        n(PAD),
-        n(PAD + 12.0),
-        escape(&title)
-    );
+    // The title on two lines, so that it fits the narrowest figure (400 wide).
+    let title = [
+        format!(
+            "contact robustness: {} samples, seed {}{}",
+            report.samples,
+            report.seed,
+            if report.stopped { " (stopped)" } else { "" }
+        ),
+        format!(
+            "every step in contact {:.1}% [{:.1}, {:.1}]",
+            100.0 * a.probability,
+            100.0 * a.wilson95[0],
+            100.0 * a.wilson95[1],
+        ),
+    ];
+    for (i, line) in title.iter().enumerate() {
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="{}" font-size="13">{}</text>"#,
+            n(PAD),
+            n(PAD + 12.0 + 17.0 * i as f64),
+            escape(line)
+        );
+    }
     let (x0, pw) = (PAD, w - 2.0 * PAD);
     let col = pw / steps as f64;
     // Upper panel: probability of keeping contact per step.
-    let (y0, ph) = (PAD + 30.0, 150.0);
     let _ = write!(
         s,
         r##"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="#999"/>"##,
@@ -284,7 +301,6 @@ pub fn contact_robustness_svg(
         );
     }
     // Lower panel: gap and penetration quantiles per step.
-    let (y1, ph1) = (y0 + ph + 40.0, 170.0);
     let top = report
         .steps
         .iter()
@@ -314,7 +330,7 @@ pub fn contact_robustness_svg(
             s,
             r#"<path d="{d}" fill="none" stroke="{colour}" stroke-width="1.5"/><text x="{}" y="{}" fill="{colour}">{label}</text>"#,
             n(x0 + 130.0 * i as f64),
-            n(y1 + ph1 + 16.0)
+            n(legend_y)
         );
     }
     let _ = write!(
