@@ -1,8 +1,10 @@
 //! What a new user hit: robustness of a design with automatic contacts, the exit status of a
 //! grasp multi-start stopped by `--time-limit`, `--json` with `--verbose`, the grasp `--json`
 //! summary alone on stdout, grasp-only flags refused on contact problems, the Hessian label
-//! under `--ipopt-options`, `render` of another problem's solution, and the message of a
-//! float where a whole number is expected.
+//! under `--ipopt-options`, `render` of another problem's solution, the message of a
+//! float where a whole number is expected (and of a list entry, a list, a boolean), `export
+//! --out` as a file or a folder, `robustness` of a design that misses its constraints, and the
+//! label of an unnamed grasp problem.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -93,6 +95,39 @@ fn robustness_reads_the_contacts_an_auto_design_recorded() {
     )
     .unwrap();
     assert_eq!(report["samples"], 20, "{report}");
+    // One object: the figure is one column wide, and the title must still fit.
+    texts_fit(&std::fs::read_to_string(dir.path().join("rob/robustness.svg")).unwrap());
+}
+
+/// The value of attribute `name` in the tag `tag` (`<svg ...>`, `<text ...>`).
+fn attr(tag: &str, name: &str) -> Option<f64> {
+    let start = tag.find(&format!(" {name}=\""))? + name.len() + 3;
+    tag[start..].split('"').next()?.parse().ok()
+}
+
+/// Every `<text>` of `svg` lies inside its picture: its baseline above the bottom edge and its
+/// estimated width (0.55 em a character, sans-serif) left of the right edge.
+fn texts_fit(svg: &str) {
+    let root = &svg[..svg.find('>').unwrap()];
+    let (w, h) = (attr(root, "width").unwrap(), attr(root, "height").unwrap());
+    let mut count = 0;
+    for part in svg.split("<text").skip(1) {
+        let (tag, rest) = part.split_once('>').unwrap();
+        let content = rest.split("</text>").next().unwrap();
+        let (x, y) = (attr(tag, "x").unwrap(), attr(tag, "y").unwrap());
+        let size = attr(tag, "font-size").unwrap_or(11.0);
+        let right = x + 0.55 * size * content.chars().count() as f64;
+        assert!(
+            y <= h,
+            "{content:?} at y = {y} below the picture ({h} high)"
+        );
+        assert!(
+            right <= w,
+            "{content:?} reaches x = {right}, the picture is {w} wide"
+        );
+        count += 1;
+    }
+    assert!(count > 0, "no text in the figure");
 }
 
 #[test]
@@ -246,4 +281,140 @@ fn a_float_edge_is_asked_for_as_a_whole_number_with_its_place() {
     assert!(err.contains("edge must be a whole number"), "{err}");
     assert!(err.contains("e.g. `edge = 3`"), "{err}");
     assert!(!err.contains("i64"), "{err}");
+}
+
+#[test]
+fn export_out_is_a_file_with_the_formats_extension_and_otherwise_a_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let out = dir.path().join("o");
+    let o = solve_quiet(&problem, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let export = |format: &str, to: &Path| {
+        run(effopt()
+            .arg("export")
+            .arg(out.join("solution.json"))
+            .args(["--format", format, "--out"])
+            .arg(to))
+    };
+    // A folder that does not exist yet, one that does, and a file name.
+    let fresh = dir.path().join("profiles");
+    let o = export("stl", &fresh);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(fresh.join("profile.stl").is_file());
+    let o = export("dxf", &fresh);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(fresh.join("profile.dxf").is_file() && fresh.join("profile.stl").is_file());
+    let file = dir.path().join("cut.SVG");
+    let o = export("svg", &file);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(file.is_file());
+    assert!(
+        text(&o.stdout).contains("cut.SVG: profile"),
+        "{}",
+        text(&o.stdout)
+    );
+    // A name with another extension is a folder: an STL is never written under `.dxf`.
+    let other = dir.path().join("part.dxf");
+    let o = export("stl", &other);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(other.join("profile.stl").is_file());
+}
+
+#[test]
+fn robustness_refuses_a_design_that_misses_its_constraints_unless_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let out = dir.path().join("o");
+    let o = solve_quiet(&problem, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    // The same design, as a solve that ended short of the constraints would write it.
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("solution.json")).unwrap()).unwrap();
+    s["status"] = "not_converged".into();
+    let unusable = dir.path().join("not-converged.json");
+    std::fs::write(&unusable, s.to_string()).unwrap();
+    let measure = |rob: &Path, extra: &[&str]| {
+        run(effopt()
+            .arg("robustness")
+            .arg(&problem)
+            .arg(&unusable)
+            .args(["--samples", "4", "--jobs", "1", "--out"])
+            .arg(rob)
+            .args(extra))
+    };
+    let refused = dir.path().join("refused");
+    let o = measure(&refused, &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("`not_converged`") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(!refused.exists());
+    let forced = dir.path().join("forced");
+    let o = measure(&forced, &["--force"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(forced.join("robustness.json").is_file() && forced.join("robustness.svg").is_file());
+    // The contact report's title and legend lie inside the picture.
+    texts_fit(&std::fs::read_to_string(forced.join("robustness.svg")).unwrap());
+}
+
+#[test]
+fn list_entries_lists_and_booleans_are_asked_for_as_they_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(triangle(dir.path(), "tri", 1.5)).unwrap();
+    let check = |name: &str, body: String| {
+        let bad = dir.path().join(name);
+        std::fs::write(&bad, body).unwrap();
+        let o = run(effopt().arg("check").arg(&bad));
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+        text(&o.stderr)
+    };
+    let cost = "term = \"path_length\"\n";
+    // A float inside a list of indices: the example keeps the brackets.
+    let err = check(
+        "entry.toml",
+        good.replacen(cost, "term = \"path_length\"\ncontacts = [1.0]\n", 1),
+    );
+    assert!(err.contains("cost[0].contacts[0]"), "{err}");
+    assert!(
+        err.contains("each entry of contacts must be a whole number"),
+        "{err}"
+    );
+    assert!(err.contains("e.g. `contacts = [0, 3]`"), "{err}");
+    // A bare number where a list is expected.
+    let err = check(
+        "list.toml",
+        good.replacen(cost, "term = \"path_length\"\ncontacts = 1\n", 1),
+    );
+    assert!(err.contains("cost[0].contacts"), "{err}");
+    assert!(err.contains("a list in square brackets"), "{err}");
+    assert!(!err.contains("a sequence"), "{err}");
+    // A quoted truth value.
+    let err = check(
+        "bool.toml",
+        good.replacen("[effector]\n", "[effector]\nfix_start = \"yes\"\n", 1),
+    );
+    assert!(err.contains("effector.fix_start"), "{err}");
+    assert!(err.contains("`true` or `false`"), "{err}");
+    assert!(!err.contains("a boolean"), "{err}");
+}
+
+#[test]
+fn an_unnamed_grasp_problem_is_labelled_by_the_path_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = auto_square(dir.path(), 2);
+    let out = dir.path().join("o");
+    let o = run(effopt()
+        .arg("solve")
+        .arg(&problem)
+        .args(["--no-figures", "--jobs", "1", "--out"])
+        .arg(&out));
+    let err = text(&o.stderr);
+    assert!(
+        err.starts_with(&format!("{}: 2 of 2 runs done", problem.display())),
+        "{err}"
+    );
+    assert!(!err.contains("problem.toml:"), "{err}");
 }
