@@ -114,21 +114,25 @@ impl ContactSolution {
 impl ContactSolution {
     /// Sets `termination`, `status` and `reason` from the rule that ended the solve and the
     /// exact check of the written point (`max_violation` within `tolerance`): the library's one
-    /// termination model ([`crate::nlp::classify`]). `from_start` says the written point is not
-    /// Ipopt's last iterate but the initial guess (the last one could not be evaluated), which
-    /// is never `solved`.
-    pub(crate) fn conclude(&mut self, termination: Termination, tolerance: f64, from_start: bool) {
+    /// termination model ([`crate::nlp::classify`]). `best_feasible` says the written point is
+    /// not Ipopt's last iterate but the best feasible point evaluated (the start, a round's end
+    /// or an iterate whose rows held), which is never `solved`.
+    pub(crate) fn conclude(
+        &mut self,
+        termination: Termination,
+        tolerance: f64,
+        best_feasible: bool,
+    ) {
         let passes = self.max_violation.is_finite() && self.max_violation <= tolerance;
         let mut status = classify(termination.rule, passes);
-        if from_start && status == Status::Solved {
+        if best_feasible && status == Status::Solved {
             status = Status::Feasible;
         }
         self.status = status;
         self.reason = (!status.is_usable()).then(|| {
             let ipopt = termination.ipopt.as_deref().unwrap_or("no Ipopt status");
-            let point = if from_start {
-                "Ipopt's last iterate could not be evaluated, the initial guess is written"
-                    .to_owned()
+            let point = if best_feasible {
+                "the best feasible point evaluated is written, not Ipopt's last iterate".to_owned()
             } else if passes {
                 "the written point passes the exact check".to_owned()
             } else {
