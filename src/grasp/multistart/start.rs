@@ -220,6 +220,10 @@ fn qps_of(problem: &GraspProblem, k: usize, settings: &GraspSettings) -> Vec<Gra
 ///   Eq. (3.1e), so some jaw-0 contact's cone `{n + s t : |s| <= mu}` must reach along `a`;
 ///   with no external force, jaw 1 must push back along `-a` in the same way); this holds
 ///   for every `t`, as the normals do not depend on it;
+/// - "no orientation can be feasible" too when, with no external force, every contact's
+///   friction cone lies in one open half-plane `{f : f.d > 0}`: the contact forces cannot then
+///   sum to zero (Eq. (3.1b)) unless all vanish, which the preload forbids (both contacts on one
+///   face, for any friction below the face's own tangent);
 /// - otherwise a deterministic sweep of 720 orientations re-solves the grasp QPs at `t`: a
 ///   feasible one means only this start's random attempts failed; none means the cones allow
 ///   it but this `t` does not (other edge positions may).
@@ -260,6 +264,25 @@ pub fn orientation_diagnosis(
             "no orientation can be feasible: no closing direction lets the jaws push within the \
              contacts' friction cones (mu = {mu})"
         );
+    }
+    // The least push along `d` a contact can exert, per unit normal force: `n.d - mu |t.d|`.
+    // Positive for every contact: each cone lies in the open half-plane `f.d > 0`.
+    let one_side = |phi: f64| {
+        let d = nalgebra::Vector2::new(phi.cos(), phi.sin());
+        o.contacts.iter().all(|c| {
+            let n = o.inward_normal(c.edge);
+            let tangent = nalgebra::Vector2::new(-n.y, n.x);
+            n.dot(&d) - mu * tangent.dot(&d).abs() > 1e-12
+        })
+    };
+    if no_force {
+        if let Some(phi) = (0..8 * SWEEP).map(fine).find(|&phi| one_side(phi)) {
+            return format!(
+                "no orientation can be feasible: every contact's friction cone (mu = {mu}) pushes \
+                 the object towards direction {phi:.4} rad, so the contact forces cannot balance; \
+                 choose edges that face each other"
+            );
+        }
     }
     let mut qps = qps_of(problem, k, settings);
     let feasible = (0..SWEEP)
@@ -306,5 +329,15 @@ mod tests {
         let same = square("{ edge = 0, jaw = 0 }, { edge = 0, jaw = 1 }", 0.0);
         let why = orientation_diagnosis(&same, 0, &[0.3, 0.7], &settings);
         assert!(why.contains("no orientation can be feasible"), "{why}");
+        // With friction the jaws can push along the face, but both cones still lie above it:
+        // the normal forces cannot balance.
+        let same = square("{ edge = 0, jaw = 0 }, { edge = 0, jaw = 1 }", 0.5);
+        let why = orientation_diagnosis(&same, 0, &[0.3, 0.7], &settings);
+        assert!(why.contains("cannot balance"), "{why}");
+        // Adjacent faces with friction 0.5: the cones do not share an open half-plane only if
+        // they span it; here they do share one, so the diagnosis names the imbalance.
+        let adjacent = square("{ edge = 0, jaw = 0 }, { edge = 1, jaw = 1 }", 0.5);
+        let why = orientation_diagnosis(&adjacent, 0, &[0.5, 0.5], &settings);
+        assert!(why.contains("cannot balance"), "{why}");
     }
 }
