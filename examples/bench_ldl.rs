@@ -1,6 +1,7 @@
 //! Per-iteration time of the contact examples with each linear solver, in the same run: MUMPS
 //! and effopt's LDLᵀ (`ffi/ldl/`, through Ipopt's MA27 interface). One row per problem and
-//! solver: N_t, NLP size, status, iterations, wall seconds, seconds per iteration, cost; then
+//! solver: N_t, NLP size, status, iterations, wall seconds, wall and CPU seconds per iteration,
+//! cost; then
 //! the per-iteration ratio MUMPS / LDLᵀ. Run by `scripts/bench` in release mode, one solve at a
 //! time. Each example is solved `--repeat R` times (default 3) and the fastest kept; the
 //! square slide at the N_t of `--scaling A,B,..` (default 50,100,200) once, at most `--max-iter K`
@@ -24,6 +25,8 @@ struct Timing {
     status: String,
     iterations: usize,
     wall: f64,
+    /// CPU seconds of the process over the solve (user + system, from `/proc/self/stat`).
+    cpu: f64,
     /// Inside Ipopt less inside our callbacks: the linear algebra and Ipopt's own work.
     ipopt_only: f64,
     cost: f64,
@@ -32,7 +35,28 @@ struct Timing {
     ldl: Option<linear_solver::LdlCounters>,
 }
 
-/// Fastest of `repeat` solves.
+/// CPU seconds (user + system) of this process so far, from `/proc/self/stat` (fields 14 and
+/// 15, in clock ticks of 1/100 s on Linux); 0 where the file cannot be read.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // The command name (field 2) is in parentheses and may hold spaces: count after it.
+    let Some(rest) = stat.rfind(')').map(|i| &stat[i + 1..]) else {
+        return 0.0;
+    };
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |k: usize| {
+        fields
+            .get(k)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    // Field 3 (state) is fields[0], so utime (14) and stime (15) are fields[11] and [12].
+    (ticks(11) + ticks(12)) / 100.0
+}
+
+/// The solve of least CPU time of `repeat` solves.
 fn time(
     problem: &ContactProblem,
     options: &SolveOptions,
@@ -44,6 +68,7 @@ fn time(
     for _ in 0..repeat {
         let before = linear_solver::ldl_counters();
         let started = Instant::now();
+        let cpu_before = cpu_seconds();
         let o = match solve_with_costs(problem, options, Vec::new(), None) {
             Ok(o) => o,
             Err(e) => {
@@ -52,17 +77,19 @@ fn time(
             }
         };
         let wall = started.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - cpu_before;
         let ldl = match (choice, before, linear_solver::ldl_counters()) {
             (Choice::Ldl, Some(b), Some(a)) => Some(a.since(&b)),
             (Choice::Ldl, None, Some(a)) => Some(a),
             _ => None,
         };
         let s = &o.solution;
-        if best.as_ref().is_none_or(|b| wall < b.wall) {
+        if best.as_ref().is_none_or(|b| cpu < b.cpu) {
             best = Some(Timing {
                 status: s.status.to_string(),
                 iterations: s.iterations,
                 wall,
+                cpu,
                 ipopt_only: o.ipopt_seconds - o.callback_seconds,
                 cost: s.objective,
                 kkt_rows: linear_solver::kkt_rows(o.variables, o.constraints),
@@ -80,7 +107,7 @@ fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usi
             return;
         };
         let its = t.iterations.max(1) as f64;
-        per_iter.push((t.wall / its, t.ipopt_only / its));
+        per_iter.push((t.wall / its, t.ipopt_only / its, t.cpu / its));
         let counts = t.ldl.map_or_else(
             || " | | | |".to_owned(),
             |c| {
@@ -96,7 +123,7 @@ fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usi
             },
         );
         println!(
-            "| {name} | {} | {} | {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.6} |{counts}",
+            "| {name} | {} | {} | {} | {} | {} | {:.4} | {:.2e} | {:.2e} | {:.2e} | {:.6} |{counts}",
             problem.num_intervals(),
             t.kkt_rows,
             format!("{choice:?}").to_lowercase(),
@@ -104,14 +131,16 @@ fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usi
             t.iterations,
             t.wall,
             t.wall / its,
+            t.cpu / its,
             t.ipopt_only / its,
             t.cost,
         );
     }
     println!(
-        "| {name} | {} | | MUMPS / LDLᵀ | | | | {:.1}x | {:.1}x | | | | | |",
+        "| {name} | {} | | MUMPS / LDLᵀ | | | | {:.1}x | {:.1}x | {:.1}x | | | | | |",
         problem.num_intervals(),
         per_iter[0].0 / per_iter[1].0,
+        per_iter[0].2 / per_iter[1].2,
         per_iter[0].1 / per_iter[1].1,
     );
 }
@@ -124,8 +153,8 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .and_then(|v| v.parse().ok())
         .unwrap_or(3);
-    println!("| problem | N_t | KKT rows | linear solver | status | iterations | wall s | s / iteration | Ipopt less callbacks, s / iteration | cost | LDLᵀ factorizations | s / factorization | delays / factorization | largest front |");
-    println!("|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| problem | N_t | KKT rows | linear solver | status | iterations | wall s | s / iteration | CPU s / iteration | Ipopt less callbacks, s / iteration | cost | LDLᵀ factorizations | s / factorization | delays / factorization | largest front |");
+    println!("|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let examples = !args.iter().any(|a| a == "--scaling-only");
     let fixed_only = args.iter().any(|a| a == "--fixed-only");
     let names: &[&str] = if examples && !fixed_only {

@@ -5,7 +5,7 @@
 
 mod ldl_support;
 
-use hsl::ma27::{with_dense_max, with_matching};
+use hsl::ma27::{with_dense_max, with_matching, with_nemin};
 use hsl::Int;
 use ldl_support::*;
 use proptest::prelude::*;
@@ -241,4 +241,51 @@ fn order_from_the_values_is_kept_across_factorizations() {
             assert!(residual(&k2, &x, &b) < 1e-10);
         })
     });
+}
+
+/// Factorizes `m` on the sparse path (pattern order) with the amalgamation parameter `nemin`:
+/// the flag, negative eigenvalues, supernodes (starts in IKEEP(:,3)) and the solution of `b`.
+fn factor_with_nemin(m: &[Vec<f64>], nemin: usize, b: &[f64]) -> (Int, Int, usize, Vec<f64>) {
+    with_dense_max(0, || {
+        with_matching(false, || {
+            with_nemin(nemin, || {
+                let t = Triplets::lower_of(m);
+                let mut s = Ma27::analyse(&t, 1.0);
+                let supernodes = s.ikeep[2 * t.n + 1..].iter().filter(|&&v| v == 1).count() + 1;
+                let flag = s.factor(&t);
+                let mut x = b.to_vec();
+                assert_eq!(s.solve(t.n, &mut x), 0);
+                (flag, s.info[14], supernodes, x)
+            })
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Amalgamated supernodes (sparse::NEMIN) factorize Ipopt-shaped KKT matrices, regular and
+    /// inertia-corrected, to the same inertia and the same solution as the fundamental ones
+    /// (`nemin = 1`), in fewer fronts.
+    #[test]
+    fn amalgamated_supernodes_agree_with_fundamental_ones(
+        nx in 10usize..60, frac_c in 0.1f64..0.5, frac_d in 0.0f64..0.5, corrected in any::<bool>(),
+        seed in any::<u64>()
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (mc, md) = ((nx as f64 * frac_c) as usize, (nx as f64 * frac_d) as usize);
+        let scales = if corrected { (9.0, 21.0, 1e-9) } else { (-3.0, 1.0, 0.0) };
+        let k = ipopt_kkt(nx, mc, md, scales, &mut rng);
+        let b: Vec<f64> = (0..k.len()).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let (flag1, neg1, fronts1, x1) = factor_with_nemin(&k, 1, &b);
+        let (flag, neg, fronts, x) = factor_with_nemin(&k, hsl::sparse::NEMIN, &b);
+        prop_assert_eq!((flag1, flag), (0, 0));
+        prop_assert_eq!(neg1 as usize, mc + md);
+        prop_assert_eq!(neg as usize, mc + md);
+        prop_assert!(fronts < fronts1, "{} fronts amalgamated, {} fundamental", fronts, fronts1);
+        prop_assert!(residual(&k, &x, &b) < 1e-8, "residual {}", residual(&k, &x, &b));
+        let size = x1.iter().fold(1.0_f64, |a, v| a.max(v.abs()));
+        let diff = x.iter().zip(&x1).fold(0.0_f64, |a, (p, q)| a.max((p - q).abs()));
+        prop_assert!(diff <= 1e-6 * size, "solutions differ by {}", diff);
+    }
 }

@@ -16,6 +16,28 @@ pub(super) const VALUE_ORDER: Int = 2;
 
 thread_local! {
     static MATCHING: Cell<Option<bool>> = const { Cell::new(None) };
+    static NEMIN: Cell<Option<usize>> = const { Cell::new(None) };
+}
+
+/// Runs `f` with `nemin` in place of [`sparse::NEMIN`] for the analyses this thread makes (the
+/// tests compare amalgamated and fundamental supernodes).
+pub fn with_nemin<R>(nemin: usize, f: impl FnOnce() -> R) -> R {
+    let before = NEMIN.with(|c| c.replace(Some(nemin)));
+    let out = f();
+    NEMIN.with(|c| c.set(before));
+    out
+}
+
+/// The amalgamation parameter in force: [`with_nemin`]'s, else the environment variable
+/// `EFFOPT_LDL_NEMIN` (read at each analysis, for measurements; 1 keeps the fundamental
+/// supernodes), else [`sparse::NEMIN`].
+fn nemin() -> usize {
+    NEMIN.with(Cell::get).unwrap_or_else(|| {
+        std::env::var("EFFOPT_LDL_NEMIN")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(sparse::NEMIN)
+    })
 }
 
 /// Runs `f` with the order from the values on (`true`) or off for the analyses this thread
@@ -55,7 +77,7 @@ pub(super) fn write_analysis(
         let pv = ikeep[v] as usize - 1;
         adj[pv].extend(ai[ap[v]..ap[v + 1]].iter().map(|&w| ikeep[w] as usize - 1));
     }
-    let an = sparse::analyse(&adj, joined);
+    let an = sparse::analyse(&adj, joined, nemin());
     for k in 0..n {
         ikeep[n + k] = if an.parent[k] == sparse::NONE {
             0

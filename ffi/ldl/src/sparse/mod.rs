@@ -24,113 +24,18 @@ pub const NONE: usize = usize::MAX;
 /// The pivot-kind codes of [`crate::dense`], shared by both paths.
 use crate::dense::{PIVOT_1X1, PIVOT_2X2_FIRST, PIVOT_2X2_SECOND, PIVOT_ZERO};
 
+mod analysis;
 pub mod ordering;
 pub mod scaling;
 mod solve;
+pub use analysis::{analyse, Analysis, NEMIN};
 pub use solve::{solve, Malformed};
 
 /// `α = (1 + √17) / 8` of Bunch & Kaufman's rule (the roots' fallback).
 const ALPHA: f64 = 0.640_388_203_202_208_4;
 
-/// What [`analyse`] finds of a pattern.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Analysis {
-    /// Elimination-tree parent of each position ([`NONE`] for a root).
-    pub parent: Vec<usize>,
-    /// Whether each position starts a supernode.
-    pub starts: Vec<bool>,
-    /// Reals the factors take when no pivot is delayed.
-    pub reals: usize,
-    /// Integers the factors take when no pivot is delayed.
-    pub ints: usize,
-    /// Largest front, rows.
-    pub max_front: usize,
-    /// Operations (multiply-adds) of the factorization without delays.
-    pub ops: f64,
-}
-
 /// Integers of the header [`factorize`] writes first.
 pub const HEADER: usize = 3;
-
-/// Elimination tree, column counts and supernodes of the symmetric pattern given by `adj[k]`:
-/// the positions adjacent to position `k` (either side of the diagonal, any order, duplicates
-/// allowed). The supernodes are the fundamental ones, with position `k` also kept in the
-/// supernode of `k - 1` when `joined[k]` (a 2 × 2 pivot candidate of [`ordering`]; `k - 1`
-/// must be adjacent to `k`, so that `k` is its parent). `joined` may be empty.
-pub fn analyse(adj: &[Vec<usize>], joined: &[bool]) -> Analysis {
-    let n = adj.len();
-    // Liu's algorithm with path compression through `ancestor`.
-    let mut parent = vec![NONE; n];
-    let mut ancestor = vec![NONE; n];
-    for (k, neighbours) in adj.iter().enumerate() {
-        for &i0 in neighbours {
-            let mut i = i0;
-            while i < k && i != NONE {
-                let next = ancestor[i];
-                ancestor[i] = k;
-                if next == NONE {
-                    parent[i] = k;
-                }
-                i = next;
-            }
-        }
-    }
-    // Column counts of L (below the diagonal) by the row-subtree marking: row k of L holds the
-    // positions reached from each j < k adjacent to k, walking up the tree until a node
-    // already marked for k.
-    let mut count = vec![0usize; n];
-    let mut mark = vec![NONE; n];
-    for k in 0..n {
-        mark[k] = k;
-        for &j0 in &adj[k] {
-            let mut j = j0;
-            while j < k && mark[j] != k {
-                count[j] += 1;
-                mark[j] = k;
-                j = parent[j];
-            }
-        }
-    }
-    let mut children = vec![0usize; n];
-    for &p in &parent {
-        if p != NONE {
-            children[p] += 1;
-        }
-    }
-    let mut starts = vec![true; n];
-    for k in 1..n {
-        let fundamental = children[k] == 1 && count[k] + 1 == count[k - 1];
-        let pair = joined.get(k).copied().unwrap_or(false);
-        starts[k] = !(parent[k - 1] == k && (fundamental || pair));
-    }
-    let (mut reals, mut ints, mut max_front, mut ops) = (0usize, HEADER, 0usize, 0.0);
-    let mut k = 0;
-    while k < n {
-        let mut end = k + 1;
-        while end < n && !starts[end] {
-            end += 1;
-        }
-        // The front: the supernode's columns and the rows below its last column (the rows of
-        // each earlier column below the next one are among those, by the tree's property).
-        let front = (end - k) + count[end - 1];
-        max_front = max_front.max(front);
-        ints += 2 + front + (end - k);
-        for c in 0..end - k {
-            let below = (front - c - 1) as f64;
-            reals += front - c;
-            ops += below * (below + 1.0) / 2.0;
-        }
-        k = end;
-    }
-    Analysis {
-        parent,
-        starts,
-        reals,
-        ints,
-        max_front,
-        ops,
-    }
-}
 
 /// What a factorization found, beside the factors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
