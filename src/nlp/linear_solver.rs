@@ -177,8 +177,20 @@ pub(crate) fn resolve(options: &SolverOptions, rows: usize) -> Selection {
     }
 }
 
-/// The Ipopt options that select `solver`. With MA27, `linear_system_scaling = none`: Ipopt's
-/// default there is MC19, which the library does not provide.
+/// Ipopt's `ma27_pivtol` with the LDLᵀ: the threshold `u` (MA27's `CNTL(1)`) of the sparse
+/// path's pivot tests, a 1 × 1 pivot passing when `|a_kk| >= u max_i |a_ik|`. Ipopt's default,
+/// 1e-8, accepts pivots that let the factors grow by up to 1e8 per step, and on the contact
+/// examples the runs then depended on the rounding: over the Chapter-2 examples (2026-12-17,
+/// docs/benchmarks.md) 1e-4 took 979 Ipopt iterations against 2083 with 1e-8 (MUMPS: 1276),
+/// and the square slide was solved in 88 instead of ending feasible after 1177. 1e-4 is also
+/// Ipopt's default `ma27_pivtolmax`, the most Ipopt raises it to when it asks for a more
+/// accurate solve. The dense path (Bunch–Kaufman, `α ≈ 0.64`) is stricter than any `u` Ipopt
+/// uses and does not read it.
+pub const LDL_PIVTOL: f64 = 1e-4;
+
+/// The Ipopt options that select `solver`. With MA27, `linear_system_scaling = none` (Ipopt's
+/// default there is MC19, which the library does not provide) and `ma27_pivtol =`
+/// [`LDL_PIVTOL`]. Options the caller sets come after these and win.
 pub fn ipopt_options(solver: LinearSolver) -> Vec<(String, OptionValue)> {
     match solver {
         LinearSolver::Mumps => vec![("linear_solver".into(), OptionValue::Str("mumps".into()))],
@@ -188,6 +200,7 @@ pub fn ipopt_options(solver: LinearSolver) -> Vec<(String, OptionValue)> {
                 "linear_system_scaling".into(),
                 OptionValue::Str("none".into()),
             ),
+            ("ma27_pivtol".into(), OptionValue::Num(LDL_PIVTOL)),
         ],
     }
 }
@@ -379,6 +392,21 @@ mod tests {
             assert_eq!(text, format!("\"{}\"", s.name()));
             assert_eq!(serde_json::from_str::<LinearSolver>(&text).unwrap(), s);
         }
+    }
+
+    #[test]
+    fn ma27_options_name_the_pivot_tolerance_within_ipopts_bounds() {
+        let o = ipopt_options(LinearSolver::Ldl);
+        let pivtol = o.iter().find_map(|(k, v)| match v {
+            OptionValue::Num(x) if k == "ma27_pivtol" => Some(*x),
+            _ => None,
+        });
+        // Ipopt requires 0 < ma27_pivtol <= ma27_pivtolmax (default 1e-4) < 1.
+        assert_eq!(pivtol, Some(LDL_PIVTOL));
+        assert!(LDL_PIVTOL > 0.0 && LDL_PIVTOL <= 1e-4);
+        assert!(ipopt_options(LinearSolver::Mumps)
+            .iter()
+            .all(|(k, _)| !k.starts_with("ma27")));
     }
 
     #[test]
