@@ -1,16 +1,16 @@
 //! Per-iteration time of the contact examples with each linear solver, in the same run: MUMPS
 //! and effopt's LDLᵀ (`ffi/ldl/`, through Ipopt's MA27 interface). One row per problem and
 //! solver: N_t, NLP size, status, iterations, wall seconds, wall and CPU seconds per iteration,
-//! cost; then
-//! the per-iteration ratio MUMPS / LDLᵀ. Run by `scripts/bench` in release mode, one solve at a
-//! time. Each example is solved `--repeat R` times (default 3) and the fastest kept; the
+//! cost; then the per-iteration ratio MUMPS / LDLᵀ. Run by `scripts/bench` in release mode,
+//! one solve at a time. Each example is solved `--repeat R` times (default 3) and the fastest kept; the
 //! square slide at the N_t of `--scaling A,B,..` (default 50,100,200) once, at most `--max-iter K`
 //! iterations; `--scaling-only` skips the examples, `--fixed-only` runs only the square slide at
 //! N_t = 20 in each fixed parameterization (then the scaling rows). The LDLᵀ rows add the
 //! library's counts over the solve: factorizations (Ipopt's inertia correction may factorize
 //! several times per iteration), seconds per factorization, delayed pivots per factorization,
 //! largest front. `EFFOPT_LDL_DENSE_MAX` (read by the library) moves the size at which the LDLᵀ
-//! leaves its dense path, `EFFOPT_LDL_MATCHING=0` keeps the pattern's order on the sparse path.
+//! leaves its dense path, `EFFOPT_LDL_MATCHING=1` orders the sparse path from the values,
+//! `EFFOPT_LDL_NEMIN` sets its amalgamation. `--ldl-only` / `--mumps-only` run one solver.
 
 use std::path::Path;
 use std::time::Instant;
@@ -100,9 +100,15 @@ fn time(
     best
 }
 
-fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usize) {
+fn row(
+    name: &str,
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    repeat: usize,
+    choices: &[Choice],
+) {
     let mut per_iter = Vec::new();
-    for choice in [Choice::Mumps, Choice::Ldl] {
+    for &choice in choices {
         let Some(t) = time(problem, options, choice, repeat) else {
             return;
         };
@@ -136,6 +142,9 @@ fn row(name: &str, problem: &ContactProblem, options: &SolveOptions, repeat: usi
             t.cost,
         );
     }
+    if per_iter.len() < 2 {
+        return;
+    }
     println!(
         "| {name} | {} | | MUMPS / LDLᵀ | | | | {:.1}x | {:.1}x | {:.1}x | | | | | |",
         problem.num_intervals(),
@@ -156,6 +165,15 @@ fn main() {
     println!("| problem | N_t | KKT rows | linear solver | status | iterations | wall s | s / iteration | CPU s / iteration | Ipopt less callbacks, s / iteration | cost | LDLᵀ factorizations | s / factorization | delays / factorization | largest front |");
     println!("|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let examples = !args.iter().any(|a| a == "--scaling-only");
+    // `--ldl-only` / `--mumps-only`: one solver's rows (no ratio), to measure the sizes where
+    // the other takes too long.
+    let choices: Vec<Choice> = if args.iter().any(|a| a == "--ldl-only") {
+        vec![Choice::Ldl]
+    } else if args.iter().any(|a| a == "--mumps-only") {
+        vec![Choice::Mumps]
+    } else {
+        vec![Choice::Mumps, Choice::Ldl]
+    };
     let fixed_only = args.iter().any(|a| a == "--fixed-only");
     let names: &[&str] = if examples && !fixed_only {
         &["square-slide", "cam", "pickup-1", "jar-1", "screwdriver"]
@@ -165,7 +183,7 @@ fn main() {
     for name in names {
         let path = Path::new("problems").join(format!("{name}.toml"));
         match load_problem(&path) {
-            Ok(Problem::Contact(p)) => row(name, &p, &SolveOptions::default(), repeat),
+            Ok(Problem::Contact(p)) => row(name, &p, &SolveOptions::default(), repeat, &choices),
             Ok(_) => println!("| {name} | not a contact problem |"),
             Err(e) => println!("| {name} | {e} |"),
         }
@@ -185,7 +203,13 @@ fn main() {
             parameterization: Some(par),
             ..SolveOptions::default()
         };
-        row(label, &samples::square_slide(20), &options, repeat);
+        row(
+            label,
+            &samples::square_slide(20),
+            &options,
+            repeat,
+            &choices,
+        );
     }
     let sizes: Vec<usize> = args
         .iter()
@@ -212,6 +236,7 @@ fn main() {
             &samples::square_slide(n_t),
             &options,
             1,
+            &choices,
         );
     }
 }
