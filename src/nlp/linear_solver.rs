@@ -88,8 +88,9 @@ impl std::str::FromStr for Choice {
 
 /// Largest KKT system (rows) [`Choice::Auto`] gives the LDLᵀ. Chosen when the LDLᵀ above 300
 /// rows was slower than MUMPS; its scaled sparse path has since measured faster per iteration
-/// up to 2104 rows (N_t = 100) and larger systems are not measured yet (docs/benchmarks.md), so
-/// the limit is kept.
+/// at every size up to the square slide at N_t = 1000 (56,024 constraints; docs/benchmarks.md),
+/// but the multi-starts and the test suite were not measured with it as the choice for every
+/// size, so the limit is kept.
 pub const AUTO_MAX_ROWS: usize = 1000;
 
 static DEFAULT: AtomicU8 = AtomicU8::new(0);
@@ -403,7 +404,7 @@ mod tests {
         });
         // Ipopt requires 0 < ma27_pivtol <= ma27_pivtolmax (default 1e-4) < 1.
         assert_eq!(pivtol, Some(LDL_PIVTOL));
-        assert!(LDL_PIVTOL > 0.0 && LDL_PIVTOL <= 1e-4);
+        const { assert!(LDL_PIVTOL > 0.0 && LDL_PIVTOL <= 1e-4) };
         assert!(ipopt_options(LinearSolver::Mumps)
             .iter()
             .all(|(k, _)| !k.starts_with("ma27")));
