@@ -230,8 +230,8 @@ pub(super) unsafe fn factorize_sparse(
     for (var, &p) in ikeep[..n].iter().enumerate() {
         var_of[p as usize - 1] = var;
     }
-    // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`, 1e-8 unless it asks for more
-    // accuracy), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
+    // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`: its default 1e-8, or 1e-4 as effopt
+    // sets it), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
     let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
     *delays = (inertia.delayed, inertia.max_front);

@@ -33,7 +33,7 @@ pub struct Analysis {
 /// supernode of `k - 1` when `joined[k]` (a 2 × 2 pivot candidate of [`super::ordering`];
 /// `k - 1` must be adjacent to `k`, so that `k` is its parent). `joined` may be empty. Then
 /// neighbouring supernodes of a chain are amalgamated while both have fewer than `nemin`
-/// columns ([`amalgamate`]; `nemin <= 1` keeps the fundamental supernodes).
+/// columns (node amalgamation, below; `nemin <= 1` keeps the fundamental supernodes).
 pub fn analyse(adj: &[Vec<usize>], joined: &[bool], nemin: usize) -> Analysis {
     let n = adj.len();
     // Liu's algorithm with path compression through `ancestor`.
