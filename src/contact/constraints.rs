@@ -113,6 +113,9 @@ pub(crate) struct RowSet {
     pub pairs: Result<Vec<Pair>, SdfSettings>,
     /// Whether pair rows of object members carry the epigraph variable of `J_d`.
     pub epigraph: bool,
+    /// Whether pair rows of convex members use the largest edge-line distance instead of the
+    /// exact signed distance (see [`PairMember::edge_lines`]).
+    pub edge_lines: bool,
 }
 
 /// Every constraint row of one problem, with the cached values and partials of the last
@@ -226,7 +229,12 @@ impl Constraints {
         let max_speed = problem.effector.max_speed.filter(|_| dofs.x || dofs.y);
         let max_turn = problem.effector.max_turn_rate.filter(|_| dofs.theta);
         let n_obs = problem.obstacles.len();
-        let members = crate::contact::pairs::members(problem);
+        let mut members = crate::contact::pairs::members(problem);
+        if set.edge_lines {
+            for m in &mut members {
+                m.edge_lines = crate::contact::member_sdf::is_convex(&m.polygon);
+            }
+        }
         let mut rows: Vec<Row> = set
             .continuity
             .iter()

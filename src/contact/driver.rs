@@ -202,6 +202,7 @@ pub(crate) fn solve_problem<'o>(
             pairs: None,
             exact_hessian: false,
             union_form: true,
+            edge_lines: false,
             stop: options.stop.clone(),
         };
         let mut nlp = ContactNlp::new(problem, &settings, extra.clone())?;
@@ -253,6 +254,16 @@ pub(crate) fn solve_problem<'o>(
     let mut start_poses: Vec<crate::geometry::Pose> = Vec::new();
     let mut warm_x: Option<Vec<f64>> = None;
     let mut rounds = 0;
+    // From a start with coinciding snapshots, a problem with J_d is solved first with the
+    // edge-lines rows (`crate::contact::pairs::PairMember::edge_lines`), then with the exact
+    // rows from that phase's point: the edge-lines rows have the exact rows' zero set and sign,
+    // so that point is a feasible start away from the degenerate one (docs/contact-solver.md).
+    let mut edge_phase = crate::contact::guess::initial_poses(&current)
+        .is_some_and(|poses| pairs::coinciding_snapshots(&members, &poses))
+        && problem
+            .cost
+            .iter()
+            .any(|t| t.weight > 0.0 && matches!(t.kind, CostKind::Proximity));
     loop {
         rounds += 1;
         let settings = NlpSettings {
@@ -263,6 +274,7 @@ pub(crate) fn solve_problem<'o>(
             pairs: pair_rows.clone(),
             exact_hessian: options.exact_hessian,
             union_form,
+            edge_lines: edge_phase,
             stop: options.stop.clone(),
         };
         let mut nlp = match ContactNlp::new(&current, &settings, extra.clone()) {
@@ -309,8 +321,9 @@ pub(crate) fn solve_problem<'o>(
         let feasibility_met = feasibility_only
             && result.ipopt_status == crate::nlp::IpoptStatus::SolvedToAcceptableLevel
             && last.max_violation <= tol;
-        let converged_here =
-            (result.status == Status::Solved || feasibility_met) && last.max_violation <= tol;
+        let converged_here = !edge_phase
+            && (result.status == Status::Solved || feasibility_met)
+            && last.max_violation <= tol;
         let n_layout = nlp.num_layout_variables();
         let t = nlp.has_epigraph().then(|| result.x[n_layout..].to_vec());
         let rows: HashSet<Pair> = nlp
@@ -342,6 +355,21 @@ pub(crate) fn solve_problem<'o>(
                 &options.stop,
             )
         };
+        if edge_phase && !stopped && add.is_none() {
+            // The edge-lines phase is over: the exact rows from its point when that passes the
+            // exact check, else from the best feasible point seen.
+            edge_phase = false;
+            pair_rows = None;
+            let from = if last.max_violation <= tol {
+                Some(last.state.poses.clone())
+            } else {
+                best.as_ref().map(|b| b.state.poses.clone())
+            };
+            current = problem.clone();
+            current.solver.initial_guess = from.or(current.solver.initial_guess.take());
+            consider(&mut best, last);
+            continue;
+        }
         let failed = !stopped && add.is_none() && !converged_here;
         if failed
             && narrowed

@@ -97,6 +97,48 @@ pub(crate) fn member_sdf(polygon: &Polygon, q: &Point2<f64>) -> MemberSdf {
     }
 }
 
+/// Whether `polygon` (counter-clockwise) is convex: no edge turns clockwise from the one
+/// before it.
+pub(crate) fn is_convex(polygon: &Polygon) -> bool {
+    let v = polygon.vertices();
+    let n = v.len();
+    (0..n).all(|e| {
+        let a = v[(e + 1) % n] - v[e];
+        let b = v[(e + 2) % n] - v[(e + 1) % n];
+        a.x * b.y - a.y * b.x >= 0.0
+    })
+}
+
+/// The largest signed distance to the edge lines of a convex `polygon`,
+/// `max_e n_e . (q - a_e)` (`n_e` the outward unit normal of edge `e`, `a_e` its start).
+///
+/// It has the zero set and the sign of the exact signed distance (a point is inside a convex
+/// polygon exactly when it is inside every edge's half-plane), equals it inside and in the
+/// edge regions, and is below it in the vertex regions. It is piecewise affine: its gradient
+/// is the normal of the maximizing edge and its Hessian is zero, so it has none of the vertex
+/// regions' curvature `(I - n n^T) / d`, which grows without bound at the boundary.
+pub(crate) fn member_edge_lines(polygon: &Polygon, q: &Point2<f64>) -> MemberSdf {
+    let v = polygon.vertices();
+    let n = v.len();
+    let mut best = f64::NEG_INFINITY;
+    let mut gradient = Vector2::zeros();
+    for e in 0..n {
+        let a = v[e];
+        let ab = v[(e + 1) % n] - a;
+        let normal = Vector2::new(ab.y, -ab.x) / ab.norm();
+        let d = normal.dot(&(q - a));
+        if d > best {
+            best = d;
+            gradient = normal;
+        }
+    }
+    MemberSdf {
+        value: best,
+        gradient,
+        hessian: Matrix2::zeros(),
+    }
+}
+
 /// The centre and radius of a circle enclosing `polygon` (centre of its bounding box).
 pub(crate) fn bounding_circle(polygon: &Polygon) -> (Point2<f64>, f64) {
     let (lo, hi) = polygon.bounds();
@@ -146,6 +188,33 @@ mod tests {
         let s = member_sdf(&sq, &Point2::new(1.0, 1.0));
         assert_eq!(s.value, 0.0);
         assert!((s.gradient - Vector2::new(1.0, 1.0) / 2f64.sqrt()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn edge_lines_on_a_square() {
+        let sq = Polygon::new(vec![
+            Point2::new(-1.0, -1.0),
+            Point2::new(1.0, -1.0),
+            Point2::new(1.0, 1.0),
+            Point2::new(-1.0, 1.0),
+        ])
+        .unwrap();
+        assert!(is_convex(&sq));
+        assert!(!is_convex(&l_shape()));
+        // Vertex region: the larger edge-line distance (1), below the exact distance (sqrt 2).
+        let s = member_edge_lines(&sq, &Point2::new(2.0, 2.0));
+        assert!((s.value - 1.0).abs() < 1e-15);
+        assert!(s.value < member_sdf(&sq, &Point2::new(2.0, 2.0)).value);
+        // Edge region and inside: the exact value.
+        for q in [
+            Point2::new(3.0, 0.5),
+            Point2::new(0.5, 0.0),
+            Point2::new(0.0, -1.0),
+        ] {
+            let (e, x) = (member_edge_lines(&sq, &q), member_sdf(&sq, &q));
+            assert!((e.value - x.value).abs() < 1e-15, "{q}");
+        }
+        assert_eq!(member_edge_lines(&sq, &Point2::new(1.0, 1.0)).value, 0.0);
     }
 
     proptest! {

@@ -53,6 +53,10 @@ pub struct NlpSettings {
     /// Write non-penetration in the union form even with the exact SDF (the formulation
     /// before the pair rows; the solve's last fallback). Default `false`.
     pub union_form: bool,
+    /// Pair rows of convex members as the largest edge-line distance instead of the exact
+    /// signed distance (same zero set and sign; see [`crate::contact::pairs::PairMember`]).
+    /// Default `false`.
+    pub edge_lines: bool,
     /// Polled while the pairs are chosen: when it fires, [`ContactNlp::new`] ends with
     /// [`ContactError::Stopped`]. Default: never.
     pub stop: StopCheck,
@@ -68,6 +72,7 @@ impl Default for NlpSettings {
             pairs: None,
             exact_hessian: true,
             union_form: false,
+            edge_lines: false,
             stop: StopCheck::default(),
         }
     }
@@ -296,6 +301,7 @@ impl<'p> ContactNlp<'p> {
             continuity: continuity_rows,
             pairs: pair_list.ok_or(settings.sdf),
             epigraph,
+            edge_lines: settings.edge_lines,
         };
         let mut constraints = Constraints::new(problem, kin, &set);
         let costs = problem

@@ -22,7 +22,7 @@ use std::sync::Arc;
 use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::contact::kinematics::Kinematics;
-use crate::contact::member_sdf::{bounding_circle, member_sdf};
+use crate::contact::member_sdf::{bounding_circle, member_edge_lines, member_sdf};
 use crate::contact::problem::ContactProblem;
 use crate::geometry::{perp, rotation, Polygon, Pose};
 
@@ -38,6 +38,11 @@ pub(crate) struct PairMember {
     pub object: bool,
     /// The enclosing circle, polygon frame.
     pub circle: (Point2<f64>, f64),
+    /// The row's value is the largest edge-line distance
+    /// ([`crate::contact::member_sdf::member_edge_lines`], a convex member only) instead of
+    /// the exact signed distance: the first phase of a solve with `J_d` (see
+    /// `crate::contact::driver`).
+    pub edge_lines: bool,
 }
 
 /// Every member of a problem: object snapshots `0..=N_t` (member `j` is step `j`), then the
@@ -51,6 +56,7 @@ pub(crate) fn members(problem: &ContactProblem) -> Vec<PairMember> {
             frame: s.pose,
             step: j,
             object: true,
+            edge_lines: false,
         });
     }
     let obstacles: Vec<Arc<Polygon>> = problem
@@ -66,6 +72,7 @@ pub(crate) fn members(problem: &ContactProblem) -> Vec<PairMember> {
                 frame: Pose::identity(),
                 step: j,
                 object: false,
+                edge_lines: false,
             });
         }
     }
@@ -126,7 +133,11 @@ pub(crate) fn pair_eval(
     let w = kin.w[k * kin.n_c + i];
     let (y, u) = pair_point(&w, ek, ej);
     let q = member.frame.inverse_transform_point(&y);
-    let s = member_sdf(&member.polygon, &q);
+    let s = if member.edge_lines {
+        member_edge_lines(&member.polygon, &q)
+    } else {
+        member_sdf(&member.polygon, &q)
+    };
     let rf = rotation(member.frame.theta);
     let g = rf * s.gradient; // d phi / d y
     let ra = rotation(ej.theta - ek.theta);
@@ -172,6 +183,28 @@ pub(crate) fn pair_eval(
         d_k: [grad[3], grad[4], grad[5]],
         hessian,
     }
+}
+
+/// Whether two consecutive object snapshots coincide as seen from the effector at `poses`:
+/// the same polygon posed `E[j]^{-1} O[j]` within `1e-9` (lengths relative to the polygon's
+/// enclosing radius, and radians). This is the degenerate start of a stationary effector on a
+/// stationary object, or of the effector following the object (the default guess of a 3-DOF
+/// problem): every contact point lies on the boundary of its neighbours, so every pair row
+/// between them is active at once, and no first-order motion other than a rigid one keeps
+/// them all (docs/contact-solver.md).
+pub(crate) fn coinciding_snapshots(members: &[PairMember], poses: &[Pose]) -> bool {
+    let seen = |m: &PairMember| poses[m.step].inverse().compose(&m.frame);
+    let objects: Vec<&PairMember> = members.iter().filter(|m| m.object).collect();
+    objects.windows(2).any(|w| {
+        let (a, b) = (w[0], w[1]);
+        let same_polygon =
+            Arc::ptr_eq(&a.polygon, &b.polygon) || a.polygon.vertices() == b.polygon.vertices();
+        let (pa, pb) = (seen(a), seen(b));
+        let scale = a.circle.1.max(f64::MIN_POSITIVE);
+        same_polygon
+            && (pa.x - pb.x).hypot(pa.y - pb.y) <= 1e-9 * scale
+            && (pa.theta - pb.theta).abs() <= 1e-9
+    })
 }
 
 /// The world position `y` the effector-attached point of contact `i` at step `k` has at step
@@ -388,6 +421,23 @@ mod tests {
             },
         );
         assert_eq!(stopped, Err(Stopped));
+    }
+
+    /// The square slide's stationary start has coinciding snapshots; once the effector turns
+    /// between two steps, or the object moves under a resting effector, it has none.
+    #[test]
+    fn coinciding_snapshots_at_a_resting_start_only() {
+        let problem = samples::square_slide(6);
+        let members = members(&problem);
+        let mut poses = vec![Pose::identity(); 7];
+        assert!(coinciding_snapshots(&members, &poses));
+        for (k, p) in poses.iter_mut().enumerate() {
+            p.theta = 1e-3 * k as f64;
+        }
+        assert!(!coinciding_snapshots(&members, &poses));
+        let moving = samples::pickup(6);
+        let rest = vec![moving.effector.start; 7];
+        assert!(!coinciding_snapshots(&super::members(&moving), &rest));
     }
 
     /// The pair row's gradient and Hessian against central differences over the six pose
