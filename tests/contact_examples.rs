@@ -6,7 +6,7 @@ use effopt::contact::layout::{FreeVariable, Layout};
 use effopt::contact::nlp::{ContactNlp, NlpSettings};
 use effopt::contact::{self, verify, ContactOutcome, ContactProblem, SolveOptions};
 use effopt::geometry::composite::{SdfSettings, Smoothing};
-use effopt::io::{load_problem, Problem};
+use effopt::io::{load_problem, parse_str, Format, Problem};
 use effopt::nlp::{IpoptStatus, Status};
 use nalgebra::Point2;
 
@@ -309,4 +309,52 @@ fn the_converging_examples_end_solved_within_a_generous_cap() {
             assert_eq!(out.rounds, 1, "{name}: {} rounds", out.rounds);
         }
     }
+}
+
+/// The square slide starts with every snapshot coinciding (a stationary effector on a
+/// stationary square): every pair row is active there and the exact rows' vertex curvature is
+/// unbounded at the boundary. Its first phase, with the edge-lines rows, leaves that start and
+/// the exact rows finish from its point (2026-12-17: 50 iterations in two phases, 180 with the
+/// exact rows alone). The same file with 40 steps reaches the objective of the scripted
+/// all-pairs formulation (`J_d <= -0.0125`; 54 iterations, where the exact rows alone took
+/// 138 iterations in 300 s of wall time without leaving `J_d = 0`).
+#[test]
+fn square_slide_leaves_its_coinciding_start_through_the_edge_lines_phase() {
+    let (_, out) = solve("square-slide.toml");
+    let s = &out.solution;
+    assert_eq!(
+        s.status,
+        Status::Solved,
+        "{} {:?}",
+        s.status,
+        out.ipopt_status
+    );
+    assert!(s.objective <= -0.02525, "J_d = {}", s.objective);
+    assert!(s.iterations <= 120, "{} iterations", s.iterations);
+    assert_eq!(out.rounds, 2, "{} rounds", out.rounds);
+    // The same file with 40 steps (the rate limits per step unchanged).
+    let text = std::fs::read_to_string(format!(
+        "{}/problems/square-slide.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replace("steps = 20", "steps = 40")
+    .replace("step = 20,", "step = 40,");
+    let path = std::path::Path::new("square-slide-40.toml");
+    let Problem::Contact(p) = parse_str(&text, Format::Toml, path).unwrap() else {
+        panic!("not a contact problem");
+    };
+    assert_eq!(p.num_intervals(), 40);
+    let out = contact::solve_with_costs(&p, &SolveOptions::default(), vec![], None).unwrap();
+    let s = &out.solution;
+    assert_eq!(
+        s.status,
+        Status::Solved,
+        "N_t = 40: {} {:?}",
+        s.status,
+        out.ipopt_status
+    );
+    assert!(verify::verify(&p, s).unwrap().passed_for(&p));
+    assert!(s.objective <= -0.0125, "N_t = 40: J_d = {}", s.objective);
+    assert!(s.iterations <= 150, "N_t = 40: {} iterations", s.iterations);
 }
