@@ -9,6 +9,8 @@
 //!    when a pair not among the rows is violated (or, for `J_d`, lower than its point's
 //!    epigraph variable), add every pair within the margin there and solve again from that
 //!    point. `max_iterations` caps the iterations of all solves together.
+//!    With `J_d` and coinciding snapshots at the initial guess, the rounds first use the
+//!    edge-lines rows of convex members, then the exact rows from that phase's point.
 //! 3. The reported point: Ipopt's last iterate when it converged and passes the exact check
 //!    (the exact union SDF of Eq. (2.2), `crate::contact::exact`); otherwise the feasible
 //!    point of lowest cost among every point evaluated, when there is one (never an

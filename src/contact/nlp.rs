@@ -54,8 +54,8 @@ pub struct NlpSettings {
     /// before the pair rows; the solve's last fallback). Default `false`.
     pub union_form: bool,
     /// Pair rows of convex members as the largest edge-line distance instead of the exact
-    /// signed distance (same zero set and sign; see [`crate::contact::pairs::PairMember`]).
-    /// Default `false`.
+    /// signed distance: the same zero set and sign, piecewise affine (the first phase of a
+    /// solve from coinciding snapshots, docs/contact-solver.md). Default `false`.
     pub edge_lines: bool,
     /// Polled while the pairs are chosen: when it fires, [`ContactNlp::new`] ends with
     /// [`ContactError::Stopped`]. Default: never.
