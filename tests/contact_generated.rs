@@ -255,9 +255,14 @@ fn example(file: &str) -> effopt::contact::ContactProblem {
 #[test]
 fn max_iterations_caps_every_round_together() {
     use effopt::contact::{self, SolveOptions};
-    // Pickup 1 takes several rounds (the pair form, then the fallbacks).
+    // Pickup 1 from the following motion takes several rounds (the pair form, then the
+    // fallbacks); from the relaxed optimum (the default) it takes one.
     let mut problem = example("pickup-1.toml");
-    let free = contact::solve_with_costs(&problem, &SolveOptions::default(), vec![], None).unwrap();
+    let options = SolveOptions {
+        relaxed_first: false,
+        ..SolveOptions::default()
+    };
+    let free = contact::solve_with_costs(&problem, &options, vec![], None).unwrap();
     assert!(free.rounds >= 2, "needs several rounds: {}", free.rounds);
     assert!(
         free.solution.iterations > 60,
@@ -266,8 +271,7 @@ fn max_iterations_caps_every_round_together() {
     );
     for cap in [1, 25, 60] {
         problem.solver.max_iterations = cap;
-        let capped =
-            contact::solve_with_costs(&problem, &SolveOptions::default(), vec![], None).unwrap();
+        let capped = contact::solve_with_costs(&problem, &options, vec![], None).unwrap();
         assert!(
             capped.solution.iterations <= cap,
             "cap {cap}: {} iterations over {} rounds",

@@ -34,11 +34,13 @@ use crate::nlp::{
     Termination,
 };
 
+mod relaxed;
+
 /// The most constraint-generation rounds.
-const MAX_ROUNDS: usize = 12;
+pub(super) const MAX_ROUNDS: usize = 12;
 
 /// A candidate point to report.
-struct Candidate {
+pub(super) struct Candidate {
     state: State,
     objective: f64,
     max_violation: f64,
@@ -46,7 +48,7 @@ struct Candidate {
 }
 
 /// One Ipopt solve of `nlp` with the problem's tolerance and the remaining iteration budget.
-fn run_ipopt<'o>(
+pub(super) fn run_ipopt<'o>(
     nlp: &mut ContactNlp<'_>,
     problem: &ContactProblem,
     options: &SolveOptions,
@@ -99,7 +101,7 @@ fn run_ipopt<'o>(
 }
 
 /// Evaluates `nlp` at `x` (or, if that fails, its start) and checks the state exactly.
-fn candidate_at(
+pub(super) fn candidate_at(
     nlp: &mut ContactNlp<'_>,
     problem: &ContactProblem,
     kin: &Kinematics,
@@ -127,7 +129,7 @@ fn candidate_at(
 /// (with `t` the epigraph variables, when `J_d` has them), else the pairs
 /// [`pairs::select`] chooses there among those outside `rows`.
 #[allow(clippy::too_many_arguments)]
-fn pairs_to_add(
+pub(super) fn pairs_to_add(
     kin: &Kinematics,
     members: &[pairs::PairMember],
     state: &State,
@@ -136,6 +138,7 @@ fn pairs_to_add(
     tol: f64,
     margin: f64,
     stop: &budget::StopCheck,
+    obstacles_only: bool,
 ) -> Option<Vec<Pair>> {
     let bound = |k: usize, i: usize, m: &pairs::PairMember| match t {
         Some(t) if m.object => t[k * kin.n_c + i],
@@ -148,7 +151,7 @@ fn pairs_to_add(
         margin,
         bound,
         false,
-        |p| rows.contains(&p),
+        |p| rows.contains(&p) || (obstacles_only && members[p.m as usize].object),
         &mut || stop.cause().is_some(),
     )
     .ok()?;
@@ -253,6 +256,74 @@ pub(crate) fn solve_problem<'o>(
     let mut start_poses: Vec<crate::geometry::Pose> = Vec::new();
     let mut warm_x: Option<Vec<f64>> = None;
     let mut rounds = 0;
+    // 2. The relaxed first solve (`relaxed`): its optimum starts the rounds.
+    let relax = options.relaxed_first
+        && smoothing.is_none()
+        && !feasibility_only
+        && parameterization == Parameterization::Full
+        && relaxed::applies(problem, !extra.is_empty());
+    if relax {
+        let settings = NlpSettings {
+            parameterization,
+            reduced: options.reduced.clone(),
+            project_initial_guess: options.project_initial_guess,
+            sdf: SdfSettings::default(),
+            pairs: Some(Vec::new()),
+            exact_hessian: options.exact_hessian,
+            union_form: false,
+            stop: options.stop.clone(),
+        };
+        let r = relaxed::solve(
+            problem,
+            options,
+            &settings,
+            &kin,
+            &members,
+            margin,
+            budget,
+            started,
+            observer.as_deref_mut(),
+        );
+        let r = match r {
+            Err(ContactError::Stopped(cause)) => {
+                let stop = budget::Stopped {
+                    cause,
+                    iterations: used,
+                    rounds: 0,
+                    started,
+                };
+                return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
+            }
+            other => other?,
+        };
+        used += r.iterations;
+        ipopt_seconds += r.seconds;
+        callback_seconds += r.callback_seconds;
+        start_poses = r.start_poses;
+        for c in r.candidates {
+            consider(&mut best, c);
+        }
+        if matches!(r.status, Status::Interrupted | Status::TimeLimit) {
+            let stop = budget::Stopped {
+                cause: if r.status == Status::TimeLimit {
+                    StopCause::TimeLimit
+                } else {
+                    StopCause::Interrupted
+                },
+                iterations: used,
+                rounds: 0,
+                started,
+            };
+            return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
+        }
+        if let Some(outcome) = r.solved {
+            return Ok(outcome);
+        }
+        if let Some((poses, x)) = r.optimum {
+            current.solver.initial_guess = Some(poses);
+            warm_x = Some(x);
+        }
+    }
     loop {
         rounds += 1;
         let settings = NlpSettings {
@@ -283,7 +354,7 @@ pub(crate) fn solve_problem<'o>(
         nlp.track_feasible(tol);
         let x0 = nlp.initial_x().to_vec();
         let start = candidate_at(&mut nlp, problem, &kin, &x0)?;
-        if rounds == 1 {
+        if rounds == 1 && start_poses.is_empty() {
             start_poses = start.state.poses.clone();
         }
         consider(&mut best, start);
@@ -340,6 +411,7 @@ pub(crate) fn solve_problem<'o>(
                 tol,
                 margin,
                 &options.stop,
+                false,
             )
         };
         let failed = !stopped && add.is_none() && !converged_here;

@@ -177,6 +177,11 @@ pub struct SolveOptions {
     /// motion. The reported solution, its status and `verify` always use the exact SDF; the
     /// iterations of both solves are summed. Default `None` (exact only).
     pub smoothed_first: Option<Smoothing>,
+    /// Start the pair form from the optimum of the relaxed problem without the object's
+    /// non-penetration rows, when the cost is of the motion alone (see
+    /// `contact::driver::relaxed`); a relaxed optimum that passes the exact check ends the
+    /// solve. Default `true`.
+    pub relaxed_first: bool,
     /// Give Ipopt the exact Hessian of the Lagrangian where it is available (the full
     /// parameterization, built-in cost terms); `false` uses limited-memory quasi-Newton
     /// everywhere. Default `true`.
@@ -236,6 +241,7 @@ impl Default for SolveOptions {
             ipopt: Vec::new(),
             ipopt_option_file: None,
             smoothed_first: None,
+            relaxed_first: true,
             exact_hessian: true,
             limits: budget::SizeLimits::default(),
             stop: budget::StopCheck::default(),
