@@ -4,6 +4,9 @@
 //!
 //! 1. With `smoothing` (the file's `[solver] smoothing` or [`SolveOptions::smoothed_first`]),
 //!    a first solve in the union form with the soft-min SDF; its motion warm-starts the rest.
+//!    Otherwise, when the cost is of the motion alone, the relaxed solve ([`relaxed`]: no
+//!    object non-penetration rows); its optimum ends the solve when it passes the exact
+//!    check, else it warm-starts the rounds.
 //! 2. Rounds: solve with the current pairs (first those within [`pair_margin`] of the initial
 //!    guess); at the round's final point check every pair exactly (bounding circles first);
 //!    when a pair not among the rows is violated (or, for `J_d`, lower than its point's
@@ -25,16 +28,17 @@ use crate::contact::layout::State;
 use crate::contact::nlp::{pair_margin, select_pairs, ContactNlp, NlpSettings};
 use crate::contact::pairs::{self, Pair};
 use crate::contact::problem::{ContactProblem, CostKind, Parameterization};
-use crate::contact::solution::{ContactSolution, UsedParameterization};
 use crate::contact::{ContactError, ContactOutcome, SolveOptions};
 use crate::geometry::composite::{SdfSettings, Smoothing};
 use crate::nlp::residuals::Multipliers;
 use crate::nlp::{
-    NlpProblem, Observer, OptionValue, Residuals, SolveResult, SolverOptions, Status, StopRule,
-    Termination,
+    Observer, OptionValue, Residuals, SolveResult, SolverOptions, Status, StopRule, Termination,
 };
 
 mod relaxed;
+mod report;
+
+use report::{finish, sizes, stopped_by, stopped_outcome};
 
 /// The most constraint-generation rounds.
 pub(super) const MAX_ROUNDS: usize = 12;
@@ -305,11 +309,15 @@ pub(crate) fn solve_problem<'o>(
         }
         if matches!(r.status, Status::Interrupted | Status::TimeLimit) {
             let stop = budget::Stopped {
-                cause: if r.status == Status::TimeLimit {
-                    StopCause::TimeLimit
-                } else {
-                    StopCause::Interrupted
-                },
+                // The deadline or flag that stopped Ipopt's observer, when it is ours too.
+                cause: options
+                    .stop
+                    .cause()
+                    .unwrap_or(if r.status == Status::TimeLimit {
+                        StopCause::TimeLimit
+                    } else {
+                        StopCause::Interrupted
+                    }),
                 iterations: used,
                 rounds: 0,
                 started,
@@ -541,146 +549,5 @@ pub(crate) fn solve_problem<'o>(
                 return Ok(outcome);
             }
         }
-    }
-}
-
-/// The status of a solve that `options.stop` ended between Ipopt's runs (Ipopt's own stops
-/// are the observer's, see the CLI).
-fn stopped_by(solution: &mut ContactSolution, cause: StopCause, tol: f64, best_feasible: bool) {
-    let rule = match cause {
-        StopCause::TimeLimit => StopRule::TimeLimit,
-        StopCause::Interrupted => StopRule::Interrupted,
-    };
-    let termination = Termination {
-        rule,
-        ..solution.termination.clone()
-    };
-    solution.conclude(termination, tol, best_feasible);
-}
-
-/// The outcome of a solve stopped while an NLP was built: the best feasible point seen, else
-/// the initial guess (Ipopt did not run on this round's NLP), with the exact check.
-fn stopped_outcome(
-    problem: &ContactProblem,
-    kin: &Kinematics,
-    extra: Vec<(f64, &dyn CostFunction)>,
-    best: Option<Candidate>,
-    stop: budget::Stopped,
-    parameterization: Parameterization,
-) -> Result<ContactOutcome, ContactError> {
-    // No pair rows: built in time linear in N_t, only for the initial guess's state.
-    let settings = NlpSettings {
-        parameterization,
-        pairs: Some(Vec::new()),
-        ..NlpSettings::default()
-    };
-    let mut nlp = ContactNlp::new(problem, &settings, extra)?;
-    let c = match best {
-        Some(b) => b,
-        None => {
-            let x0 = nlp.initial_x().to_vec();
-            candidate_at(&mut nlp, problem, kin, &x0)?
-        }
-    };
-    let tol = problem.solver.tolerance;
-    let mut solution = ContactSolution::from_state(kin, &c.state);
-    solution.objective = c.objective;
-    solution.iterations = stop.iterations;
-    solution.max_violation = c.max_violation;
-    solution.residuals = Residuals::unknown(
-        "the solve was stopped while its NLP was built: the written point is the best one seen",
-    );
-    stopped_by(&mut solution, stop.cause, tol, true);
-    solution.seconds = stop.started.elapsed().as_secs_f64();
-    let (variables, constraints, jacobian_nonzeros) = sizes(&nlp);
-    Ok(ContactOutcome {
-        solution,
-        violations: c.violations,
-        parameterization,
-        // Ipopt did not run on the stopped round: the stop was requested.
-        ipopt_status: crate::nlp::IpoptStatus::UserRequestedStop,
-        variables,
-        constraints,
-        jacobian_nonzeros,
-        ipopt_seconds: 0.0,
-        callback_seconds: 0.0,
-        exact_hessian: false,
-        rounds: stop.rounds,
-        pairs: 0,
-        dropped_continuity: nlp.dropped_continuity_rows(),
-        reason: None,
-        best_feasible: true,
-    })
-}
-
-/// Variables, constraints and Jacobian non-zeros of an NLP.
-fn sizes(nlp: &ContactNlp<'_>) -> (usize, usize, usize) {
-    (
-        nlp.num_variables(),
-        nlp.num_constraints(),
-        nlp.jacobian_structure().len(),
-    )
-}
-
-/// The outcome of the chosen candidate.
-#[allow(clippy::too_many_arguments)]
-fn finish(
-    problem: &ContactProblem,
-    kin: &Kinematics,
-    c: Candidate,
-    residuals: Residuals,
-    result: &SolveResult,
-    iterations: usize,
-    rounds: usize,
-    pairs: usize,
-    dropped_continuity: usize,
-    exact_hessian: bool,
-    parameterization: Parameterization,
-    ipopt_seconds: f64,
-    callback_seconds: f64,
-    started: Instant,
-    reason: Option<String>,
-    best_feasible: bool,
-    sizes: (usize, usize, usize),
-) -> ContactOutcome {
-    let tol = problem.solver.tolerance;
-    let mut solution = ContactSolution::from_state(kin, &c.state);
-    solution.objective = c.objective;
-    solution.iterations = iterations;
-    solution.linear_solver = Some(result.linear_solver);
-    solution.max_violation = c.max_violation;
-    solution.residuals = residuals;
-    solution.parameterization = match parameterization {
-        Parameterization::Reduced => Some(UsedParameterization::Reduced),
-        Parameterization::Full | Parameterization::Auto => Some(UsedParameterization::Full),
-    };
-    // The one termination model: `solved` only at Ipopt's own converged iterate within
-    // tolerance; the best feasible point of another iterate is at most `feasible`.
-    solution.conclude(Termination::ipopt(result.ipopt_status), tol, best_feasible);
-    // The status stays the termination model's (an iteration cap is `not_converged`, only
-    // Ipopt's local infeasibility is `infeasible`); the continuity remark only adds to why.
-    if let Some(r) = &reason {
-        solution.reason = Some(match solution.reason.take() {
-            Some(why) => format!("{why}; {r}"),
-            None => r.clone(),
-        });
-    }
-    solution.seconds = started.elapsed().as_secs_f64();
-    ContactOutcome {
-        solution,
-        violations: c.violations,
-        parameterization,
-        ipopt_status: result.ipopt_status,
-        variables: sizes.0,
-        constraints: sizes.1,
-        jacobian_nonzeros: sizes.2,
-        ipopt_seconds,
-        callback_seconds,
-        exact_hessian,
-        rounds,
-        pairs,
-        dropped_continuity,
-        reason,
-        best_feasible,
     }
 }
