@@ -8,15 +8,16 @@
 //! leaves the coinciding start on one side and cannot cross back: on the pickups the steps
 //! that left backwards (rising slightly faster than the disk) stay at the following motion,
 //! the staircase of local optima whose `J_y` is a whole number of `0.03^2`. The relaxed
-//! optimum moves every step the way the cost wants before any such row is written; where it
-//! meets Eq. (2.2) too (pickups 1-3) the pair form only confirms it.
+//! optimum moves every step the way the cost wants before any such row is written. Where it
+//! also passes the exact check of Eq. (2.2) (pickups 1-3, jars 1-2) the solve ends there;
+//! otherwise it warm-starts the pair form (docs/contact-solver.md, "The pickup staircase and
+//! the relaxed first solve").
 //!
 //! Obstacle rows are chosen by constraint generation as in the rounds of the main loop: the
 //! pairs of [`crate::contact::pairs::select`] at the start, then the violated ones at each
 //! solve's point, object snapshots left out.
 
 use std::collections::HashSet;
-
 use std::time::Instant;
 
 use super::{candidate_at, finish, pairs_to_add, run_ipopt, sizes, Candidate, MAX_ROUNDS};
