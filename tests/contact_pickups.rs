@@ -76,10 +76,10 @@ fn the_pickups_end_solved_off_the_staircase() {
     );
 }
 
-/// A relaxed optimum that fails the exact check does not end the solve: the pair form goes on
-/// from it. Pickup 3 with the tolerance `1e-10`: its relaxed optimum (`J_s = 0`, the contact
-/// point fixed on the finger) lies `3.9e-10` inside other snapshots; the pair rounds then end
-/// `solved` (2026-12-17: 12 + 23 iterations, `J_s` 1.7e-9).
+/// A relaxed optimum that fails the exact check does not end the solve: the pair form runs
+/// from the initial guess. Pickup 3 with the tolerance `1e-10`: its relaxed optimum
+/// (`J_s = 0`, the contact point fixed on the finger) lies `3.9e-10` inside other snapshots;
+/// the pair rounds then end `solved` (2026-12-17: 12 + 89 iterations, `J_s` 1.2e-9).
 #[test]
 fn a_relaxed_optimum_that_penetrates_is_solved_on_by_the_pair_form() {
     let mut problem = load("pickup-3.toml");

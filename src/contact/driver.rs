@@ -6,7 +6,7 @@
 //!    a first solve in the union form with the soft-min SDF; its motion warm-starts the rest.
 //!    Otherwise, when the cost is of the motion alone, the relaxed solve ([`relaxed`]: no
 //!    object non-penetration rows); its optimum ends the solve when it passes the exact
-//!    check, else it warm-starts the rounds.
+//!    check, else the rounds start from the initial guess.
 //! 2. Rounds: solve with the current pairs (first those within [`pair_margin`] of the initial
 //!    guess); at the round's final point check every pair exactly (bounding circles first);
 //!    when a pair not among the rows is violated (or, for `J_d`, lower than its point's
@@ -260,7 +260,7 @@ pub(crate) fn solve_problem<'o>(
     let mut start_poses: Vec<crate::geometry::Pose> = Vec::new();
     let mut warm_x: Option<Vec<f64>> = None;
     let mut rounds = 0;
-    // 2. The relaxed first solve (`relaxed`): its optimum starts the rounds.
+    // 2. The relaxed first solve (`relaxed`): its optimum ends the solve when it is feasible.
     let relax = options.relaxed_first
         && smoothing.is_none()
         && !feasibility_only
@@ -284,7 +284,7 @@ pub(crate) fn solve_problem<'o>(
             &kin,
             &members,
             margin,
-            budget,
+            budget.min(relaxed::MAX_ITERATIONS),
             started,
             observer.as_deref_mut(),
         );
@@ -327,10 +327,10 @@ pub(crate) fn solve_problem<'o>(
         if let Some(outcome) = r.solved {
             return Ok(outcome);
         }
-        if let Some((poses, x)) = r.optimum {
-            current.solver.initial_guess = Some(poses);
-            warm_x = Some(x);
-        }
+        // A relaxed optimum that fails the exact check does not start the rounds: on the
+        // generated family (2026-12-17) the rounds from it took more iterations than from the
+        // initial guess (slide seed 6: 2203, interrupted, against 86), see
+        // docs/contact-solver.md. The rounds start from the guess as before.
     }
     loop {
         rounds += 1;

@@ -177,10 +177,10 @@ pub struct SolveOptions {
     /// motion. The reported solution, its status and `verify` always use the exact SDF; the
     /// iterations of both solves are summed. Default `None` (exact only).
     pub smoothed_first: Option<Smoothing>,
-    /// Start the pair form from the optimum of the relaxed problem without the object's
-    /// non-penetration rows, when the cost is of the motion alone (see
-    /// `contact::driver::relaxed`); a relaxed optimum that passes the exact check ends the
-    /// solve. Default `true`.
+    /// When the cost is of the motion alone, first solve the relaxed problem without the
+    /// object's non-penetration rows (see `contact::driver::relaxed`); a relaxed optimum that
+    /// passes the exact check ends the solve, otherwise the pair form runs from the initial
+    /// guess. Default `true`.
     pub relaxed_first: bool,
     /// Give Ipopt the exact Hessian of the Lagrangian where it is available (the full
     /// parameterization, built-in cost terms); `false` uses limited-memory quasi-Newton

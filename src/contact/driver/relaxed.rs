@@ -10,7 +10,7 @@
 //! the staircase of local optima whose `J_y` is a whole number of `0.03^2`. The relaxed
 //! optimum moves every step the way the cost wants before any such row is written. Where it
 //! also passes the exact check of Eq. (2.2) (pickups 1-3, jars 1-2) the solve ends there;
-//! otherwise it warm-starts the pair form (docs/contact-solver.md, "The pickup staircase and
+//! otherwise the pair form starts from the initial guess as before (docs/contact-solver.md, "The pickup staircase and
 //! the relaxed first solve").
 //!
 //! Obstacle rows are chosen by constraint generation as in the rounds of the main loop: the
@@ -31,13 +31,16 @@ use crate::geometry::Pose;
 use crate::nlp::residuals::Multipliers;
 use crate::nlp::{Observer, Residuals, Status};
 
+/// The most iterations of all relaxed solves together: a relaxed optimum that ends the solve
+/// takes 5-19 on the examples, but on the generated family (2026-12-17) the relaxed solve of
+/// slide seed 6 took about 1 900 before the pair form solved it from the guess in 86.
+pub(super) const MAX_ITERATIONS: usize = 100;
+
 /// What the relaxed solve leaves for the main loop.
 pub(super) struct Relaxed {
     /// The start of the relaxed solve: the projected initial guess (what the first round
     /// would have started from, kept for the narrowed restart).
     pub start_poses: Vec<Pose>,
-    /// The relaxed optimum's poses and variables, when the last relaxed solve converged.
-    pub optimum: Option<(Vec<Pose>, Vec<f64>)>,
     /// Every point checked exactly (the start and each solve's final point).
     pub candidates: Vec<Candidate>,
     /// Ipopt iterations, wall seconds and callback seconds of all relaxed solves.
@@ -88,7 +91,6 @@ pub(super) fn solve<'o>(
     let start_poses = start.state.poses.clone();
     let mut out = Relaxed {
         start_poses,
-        optimum: None,
         candidates: vec![start],
         iterations: 0,
         seconds: 0.0,
@@ -191,7 +193,6 @@ pub(super) fn solve<'o>(
                 )
             })
             .flatten();
-        out.optimum = converged.then(|| (c.state.poses.clone(), result.x.clone()));
         out.candidates.push(c);
         match add {
             Some(more) if out.iterations < budget => {
