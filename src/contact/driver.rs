@@ -318,6 +318,7 @@ pub(crate) fn solve_problem<'o>(
             pairs: Some(Vec::new()),
             exact_hessian: options.exact_hessian,
             union_form: false,
+            edge_lines: false,
             stop: options.stop.clone(),
         };
         let r = relaxed::solve(
