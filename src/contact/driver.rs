@@ -286,13 +286,20 @@ pub(crate) fn solve_problem<'o>(
         if rounds == 1 {
             start_poses = start.state.poses.clone();
         }
+        // With a constant cost (Eq. 2.3a) a start that passes the exact check is optimal:
+        // Ipopt is asked for no iteration (its barrier centering would only move the point).
+        let start_met = feasibility_only && rounds == 1 && start.max_violation <= tol;
         consider(&mut best, start);
         let result = run_ipopt(
             &mut nlp,
             problem,
             options,
             feasibility_only,
-            budget.saturating_sub(used),
+            if start_met {
+                0
+            } else {
+                budget.saturating_sub(used)
+            },
             observer.as_deref_mut(),
         )?;
         used += result.iterations;
@@ -307,7 +314,8 @@ pub(crate) fn solve_problem<'o>(
         // With a constant cost (Eq. 2.3a) every feasible point is optimal, so Ipopt's
         // acceptable stop at a point that passes the exact check is a converged solve.
         let feasibility_met = feasibility_only
-            && result.ipopt_status == crate::nlp::IpoptStatus::SolvedToAcceptableLevel
+            && (start_met
+                || result.ipopt_status == crate::nlp::IpoptStatus::SolvedToAcceptableLevel)
             && last.max_violation <= tol;
         let converged_here =
             (result.status == Status::Solved || feasibility_met) && last.max_violation <= tol;
