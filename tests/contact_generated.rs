@@ -153,31 +153,32 @@ fn assert_family_solves_but(family: Family, known: &[u64]) {
 fn translate_xy_solves() {
     // Seed 0 (proximity) ends `feasible` since the problems are solved in internal units
     // (contact::scale, 2026-12-16): Ipopt stops at the acceptable level after 51 iterations
-    // at a point that verifies to 7e-12, where before it converged. Open (issue #11); every
-    // other seed must still end `solved`.
+    // at a point that verifies to 7e-12, where before it converged (again on 2026-12-17; the
+    // same case read back from its file, whose tangents differ by a rounding, ends `solved`
+    // after 34). Open (issue #11); every other seed must still end `solved`.
     assert_family_solves_but(Family::TranslateXy, &[0]);
 }
 
 #[test]
-#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31) ends not_converged after 6000 iterations (41 s CPU), violation 1.2e-4; on 2026-12-16 the sample did not finish within 400 s wall (loaded machine)"]
+#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31, 1800+ pair rows at coinciding snapshots) is still running after 86 iterations and 20 s CPU; seed 1 (motion) ends feasible (acceptable level) after 1645 iterations, 4.7 s CPU (2026-12-17)"]
 fn follow_xyt_solves() {
     assert_family_solves(Family::FollowXyt);
 }
 
 #[test]
-#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, constant cost, 2 obstacles) ends not_converged after 3000 iterations (31 s CPU), verify max violation 0.156 (2026-12-16)"]
+#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, constant cost, 2 obstacles) starts at violation 0.32, every pair round ends at a local infeasibility, then not_converged after 3000 iterations, violation 0.27; seed 1 (motion) ends feasible after 2164 iterations (2026-12-17)"]
 fn roll_solves() {
     assert_family_solves(Family::Roll);
 }
 
 #[test]
-#[ignore = "issue #11: slide seed 4 (no cost, rates, obstacles) ends not_converged after 3000 iterations (19 s CPU), violation 0.115; seed 2 ends feasible (acceptable level) after 998 iterations (2026-12-16)"]
+#[ignore = "issue #11: slide seed 4 (no cost, rates, 2 obstacles) ends not_converged after 3000 iterations (12 s CPU), violation 1.9e-3; seeds 0-3 solve (2026-12-17)"]
 fn slide_solves() {
     assert_family_solves(Family::Slide);
 }
 
 #[test]
-#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) ends not_converged after 6000 iterations (101 s wall, loaded machine), violation 8.0e-4; on 2026-12-16 the sample did not finish within 400 s wall (loaded machine)"]
+#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) is at violation 67 after 1216 iterations and 20 s CPU; seeds 0, 2-4 solve (2026-12-17)"]
 fn rock_solves() {
     assert_family_solves(Family::Rock);
 }
@@ -187,8 +188,9 @@ fn pivot_over_solves() {
     assert_family_solves(Family::PivotOver);
 }
 
+/// Seed 0 (proximity) is the slow one: 14 iterations, 8.5 s CPU (2026-12-17), nearly all in
+/// the first round's 1679 pair rows at coinciding snapshots.
 #[test]
-#[ignore = "issue #11: every sample case ends solved and verifies (the redundant continuity rows are left out), but the five take 41 s wall on a quiet machine: over the suite's time budget"]
 fn translate_over_solves() {
     assert_family_solves(Family::TranslateOver);
 }
