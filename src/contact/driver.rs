@@ -290,7 +290,13 @@ pub(crate) fn solve_problem<'o>(
         }
         // With a constant cost (Eq. 2.3a) a start that passes the exact check is optimal:
         // Ipopt is asked for no iteration (its barrier centering would only move the point).
-        let start_met = feasibility_only && rounds == 1 && start.max_violation <= tol;
+        // Not when the caller set Ipopt options: those ask for Ipopt's run and its checks
+        // of them (an unknown linear solver must still fail).
+        let start_met = feasibility_only
+            && rounds == 1
+            && start.max_violation <= tol
+            && options.ipopt.is_empty()
+            && options.ipopt_option_file.is_none();
         consider(&mut best, start);
         let result = run_ipopt(
             &mut nlp,
