@@ -253,8 +253,6 @@ pub(crate) fn solve_problem<'o>(
     let mut start_poses: Vec<crate::geometry::Pose> = Vec::new();
     let mut warm_x: Option<Vec<f64>> = None;
     let mut rounds = 0;
-    // The first round's pair rows, to recognize a narrowed restart that would repeat it.
-    let mut first_rows: HashSet<Pair> = HashSet::new();
     loop {
         rounds += 1;
         let settings = NlpSettings {
@@ -339,9 +337,6 @@ pub(crate) fn solve_problem<'o>(
             })
             .collect();
         let n_pairs = rows.len();
-        if rounds == 1 {
-            first_rows = rows.clone();
-        }
         let cause = options.stop.cause();
         let stopped = matches!(result.status, Status::Interrupted | Status::TimeLimit)
             || cause.is_some()
@@ -380,22 +375,12 @@ pub(crate) fn solve_problem<'o>(
             // a tenth of the margin (fewer rows; constraint generation adds what is needed).
             narrowed = true;
             margin *= 0.1;
-            let narrower = select_pairs(&kin, &members, &start_poses, margin, &options.stop)?;
-            // Where every pair is at phi = 0 (the effector following the object: all
-            // snapshots coincide), the narrower margin selects the first round's rows again,
-            // and the restart would repeat that round exactly: go on to the union form.
-            let repeats = narrower.len() == first_rows.len()
-                && narrower.iter().all(|p| first_rows.contains(p));
-            if repeats && budget::check_union(problem, &options.limits).is_ok() {
-                union_form = true;
-            } else {
-                pair_rows = Some(
-                    narrower
-                        .iter()
-                        .map(|p| (p.k as usize, p.i as usize, p.m as usize))
-                        .collect(),
-                );
-            }
+            pair_rows = Some(
+                select_pairs(&kin, &members, &start_poses, margin, &options.stop)?
+                    .iter()
+                    .map(|p| (p.k as usize, p.i as usize, p.m as usize))
+                    .collect(),
+            );
             current = problem.clone();
             consider(&mut best, last);
             continue;
