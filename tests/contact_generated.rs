@@ -188,8 +188,8 @@ fn pivot_over_solves() {
     assert_family_solves(Family::PivotOver);
 }
 
-/// Seed 0 (proximity) is the slow one: 14 iterations, 8.5 s CPU (2026-12-17), nearly all in
-/// the first round's 1679 pair rows at coinciding snapshots.
+/// Seed 0 (proximity) is the slow one: 28 iterations, 16 s CPU (2026-12-17), nearly all in
+/// two identical rounds of 1679 pair rows at coinciding snapshots.
 #[test]
 fn translate_over_solves() {
     assert_family_solves(Family::TranslateOver);
