@@ -3,9 +3,9 @@
 //! gives `time_limit`, and SIGKILL never leaves a partial solution.json nor an earlier
 //! problem's solution beside the new problem.
 //!
-//! The long solve is problems/square-slide.toml (N_t = 20): it does not converge within its
-//! 3000 iterations (about 30 s in release, minutes in debug), so it is still running when the
-//! signal comes. Signals are sent with `kill(1)`, so no extra crate is needed.
+//! The long solve is tests/data/square-slide-100.toml, the square slide with N_t = 100: it runs
+//! for tens of seconds in release, so it is still running when the signal comes (the N_t = 20
+//! example now solves in about 50 iterations and a fraction of a second). Signals are sent with `kill(1)`, so no extra crate is needed.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -82,12 +82,12 @@ fn read_solution(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}\n{text}", path.display()))
 }
 
-/// Checks the contract's shape of a contact solution with N_t = 20, N_c = 2.
+/// Checks the contract's shape of a contact solution with N_t = 100, N_c = 2.
 fn check_square_slide_solution(v: &serde_json::Value, status: &str) {
     assert_eq!(v["kind"], "contact", "{v}");
     assert_eq!(v["status"], status, "{v}");
     let effector = v["effector"].as_array().unwrap();
-    assert_eq!(effector.len(), 21, "{v}");
+    assert_eq!(effector.len(), 101, "{v}");
     for pose in effector {
         let pose = pose.as_array().unwrap();
         assert_eq!(pose.len(), 3);
@@ -95,16 +95,16 @@ fn check_square_slide_solution(v: &serde_json::Value, status: &str) {
     }
     let s = v["path_length"].as_array().unwrap();
     assert_eq!(s.len(), 2);
-    assert!(s.iter().all(|c| c.as_array().unwrap().len() == 20));
+    assert!(s.iter().all(|c| c.as_array().unwrap().len() == 100));
     let surfaces = v["surfaces"].as_array().unwrap();
     assert_eq!(surfaces.len(), 2);
-    assert!(surfaces.iter().all(|c| c.as_array().unwrap().len() == 21));
+    assert!(surfaces.iter().all(|c| c.as_array().unwrap().len() == 101));
     assert!(v["max_violation"].as_f64().unwrap().is_finite(), "{v}");
     assert!(v["iterations"].as_u64().is_some(), "{v}");
     assert!(v["objective"].as_f64().unwrap().is_finite(), "{v}");
 }
 
-const SLOW: &str = "problems/square-slide.toml";
+const SLOW: &str = "tests/data/square-slide-100.toml";
 
 #[test]
 fn sigint_stops_the_solve_with_status_interrupted() {
@@ -136,14 +136,14 @@ fn sigint_in_a_batch_stops_the_batch() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for(&out.join("square-slide").join("problem.toml"), &mut child);
+    wait_for(&out.join("square-slide-100").join("problem.toml"), &mut child);
     std::thread::sleep(Duration::from_millis(500));
     signal(&child, "-INT");
     let status = wait(&mut child);
     let err = stderr_of(&mut child);
     assert_eq!(status.code(), Some(3), "{err}");
     check_square_slide_solution(
-        &read_solution(&out.join("square-slide").join("solution.json")),
+        &read_solution(&out.join("square-slide-100").join("solution.json")),
         "interrupted",
     );
     assert!(!out.join("cam").join("solution.json").exists());
