@@ -136,7 +136,10 @@ fn sigint_in_a_batch_stops_the_batch() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for(&out.join("square-slide-100").join("problem.toml"), &mut child);
+    wait_for(
+        &out.join("square-slide-100").join("problem.toml"),
+        &mut child,
+    );
     std::thread::sleep(Duration::from_millis(500));
     signal(&child, "-INT");
     let status = wait(&mut child);
