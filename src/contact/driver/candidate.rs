@@ -1,0 +1,123 @@
+//! The points the solve loop evaluates: one Ipopt run of a round's NLP ([`run_ipopt`]) and
+//! the exact check of a point ([`candidate_at`], [`candidate_until`]) that makes it a
+//! [`Candidate`] to report.
+
+use crate::contact::budget;
+use crate::contact::exact::{exact_check, exact_check_stopping};
+use crate::contact::kinematics::Kinematics;
+use crate::contact::layout::State;
+use crate::contact::nlp::ContactNlp;
+use crate::contact::problem::ContactProblem;
+use crate::contact::{ContactError, SolveOptions};
+use crate::nlp::{Observer, OptionValue, SolveResult, SolverOptions};
+
+/// A candidate point to report.
+pub(in crate::contact) struct Candidate {
+    pub(in crate::contact) state: State,
+    pub(in crate::contact) objective: f64,
+    pub(in crate::contact) max_violation: f64,
+    pub(in crate::contact) violations: crate::contact::constraints::Violations,
+}
+
+/// One Ipopt solve of `nlp` with the problem's tolerance and the remaining iteration budget.
+pub(in crate::contact) fn run_ipopt<'o>(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    feasibility_only: bool,
+    budget: usize,
+    observer: Option<&mut (dyn Observer + 'o)>,
+) -> Result<SolveResult, ContactError> {
+    let observer = observer.map(|o| o as &mut dyn Observer);
+    let tol = problem.solver.tolerance;
+    // Ipopt's `tol` bounds the scaled optimality error; the contract's max_violation is
+    // unscaled, so the constraint tolerance is set to the same value, and inequality bounds
+    // are not relaxed (a relaxed bound would let phi end slightly negative).
+    let mut opts = SolverOptions::default()
+        .max_iterations(budget)
+        .tolerance(tol)
+        .number("constr_viol_tol", tol)
+        .number("bound_relax_factor", 0.0)
+        .string("mu_strategy", "adaptive")
+        .verbose(options.verbose);
+    if let Some(a) = options.acceptance {
+        // With a constant cost every feasible point is optimal: complementarity is
+        // irrelevant and the solve may stop at the first feasible iterate.
+        let compl = if feasibility_only {
+            1e20
+        } else {
+            a.complementarity
+        };
+        opts = opts
+            .number("acceptable_tol", 1e20)
+            .number("acceptable_dual_inf_tol", 1e20)
+            .number("acceptable_constr_viol_tol", tol)
+            .number("acceptable_compl_inf_tol", compl)
+            .number("acceptable_obj_change_tol", a.objective_change)
+            .integer(
+                "acceptable_iter",
+                i32::try_from(a.iterations).unwrap_or(i32::MAX),
+            );
+    }
+    for (name, value) in &options.ipopt {
+        opts = match value {
+            OptionValue::Str(s) => opts.string(name, s),
+            OptionValue::Num(v) => opts.number(name, *v),
+            OptionValue::Int(v) => opts.integer(name, *v),
+        };
+    }
+    if let Some(path) = &options.ipopt_option_file {
+        opts = opts.option_file(path);
+    }
+    // The stop flag and deadline also act before the first iteration and inside a line search.
+    let stop = options.stop.clone();
+    opts = opts.stop_when(move || stop.cause().is_some());
+    Ok(crate::nlp::Solver::new(opts).solve(nlp, observer)?)
+}
+
+/// Evaluates `nlp` at `x` (or, if that fails, its start) and checks the state exactly.
+pub(in crate::contact) fn candidate_at(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    x: &[f64],
+) -> Result<Candidate, ContactError> {
+    if nlp.evaluate(x).is_err() {
+        let x0 = nlp.initial_x().to_vec();
+        nlp.evaluate(&x0).map_err(|e| {
+            ContactError::Layout(crate::contact::layout::LayoutError::Propagation {
+                step: 0,
+                reason: e.reason,
+            })
+        })?;
+    }
+    let exact = exact_check(problem, kin, nlp.state());
+    Ok(Candidate {
+        state: nlp.state().clone(),
+        objective: nlp.cost_at(Some(&exact.phi)),
+        max_violation: exact.violations.max(),
+        violations: exact.violations,
+    })
+}
+
+/// [`candidate_at`], with the exact check polling `stop`
+/// ([`crate::contact::exact::exact_check_stopping`]): `None` when a stop cut it short.
+pub(super) fn candidate_until(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    x: &[f64],
+    stop: &budget::StopCheck,
+) -> Result<Option<Candidate>, ContactError> {
+    if nlp.evaluate(x).is_err() {
+        return candidate_at(nlp, problem, kin, x).map(Some);
+    }
+    Ok(
+        exact_check_stopping(problem, kin, nlp.state(), stop).map(|exact| Candidate {
+            state: nlp.state().clone(),
+            objective: nlp.cost_at(Some(&exact.phi)),
+            max_violation: exact.violations.max(),
+            violations: exact.violations,
+        }),
+    )
+}
