@@ -59,22 +59,42 @@ thread_local! {
 /// Runs `f` with `dense_max` in place of [`DENSE_MAX_ROWS`] for the analyses this thread
 /// makes (the tests use it to force either path).
 pub fn with_dense_max<R>(dense_max: usize, f: impl FnOnce() -> R) -> R {
-    let before = DENSE_MAX.with(|c| c.replace(Some(dense_max)));
+    with_override(&DENSE_MAX, dense_max, f)
+}
+
+/// Runs `f` with `value` in `cell`, this thread's override of a tuning parameter, and puts
+/// the previous override back afterwards.
+pub(super) fn with_override<T: Copy + 'static, R>(
+    cell: &'static std::thread::LocalKey<Cell<Option<T>>>,
+    value: T,
+    f: impl FnOnce() -> R,
+) -> R {
+    let before = cell.with(|c| c.replace(Some(value)));
     let out = f();
-    DENSE_MAX.with(|c| c.set(before));
+    cell.with(|c| c.set(before));
     out
+}
+
+/// A tuning parameter in force: this thread's override in `cell`, else the environment
+/// variable `var` when it parses (read at each call, for measurements), else `default`.
+pub(super) fn parameter<T: Copy + std::str::FromStr + 'static>(
+    cell: &'static std::thread::LocalKey<Cell<Option<T>>>,
+    var: &str,
+    default: T,
+) -> T {
+    cell.with(Cell::get).unwrap_or_else(|| {
+        std::env::var(var)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    })
 }
 
 /// The size threshold in force: [`with_dense_max`]'s, else the environment variable
 /// `EFFOPT_LDL_DENSE_MAX` (for measuring both paths in a process that loads the library),
 /// else [`DENSE_MAX_ROWS`].
 fn dense_max() -> usize {
-    DENSE_MAX.with(Cell::get).unwrap_or_else(|| {
-        std::env::var("EFFOPT_LDL_DENSE_MAX")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(DENSE_MAX_ROWS)
-    })
+    parameter(&DENSE_MAX, "EFFOPT_LDL_DENSE_MAX", DENSE_MAX_ROWS)
 }
 
 /// Integer type of the Fortran interface (`ipfint`, a C `int` in Debian's build).

@@ -4,7 +4,7 @@
 use std::cell::Cell;
 use std::slice;
 
-use super::{to_int, valid_order, Int, BAD_HANDLE, HEADER, MAGIC_SPARSE};
+use super::{parameter, to_int, valid_order, with_override, Int, BAD_HANDLE, HEADER, MAGIC_SPARSE};
 use crate::sparse::{self, ordering};
 
 /// `IKEEP(1,3)` of the sparse path when the order is AMD's of the pattern, to be replaced at
@@ -22,31 +22,20 @@ thread_local! {
 /// Runs `f` with `nemin` in place of [`sparse::NEMIN`] for the analyses this thread makes (the
 /// tests compare amalgamated and fundamental supernodes).
 pub fn with_nemin<R>(nemin: usize, f: impl FnOnce() -> R) -> R {
-    let before = NEMIN.with(|c| c.replace(Some(nemin)));
-    let out = f();
-    NEMIN.with(|c| c.set(before));
-    out
+    with_override(&NEMIN, nemin, f)
 }
 
 /// The amalgamation parameter in force: [`with_nemin`]'s, else the environment variable
 /// `EFFOPT_LDL_NEMIN` (read at each analysis, for measurements; 1 keeps the fundamental
 /// supernodes), else [`sparse::NEMIN`].
 fn nemin() -> usize {
-    NEMIN.with(Cell::get).unwrap_or_else(|| {
-        std::env::var("EFFOPT_LDL_NEMIN")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(sparse::NEMIN)
-    })
+    parameter(&NEMIN, "EFFOPT_LDL_NEMIN", sparse::NEMIN)
 }
 
 /// Runs `f` with the order from the values on (`true`) or off for the analyses this thread
 /// makes, whatever `EFFOPT_LDL_MATCHING` says (the tests compare both orders).
 pub fn with_matching<R>(on: bool, f: impl FnOnce() -> R) -> R {
-    let before = MATCHING.with(|c| c.replace(Some(on)));
-    let out = f();
-    MATCHING.with(|c| c.set(before));
-    out
+    with_override(&MATCHING, on, f)
 }
 
 /// Whether the analysis leaves the order to [`refine_order`]: [`with_matching`]'s choice, else
