@@ -530,4 +530,15 @@ fn an_impossible_grasp_says_no_orientation_can_be_feasible() {
         ),
         "{err}"
     );
+    // The file says why there is no design, too.
+    let text = std::fs::read_to_string(dir.path().join("out").join("solution.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["solutions"].as_array().map(Vec::len), Some(0), "{v}");
+    let failed = v["failed"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no reason: {v}"));
+    assert!(
+        failed.starts_with("run ") && failed.contains("no orientation can be feasible"),
+        "{failed}"
+    );
 }

@@ -26,6 +26,11 @@ pub struct GraspSolution {
     /// the program chooses admits no stable grasp, [`crate::grasp::auto`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub infeasible: Option<String>,
+    /// Set when no design exists because every run done failed (a start, the NLP or the
+    /// exact check) and the problem is not known to be infeasible: the first kept failed
+    /// run's reason, as `run N: why`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed: Option<String>,
     /// The kept designs, best first: usable (`solved`, `feasible`) and complete designs, then
     /// usable designs without jaws, then the rest; each class by cost. Design `N` (from 1) is
     /// `grasp-N.svg` and `effopt export --rank N`.
@@ -139,6 +144,7 @@ impl GraspSolution {
             seconds,
             stopped: None,
             infeasible: None,
+            failed: None,
             solutions,
         }
     }

@@ -384,6 +384,12 @@ pub fn select_merged(shard: &ShardOutcomes) -> GraspSolution {
             .iter()
             .find(|o| o.status == Status::Infeasible)
             .and_then(|o| o.failure.clone());
+        if solution.infeasible.is_none() {
+            solution.failed = shard
+                .kept
+                .iter()
+                .find_map(|o| o.failure.as_ref().map(|f| format!("run {}: {f}", o.run)));
+        }
     }
     solution
 }
