@@ -265,15 +265,13 @@ pub fn orientation_diagnosis(
              contacts' friction cones (mu = {mu})"
         );
     }
-    // The least push along `d` a contact can exert, per unit normal force: `n.d - mu |t.d|`.
-    // Positive for every contact: each cone lies in the open half-plane `f.d > 0`.
+    // Every contact's cone lies in the open half-plane `f.d > 0` when none can push along
+    // `-d`: the least push along `d`, `n.d - mu |t.d|`, is `-reach(n, -d)`.
     let one_side = |phi: f64| {
         let d = nalgebra::Vector2::new(phi.cos(), phi.sin());
-        o.contacts.iter().all(|c| {
-            let n = o.inward_normal(c.edge);
-            let tangent = nalgebra::Vector2::new(-n.y, n.x);
-            n.dot(&d) - mu * tangent.dot(&d).abs() > 1e-12
-        })
+        o.contacts
+            .iter()
+            .all(|c| reach(o.inward_normal(c.edge), -d) < -1e-12)
     };
     if no_force {
         if let Some(phi) = (0..8 * SWEEP).map(fine).find(|&phi| one_side(phi)) {
