@@ -190,7 +190,9 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
                 let mut m = super::verify::contact_number_mismatches(p, s, &v);
                 // The written surface points are this problem's contact points seen from
                 // the written poses, or the solution is of another object.
-                if v.surfaces.is_nan() || v.surfaces > p.solver.tolerance {
+                // A length: the tolerance times the characteristic length.
+                let tol = effopt::contact::scale::ContactScale::tolerance(p);
+                if v.surfaces.is_nan() || v.surfaces > tol {
                     m.push(format!(
                         "its surface points are up to {:.3e} away from this problem's contact points",
                         v.surfaces
@@ -484,7 +486,7 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
             eprintln!("error: {e}");
             return Outcome::Error;
         }
-        println!("{}: {report}", path.display());
+        outln!("{}: {report}", path.display());
         if !passed {
             outcome = Outcome::NoSolution;
         }

@@ -8,6 +8,7 @@
 
 use std::path::PathBuf;
 
+use effopt::contact::scale::ContactScale;
 use effopt::contact::solution::ContactSolution;
 use effopt::contact::verify::verify;
 use effopt::grasp::nlp::GraspSettings;
@@ -39,7 +40,7 @@ pub struct Args {
 
 /// Prints `value` as one line of JSON on stdout.
 fn print_json(value: &Value) {
-    println!("{value}");
+    outln!("{value}");
 }
 
 /// The numbers of a contact solution (`max_violation`, `objective`) that its recomputation `v`
@@ -49,7 +50,11 @@ pub(super) fn contact_number_mismatches(
     solution: &ContactSolution,
     v: &effopt::contact::verify::Verification,
 ) -> Vec<String> {
-    let tol = problem.solver.tolerance;
+    // In the file's units (`contact::scale`): a length, `tolerance * l`, for `max_violation`,
+    // and the objective's floor `tolerance * S` per contact row, `S` the objective scale (the
+    // largest `w l^p`), so that a copy of the problem in other units compares alike.
+    let scale = ContactScale::of(problem);
+    let tol = problem.solver.tolerance * scale.length;
     let mut mismatches = Vec::new();
     // The written max_violation is the contract's (continuity, -phi, rates); the largest
     // family row also counts the consistency checks.
@@ -61,7 +66,9 @@ pub(super) fn contact_number_mismatches(
         ));
     }
     let objective_tol = 1e-6 * solution.objective.abs().max(v.objective.abs())
-        + tol * (problem.steps.len() * problem.num_contacts()) as f64;
+        + problem.solver.tolerance
+            * scale.objective
+            * (problem.steps.len() * problem.num_contacts()) as f64;
     if !(solution.objective.is_finite()
         && (solution.objective - v.objective).abs() <= objective_tol)
     {
@@ -99,7 +106,7 @@ pub fn run(args: &Args) -> Outcome {
                 }
             };
             // A length: the tolerance times the characteristic length (`contact::scale`).
-            let tol = effopt::contact::scale::ContactScale::tolerance(&problem);
+            let tol = ContactScale::tolerance(&problem);
             let rows = [
                 ("continuity (2.1)", v.continuity),
                 ("non-penetration (2.2)", v.non_penetration),
@@ -140,27 +147,31 @@ pub fn run(args: &Args) -> Outcome {
                 }));
             } else {
                 for (name, value) in rows {
-                    println!(
+                    outln!(
                         "{name:<24} {value:>10.3e}  {}",
                         if value <= tol { "ok" } else { "VIOLATED" }
                     );
                 }
-                println!(
+                outln!(
                     "{:<24} {:>10.3e}  {}  (largest row; tolerance {tol:.1e})",
                     "largest violation",
                     v.largest(),
                     if passed { "ok" } else { "VIOLATED" }
                 );
-                println!(
+                outln!(
                     "{:<24} {:>10.3e}  (written {:.3e})",
-                    "max_violation", recomputed, solution.max_violation
+                    "max_violation",
+                    recomputed,
+                    solution.max_violation
                 );
-                println!(
+                outln!(
                     "{:<24} {:>10.3e}  (written {:.3e})",
-                    "objective", v.objective, solution.objective
+                    "objective",
+                    v.objective,
+                    solution.objective
                 );
                 for m in &mismatches {
-                    println!("MISMATCH: {m}");
+                    outln!("MISMATCH: {m}");
                 }
             }
             if passed && mismatches.is_empty() {
@@ -202,7 +213,7 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path, as_json
                 "reason": "no gripper to verify: every run failed",
             }));
         } else {
-            println!("no gripper to verify: every run failed");
+            outln!("no gripper to verify: every run failed");
         }
         return Outcome::NoSolution;
     }
@@ -265,7 +276,7 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path, as_json
             }));
             continue;
         }
-        println!(
+        outln!(
             "gripper {} (run {}, {}{}): {} (largest violation {:.3e}, tolerance {:.1e}; lengths in units of {:.6e})",
             rank + 1,
             s.run,
@@ -278,7 +289,7 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path, as_json
         );
         for (name, family) in families {
             if let Some(f) = family {
-                println!(
+                outln!(
                     "  {name:<26} {:>10.3e}  {}{}",
                     f.violation,
                     if f.passed { "ok" } else { "VIOLATED" },
@@ -291,16 +302,16 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path, as_json
             }
         }
         if s.jaws.is_none() {
-            println!(
+            outln!(
                 "  no jaw polygons: {}",
                 s.reason.as_deref().unwrap_or("none written")
             );
         }
         for e in &v.errors {
-            println!("  error: {e}");
+            outln!("  error: {e}");
         }
         for m in &check.mismatches {
-            println!("  MISMATCH: {m}");
+            outln!("  MISMATCH: {m}");
         }
     }
     if as_json {
