@@ -1,0 +1,223 @@
+//! What a new user met with problems of their own: `verify` and `render` of a solution in
+//! millimetres (the tolerances are lengths, `tolerance * l`, not the relative tolerance), a
+//! closed stdout (`effopt verify ... | head`), the message of an auto contact count out of
+//! range, and a JSON file with a trailing comma.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn effopt() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_effopt"))
+}
+
+fn run(cmd: &mut Command) -> Output {
+    cmd.output().expect("effopt runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("effopt-newuser-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A hexagon of radius `1000 a` tipped over a vertex by a pusher (dofs x, theta) at the
+/// pivot: in millimetres for `a = 1`, in metres for `a = 0.001`.
+fn hexagon_tip(dir: &Path, name: &str, a: f64) -> PathBuf {
+    let path = dir.join(format!("{name}.toml"));
+    let l = |v: f64| format!("{:?}", v * a);
+    std::fs::write(
+        &path,
+        format!(
+            r#"kind = "contact"
+[effector]
+dofs = ["x", "theta"]
+start = [{p}, 0.0, 0.0]
+max_speed = {speed}
+max_turn_rate = 0.1
+[object]
+polygon = {{ regular = 6, radius = {r}, rotation = -1.0471975511965976, center = [0.0, {cy}] }}
+[motion]
+steps = 12
+rotate = {{ pivot = [{p}, 0.0], angle = -1.0471975511965976 }}
+[[contacts]]
+edge = 3
+t = 0.5
+[[obstacles]]
+polygon = [[{lo}, {lo2}], [{hi}, {lo2}], [{hi}, 0.0], [{lo}, 0.0]]
+[[cost]]
+term = "path_length"
+"#,
+            p = l(500.0),
+            speed = l(100.0),
+            r = l(1000.0),
+            cy = l(866.0254037844386),
+            lo = l(-5000.0),
+            lo2 = l(-2000.0),
+            hi = l(5000.0),
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn solve(problem: &Path, out: &Path) {
+    let o = run(effopt()
+        .args(["solve", "--quiet", "--no-figures", "--out"])
+        .arg(out)
+        .arg(problem));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+fn verify_json(problem: &Path, solution: &Path) -> (Option<i32>, serde_json::Value) {
+    let o = run(effopt()
+        .args(["verify", "--json"])
+        .arg(problem)
+        .arg(solution));
+    let v = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    (o.status.code(), v)
+}
+
+/// `solution` with its `max_violation` set to `value` and every surface point moved by
+/// `shift` along x, written to `to`.
+fn edited(solution: &Path, to: &Path, value: f64, shift: f64) {
+    let mut s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(solution).unwrap()).unwrap();
+    s["max_violation"] = value.into();
+    for contact in s["surfaces"].as_array_mut().unwrap() {
+        for p in contact.as_array_mut().unwrap() {
+            p[0] = (p[0].as_f64().unwrap() + shift).into();
+        }
+    }
+    std::fs::write(to, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+}
+
+#[test]
+fn a_millimetre_solution_is_compared_within_the_tolerance_times_its_length() {
+    let dir = scratch("mm");
+    let mm = hexagon_tip(&dir, "tip-mm", 1.0);
+    let out = dir.join("out");
+    solve(&mm, &out);
+    let written = out.join("solution.json");
+    let (code, v) = verify_json(&mm, &written);
+    assert_eq!(code, Some(0), "{v}");
+    let tol = v["tolerance"].as_f64().unwrap();
+    // The object's radius is 1000: the tolerance is a length, 1e-8 x 1000.
+    assert!((tol - 1e-5).abs() < 1e-12, "{tol}");
+    let recomputed = v["max_violation"]["recomputed"].as_f64().unwrap();
+
+    // Within the tolerance (but far above the relative 1e-8): verify and render accept it.
+    let near = dir.join("near.json");
+    edited(&written, &near, recomputed + 0.4 * tol, 0.4 * tol);
+    let (code, v) = verify_json(&mm, &near);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["mismatches"].as_array().unwrap().len(), 0, "{v}");
+    let o = run(effopt()
+        .arg("render")
+        .arg(&mm)
+        .arg(&near)
+        .arg("--out")
+        .arg(dir.join("figs")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+
+    // Beyond it: a mismatch, and render refuses.
+    let far = dir.join("far.json");
+    edited(&written, &far, recomputed + 3.0 * tol, 3.0 * tol);
+    let (code, v) = verify_json(&mm, &far);
+    assert_eq!(code, Some(3), "{v}");
+    assert!(v["mismatches"][0]
+        .as_str()
+        .unwrap()
+        .starts_with("max_violation"));
+    let o = run(effopt()
+        .arg("render")
+        .arg(&mm)
+        .arg(&far)
+        .arg("--out")
+        .arg(dir.join("figs2")));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("surface points"));
+
+    // The same problem in metres verifies too, with the design / 1000.
+    let m = hexagon_tip(&dir, "tip-m", 0.001);
+    let out_m = dir.join("out-m");
+    solve(&m, &out_m);
+    let (code, v) = verify_json(&m, &out_m.join("solution.json"));
+    assert_eq!(code, Some(0), "{v}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_closed_stdout_is_an_error_message_and_status_1_not_a_panic() {
+    let dir = scratch("pipe");
+    let mm = hexagon_tip(&dir, "tip", 1.0);
+    let out = dir.join("out");
+    solve(&mm, &out);
+    let mut child = effopt()
+        .arg("verify")
+        .arg(&mm)
+        .arg(out.join("solution.json"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader leaves before reading a byte.
+    drop(child.stdout.take());
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(
+        stderr.matches("error: cannot write to stdout").count(),
+        1,
+        "{stderr}"
+    );
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_auto_contact_count_out_of_range_reads_as_a_sentence() {
+    let dir = scratch("auto");
+    let path = dir.join("g.toml");
+    std::fs::write(
+        &path,
+        "kind = \"grasp\"\n[[objects]]\npolygon = { regular = 3, radius = 1.0 }\ncontacts = { auto = [0, 1] }\n",
+    )
+    .unwrap();
+    let o = run(effopt().arg("check").arg(&path));
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("objects[0].contacts.auto[0]: per-jaw contact count 0 is out of range; expected an integer per-jaw contact count from 1 to 4"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_trailing_comma_in_json_is_named_at_its_place() {
+    let dir = scratch("comma");
+    let path = dir.join("p.json");
+    std::fs::write(
+        &path,
+        "{ \"kind\": \"contact\",\n  \"effector\": { \"dofs\": [\"x\", \"y\"] },\n  \"contacts\": [ { \"edge\": 3, \"t\": 0.5, } ]\n}\n",
+    )
+    .unwrap();
+    let o = run(effopt().arg("check").arg(&path));
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(e.contains("p.json:3:"), "{e}");
+    assert!(e.contains("JSON allows no trailing comma"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
