@@ -54,12 +54,12 @@ pub fn run(args: &Args) -> Outcome {
         let name = input::name(path);
         let loaded = input::load(path, args.format).map(|(p, _)| p);
         if args.json {
-            println!("{}", report(&name, &loaded));
+            outln!("{}", report(&name, &loaded));
         }
         match loaded {
             Ok(problem) => {
                 if !args.json {
-                    println!("{}: ok, {}", name.display(), describe(&problem));
+                    outln!("{}: ok, {}", name.display(), describe(&problem));
                 }
                 if let Some(figure) = &args.figure {
                     outcome = write_preview(&problem, &name, figure);

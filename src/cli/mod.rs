@@ -8,6 +8,14 @@
 //! and the reason); 3 a solve ended without a usable solution (the solution file is still
 //! written, with its status), or `export` of a solution that is not usable.
 
+/// `println!` on stdout without the panic of a closed stdout (`effopt verify ... | head`):
+/// see [`write_stdout`].
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::effopt_cli::write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 mod check;
 mod expand;
 mod figures;
@@ -113,6 +121,26 @@ pub fn terminal_safe(s: &str) -> String {
         .collect()
 }
 
+/// Set once a write to stdout failed (a reader that left, a full disk).
+static STDOUT_FAILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Writes `args` to stdout. The first failure is reported once on stderr (`error: cannot
+/// write to stdout: ...`) and later writes are skipped, so that the command still finishes
+/// its work (files written, locks released); it then exits with status 1 (an output that
+/// cannot be written) unless it had a worse status of its own.
+pub fn write_stdout(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    use std::sync::atomic::Ordering;
+    if STDOUT_FAILED.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(args).and_then(|()| out.flush()) {
+        STDOUT_FAILED.store(true, Ordering::Relaxed);
+        eprintln!("error: cannot write to stdout: {e}");
+    }
+}
+
 /// The variable through which `effopt solve --linear-solver` reaches its worker processes.
 const LINEAR_SOLVER_VAR: &str = "EFFOPT_LINEAR_SOLVER";
 
@@ -176,6 +204,9 @@ pub fn run() -> ExitCode {
             jaw_keepout,
         } => worker::worker(&problem, jaw_keepout),
     };
+    if STDOUT_FAILED.load(std::sync::atomic::Ordering::Relaxed) && outcome == Outcome::Success {
+        return Outcome::Error.into();
+    }
     outcome.into()
 }
 

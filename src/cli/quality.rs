@@ -50,7 +50,7 @@ pub fn run(args: &Args) -> Outcome {
     };
     match text {
         Ok(t) => {
-            println!("{t}");
+            outln!("{t}");
             Outcome::Success
         }
         Err(e) => {

@@ -190,7 +190,7 @@ pub fn run(args: &Args) -> Outcome {
     }
     for (k, o) in report.objects.iter().enumerate() {
         let s = o.success;
-        println!(
+        outln!(
             "object {k}: success {:.3} [{:.3}, {:.3}]  missed {} wrong {} unstable {} penetration {}",
             s.probability,
             s.wilson95[0],
@@ -202,7 +202,7 @@ pub fn run(args: &Args) -> Outcome {
         );
     }
     let a = report.all_objects;
-    println!(
+    outln!(
         "all objects: success {:.3} [{:.3}, {:.3}] over {} samples{}",
         a.probability,
         a.wilson95[0],
@@ -300,7 +300,7 @@ fn contact(args: &Args, problem: &effopt::contact::problem::ContactProblem) -> O
         return o;
     }
     let a = report.all_steps;
-    println!(
+    outln!(
         "every step in contact: {:.3} [{:.3}, {:.3}] over {} samples{}",
         a.probability,
         a.wilson95[0],

@@ -355,7 +355,7 @@ pub fn run(args: &Args) -> Outcome {
         }
     }
     if args.json {
-        println!("{}", json!({ "problems": summaries }));
+        outln!("{}", json!({ "problems": summaries }));
     }
     outcome
 }
