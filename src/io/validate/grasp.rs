@@ -228,7 +228,7 @@ fn design_object(
             let mut per_jaw = [0; 2];
             for (j, n) in c.auto.iter().enumerate() {
                 let p = cpath.key("auto").index(j);
-                per_jaw[j] = int_in(*n, 1, max, &p, "contacts on the jaw in auto mode")? as usize;
+                per_jaw[j] = int_in(*n, 1, max, &p, "per-jaw contact count")? as usize;
             }
             (&[], Some(AutoContacts { per_jaw }))
         }
