@@ -31,6 +31,7 @@
 //! ```
 
 mod error;
+mod json_syntax;
 pub(crate) mod point_serde;
 mod raw;
 mod read;

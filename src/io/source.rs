@@ -11,6 +11,7 @@ use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
 use super::error::{one_of, FieldPath, Issue, LoadError, Location, Segment};
+use super::json_syntax::{strip_json_position, syntax_error};
 use super::raw::KindProbe;
 use super::Format;
 
@@ -67,14 +68,7 @@ impl<'a> Source<'a> {
                 if !first.is_empty() && !first.starts_with('{') {
                     // Still report a syntax error first when the text is not JSON at all.
                     if let Err(e) = serde_json::from_str::<serde::de::IgnoredAny>(self.text) {
-                        return Err(LoadError::Syntax {
-                            file: self.file.to_owned(),
-                            location: (e.line() > 0).then_some(Location {
-                                line: e.line(),
-                                column: e.column().max(1),
-                            }),
-                            message: strip_json_position(&e.to_string()),
-                        });
+                        return Err(syntax_error(self.file, self.text, &e));
                     }
                     let offset = self.text.len() - first.len();
                     return Err(self.at_offset(
@@ -87,23 +81,18 @@ impl<'a> Source<'a> {
                     ));
                 }
                 let probe: KindProbe = serde_json::from_str(self.text).map_err(|e| {
-                    let location = (e.line() > 0).then_some(Location {
-                        line: e.line(),
-                        column: e.column().max(1),
-                    });
                     if e.is_data() {
                         self.invalid(
                             &FieldPath::root(),
-                            location,
+                            (e.line() > 0).then_some(Location {
+                                line: e.line(),
+                                column: e.column().max(1),
+                            }),
                             "the top level is not an object",
                             "a JSON object { \"kind\": ..., ... }",
                         )
                     } else {
-                        LoadError::Syntax {
-                            file: self.file.to_owned(),
-                            location,
-                            message: strip_json_position(&e.to_string()),
-                        }
+                        syntax_error(self.file, self.text, &e)
                     }
                 })?;
                 let kind = match probe.kind {
@@ -326,13 +315,6 @@ fn convert_path(p: &serde_path_to_error::Path) -> FieldPath {
 }
 
 /// serde_json appends " at line L column C" to its messages; the location is reported apart.
-fn strip_json_position(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_owned(),
-        None => msg.to_owned(),
-    }
-}
-
 fn between<'m>(msg: &'m str, start: &str, end: &str) -> Option<&'m str> {
     let i = msg.find(start)? + start.len();
     let j = msg[i..].find(end)? + i;
