@@ -280,7 +280,8 @@ pub fn jaw_profiles(design: &GraspDesign) -> Result<[Profile; 2], RenderError> {
 /// frame (thesis Sec. 3.3: the jaws approach on a straight line, so the jaw must clear every
 /// object's sweep, the filled outline of `geometry::sweep::sweep`) and that it touches each of
 /// its contact points. Sweeps run four scene sizes, past any jaw. In the reports,
-/// `worst_step` is the object index and `worst_contact` is `(contact, object)`. `tolerance`
+/// `worst_step` is the object index and `worst_contact` is `(contact, object)` (and
+/// `index_name` is `"object"`). `tolerance`
 /// defaults (`None`) to `1e-6` of the scene size.
 ///
 /// # Errors
@@ -335,6 +336,7 @@ pub fn check_jaws(
             contacts.into_iter(),
             tol,
             edge_samples,
+            "object",
         ))
     };
     Ok([one(0)?, one(1)?])

@@ -124,8 +124,11 @@ pub struct ProfileReport {
     /// snapshot `Psi^E[k]` (negative: inside it), or minus the depth of a snapshot vertex
     /// inside the profile; `+inf` when nothing is near.
     pub min_signed_distance: f64,
-    /// The step `k` where `min_signed_distance` occurs.
+    /// The step `k` where `min_signed_distance` occurs (for a gripper's jaw, the object).
     pub worst_step: usize,
+    /// What `worst_step` and the second index of `worst_contact` count: `"step"` for a
+    /// contact effector's profile, `"object"` for a gripper's jaw.
+    pub index_name: &'static str,
     /// True when `min_signed_distance >= -tolerance`.
     pub no_penetration: bool,
     /// The largest distance from a contact point `p_i^E[k]` to the profile boundary.
@@ -153,14 +156,16 @@ impl std::fmt::Display for ProfileReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "profile: {} piece(s); non-penetration {} (min signed distance {:.3e} at step {}); contacts {} (max gap {:.3e} at contact {} step {}); tolerance {:.1e}",
+            "profile: {} piece(s); non-penetration {} (min signed distance {:.3e} at {} {}); contacts {} (max gap {:.3e} at contact {} {} {}); tolerance {:.1e}",
             self.pieces,
             if self.no_penetration { "ok" } else { "VIOLATED" },
             self.min_signed_distance,
+            self.index_name,
             self.worst_step,
             if self.touches_all_contacts { "all touched" } else { "MISSED" },
             self.max_contact_gap,
             self.worst_contact.0,
+            self.index_name,
             self.worst_contact.1,
             self.tolerance
         )?;
@@ -414,17 +419,26 @@ pub fn check_profile(
         .iter()
         .enumerate()
         .flat_map(|(i, s)| s.iter().enumerate().map(move |(k, p)| (i, k, *p)));
-    Ok(check_against(profile, &snaps, contacts, tol, edge_samples))
+    Ok(check_against(
+        profile,
+        &snaps,
+        contacts,
+        tol,
+        edge_samples,
+        "step",
+    ))
 }
 
 /// The checks of [`check_profile`] against arbitrary shapes: `shapes[k]` (simple loops, indexed
-/// like steps) and contact points `(i, k, p)`.
+/// like steps, or like objects for a jaw) and contact points `(i, k, p)`; `index_name` names
+/// what `k` counts in the report.
 pub(crate) fn check_against(
     profile: &Profile,
     shapes: &[Vec<Point2<f64>>],
     contacts: impl Iterator<Item = (usize, usize, Point2<f64>)>,
     tol: f64,
     edge_samples: usize,
+    index_name: &'static str,
 ) -> ProfileReport {
     let mut samples = Vec::new();
     for l in profile.loops() {
@@ -467,6 +481,7 @@ pub(crate) fn check_against(
         thickness: 0.0,
         min_signed_distance: min_sd,
         worst_step,
+        index_name,
         no_penetration: min_sd >= -tol,
         max_contact_gap: max_gap,
         worst_contact,
