@@ -15,7 +15,9 @@ use std::fmt::Write as _;
 
 use super::contact::{contact_world, obstacle_items, shade, size_of, snapshot_world, spaced};
 use super::geom::winds_around;
-use super::svg::{compose, escape, palette, Figure, Item, Panel, PanelFrame, Rgb, Swatch};
+use super::svg::{
+    compose, escape, palette, text, Figure, Item, Num, Panel, PanelFrame, Rgb, Swatch,
+};
 use super::{title_of, FigureOptions};
 use crate::contact::ContactProblem;
 use crate::geometry::{Polygon, Pose};
@@ -95,24 +97,15 @@ fn label_bounds(labels: &[Label], panel: usize, half: f64) -> Item {
 }
 
 /// Writes the labels as SVG text, `font` tall, centred on their anchors.
-fn write_labels(
-    s: &mut String,
-    labels: &[Label],
-    frames: &[PanelFrame],
-    font: f64,
-    num: &dyn Fn(f64) -> String,
-) {
+fn write_labels(s: &mut String, labels: &[Label], frames: &[PanelFrame], font: f64, num: Num) {
     for l in labels {
         let o = frames[l.panel].offset;
-        let _ = writeln!(
-            s,
-            r##"<text x="{}" y="{}" font-size="{}" text-anchor="middle" dominant-baseline="middle" fill="{}">{}</text>"##,
-            num(l.at.x + o.x),
-            num(-l.at.y + o.y),
-            num(font),
-            l.colour.hex(),
-            escape(&l.text)
+        let attrs = format!(
+            r##"text-anchor="middle" dominant-baseline="middle" fill="{}""##,
+            l.colour.hex()
         );
+        let at = [l.at.x + o.x, -l.at.y + o.y];
+        let _ = writeln!(s, "{}", text(num, at, font, &attrs, &escape(&l.text)));
     }
 }
 
@@ -237,7 +230,7 @@ pub fn contact_preview(problem: &ContactProblem, options: &FigureOptions) -> Fig
         &format!("{} (preview)", title_of(&problem.name, "contact problem")),
         &[panel],
         &legend,
-        &|s, m, frames| write_labels(s, &labels, frames, 0.55 * m.font, &|v| m.num.f(v)),
+        &|s, m, frames| write_labels(s, &labels, frames, 0.55 * m.font, m.num),
     )
 }
 
@@ -324,7 +317,7 @@ pub fn grasp_preview(problem: &GraspProblem, options: &FigureOptions) -> Figure 
         &format!("{} (preview)", title_of(&problem.name, "grasp problem")),
         &panels,
         &legend,
-        &|s, m, frames| write_labels(s, &labels, frames, 0.55 * m.font, &|v| m.num.f(v)),
+        &|s, m, frames| write_labels(s, &labels, frames, 0.55 * m.font, m.num),
     )
 }
 

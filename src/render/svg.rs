@@ -222,6 +222,27 @@ pub(crate) fn escape(s: &str) -> String {
     out
 }
 
+/// The fill of black labels.
+const BLACK: &str = r##"fill="#000000""##;
+/// The attributes of black labels centred on their anchor.
+const CENTRED_BLACK: &str = r##"text-anchor="middle" dominant-baseline="middle" fill="#000000""##;
+
+/// The font size every label is written at; its size in the scene is a scale (see [`text`]).
+const TEXT_EM: f64 = 10.0;
+
+/// A `<text>` element `size` tall (user units) anchored at `at`, written at font size 10 under
+/// `transform="translate(x y) scale(size / 10)"`: a renderer that rounds font sizes (librsvg's
+/// Pango keeps 1/1024 of a unit) then draws the labels of a scene 0.05 wide, in metres, as
+/// well as those of the same scene in millimetres. `attrs` are further attributes.
+pub(crate) fn text(num: Num, at: [f64; 2], size: f64, attrs: &str, content: &str) -> String {
+    format!(
+        r##"<text transform="translate({} {}) scale({:.6e})" font-size="{TEXT_EM}" {attrs}>{content}</text>"##,
+        num.f(at[0]),
+        num.f(at[1]),
+        size / TEXT_EM
+    )
+}
+
 /// The SVG path data of closed loops, mapped by `map`.
 pub(crate) fn loops_path<'a>(
     loops: impl IntoIterator<Item = &'a [Point2<f64>]>,
@@ -323,14 +344,8 @@ pub(crate) fn compose(
         n.f(width),
         n.f(total_h)
     );
-    let _ = writeln!(
-        s,
-        r##"<text x="{}" y="{}" font-size="{}" fill="#000000">{}</text>"##,
-        n.f(m.margin),
-        n.f(m.margin + m.font),
-        n.f(m.font * 1.1),
-        escape(title)
-    );
+    let at = [m.margin, m.margin + m.font];
+    let _ = writeln!(s, "{}", text(n, at, m.font * 1.1, BLACK, &escape(title)));
     for (panel, frame) in panels.iter().zip(&frames) {
         let _ = writeln!(s, r##"<g class="panel">"##);
         let (lo, hi) = panel_bounds(panel);
@@ -338,13 +353,11 @@ pub(crate) fn compose(
         // Shrink a long title to its panel's width (about 0.55 em per character).
         let chars = panel.title.chars().count().max(1) as f64;
         let title_font = (m.font * 0.8).min((hi.x - lo.x + m.margin * 0.8) / (0.55 * chars));
+        let at = [x0, -hi.y + frame.offset.y - m.unit * 3.0];
         let _ = writeln!(
             s,
-            r##"<text x="{}" y="{}" font-size="{}" fill="#000000">{}</text>"##,
-            n.f(x0),
-            n.f(-hi.y + frame.offset.y - m.unit * 3.0),
-            n.f(title_font),
-            escape(&panel.title)
+            "{}",
+            text(n, at, title_font, BLACK, &escape(&panel.title))
         );
         let o = frame.offset;
         let map = move |p: &Point2<f64>| [p.x + o.x, -p.y + o.y];
@@ -397,14 +410,8 @@ pub(crate) fn compose(
                 );
             }
         }
-        let _ = writeln!(
-            s,
-            r##"<text x="{}" y="{}" font-size="{}" fill="#000000">{}</text>"##,
-            n.f(sx + w + 0.4 * m.font),
-            n.f(y),
-            n.f(m.font * 0.75),
-            escape(label)
-        );
+        let at = [sx + w + 0.4 * m.font, y];
+        let _ = writeln!(s, "{}", text(n, at, m.font * 0.75, BLACK, &escape(label)));
     }
     let _ = writeln!(s, "</g>");
     s.push_str("</svg>\n");
@@ -510,13 +517,7 @@ pub(crate) fn write_item(
             write_arrow(s, &o, &ey, palette::DARK_GREY, *width, m, map);
             for (v, label) in [(ex, "x"), (ey, "y")] {
                 let q = map(&(o + v * 1.15));
-                let _ = writeln!(
-                    s,
-                    r##"<text x="{}" y="{}" font-size="{}" text-anchor="middle" dominant-baseline="middle" fill="#000000">{label}</text>"##,
-                    n.f(q[0]),
-                    n.f(q[1]),
-                    n.f(0.6 * m.font)
-                );
+                let _ = writeln!(s, "{}", text(n, q, 0.6 * m.font, CENTRED_BLACK, label));
             }
         }
     }
