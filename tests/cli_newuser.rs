@@ -1,7 +1,8 @@
 //! What a new user met with problems of their own: `verify` and `render` of a solution in
 //! millimetres (the tolerances are lengths, `tolerance * l`, not the relative tolerance), a
 //! closed stdout (`effopt verify ... | head`), the message of an auto contact count out of
-//! range, and a JSON file with a trailing comma.
+//! range, a JSON file with a trailing comma, the export report of a gripper, and figure labels
+//! in metres.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -219,5 +220,85 @@ fn a_trailing_comma_in_json_is_named_at_its_place() {
     let e = text(&o.stderr);
     assert!(e.contains("p.json:3:"), "{e}");
     assert!(e.contains("JSON allows no trailing comma"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_gripper_export_report_names_objects_not_steps() {
+    let dir = scratch("jaws");
+    let path = dir.join("g.toml");
+    std::fs::write(
+        &path,
+        "kind = \"grasp\"\nrestarts = 2\n[[objects]]\npolygon = { rectangle = [1.0, 1.0] }\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n[[objects]]\npolygon = { rectangle = [2.0, 1.0] }\npose = [3.0, 0.0, 0.0]\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = run(effopt()
+        .args(["solve", "--quiet", "--no-figures", "--jobs", "1", "--out"])
+        .arg(&out)
+        .arg(&path));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let o = run(effopt()
+        .arg("export")
+        .arg(out.join("solution.json"))
+        .args(["--format", "svg", "--out"])
+        .arg(dir.join("jaws")));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let report = text(&o.stdout) + &text(&o.stderr);
+    assert!(report.contains("jaw-0.svg: profile:"), "{report}");
+    assert!(report.contains(" at object "), "{report}");
+    assert!(!report.contains(" step "), "{report}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The `<text>` tags of `svg`: (font-size, the scale of their transform).
+fn labels(svg: &str) -> Vec<(String, f64)> {
+    svg.split("<text")
+        .skip(1)
+        .map(|part| {
+            let tag = part.split_once('>').unwrap().0;
+            let value = |name: &str| {
+                let start = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+                tag[start..].split('"').next().unwrap().to_owned()
+            };
+            let transform = value("transform");
+            let scale = transform
+                .split("scale(")
+                .nth(1)
+                .and_then(|r| r.split(')').next())
+                .and_then(|v| v.parse().ok())
+                .expect("a scale");
+            (value("font-size"), scale)
+        })
+        .collect()
+}
+
+#[test]
+fn figure_labels_are_the_same_in_metres_and_in_millimetres() {
+    let dir = scratch("labels");
+    let mut figures = Vec::new();
+    for (name, a) in [("tip-mm", 1.0), ("tip-m", 0.001)] {
+        let problem = hexagon_tip(&dir, name, a);
+        let svg = dir.join(format!("{name}.svg"));
+        let o = run(effopt()
+            .arg("check")
+            .arg(&problem)
+            .arg("--figure")
+            .arg(&svg));
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        figures.push(labels(&std::fs::read_to_string(&svg).unwrap()));
+    }
+    let (mm, m) = (&figures[0], &figures[1]);
+    assert!(!mm.is_empty());
+    assert_eq!(mm.len(), m.len());
+    for ((size_mm, scale_mm), (size_m, scale_m)) in mm.iter().zip(m) {
+        // Written at one font size, sized by the transform: 1000 times smaller in metres.
+        assert_eq!(size_mm, "10");
+        assert_eq!(size_m, "10");
+        assert!(
+            (scale_mm / scale_m / 1000.0 - 1.0).abs() < 1e-5,
+            "{scale_mm} vs {scale_m}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
