@@ -7,8 +7,12 @@
 //! may accumulate (`grad[i] += ...`), and [`all_finite`] checks only values the implementation
 //! wrote or left at zero.
 
+use std::cell::Cell;
+use std::os::raw::{c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
+
+use crate::nlp::linear_solver::set_ldl_stop_hook;
 
 use crate::nlp::options::StopPoll;
 use crate::nlp::problem::NlpProblem;
@@ -37,6 +41,61 @@ impl<P: ?Sized> Context<'_, '_, P> {
             self.stopped = true;
         }
         self.stopped
+    }
+}
+
+/// The stop poll handed to the LDLᵀ library for one solve, so that a stop also ends a
+/// factorization (`ffi/ldl/src/stop.rs`): installed on the solving thread by [`Self::install`],
+/// cleared when dropped.
+pub(crate) struct FactorizationStop {
+    /// Boxed: the library holds its address until the hook is cleared.
+    hook: Box<HookData>,
+}
+
+struct HookData {
+    poll: StopPoll,
+    /// Set once the poll asked to stop from inside a factorization.
+    fired: Cell<bool>,
+}
+
+/// The hook the library calls: the poll, never unwinding into the library (a panicking poll
+/// stops).
+unsafe extern "C" fn poll_from_factorization(data: *mut c_void) -> c_int {
+    // SAFETY: `data` is the `HookData` of a live `FactorizationStop` (the hook is cleared
+    // before it is dropped), used on its own thread only.
+    let hook = unsafe { &*(data as *const HookData) };
+    let stop = catch_unwind(AssertUnwindSafe(|| hook.poll.requested())).unwrap_or(true);
+    if stop {
+        hook.fired.set(true);
+    }
+    c_int::from(stop)
+}
+
+impl FactorizationStop {
+    /// Installs `poll` as the LDLᵀ library's stop hook for this thread; `None` when there is
+    /// no poll or the library is not loaded (MUMPS cannot be interrupted).
+    pub(crate) fn install(poll: Option<&StopPoll>) -> Option<Self> {
+        let hook = Box::new(HookData {
+            poll: poll?.clone(),
+            fired: Cell::new(false),
+        });
+        let data = &*hook as *const HookData as *mut c_void;
+        // SAFETY: the hook does not unwind and its data lives in the box until `drop` clears
+        // the hook on this thread (the struct is neither Send nor Sync: `Cell`).
+        let set = unsafe { set_ldl_stop_hook(Some(poll_from_factorization), data) };
+        set.then_some(Self { hook })
+    }
+
+    /// Whether a factorization was stopped by the poll.
+    pub(crate) fn fired(&self) -> bool {
+        self.hook.fired.get()
+    }
+}
+
+impl Drop for FactorizationStop {
+    fn drop(&mut self) {
+        // SAFETY: clearing the hook set in `install`, on the same thread.
+        unsafe { set_ldl_stop_hook(None, std::ptr::null_mut()) };
     }
 }
 

@@ -364,6 +364,35 @@ pub fn ldl_counters() -> Option<LdlCounters> {
     })
 }
 
+/// The stop hook the LDLᵀ library polls inside a factorization (`ffi/ldl/src/stop.rs`): called
+/// with its data pointer, nonzero to stop.
+pub(crate) type LdlStopHook = unsafe extern "C" fn(data: *mut c_void) -> c_int;
+
+/// Sets (or with `None` clears) the LDLᵀ library's stop hook for the calling thread; false when
+/// the library is not loaded or has no hook.
+///
+/// # Safety
+/// Until cleared on this thread, `hook` must be callable with `data` at any time and must not
+/// unwind.
+pub(crate) unsafe fn set_ldl_stop_hook(hook: Option<LdlStopHook>, data: *mut c_void) -> bool {
+    let handle = HANDLE.load(Ordering::Acquire);
+    if handle == 0 {
+        return false;
+    }
+    // SAFETY: a handle dlopen returned and that is never closed, and a NUL-terminated name.
+    let f = unsafe { dlsym(handle as *mut c_void, c"effopt_ldl_set_stop".as_ptr()) };
+    if f.is_null() {
+        return false;
+    }
+    // SAFETY: the symbol is ffi/ldl's `effopt_ldl_set_stop(hook: Option<StopHook>, data:
+    // *mut c_void)`, StopHook being `unsafe extern "C" fn(*mut c_void) -> c_int`.
+    let set: unsafe extern "C" fn(Option<LdlStopHook>, *mut c_void) =
+        unsafe { std::mem::transmute(f) };
+    // SAFETY: the caller's contract is the library's.
+    unsafe { set(hook, data) };
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -171,8 +171,10 @@ impl SolverOptions {
     /// true, every later callback fails at once and the solve ends with
     /// [`crate::nlp::IpoptStatus::UserRequestedStop`], also before the first iteration (while
     /// Ipopt evaluates the starting point) and inside a line search, where an observer, called
-    /// once per iteration, cannot act. What Ipopt is doing between two callbacks (a
-    /// factorization) is not interrupted.
+    /// once per iteration, cannot act. With the LDLᵀ library the poll is also handed to its
+    /// factorization, which polls it before each pivot step and ends at once on a stop
+    /// ([`crate::nlp::linear_solver`]); a MUMPS factorization cannot be interrupted and runs
+    /// to its end first.
     pub fn stop_when(mut self, stop: impl Fn() -> bool + Send + Sync + 'static) -> Self {
         self.stop = Some(StopPoll(Arc::new(stop)));
         self

@@ -17,7 +17,10 @@
 //! thread is refused with [`SolverError::NestedSolve`] (the lock is this thread's). A
 //! [`SolverOptions::stop_when`] poll is checked before every evaluation and at every
 //! iteration: once it fires, every later callback fails at once and the solve ends with
-//! [`IpoptStatus::UserRequestedStop`].
+//! [`IpoptStatus::UserRequestedStop`]. With the LDLᵀ library loaded, the poll is also its stop
+//! hook for the length of the solve (`ffi/ldl/src/stop.rs`): a stop abandons a factorization
+//! within one pivot step, Ipopt takes that as a fatal error of the linear solver and returns,
+//! and the solve ends the same way. A MUMPS factorization is not interrupted.
 //!
 //! # Checks and output
 //! The problem's definition is checked before Ipopt sees it ([`ProblemError`]). Nothing Ipopt
@@ -31,7 +34,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use crate::nlp::callbacks::{
-    eval_f, eval_g, eval_grad_f, eval_h, eval_jac_g, intermediate, Context,
+    eval_f, eval_g, eval_grad_f, eval_h, eval_jac_g, intermediate, Context, FactorizationStop,
 };
 use crate::nlp::capture::{global_log_sink, LogSink, SolveCapture, StdoutCapture};
 use crate::nlp::definition::Definition;
@@ -344,6 +347,8 @@ impl Solver {
             .is_some_and(|(_, _, candidates, _)| candidates.first() != Some(&OptionValue::Int(0)));
         let capture =
             prints.then(|| SolveCapture::start(self.log_sink.clone().or_else(global_log_sink)));
+        // A stop also ends a factorization of the LDL^T library (MUMPS's cannot be interrupted).
+        let factorization_stop = FactorizationStop::install(ctx.stop.as_ref());
         let user_data = &mut ctx as *mut Context<'_, '_, P> as *mut c_void;
         // SAFETY: the handle is live; `intermediate::<P>` only receives `user_data`, which
         // points to `ctx` (see above). The arrays have the lengths Ipopt expects (x, z: n;
@@ -362,6 +367,10 @@ impl Solver {
             )
         };
         drop(problem_handle);
+        if factorization_stop.is_some_and(|f| f.fired()) {
+            // Ipopt took the abandoned factorization as a fatal error of the linear solver.
+            ctx.stopped = true;
+        }
         if let Some(capture) = capture {
             capture.finish();
         }
@@ -436,6 +445,8 @@ mod tests {
     /// min sum (x_i - 1)^4 from 0, which takes Ipopt a few dozen iterations; the stop flag is
     /// set by the `stop_at`-th evaluation of any kind (a Ctrl-C arriving then).
     struct Quartic {
+        /// Variables.
+        n: usize,
         evaluations: usize,
         stop_at: usize,
         flag: Arc<AtomicBool>,
@@ -452,7 +463,7 @@ mod tests {
 
     impl NlpProblem for Quartic {
         fn num_variables(&self) -> usize {
-            3
+            self.n
         }
         fn num_constraints(&self) -> usize {
             0
@@ -492,6 +503,7 @@ mod tests {
     fn solve_stopped_at(stop_at: usize) -> (SolveResult, usize) {
         let flag = Arc::new(AtomicBool::new(false));
         let mut p = Quartic {
+            n: 3,
             evaluations: 0,
             stop_at,
             flag: flag.clone(),
@@ -525,5 +537,47 @@ mod tests {
             free.iterations
         );
         assert_eq!(evaluations, 20);
+    }
+
+    #[test]
+    fn a_stop_inside_a_factorization_of_the_ldl_ends_the_solve_there() {
+        use crate::nlp::linear_solver::Choice;
+        use std::sync::atomic::AtomicUsize;
+        // 400 variables: a KKT system on the LDL^T library's sparse path, polled before each
+        // pivot. The poll says stop from its 40th call on: before the first factorization
+        // fewer than 10 callbacks have polled, and the factorization polls about 400 times.
+        let polls = Arc::new(AtomicUsize::new(0));
+        let counted = polls.clone();
+        let options = SolverOptions::default()
+            .linear_solver(Choice::Ldl)
+            .stop_when(move || counted.fetch_add(1, Ordering::SeqCst) + 1 >= 40);
+        let mut p = Quartic {
+            n: 400,
+            evaluations: 0,
+            stop_at: 0,
+            flag: Arc::new(AtomicBool::new(false)),
+        };
+        let r = Solver::new(options).solve(&mut p, None).unwrap();
+        assert_eq!(r.linear_solver, LinearSolver::Ldl);
+        assert_eq!(r.ipopt_status, IpoptStatus::UserRequestedStop);
+        assert_eq!(r.status, Status::Interrupted);
+        // Stopped inside the first factorization: only the starting point was evaluated (by
+        // callbacks alone, 40 polls would have taken about 40 evaluations), no step was taken.
+        assert!(p.evaluations < 10, "{} evaluations", p.evaluations);
+        assert!(r.iterations <= 1, "{} iterations", r.iterations);
+        assert!(r.x.iter().all(|&v| v == 0.0));
+        // The hook went with the solve: a later one without a poll runs to the end and
+        // never reaches the first one's poll.
+        let before = polls.load(Ordering::SeqCst);
+        let mut free = Quartic {
+            n: 400,
+            evaluations: 0,
+            stop_at: 0,
+            flag: Arc::new(AtomicBool::new(false)),
+        };
+        let options = SolverOptions::default().linear_solver(Choice::Ldl);
+        let r = Solver::new(options).solve(&mut free, None).unwrap();
+        assert_eq!(r.status, Status::Solved);
+        assert_eq!(polls.load(Ordering::SeqCst), before);
     }
 }

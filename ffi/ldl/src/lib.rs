@@ -11,11 +11,13 @@
 //! - [`sparse`]: a multifrontal factorization with delayed pivots for larger systems;
 //! - [`counters`]: process-wide counts of the factorizations, for measurements;
 //! - [`ma27`]: the four entry points, their arguments and error codes, and the choice of path
-//!   by size.
+//!   by size;
+//! - [`stop`]: a hook the caller sets to interrupt a factorization.
 
 pub mod counters;
 pub mod dense;
 pub mod ma27;
 pub mod sparse;
+pub mod stop;
 
 pub use ma27::{ma27ad_, ma27bd_, ma27cd_, ma27id_, Int};

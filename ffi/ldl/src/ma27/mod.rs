@@ -27,6 +27,8 @@
 //! - The definite case (`CNTL(1) <= 0`, `INFO(1) = -5, -6, 2`) is not implemented: such a call
 //!   still pivots as for an indefinite matrix.
 //! - `INFO(1) = -8` (not an MA27 code) reports `IKEEP` or `IW` not holding this routine's data.
+//! - `INFO(1) = -9` ([`crate::stop::STOPPED`], not an MA27 code): a sparse factorization
+//!   abandoned because the caller's stop hook asked (Ipopt takes it as a fatal error).
 //! - Above [`DENSE_MAX_ROWS`] rows the sparse path ([`crate::sparse`]) factorizes the matrix
 //!   scaled by a symmetric equilibration (the inertia is the same), writes the delayed pivots
 //!   in `INFO(16)`, and, only with `EFFOPT_LDL_MATCHING=1`, rewrites `IKEEP` at the first

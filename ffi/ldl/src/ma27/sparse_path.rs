@@ -222,7 +222,10 @@ pub(super) unsafe fn factorize_sparse(
     // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`: its default 1e-8, or 1e-4 as effopt
     // sets it), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
-    let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
+    let Ok((factors, inertia)) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0)) else {
+        info[0] = crate::stop::STOPPED;
+        return;
+    };
     *delays = (inertia.delayed, inertia.max_front);
     let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len() + n);
     if (liw.max(0) as usize) < need_iw {

@@ -268,13 +268,15 @@ impl Columns {
 /// Factorizes `M` (its lower triangle in `cols`, positions) with the tree and supernodes of
 /// `an`, writing the variables `var_of[position]` into the factors. `u` is the threshold of the
 /// pivot tests, `zero_tol` the modulus at or below which a column is taken as null.
+/// [`crate::stop::Stopped`] when the stop hook ([`crate::stop`], polled before each pivot
+/// step) asked to stop.
 pub fn factorize(
     cols: &Columns,
     an: &Analysis,
     var_of: &[usize],
     u: f64,
     zero_tol: f64,
-) -> (Factors, Inertia) {
+) -> Result<(Factors, Inertia), crate::stop::Stopped> {
     let n = an.parent.len();
     let mut supernode = vec![0usize; n];
     let mut first = Vec::new();
@@ -360,6 +362,9 @@ pub fn factorize(
         // one more pass over them follows any progress, after which they are delayed.
         let (mut failed, mut progress) = (0, false);
         while e < nfs {
+            if crate::stop::requested() {
+                return Err(crate::stop::Stopped);
+            }
             let p = if root {
                 // Every row of a root front is fully summed: Bunch & Kaufman's rule, stable
                 // on its own, without the threshold passes.
@@ -463,5 +468,5 @@ pub fn factorize(
     out.ints[0] = ns as i32;
     out.ints[1] = out.reals.len() as i32;
     out.ints[2] = out.ints.len() as i32;
-    (out, inertia)
+    Ok((out, inertia))
 }
