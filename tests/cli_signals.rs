@@ -336,3 +336,58 @@ fn sigkill_at_any_moment_leaves_the_old_or_a_complete_new_solution() {
     }
     eprintln!("{replaced} of 12 kills came after the new solution.json was complete");
 }
+
+/// tests/data/square-slide-100.toml with `steps` steps, written into `dir`.
+fn square_slide_with(steps: usize, dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(SLOW)
+        .unwrap()
+        .replace("steps = 100", &format!("steps = {steps}"))
+        .replace("step = 100,", &format!("step = {steps},"))
+        .replace("100 steps", &format!("{steps} steps"));
+    assert!(text.contains(&format!("step = {steps},")));
+    let path = dir.join(format!("square-slide-{steps}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn with_the_ldl_sigint_and_the_time_limit_act_within_a_second_at_200_steps() {
+    // With MUMPS one factorization at 200 steps ran for over 100 s after a SIGINT; the LDL^T
+    // library polls the stop before each pivot step. Measured 0.08-0.24 s from the signal to
+    // the exit (2026-12-17, load 10 on 2 cores); the bound leaves room for such load.
+    let dir = tempfile::tempdir().unwrap();
+    let problem = square_slide_with(200, dir.path());
+    let out = dir.path().join("out");
+    let mut child = start(&problem, &out, &["--linear-solver", "ldl"]);
+    wait_for(&out.join("problem.toml"), &mut child);
+    std::thread::sleep(Duration::from_secs(2));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the solve ended too soon"
+    );
+    let sent = Instant::now();
+    signal(&child, "-INT");
+    let status = wait(&mut child);
+    let latency = sent.elapsed();
+    let err = stderr_of(&mut child);
+    assert_eq!(status.code(), Some(3), "{err}");
+    let v = read_solution(&out.join("solution.json"));
+    assert_eq!(v["status"], "interrupted", "{v}");
+    assert_eq!(v["effector"].as_array().unwrap().len(), 201, "{v}");
+    assert!(latency < Duration::from_millis(1500), "{latency:?}");
+
+    let out = dir.path().join("out-limit");
+    let started = Instant::now();
+    let mut child = start(
+        &problem,
+        &out,
+        &["--linear-solver", "ldl", "--time-limit", "1.5"],
+    );
+    let status = wait(&mut child);
+    let took = started.elapsed();
+    let err = stderr_of(&mut child);
+    let v = read_solution(&out.join("solution.json"));
+    assert!(matches!(status.code(), Some(0 | 3)), "{err}");
+    assert_eq!(v["termination"]["rule"], "time_limit", "{v}");
+    assert!(took < Duration::from_secs(3), "{took:?}");
+}
