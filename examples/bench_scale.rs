@@ -2,7 +2,10 @@
 //! slide (`contact::samples::square_slide`) generated at each `N_t` given on the command line
 //! (default 20 50 100 200 400 1000 2000), one solve each, one line per `N_t`: status, NLP
 //! variables, constraints, Jacobian non-zeros, pair rows, rounds, iterations, wall seconds,
-//! seconds per iteration and `J_d`; `--iterations N` caps each solve at `N` iterations and
+//! seconds per iteration, `J_d`, and the Ipopt solves the iterations went to (one entry per
+//! solve: its iterations, `+Nr` of them in Ipopt's restoration phase, and its wall seconds;
+//! the edge-lines phase and each constraint-generation round are solves of their own);
+//! `--iterations N` caps each solve at `N` iterations and
 //! `--ipopt NAME=VALUE` (repeatable) sets an Ipopt option on every solve (an integer, else a
 //! number, else a string), to compare the linear solver's options; `--linear-solver NAME`
 //! (`mumps`, `ldl` or `auto`, as `effopt solve` takes it) picks the linear solver. Peak memory is measured
@@ -12,7 +15,32 @@
 use std::time::Instant;
 
 use effopt::contact::{samples, solve_with_costs, SolveOptions};
-use effopt::nlp::OptionValue;
+use effopt::nlp::{IterationInfo, ObserverAction, OptionValue};
+
+/// One Ipopt solve seen by the observer: iterations, of them in restoration, when it started.
+struct SolveSeen {
+    iterations: usize,
+    restoration: usize,
+    started: Instant,
+    ended: Instant,
+}
+
+/// The solves as `iterations[+Nr] (seconds)`, joined by `, `.
+fn solves_column(solves: &[SolveSeen]) -> String {
+    solves
+        .iter()
+        .map(|s| {
+            let r = if s.restoration > 0 {
+                format!("+{}r", s.restoration)
+            } else {
+                String::new()
+            };
+            let secs = s.ended.duration_since(s.started).as_secs_f64();
+            format!("{}{r} ({secs:.1} s)", s.iterations)
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
 
 /// `NAME=VALUE` as an Ipopt option: an integer, else a number, else a string.
 fn ipopt_option(arg: &str) -> Option<(String, OptionValue)> {
@@ -73,20 +101,41 @@ fn main() {
     } else {
         args
     };
-    println!("| N_t | status | variables | constraints | Jacobian nnz | pair rows | rounds | iterations | wall s | s / iteration | J_d |");
-    println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| N_t | status | variables | constraints | Jacobian nnz | pair rows | rounds | iterations | wall s | s / iteration | J_d | Ipopt solves |");
+    println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
     for n_t in sizes {
         let mut problem = samples::square_slide(n_t);
         if let Some(cap) = cap {
             problem.solver.max_iterations = cap;
         }
         let started = Instant::now();
-        match solve_with_costs(&problem, &options, Vec::new(), None) {
+        let mut solves: Vec<SolveSeen> = Vec::new();
+        let mut observe = |info: &IterationInfo| {
+            let now = Instant::now();
+            // Ipopt numbers each solve's iterations from 0 (restoration iterations included).
+            if info.iteration == 0 || solves.is_empty() {
+                solves.push(SolveSeen {
+                    iterations: 0,
+                    restoration: 0,
+                    started: now,
+                    ended: now,
+                });
+            }
+            let last = solves.last_mut().expect("pushed above");
+            if info.iteration > 0 {
+                last.iterations += 1;
+                last.restoration += usize::from(info.restoration);
+            }
+            last.ended = now;
+            ObserverAction::Continue
+        };
+        let outcome = solve_with_costs(&problem, &options, Vec::new(), Some(&mut observe));
+        match outcome {
             Ok(o) => {
                 let wall = started.elapsed().as_secs_f64();
                 let s = &o.solution;
                 println!(
-                    "| {n_t} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.6} |",
+                    "| {n_t} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.6} | {} |",
                     s.status,
                     o.variables,
                     o.constraints,
@@ -97,10 +146,11 @@ fn main() {
                     wall,
                     wall / s.iterations.max(1) as f64,
                     s.objective,
+                    solves_column(&solves),
                 );
             }
             Err(e) => println!(
-                "| {n_t} | error: {e} | | | | | | | {:.2} | | |",
+                "| {n_t} | error: {e} | | | | | | | {:.2} | | | |",
                 started.elapsed().as_secs_f64()
             ),
         }
