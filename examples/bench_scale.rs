@@ -4,7 +4,9 @@
 //! variables, constraints, Jacobian non-zeros, pair rows, rounds, iterations, wall seconds,
 //! seconds per iteration, `J_d`, and the Ipopt solves the iterations went to (one entry per
 //! solve: its iterations, `+Nr` of them in Ipopt's restoration phase, and its wall seconds;
-//! the edge-lines phase and each constraint-generation round are solves of their own);
+//! the edge-lines phase and each constraint-generation round are solves of their own; with
+//! the LDLᵀ also its factorizations, milliseconds and delayed pivots per factorization, and
+//! the largest front so far);
 //! `--iterations N` caps each solve at `N` iterations and
 //! `--ipopt NAME=VALUE` (repeatable) sets an Ipopt option on every solve (an integer, else a
 //! number, else a string), to compare the linear solver's options; `--linear-solver NAME`
@@ -15,6 +17,7 @@
 use std::time::Instant;
 
 use effopt::contact::{samples, solve_with_costs, SolveOptions};
+use effopt::nlp::linear_solver::{ldl_counters, LdlCounters};
 use effopt::nlp::{IterationInfo, ObserverAction, OptionValue};
 
 /// One Ipopt solve seen by the observer: iterations, of them in restoration, when it started.
@@ -23,20 +26,45 @@ struct SolveSeen {
     restoration: usize,
     started: Instant,
     ended: Instant,
+    /// The LDLᵀ library's counts when the solve started (`None` when it is not loaded).
+    ldl: Option<LdlCounters>,
+}
+
+/// What the LDLᵀ did between `from` and `to`: factorizations, milliseconds and delayed pivots
+/// per factorization, the largest front so far.
+fn ldl_note(from: Option<LdlCounters>, to: Option<LdlCounters>) -> String {
+    match (from, to) {
+        (Some(a), Some(b)) if b.factorizations() > a.factorizations() => {
+            let d = b.since(&a);
+            let f = d.factorizations() as f64;
+            format!(
+                "; {} fact., {:.0} ms, {:.0} delayed each, front <= {}",
+                d.factorizations(),
+                d.nanos as f64 / f / 1e6,
+                d.delayed as f64 / f,
+                b.max_front
+            )
+        }
+        _ => String::new(),
+    }
 }
 
 /// The solves as `iterations[+Nr] (seconds)`, joined by `, `.
 fn solves_column(solves: &[SolveSeen]) -> String {
+    let end = ldl_counters();
     solves
         .iter()
-        .map(|s| {
+        .enumerate()
+        .map(|(i, s)| {
+            let next = solves.get(i + 1).map_or(end, |n| n.ldl);
             let r = if s.restoration > 0 {
                 format!("+{}r", s.restoration)
             } else {
                 String::new()
             };
             let secs = s.ended.duration_since(s.started).as_secs_f64();
-            format!("{}{r} ({secs:.1} s)", s.iterations)
+            let ldl = ldl_note(s.ldl, next);
+            format!("{}{r} ({secs:.1} s{ldl})", s.iterations)
         })
         .collect::<Vec<_>>()
         .join(", ")
@@ -119,6 +147,7 @@ fn main() {
                     restoration: 0,
                     started: now,
                     ended: now,
+                    ldl: ldl_counters(),
                 });
             }
             let last = solves.last_mut().expect("pushed above");
