@@ -5,7 +5,7 @@
 
 mod ldl_support;
 
-use hsl::ma27::{with_dense_max, with_matching, with_nemin};
+use hsl::ma27::{with_dense_max, with_matching, with_nemin, with_null_pivot};
 use hsl::Int;
 use ldl_support::*;
 use proptest::prelude::*;
@@ -288,4 +288,46 @@ proptest! {
         let diff = x.iter().zip(&x1).fold(0.0_f64, |a, (p, q)| a.max((p - q).abs()));
         prop_assert!(diff <= 1e-6 * size, "solutions differ by {}", diff);
     }
+}
+
+/// The null-pivot tolerance of the sparse path (`EFFOPT_LDL_NULL_PIVOT`): a KKT matrix
+/// `[I Jᵀ; J 0]` whose two rows of `J` differ by `1e-13` is factorized by MA27's own rule
+/// (tolerance 0) with its tiny pivot counted in the inertia, whatever its sign; with a tolerance of `1e-10` the
+/// same matrix is reported rank deficient (`INFO(1) = 3`, rank `n - 1`), while a well
+/// conditioned one (rows differing by 1) is not.
+#[test]
+fn null_pivot_tolerance_reports_nearly_dependent_rows() {
+    let kkt = |gap: f64| {
+        vec![
+            vec![1.0, 0.0, 0.0, 1.0, 1.0],
+            vec![0.0, 1.0, 0.0, 1.0, 1.0 + gap],
+            vec![0.0, 0.0, 1.0, 1.0, 1.0],
+            vec![1.0, 1.0, 1.0, 0.0, 0.0],
+            vec![1.0, 1.0 + gap, 1.0, 0.0, 0.0],
+        ]
+    };
+    let factor = |k: &[Vec<f64>]| {
+        let t = Triplets::lower_of(k);
+        let mut s = Ma27::analyse(&t, 5.0);
+        let flag = s.factor(&t);
+        (flag, s.info[1], s.info[14])
+    };
+    with_dense_max(0, || {
+        let near = kkt(1e-13);
+        // Exactly, the inertia is (3, 2, 0); computed, the tiny pivot's sign is the
+        // rounding's (here it comes out positive: one negative eigenvalue counted).
+        let (flag, _, negative) = factor(&near);
+        assert_eq!(flag, 0, "tolerance 0");
+        assert!((1..=2).contains(&negative), "tolerance 0: {negative}");
+        with_null_pivot(1e-10, || {
+            let (flag, rank, _) = factor(&near);
+            assert_eq!((flag, rank), (3, 4), "tolerance 1e-10");
+            let (flag, _, negative) = factor(&kkt(1.0));
+            assert_eq!(
+                (flag, negative),
+                (0, 2),
+                "well conditioned, tolerance 1e-10"
+            );
+        });
+    });
 }

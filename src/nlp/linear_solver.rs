@@ -93,7 +93,15 @@ impl std::str::FromStr for Choice {
 /// size, so the limit is kept.
 pub const AUTO_MAX_ROWS: usize = 1000;
 
-static DEFAULT: AtomicU8 = AtomicU8::new(0);
+/// [`DEFAULT`] before any [`set_default`].
+const UNSET: u8 = u8::MAX;
+
+static DEFAULT: AtomicU8 = AtomicU8::new(UNSET);
+
+/// The environment variable [`default_choice`] reads when [`set_default`] was not called:
+/// `auto`, `mumps` or `ldl` (the CLI sets it for its grasp worker processes; benches and tests
+/// of the library can be run with either solver through it).
+pub const CHOICE_VAR: &str = "EFFOPT_LINEAR_SOLVER";
 
 /// Sets the process-wide choice used by solves whose options name none (the CLI's
 /// `--linear-solver`).
@@ -108,11 +116,16 @@ pub fn set_default(choice: Choice) {
     );
 }
 
-/// The process-wide choice ([`set_default`]).
+/// The process-wide choice: [`set_default`]'s, else [`CHOICE_VAR`]'s when it names one, else
+/// [`Choice::Mumps`].
 pub fn default_choice() -> Choice {
     match DEFAULT.load(Ordering::Relaxed) {
         1 => Choice::Auto,
         2 => Choice::Ldl,
+        UNSET => std::env::var(CHOICE_VAR)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_default(),
         _ => Choice::Mumps,
     }
 }

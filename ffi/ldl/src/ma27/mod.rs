@@ -44,7 +44,7 @@ use sparse_path::{
     factorize_sparse, matching_enabled, refine_order, sparse_analysis, write_analysis,
     PATTERN_ORDER, VALUE_ORDER,
 };
-pub use sparse_path::{with_matching, with_nemin};
+pub use sparse_path::{with_matching, with_nemin, with_null_pivot};
 
 /// Largest order the dense path factorizes; larger systems take [`crate::sparse`]. The dense
 /// path measured 2.8x faster than MUMPS per iteration at 184 rows and 25x slower at 1982,

@@ -17,6 +17,24 @@ pub(super) const VALUE_ORDER: Int = 2;
 thread_local! {
     static MATCHING: Cell<Option<bool>> = const { Cell::new(None) };
     static NEMIN: Cell<Option<usize>> = const { Cell::new(None) };
+    static NULL_PIVOT: Cell<Option<f64>> = const { Cell::new(None) };
+}
+
+/// Runs `f` with `tol` as the null-pivot tolerance of the factorizations this thread makes
+/// on the sparse path ([`null_pivot`]; the tests compare it with none).
+pub fn with_null_pivot<R>(tol: f64, f: impl FnOnce() -> R) -> R {
+    with_override(&NULL_PIVOT, tol, f)
+}
+
+/// The null-pivot tolerance in force on the sparse path: [`with_null_pivot`]'s, else the
+/// environment variable `EFFOPT_LDL_NULL_PIVOT` (read at each factorization, for
+/// measurements), else 0. A pivot of the scaled matrix (entries at most 1 in modulus,
+/// `sparse::scaling`) whose modulus is at most this (for a 2 × 2 block, its eigenvalue of
+/// least modulus) makes `ma27bd_` report a rank-deficient matrix (`INFO(1) = 3`, the rank
+/// without those pivots in `INFO(2)`), so that Ipopt regularizes (`delta_c`, then `delta_x`)
+/// as for an exactly null pivot. 0 is MA27's own rule (`CNTL(3) = 0`: only exact zeros).
+pub(super) fn null_pivot() -> f64 {
+    parameter(&NULL_PIVOT, "EFFOPT_LDL_NULL_PIVOT", 0.0_f64).max(0.0)
 }
 
 /// Runs `f` with `nemin` in place of [`sparse::NEMIN`] for the analyses this thread makes (the
@@ -222,7 +240,8 @@ pub(super) unsafe fn factorize_sparse(
     // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`: its default 1e-8, or 1e-4 as effopt
     // sets it), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
-    let (factors, inertia) = sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0));
+    let (factors, inertia) =
+        sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0), null_pivot());
     *delays = (inertia.delayed, inertia.max_front);
     let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len() + n);
     if (liw.max(0) as usize) < need_iw {
@@ -246,7 +265,7 @@ pub(super) unsafe fn factorize_sparse(
     let (stored, stored_scale) = stored.split_at_mut(factors.reals.len());
     stored.copy_from_slice(&factors.reals);
     stored_scale.copy_from_slice(&scale);
-    let rank = n - inertia.zero;
+    let rank = n - inertia.zero - inertia.near_null;
     iw[..HEADER].copy_from_slice(&[
         MAGIC_SPARSE,
         to_int(n),
@@ -257,7 +276,7 @@ pub(super) unsafe fn factorize_sparse(
     iw[HEADER..].copy_from_slice(&factors.ints);
     // SAFETY: a scalar, the caller's contract.
     unsafe { *maxfrt = to_int(inertia.max_front) };
-    if inertia.zero > 0 {
+    if rank < n {
         info[0] = 3;
         info[1] = to_int(rank);
     } else if out_of_range > 0 {

@@ -44,6 +44,9 @@ pub struct Inertia {
     pub negative: usize,
     /// Zero pivots.
     pub zero: usize,
+    /// Pivots of modulus at most the `null_tol` of [`factorize`] (a 2 × 2 block counts when
+    /// its eigenvalue of least modulus is): kept in the factors, but reported as null.
+    pub near_null: usize,
     /// Number of 2 × 2 blocks.
     pub two_by_two: usize,
     /// Pivots delayed from a front to its parent, counted once per delay.
@@ -267,13 +270,15 @@ impl Columns {
 
 /// Factorizes `M` (its lower triangle in `cols`, positions) with the tree and supernodes of
 /// `an`, writing the variables `var_of[position]` into the factors. `u` is the threshold of the
-/// pivot tests, `zero_tol` the modulus at or below which a column is taken as null.
+/// pivot tests, `zero_tol` the modulus at or below which a column is taken as null, `null_tol`
+/// the modulus at or below which a pivot that was taken is counted in [`Inertia::near_null`].
 pub fn factorize(
     cols: &Columns,
     an: &Analysis,
     var_of: &[usize],
     u: f64,
     zero_tol: f64,
+    null_tol: f64,
 ) -> (Factors, Inertia) {
     let n = an.parent.len();
     let mut supernode = vec![0usize; n];
@@ -404,6 +409,9 @@ pub fn factorize(
                     if fr.a[e + e * f] < 0.0 {
                         inertia.negative += 1;
                     }
+                    if fr.a[e + e * f].abs() <= null_tol {
+                        inertia.near_null += 1;
+                    }
                     fr.eliminate_1x1(e);
                     kinds.push(PIVOT_1X1);
                     e += 1;
@@ -418,10 +426,17 @@ pub fn factorize(
                         fr.a[e + 1 + e * f],
                         fr.a[e + 1 + (e + 1) * f],
                     );
-                    if d11 * d22 - d21 * d21 < 0.0 {
+                    let det = d11 * d22 - d21 * d21;
+                    if det < 0.0 {
                         inertia.negative += 1;
                     } else if d11 + d22 < 0.0 {
                         inertia.negative += 2;
+                    }
+                    // The block's eigenvalue of least modulus: |det| over the largest one.
+                    let half = 0.5 * (d11 + d22);
+                    let largest = half.abs() + (half * half - det).max(0.0).sqrt();
+                    if det.abs() <= null_tol * largest {
+                        inertia.near_null += 1;
                     }
                     fr.eliminate_2x2(e);
                     kinds.extend([PIVOT_2X2_FIRST, PIVOT_2X2_SECOND]);
