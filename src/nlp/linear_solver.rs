@@ -119,13 +119,17 @@ pub fn set_default(choice: Choice) {
 /// The process-wide choice: [`set_default`]'s, else [`CHOICE_VAR`]'s when it names one, else
 /// [`Choice::Mumps`].
 pub fn default_choice() -> Choice {
-    match DEFAULT.load(Ordering::Relaxed) {
+    choice_of(DEFAULT.load(Ordering::Relaxed), || {
+        std::env::var(CHOICE_VAR).ok()
+    })
+}
+
+/// [`default_choice`] for the stored state `state`, with `var` the environment variable's value.
+fn choice_of(state: u8, var: impl FnOnce() -> Option<String>) -> Choice {
+    match state {
         1 => Choice::Auto,
         2 => Choice::Ldl,
-        UNSET => std::env::var(CHOICE_VAR)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or_default(),
+        UNSET => var().and_then(|v| v.parse().ok()).unwrap_or_default(),
         _ => Choice::Mumps,
     }
 }
@@ -380,6 +384,17 @@ pub fn ldl_counters() -> Option<LdlCounters> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn default_choice_reads_the_variable_only_when_unset() {
+        let var = |v: &'static str| move || Some(v.to_owned());
+        assert_eq!(choice_of(UNSET, var("ldl")), Choice::Ldl);
+        assert_eq!(choice_of(UNSET, var("auto")), Choice::Auto);
+        assert_eq!(choice_of(UNSET, var("pardiso")), Choice::Mumps);
+        assert_eq!(choice_of(UNSET, || None), Choice::Mumps);
+        assert_eq!(choice_of(0, var("ldl")), Choice::Mumps);
+        assert_eq!(choice_of(2, var("mumps")), Choice::Ldl);
+    }
 
     #[test]
     fn auto_takes_the_ldl_for_small_systems_only() {
