@@ -93,7 +93,15 @@ impl std::str::FromStr for Choice {
 /// size, so the limit is kept.
 pub const AUTO_MAX_ROWS: usize = 1000;
 
-static DEFAULT: AtomicU8 = AtomicU8::new(0);
+/// [`DEFAULT`] before any [`set_default`].
+const UNSET: u8 = u8::MAX;
+
+static DEFAULT: AtomicU8 = AtomicU8::new(UNSET);
+
+/// The environment variable [`default_choice`] reads when [`set_default`] was not called:
+/// `auto`, `mumps` or `ldl` (the CLI sets it for its grasp worker processes; benches and tests
+/// of the library can be run with either solver through it).
+pub const CHOICE_VAR: &str = "EFFOPT_LINEAR_SOLVER";
 
 /// Sets the process-wide choice used by solves whose options name none (the CLI's
 /// `--linear-solver`).
@@ -108,11 +116,20 @@ pub fn set_default(choice: Choice) {
     );
 }
 
-/// The process-wide choice ([`set_default`]).
+/// The process-wide choice: [`set_default`]'s, else [`CHOICE_VAR`]'s when it names one, else
+/// [`Choice::Mumps`].
 pub fn default_choice() -> Choice {
-    match DEFAULT.load(Ordering::Relaxed) {
+    choice_of(DEFAULT.load(Ordering::Relaxed), || {
+        std::env::var(CHOICE_VAR).ok()
+    })
+}
+
+/// [`default_choice`] for the stored state `state`, with `var` the environment variable's value.
+fn choice_of(state: u8, var: impl FnOnce() -> Option<String>) -> Choice {
+    match state {
         1 => Choice::Auto,
         2 => Choice::Ldl,
+        UNSET => var().and_then(|v| v.parse().ok()).unwrap_or_default(),
         _ => Choice::Mumps,
     }
 }
@@ -396,6 +413,17 @@ pub(crate) unsafe fn set_ldl_stop_hook(hook: Option<LdlStopHook>, data: *mut c_v
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn default_choice_reads_the_variable_only_when_unset() {
+        let var = |v: &'static str| move || Some(v.to_owned());
+        assert_eq!(choice_of(UNSET, var("ldl")), Choice::Ldl);
+        assert_eq!(choice_of(UNSET, var("auto")), Choice::Auto);
+        assert_eq!(choice_of(UNSET, var("pardiso")), Choice::Mumps);
+        assert_eq!(choice_of(UNSET, || None), Choice::Mumps);
+        assert_eq!(choice_of(0, var("ldl")), Choice::Mumps);
+        assert_eq!(choice_of(2, var("mumps")), Choice::Ldl);
+    }
 
     #[test]
     fn auto_takes_the_ldl_for_small_systems_only() {
