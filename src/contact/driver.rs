@@ -19,13 +19,11 @@
 //!    point of lowest cost among every point evaluated, when there is one (never an
 //!    infeasible last iterate after a feasible point was seen).
 
-use std::collections::HashSet;
 use std::time::Instant;
 
-use crate::contact::budget::{self, StopCause};
+use crate::contact::budget;
 use crate::contact::costs::CostFunction;
 use crate::contact::kinematics::Kinematics;
-use crate::contact::layout::State;
 use crate::contact::nlp::{pair_margin, select_pairs, ContactNlp, NlpSettings};
 use crate::contact::pairs::{self, Pair};
 use crate::contact::problem::{ContactProblem, CostKind, Parameterization};
@@ -37,47 +35,16 @@ use crate::nlp::{Observer, Residuals, Status, StopRule, Termination};
 mod candidate;
 mod relaxed;
 mod report;
+mod round;
 
 use candidate::candidate_until;
 pub(super) use candidate::{candidate_at, run_ipopt, Candidate};
 
-use report::{finish, sizes, stopped_by, stopped_outcome};
+use report::{finish, sizes, stopped_after, stopped_by};
+use round::{Context, Request, Round};
 
 /// The most constraint-generation rounds.
 pub(super) const MAX_ROUNDS: usize = 12;
-
-/// The pairs to add after a round: `None` when no pair outside `rows` is violated at `state`
-/// (with `t` the epigraph variables, when `J_d` has them), else the pairs
-/// [`pairs::select`] chooses there among those outside `rows`.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn pairs_to_add(
-    kin: &Kinematics,
-    members: &[pairs::PairMember],
-    state: &State,
-    rows: &HashSet<Pair>,
-    t: Option<&[f64]>,
-    tol: f64,
-    margin: f64,
-    stop: &budget::StopCheck,
-    obstacles_only: bool,
-) -> Option<Vec<Pair>> {
-    let bound = |k: usize, i: usize, m: &pairs::PairMember| match t {
-        Some(t) if m.object => t[k * kin.n_c + i],
-        _ => 0.0,
-    };
-    let (near, lowest) = pairs::select(
-        kin,
-        members,
-        &state.poses,
-        margin,
-        bound,
-        false,
-        |p| rows.contains(&p) || (obstacles_only && members[p.m as usize].object),
-        &mut || stop.cause().is_some(),
-    )
-    .ok()?;
-    (lowest < -tol).then_some(near)
-}
 
 /// See the module docs.
 pub(crate) fn solve_problem<'o>(
@@ -176,6 +143,14 @@ pub(crate) fn solve_problem<'o>(
     }
     // 2. Constraint generation over pairs.
     let members = pairs::members(problem);
+    let ctx = Context {
+        problem,
+        options,
+        kin: &kin,
+        members: &members,
+        extra,
+        feasibility_only,
+    };
     let mut margin = pair_margin(problem);
     let mut narrowed = false;
     let mut union_form = false;
@@ -198,7 +173,7 @@ pub(crate) fn solve_problem<'o>(
         && smoothing.is_none()
         && !feasibility_only
         && parameterization == Parameterization::Full
-        && relaxed::applies(problem, !extra.is_empty());
+        && relaxed::applies(problem, !ctx.extra.is_empty());
     if relax {
         let settings = NlpSettings {
             parameterization,
@@ -212,51 +187,23 @@ pub(crate) fn solve_problem<'o>(
             stop: options.stop.clone(),
         };
         let r = relaxed::solve(
-            problem,
-            options,
+            &ctx,
             &settings,
-            &kin,
-            &members,
             margin,
             budget.min(relaxed::MAX_ITERATIONS),
             started,
             observer.as_deref_mut(),
-        );
-        let r = match r {
-            Err(ContactError::Stopped(cause)) => {
-                let stop = budget::Stopped {
-                    cause,
-                    iterations: used,
-                    rounds: 0,
-                    started,
-                };
-                return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
-            }
-            other => other?,
-        };
+        )?;
         used += r.iterations;
         ipopt_seconds += r.seconds;
         callback_seconds += r.callback_seconds;
+        // The relaxed start is the first round's: checked once, there.
         start_poses = r.start_poses;
         for c in r.candidates {
             consider(&mut best, c);
         }
-        if matches!(r.status, Status::Interrupted | Status::TimeLimit) {
-            let stop = budget::Stopped {
-                // The deadline or flag that stopped Ipopt's observer, when it is ours too.
-                cause: options
-                    .stop
-                    .cause()
-                    .unwrap_or(if r.status == Status::TimeLimit {
-                        StopCause::TimeLimit
-                    } else {
-                        StopCause::Interrupted
-                    }),
-                iterations: used,
-                rounds: 0,
-                started,
-            };
-            return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
+        if let Some(cause) = r.stopped {
+            return stopped_after(&ctx, best, Some(cause), used, 0, started, parameterization);
         }
         if let Some(outcome) = r.solved {
             return Ok(outcome);
@@ -279,84 +226,67 @@ pub(crate) fn solve_problem<'o>(
             edge_lines: edge_phase,
             stop: options.stop.clone(),
         };
-        let mut nlp = match ContactNlp::new(&current, &settings, extra.clone()) {
-            Err(ContactError::Stopped(cause)) => {
-                let stop = budget::Stopped {
-                    cause,
-                    iterations: used,
-                    rounds: rounds - 1,
-                    started,
-                };
-                return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
-            }
-            other => other?,
-        };
-        if let Some(x) = warm_x.take() {
-            nlp.set_initial_x(x);
-        }
-        nlp.track_feasible(tol);
-        let x0 = nlp.initial_x().to_vec();
-        // A stop during this check ends the solve at the best point seen (else the initial
-        // guess, checked in full: the written point's numbers must describe it).
-        let Some(start) = candidate_until(&mut nlp, problem, &kin, &x0, &options.stop)? else {
-            let stop = budget::Stopped {
-                cause: options.stop.cause().unwrap_or(StopCause::Interrupted),
-                iterations: used,
-                rounds: rounds - 1,
-                started,
-            };
-            return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
-        };
-        if rounds == 1 && start_poses.is_empty() {
-            start_poses = start.state.poses.clone();
-        }
         // With a constant cost (Eq. 2.3a) a start that passes the exact check is optimal:
         // Ipopt is asked for no iteration (its barrier centering would only move the point).
         // Not when the caller set Ipopt options: those ask for Ipopt's run and its checks
         // of them (an unknown linear solver must still fail).
-        let start_met = feasibility_only
-            && rounds == 1
-            && start.max_violation <= tol
-            && options.ipopt.is_empty()
-            && options.ipopt_option_file.is_none();
-        consider(&mut best, start);
-        let result = run_ipopt(
-            &mut nlp,
-            problem,
-            options,
-            feasibility_only,
-            if start_met {
-                0
-            } else {
-                budget.saturating_sub(used)
-            },
-            observer.as_deref_mut(),
-        )?;
+        let req = Request {
+            from: &current,
+            settings,
+            warm_x: warm_x.take(),
+            // Every later round starts at a point checked already; so does the first after
+            // the relaxed solve (its start).
+            check_start: rounds == 1 && !relax,
+            feasible_start_ends: feasibility_only
+                && rounds == 1
+                && options.ipopt.is_empty()
+                && options.ipopt_option_file.is_none(),
+            budget: budget.saturating_sub(used),
+            generate: !union_form && rounds < MAX_ROUNDS,
+            obstacles_only: false,
+            margin,
+        };
+        let done = match round::run(&ctx, req, best.is_some(), observer.as_deref_mut())? {
+            Round::Cut(cut) => {
+                used += cut.iterations;
+                for c in cut.checked {
+                    consider(&mut best, c);
+                }
+                return stopped_after(
+                    &ctx,
+                    best,
+                    cut.cause,
+                    used,
+                    rounds - 1,
+                    started,
+                    parameterization,
+                );
+            }
+            Round::Done(done) => *done,
+        };
+        let round::Done {
+            mut nlp,
+            result,
+            start,
+            start_met,
+            seen,
+            last,
+            rows,
+            add,
+            stopped,
+        } = done;
+        if let Some(start) = start {
+            if start_poses.is_empty() {
+                start_poses = start.state.poses.clone();
+            }
+            consider(&mut best, start);
+        }
+        if let Some(c) = seen {
+            consider(&mut best, c);
+        }
         used += result.iterations;
         ipopt_seconds += result.seconds;
         callback_seconds += result.callback_seconds;
-        let best_seen = nlp.best_feasible().map(|(_, x)| x.to_vec());
-        if let Some(x) = best_seen {
-            // Unknown when a stop cut its check short: then not a candidate.
-            if let Some(c) = candidate_until(&mut nlp, problem, &kin, &x, &options.stop)? {
-                consider(&mut best, c);
-            }
-        }
-        // When a stop cut this check short, the best point seen is written if there is one;
-        // otherwise Ipopt's last point, checked in full (the written numbers describe it).
-        let last = match candidate_until(&mut nlp, problem, &kin, &result.x, &options.stop)? {
-            Some(c) => c,
-            None if best.is_some() => {
-                let stop = budget::Stopped {
-                    cause: options.stop.cause().unwrap_or(StopCause::Interrupted),
-                    iterations: used,
-                    rounds,
-                    started,
-                };
-                return stopped_outcome(problem, &kin, extra, best, stop, parameterization);
-            }
-            None => candidate_at(&mut nlp, problem, &kin, &result.x)?,
-        };
         // With a constant cost (Eq. 2.3a) every feasible point is optimal, so Ipopt's
         // acceptable stop at a point that passes the exact check is a converged solve.
         let feasibility_met = feasibility_only
@@ -366,38 +296,9 @@ pub(crate) fn solve_problem<'o>(
         let converged_here = !edge_phase
             && (result.status == Status::Solved || feasibility_met)
             && last.max_violation <= tol;
-        let n_layout = nlp.num_layout_variables();
-        let t = nlp.has_epigraph().then(|| result.x[n_layout..].to_vec());
-        let rows: HashSet<Pair> = nlp
-            .constraints
-            .rows
-            .iter()
-            .filter_map(|r| match *r {
-                crate::contact::constraints::Row::Pair { pair, .. } => Some(pair),
-                _ => None,
-            })
-            .collect();
         let n_pairs = rows.len();
         let cause = options.stop.cause();
-        let stopped = matches!(result.status, Status::Interrupted | Status::TimeLimit)
-            || cause.is_some()
-            || used >= budget
-            || rounds >= MAX_ROUNDS;
-        let add = if stopped || union_form {
-            None
-        } else {
-            pairs_to_add(
-                &kin,
-                &members,
-                &last.state,
-                &rows,
-                t.as_deref(),
-                tol,
-                margin,
-                &options.stop,
-                false,
-            )
-        };
+        let stopped = stopped || used >= budget || rounds >= MAX_ROUNDS;
         if edge_phase && !stopped && add.is_none() {
             // The edge-lines phase is over: the exact rows from its point when that passes the
             // exact check, else from the best feasible point seen.

@@ -13,20 +13,23 @@
 //! otherwise the pair form starts from the initial guess as before (docs/contact-solver.md, "The pickup staircase and
 //! the relaxed first solve").
 //!
-//! Obstacle rows are chosen by constraint generation as in the rounds of the main loop: the
-//! pairs of [`crate::contact::pairs::select`] at the start, then the violated ones at each
-//! solve's point, object snapshots left out.
+//! Obstacle rows are chosen by constraint generation with the rounds of the main loop
+//! ([`super::round`], obstacles only): at the start the pairs of
+//! [`crate::contact::pairs::select`] for each obstacle in turn (its cap of pairs per point is
+//! per obstacle here, so that two obstacles do not share it: on pickup 2 the symmetry plane's
+//! far steps were left out, a second round took 11 more iterations), then the violated ones at
+//! each solve's point, object snapshots left out.
 
 use std::collections::HashSet;
 use std::time::Instant;
 
-use super::{candidate_at, finish, pairs_to_add, run_ipopt, sizes, Candidate, MAX_ROUNDS};
+use super::round::{self, Context, Request, Round};
+use super::{finish, sizes, Candidate, MAX_ROUNDS};
 use crate::contact::budget::StopCause;
-use crate::contact::kinematics::Kinematics;
 use crate::contact::nlp::{ContactNlp, NlpSettings};
 use crate::contact::pairs::{self, Pair};
 use crate::contact::problem::{ContactProblem, CostKind};
-use crate::contact::{ContactError, ContactOutcome, SolveOptions};
+use crate::contact::{ContactError, ContactOutcome};
 use crate::geometry::Pose;
 use crate::nlp::residuals::Multipliers;
 use crate::nlp::{Observer, Residuals, Status};
@@ -39,7 +42,7 @@ pub(super) const MAX_ITERATIONS: usize = 100;
 /// What the relaxed solve leaves for the main loop.
 pub(super) struct Relaxed {
     /// The start of the relaxed solve: the projected initial guess (what the first round
-    /// would have started from, kept for the narrowed restart).
+    /// starts from, kept for the narrowed restart).
     pub start_poses: Vec<Pose>,
     /// Every point checked exactly (the start and each solve's final point).
     pub candidates: Vec<Candidate>,
@@ -47,8 +50,9 @@ pub(super) struct Relaxed {
     pub iterations: usize,
     pub seconds: f64,
     pub callback_seconds: f64,
-    /// The last Ipopt status (a stop ends the whole solve).
-    pub status: Status,
+    /// Set when a stop ended the relaxed solve (Ipopt's or `options.stop`'s): it ends the
+    /// whole solve.
+    pub stopped: Option<StopCause>,
     /// The outcome when the relaxed optimum met Ipopt's tolerance and passes the exact check
     /// of every constraint: then it is a local optimum of the whole problem (its feasible set
     /// is a subset of the relaxed one), a KKT point with zero multipliers on the rows left
@@ -66,90 +70,135 @@ pub(super) fn applies(problem: &ContactProblem, user_terms: bool) -> bool {
         && active().all(|t| !matches!(t.kind, CostKind::Proximity))
 }
 
-/// Runs the relaxed solves (see the module docs) within `budget` iterations.
-#[allow(clippy::too_many_arguments)]
+/// The first obstacle rows at `poses`: per obstacle, the pairs [`pairs::select`] keeps among
+/// that obstacle's members (`None` when a stop cut the scan short).
+fn first_obstacle_pairs(
+    ctx: &Context<'_, '_>,
+    poses: &[Pose],
+    margin: f64,
+) -> Option<HashSet<Pair>> {
+    let (kin, members) = (ctx.kin, ctx.members);
+    let n_obstacles = ctx.problem.obstacles.len();
+    // Obstacle member `N_t + 1 + j N_obs + o` is obstacle `o` seen at step `j`.
+    let obstacle = |m: usize| (m - (kin.n_t + 1)) % n_obstacles;
+    let mut rows = HashSet::new();
+    for o in 0..n_obstacles {
+        let (pairs, _) = pairs::select(
+            kin,
+            members,
+            poses,
+            margin,
+            |_, _, _| 0.0,
+            false,
+            |p| members[p.m as usize].object || obstacle(p.m as usize) != o,
+            &mut || ctx.options.stop.cause().is_some(),
+        )
+        .ok()?;
+        rows.extend(pairs);
+    }
+    Some(rows)
+}
+
+/// Runs the relaxed solves (see the module docs) within `budget` iterations; `settings` are
+/// those of the pair form (their pairs are replaced).
 pub(super) fn solve<'o>(
-    problem: &ContactProblem,
-    options: &SolveOptions,
+    ctx: &Context<'_, '_>,
     settings: &NlpSettings,
-    kin: &Kinematics,
-    members: &[pairs::PairMember],
     margin: f64,
     budget: usize,
     started: Instant,
     mut observer: Option<&mut (dyn Observer + 'o)>,
 ) -> Result<Relaxed, ContactError> {
+    let problem = ctx.problem;
     let tol = problem.solver.tolerance;
-    // The start, with no pair rows: the projected guess.
-    let none = NlpSettings {
-        pairs: Some(Vec::new()),
-        ..settings.clone()
-    };
-    let mut nlp = ContactNlp::new(problem, &none, Vec::new())?;
-    let x0 = nlp.initial_x().to_vec();
-    let start = candidate_at(&mut nlp, problem, kin, &x0)?;
-    let start_poses = start.state.poses.clone();
-    let mut out = Relaxed {
-        start_poses,
-        candidates: vec![start],
-        iterations: 0,
-        seconds: 0.0,
-        callback_seconds: 0.0,
-        status: Status::Failed,
-        solved: None,
-    };
-    let mut cause = None;
-    let mut poll = || {
-        cause = options.stop.cause();
-        cause.is_some()
-    };
-    let first = pairs::select(
-        kin,
-        members,
-        &out.start_poses,
-        margin,
-        |_, _, _| 0.0,
-        false,
-        |p| members[p.m as usize].object,
-        &mut poll,
-    );
-    let Ok((first, _)) = first else {
-        return Err(ContactError::Stopped(
-            cause.unwrap_or(StopCause::Interrupted),
-        ));
-    };
-    let mut rows: HashSet<Pair> = first.into_iter().collect();
-    let mut warm: Option<Vec<f64>> = None;
-    for round in 1..=MAX_ROUNDS {
-        let mut list: Vec<Pair> = rows.iter().copied().collect();
+    let with_pairs = |pairs: &HashSet<Pair>| {
+        let mut list: Vec<Pair> = pairs.iter().copied().collect();
         list.sort_unstable();
-        let with_rows = NlpSettings {
+        NlpSettings {
             pairs: Some(
                 list.iter()
                     .map(|p| (p.k as usize, p.i as usize, p.m as usize))
                     .collect(),
             ),
             ..settings.clone()
-        };
-        let mut nlp = ContactNlp::new(problem, &with_rows, Vec::new())?;
-        if let Some(x) = warm.take() {
-            nlp.set_initial_x(x);
         }
-        let result = run_ipopt(
-            &mut nlp,
-            problem,
-            options,
-            false,
-            budget.saturating_sub(out.iterations),
-            observer.as_deref_mut(),
-        )?;
+    };
+    // The start's poses (the projected guess) choose the first obstacle rows; its exact check
+    // is the first round's.
+    let mut nlp = ContactNlp::new(problem, &with_pairs(&HashSet::new()), Vec::new())?;
+    let x0 = nlp.initial_x().to_vec();
+    nlp.evaluate(&x0).map_err(|e| {
+        ContactError::Layout(crate::contact::layout::LayoutError::Propagation {
+            step: 0,
+            reason: e.reason,
+        })
+    })?;
+    let start_poses = nlp.state().poses.clone();
+    drop(nlp);
+    let mut out = Relaxed {
+        start_poses,
+        candidates: Vec::new(),
+        iterations: 0,
+        seconds: 0.0,
+        callback_seconds: 0.0,
+        stopped: None,
+        solved: None,
+    };
+    let stop_cause =
+        |ctx: &Context<'_, '_>| ctx.options.stop.cause().unwrap_or(StopCause::Interrupted);
+    let Some(mut rows) = first_obstacle_pairs(ctx, &out.start_poses, margin) else {
+        out.stopped = Some(stop_cause(ctx));
+        return Ok(out);
+    };
+    let mut warm: Option<Vec<f64>> = None;
+    for round in 1..=MAX_ROUNDS {
+        let req = Request {
+            from: problem,
+            settings: with_pairs(&rows),
+            warm_x: warm.take(),
+            check_start: round == 1,
+            feasible_start_ends: false,
+            budget: budget.saturating_sub(out.iterations),
+            generate: round < MAX_ROUNDS,
+            obstacles_only: true,
+            margin,
+        };
+        let has_best = out.candidates.iter().any(|c| c.max_violation <= tol);
+        let done = match round::run(ctx, req, has_best, observer.as_deref_mut())? {
+            Round::Cut(cut) => {
+                out.iterations += cut.iterations;
+                out.candidates.extend(cut.checked);
+                out.stopped = Some(cut.cause.unwrap_or(StopCause::Interrupted));
+                return Ok(out);
+            }
+            Round::Done(done) => *done,
+        };
+        let round::Done {
+            mut nlp,
+            result,
+            start,
+            seen,
+            last,
+            add,
+            ..
+        } = done;
         out.iterations += result.iterations;
         out.seconds += result.seconds;
         out.callback_seconds += result.callback_seconds;
-        out.status = result.status;
-        let c = candidate_at(&mut nlp, problem, kin, &result.x)?;
-        let converged = matches!(result.status, Status::Solved | Status::Feasible);
-        if result.status == Status::Solved && c.max_violation <= tol {
+        out.candidates.extend(start.into_iter().chain(seen));
+        if matches!(result.status, Status::Interrupted | Status::TimeLimit) {
+            // The deadline or flag that stopped Ipopt's observer, when it is ours too.
+            out.stopped = Some(ctx.options.stop.cause().unwrap_or(
+                if result.status == Status::TimeLimit {
+                    StopCause::TimeLimit
+                } else {
+                    StopCause::Interrupted
+                },
+            ));
+            out.candidates.push(last);
+            return Ok(out);
+        }
+        if result.status == Status::Solved && last.max_violation <= tol {
             let m = Multipliers {
                 lambda: &result.lambda,
                 z_lower: &result.z_lower,
@@ -158,13 +207,13 @@ pub(super) fn solve<'o>(
             let residuals = Residuals::kkt(&mut nlp, &result.x, m);
             let outcome = finish(
                 problem,
-                kin,
-                c,
+                ctx.kin,
+                last,
                 residuals,
                 &result,
                 out.iterations,
                 round,
-                list.len(),
+                rows.len(),
                 nlp.dropped_continuity_rows(),
                 nlp.has_exact_hessian(),
                 settings.parameterization,
@@ -178,22 +227,7 @@ pub(super) fn solve<'o>(
             out.solved = Some(outcome);
             return Ok(out);
         }
-        let add = converged
-            .then(|| {
-                pairs_to_add(
-                    kin,
-                    members,
-                    &c.state,
-                    &rows,
-                    None,
-                    tol,
-                    margin,
-                    &options.stop,
-                    true,
-                )
-            })
-            .flatten();
-        out.candidates.push(c);
+        out.candidates.push(last);
         match add {
             Some(more) if out.iterations < budget => {
                 rows.extend(more);

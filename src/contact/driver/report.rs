@@ -2,6 +2,7 @@
 
 use std::time::Instant;
 
+use super::round::Context;
 use super::{candidate_at, Candidate};
 use crate::contact::budget::{self, StopCause};
 use crate::contact::costs::CostFunction;
@@ -31,9 +32,39 @@ pub(super) fn stopped_by(
     solution.conclude(termination, tol, best_feasible);
 }
 
+/// The outcome of a solve that a stop ended between Ipopt's runs ([`stopped_outcome`]): for
+/// `cause`, else `options.stop`'s, else an interruption, after `iterations` Ipopt iterations
+/// and `rounds` rounds.
+pub(super) fn stopped_after(
+    ctx: &Context<'_, '_>,
+    best: Option<Candidate>,
+    cause: Option<StopCause>,
+    iterations: usize,
+    rounds: usize,
+    started: Instant,
+    parameterization: Parameterization,
+) -> Result<ContactOutcome, ContactError> {
+    let stop = budget::Stopped {
+        cause: cause
+            .or_else(|| ctx.options.stop.cause())
+            .unwrap_or(StopCause::Interrupted),
+        iterations,
+        rounds,
+        started,
+    };
+    stopped_outcome(
+        ctx.problem,
+        ctx.kin,
+        ctx.extra.clone(),
+        best,
+        stop,
+        parameterization,
+    )
+}
+
 /// The outcome of a solve stopped while an NLP was built or a point was checked: the best
 /// feasible point seen, else the initial guess, with the exact check.
-pub(super) fn stopped_outcome(
+fn stopped_outcome(
     problem: &ContactProblem,
     kin: &Kinematics,
     extra: Vec<(f64, &dyn CostFunction)>,
