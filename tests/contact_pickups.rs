@@ -45,7 +45,7 @@ fn largest_step_rise(out: &ContactOutcome) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Measured 2026-12-17: 7, 19 and 11 iterations, `J_y` 1.1e-18 and 8.93e-4, `J_s` 1.5e-16
+/// Measured 2026-12-17: 7, 9 and 11 iterations, `J_y` 1.1e-18 and 8.93e-4, `J_s` 1.5e-16
 /// (before: `feasible` after 425 and 502 iterations, pickup 3 `solved` after 87). The cap is
 /// generous; the objectives are those of the best points found before, or better.
 #[test]
@@ -71,6 +71,22 @@ fn the_pickups_end_solved_off_the_staircase() {
     let out = solved_within("pickup 3", &load("pickup-3.toml"), 100);
     assert!(
         out.solution.objective <= 1e-8,
+        "{:e}",
+        out.solution.objective
+    );
+}
+
+/// The relaxed solve's first obstacle rows are chosen per obstacle: on pickup 2 the ground and
+/// the symmetry plane each keep their own pairs per point, so the relaxed optimum meets both in
+/// its first round (2026-12-17: 1 round, 9 iterations; with one cap shared by both obstacles the
+/// symmetry plane's far steps were left out and a second round made it 19). The scripted CasADi
+/// formulation of issue #11 takes 13.
+#[test]
+fn pickup_2_meets_both_obstacles_in_one_relaxed_round() {
+    let out = solved_within("pickup 2", &load("pickup-2.toml"), 12);
+    assert_eq!(out.rounds, 1, "{} rounds", out.rounds);
+    assert!(
+        out.solution.objective <= 8.93e-4,
         "{:e}",
         out.solution.objective
     );

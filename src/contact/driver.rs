@@ -11,7 +11,8 @@
 //!    guess); at the round's final point check every pair exactly (bounding circles first);
 //!    when a pair not among the rows is violated (or, for `J_d`, lower than its point's
 //!    epigraph variable), add every pair within the margin there and solve again from that
-//!    point. `max_iterations` caps the iterations of all solves together.
+//!    point. `max_iterations` caps the iterations of all solves together. One round is
+//!    [`round::run`], which also serves the relaxed solve (obstacle members only).
 //!    With `J_d` and coinciding snapshots at the initial guess, the rounds first use the
 //!    edge-lines rows of convex members, then the exact rows from that phase's point.
 //! 3. The reported point: Ipopt's last iterate when it converged and passes the exact check
