@@ -151,34 +151,37 @@ fn assert_family_solves_but(family: Family, known: &[u64]) {
 
 #[test]
 fn translate_xy_solves() {
-    // Seed 0 (proximity) ends `feasible` since the problems are solved in internal units
+    // Seed 0 (proximity, N_t 40, the effector following the object: every pair at phi = 0 at
+    // the start) ends `feasible` since the problems are solved in internal units
     // (contact::scale, 2026-12-16): Ipopt stops at the acceptable level after 51 iterations
-    // at a point that verifies to 7e-12, where before it converged (again on 2026-12-17; the
-    // same case read back from its file, whose tangents differ by a rounding, ends `solved`
-    // after 34). Open (issue #11); every other seed must still end `solved`.
+    // at a point that verifies to 7e-12 (the same case read back from its file, whose
+    // tangents differ by a rounding, ends `solved` after 34). In the family bench of
+    // 2026-12-17 it is still at 73 iterations when the 5 s CPU limit stops it, written point
+    // verified to 7.4e-12: the allowance stays. Open (issue #11); every other seed must still
+    // end `solved`.
     assert_family_solves_but(Family::TranslateXy, &[0]);
 }
 
 #[test]
-#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31, 1800+ pair rows at coinciding snapshots) is still running after 86 iterations and 20 s CPU; seed 1 (motion) ends feasible (acceptable level) after 1645 iterations, 4.7 s CPU (2026-12-17)"]
+#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31, 1800+ pair rows at coinciding snapshots) is still running after 138 iterations and 5 s CPU (family bench, 2026-12-17); seeds 1-4 solve (seed 1: 6 iterations)"]
 fn follow_xyt_solves() {
     assert_family_solves(Family::FollowXyt);
 }
 
 #[test]
-#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, constant cost, 2 obstacles) starts at violation 0.32, every pair round ends at a local infeasibility, then not_converged after 3000 iterations, violation 0.27; seed 1 (motion) ends feasible after 2164 iterations (2026-12-17)"]
+#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, dofs x theta, constant cost, 2 obstacles): every default start candidate violates an obstacle by 0.39 and a rate by 0.11, the rounds end at 0.29 (interrupted at 5 s CPU, 158 iterations); seeds 0-2 and 4 solve (seed 1 from the start at rest: 295 iterations) (2026-12-17)"]
 fn roll_solves() {
     assert_family_solves(Family::Roll);
 }
 
 #[test]
-#[ignore = "issue #11: slide seed 4 (no cost, rates, 2 obstacles) ends not_converged after 3000 iterations (12 s CPU), violation 1.9e-3; seeds 0-3 solve (2026-12-17)"]
+#[ignore = "issue #11: slide seed 4 (no cost, rates, 2 obstacles) ends not_converged after 3000 iterations (12 s CPU), violation 1.9e-3 (1285 iterations, 1.8e-3 at the family bench's 5 s CPU limit); seeds 0-3 solve (2026-12-17)"]
 fn slide_solves() {
     assert_family_solves(Family::Slide);
 }
 
 #[test]
-#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) is at violation 67 after 1216 iterations and 20 s CPU; seeds 0, 2-4 solve (2026-12-17)"]
+#[ignore = "issue #11: rock seed 1 (motion cost, scale 85, N_t 38) is at violation 41 after 447 iterations and 5 s CPU; not a unit problem: with every length divided by 84.788 it ends not_converged after 3000 iterations at 0.54; seeds 0, 2-4 solve (2026-12-17)"]
 fn rock_solves() {
     assert_family_solves(Family::Rock);
 }
