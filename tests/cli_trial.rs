@@ -3,8 +3,9 @@
 //! summary alone on stdout, grasp-only flags refused on contact problems, the Hessian label
 //! under `--ipopt-options`, `render` of another problem's solution, the message of a
 //! float where a whole number is expected (and of a list entry, a list, a boolean), `export
-//! --out` as a file or a folder, `robustness` of a design that misses its constraints, and the
-//! label of an unnamed grasp problem.
+//! --out` as a file or a folder, `robustness` of a design that misses its constraints, the
+//! label of an unnamed grasp problem, and the figures of an unusable point that leaves no
+//! effector profile.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -417,4 +418,49 @@ fn an_unnamed_grasp_problem_is_labelled_by_the_path_given() {
         "{err}"
     );
     assert!(!err.contains("problem.toml:"), "{err}");
+}
+
+/// Pickup 1 started with the disk sunk into the ground (its first keyframe at y = 0) and Ipopt
+/// allowed no iteration: a `not_converged` point whose snapshots cover every backing band.
+#[test]
+fn an_unusable_point_without_a_profile_keeps_its_exit_status_and_gets_its_other_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text_in = std::fs::read_to_string(root.join("problems/pickup-1.toml")).unwrap();
+    let sunk = text_in.replace(
+        "pose = [0.0, 0.9914448613738104, 0.0]",
+        "pose = [0.0, 0.0, 0.0]",
+    );
+    assert_ne!(sunk, text_in, "the keyframe to change is in pickup-1.toml");
+    let problem = dir.path().join("sunk.toml");
+    std::fs::write(&problem, sunk).unwrap();
+    let options = dir.path().join("ipopt.opt");
+    std::fs::write(&options, "max_iter 0\n").unwrap();
+    let out = dir.path().join("out");
+    let o = run(effopt()
+        .args(["solve".as_ref(), problem.as_os_str(), "--out".as_ref()])
+        .arg(&out)
+        .arg("--ipopt-options")
+        .arg(&options));
+    // The status's exit 3, not the "error outside the problem" of a figure that failed.
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let stderr = text(&o.stderr);
+    assert!(
+        stderr.contains("no effector profile for a not_converged point"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("error:"), "{stderr}");
+    for f in ["solution.json", "world.svg", "effector.svg", "motion.svg"] {
+        assert!(out.join(f).is_file(), "{f} is written");
+    }
+    // `render` of that solution draws the same figures and says the same.
+    let again = dir.path().join("again");
+    let o = run(effopt()
+        .args(["render".as_ref(), problem.as_os_str()])
+        .arg(out.join("solution.json"))
+        .arg("--out")
+        .arg(&again));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("note: no effector profile"));
+    assert!(again.join("effector.svg").is_file());
 }

@@ -41,6 +41,15 @@ impl StopCheck {
     }
 }
 
+/// The message of a profile that could not be made, saying which stop ended it.
+fn profile_error(e: RenderError) -> String {
+    match e {
+        RenderError::Stopped(_) if super::observe::interrupted() => format!("{e} (interrupted)"),
+        RenderError::Stopped(_) => format!("{e} (time limit)"),
+        e => e.to_string(),
+    }
+}
+
 /// The effector profile of a contact solution and its check line.
 fn contact_profile(
     problem: &ContactProblem,
@@ -55,29 +64,56 @@ fn contact_profile(
         ..ProfileOptions::default()
     };
     let (profile, report) = effector_profile_until(problem, &motion, &options, &|| stop.stop())
-        .map_err(|e| match e {
-            RenderError::Stopped(_) if super::observe::interrupted() => {
-                format!("{e} (interrupted)")
-            }
-            RenderError::Stopped(_) => format!("{e} (time limit)"),
-            e => e.to_string(),
-        })?;
+        .map_err(profile_error)?;
     Ok((motion, profile, report.to_string(), report.passed()))
 }
 
+/// The contact figures written, and why the effector profile is missing from them when it is.
+pub struct ContactFigures {
+    /// The files written.
+    pub files: Vec<PathBuf>,
+    /// Set when the figures were drawn without the effector profile: the point is not usable
+    /// (`not_converged`, `infeasible`, ...) and no profile can be carved from it.
+    pub no_profile: Option<String>,
+}
+
 /// Writes `world.svg`, `effector.svg` and `motion.svg` of a contact solution into `out`,
-/// stopping as `stop` says.
+/// stopping as `stop` says. A point that is not usable (its status neither `solved` nor
+/// `feasible`) may leave no effector profile (its snapshots can cover every backing band): its
+/// figures are then drawn without one and [`ContactFigures::no_profile`] says why; for a usable
+/// point that is an error.
 pub fn write_contact_figures(
     problem: &ContactProblem,
     solution: &ContactSolution,
     out: &Path,
     stop: &StopCheck,
-) -> Result<Vec<PathBuf>, String> {
-    let (motion, profile, _, _) = contact_profile(problem, solution, None, stop)?;
-    let files =
-        render::contact_figure_files(problem, &motion, Some(&profile), &FigureOptions::default())
-            .map_err(|e| e.to_string())?;
-    write_files(out, files)
+) -> Result<ContactFigures, String> {
+    let motion = ContactMotion::from_solution(solution);
+    motion.validate(problem).map_err(|e| e.to_string())?;
+    let options = ProfileOptions::default();
+    let (profile, no_profile) =
+        match effector_profile_until(problem, &motion, &options, &|| stop.stop()) {
+            Ok((profile, _)) => (Some(profile), None),
+            Err(RenderError::EmptyProfile(why)) if !solution.status.is_usable() => (
+                None,
+                Some(format!(
+                    "no effector profile for a {} point: {why}",
+                    solution.status
+                )),
+            ),
+            Err(e) => return Err(profile_error(e)),
+        };
+    let files = render::contact_figure_files(
+        problem,
+        &motion,
+        profile.as_ref(),
+        &FigureOptions::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(ContactFigures {
+        files: write_files(out, files)?,
+        no_profile,
+    })
 }
 
 /// The design of a kept gripper as the renderer's input; `None` without jaw polygons.
@@ -222,14 +258,21 @@ pub fn render_command(args: &RenderArgs) -> Outcome {
     };
     let stop = StopCheck::new(None);
     let written = match (&problem, &read) {
-        (Problem::Contact(p), Read::Contact(s)) => write_contact_figures(p, s, &args.out, &stop),
-        (Problem::Grasp(p), Read::Grasp(s)) => write_grasp_figures(p, s, &args.out),
-        _ => Ok(Vec::new()),
+        (Problem::Contact(p), Read::Contact(s)) => {
+            write_contact_figures(p, s, &args.out, &stop).map(|f| (f.files, f.no_profile))
+        }
+        (Problem::Grasp(p), Read::Grasp(s)) => {
+            write_grasp_figures(p, s, &args.out).map(|files| (files, None))
+        }
+        _ => Ok((Vec::new(), None)),
     };
     match written {
-        Ok(paths) => {
+        Ok((paths, no_profile)) => {
             for p in paths {
                 eprintln!("wrote {}", p.display());
+            }
+            if let Some(why) = no_profile {
+                eprintln!("note: {why}");
             }
             Outcome::Success
         }

@@ -509,13 +509,16 @@ fn solve_contact(
     // own start; after a solve stopped by a signal none are made (the user asked to stop).
     let interrupted = super::observe::interrupted();
     let figures = if args.no_figures || interrupted {
-        Ok(Vec::new())
+        Ok(super::figures::ContactFigures {
+            files: Vec::new(),
+            no_profile: None,
+        })
     } else {
         let stop = super::figures::StopCheck::new(args.time_limit);
         super::figures::write_contact_figures(problem, &solution, &job.out, &stop)
     };
     let mut files = vec![path.clone()];
-    files.extend(figures.iter().flatten().cloned());
+    files.extend(figures.iter().flat_map(|f| f.files.iter().cloned()));
     let summary = contact_summary(job, &solution, &detail, &files);
     if !args.quiet && !args.json {
         eprintln!(
@@ -528,8 +531,11 @@ fn solve_contact(
             solution.max_violation,
             path.display()
         );
-        for f in figures.iter().flatten() {
+        for f in figures.iter().flat_map(|f| &f.files) {
             eprintln!("  wrote {}", f.display());
+        }
+        if let Some(why) = figures.as_ref().ok().and_then(|f| f.no_profile.as_ref()) {
+            eprintln!("  {why}");
         }
         if interrupted && !args.no_figures {
             eprintln!("  no figures: interrupted");
