@@ -7,7 +7,7 @@
 //! `cargo run --release --example auto_strategies [STRATEGY ...] [EXAMPLE ...]` with
 //! strategies `best`, `sample`, `ranked`, `rounds` (the outer loop of
 //! [`effopt::grasp::auto::rounds`], elite of 3) and examples `compact`, `torque`, `nonconvex`
-//! (all when none is named).
+//! (all when none is named); `members` solves with `GraspSettings::member_rows` on.
 
 use std::collections::BTreeSet;
 use std::time::Instant;
@@ -60,6 +60,8 @@ fn main() {
         for (label, strategy) in &strategies {
             let mut settings = MultistartSettings::default();
             settings.auto.strategy = strategy.unwrap_or(Strategy::Sample);
+            // `members`: one non-penetration row per contact and other object.
+            settings.nlp.member_rows = wanted.iter().any(|w| w == "members");
             let clock = Instant::now();
             let internal = Scale::of(&problem).to_internal(&problem);
             let plan = auto::plan(&internal, &settings.auto);

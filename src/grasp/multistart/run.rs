@@ -23,6 +23,10 @@ use crate::nlp::{
     classify, IpoptStatus, Residuals, Solver, SolverOptions, Status, StopRule, Termination,
 };
 
+/// How much cheaper (relative) than a converged last iterate a trial point evaluated on the
+/// way must be to be reported instead ([`run_with_terms`]).
+const CONVERGED_MARGIN: f64 = 1e-4;
+
 /// The Ipopt options of a run.
 pub fn solver_options(settings: &GraspSettings) -> SolverOptions {
     SolverOptions::default()
@@ -31,8 +35,18 @@ pub fn solver_options(settings: &GraspSettings) -> SolverOptions {
         .number("constr_viol_tol", settings.constraint_tolerance)
         .string("mu_strategy", "adaptive")
         // The metric and the swept signed distances are not smooth everywhere (Secs. 3.3-3.4):
-        // end at a feasible point where the cost has stopped changing.
-        .stall_acceptance(settings.constraint_tolerance, 1e-6, 1e-6, 10)
+        // end at a feasible point where the cost has stopped changing. With one
+        // non-penetration row per contact and other object (`GraspSettings::member_rows`)
+        // that exit is off (`acceptable_iter 0`): runs that converge then reach `tol`
+        // (`Solve_Succeeded`; measured on the torque-robust auto example, 2026-12-17, 10
+        // iterations of an unchanged cost had stopped run 11 as `feasible` 11 iterations
+        // before), and the stall detector's plateau rule still ends the runs caught at kinks.
+        .stall_acceptance(
+            settings.constraint_tolerance,
+            1e-6,
+            1e-6,
+            if settings.member_rows { 0 } else { 10 },
+        )
         // The limited-memory Hessian folded into one extended augmented system instead of
         // Sherman-Morrison: one MUMPS solve per direction instead of one per stored pair, and
         // MUMPS 5.5 pays a large fixed cost per call on these small systems (measured: 1.7x
@@ -224,6 +238,10 @@ fn run_internal(
     let tol = settings.nlp.constraint_tolerance;
     let meets = |c: Option<f64>, v: Option<f64>| c.is_some() && v.is_some_and(|v| v <= tol);
     let rank = |c: Option<f64>, v: Option<f64>| (!meets(c, v), c.unwrap_or(f64::INFINITY));
+    // When Ipopt met its tolerance, its last iterate is the converged point: a trial point of
+    // the last line searches is kept instead only when it is cheaper by more than
+    // `CONVERGED_MARGIN` (relative), not for a last-digit difference.
+    let converged = result.ipopt_status == IpoptStatus::SolveSucceeded;
     // (point, cost, violation, whether it is Ipopt's last iterate)
     type Candidate = (Vec<f64>, Option<f64>, Option<f64>, bool);
     let mut chosen: Option<Candidate> = None;
@@ -236,9 +254,16 @@ fn run_internal(
             .filter(|c| c.is_finite());
         let violation = nlp.max_violation(&x);
         let max_violation = violation.is_finite().then_some(violation);
-        let better = chosen
-            .as_ref()
-            .is_none_or(|(_, c, v, _)| rank(cost, max_violation) < rank(*c, *v));
+        let better = chosen.as_ref().is_none_or(|(_, c, v, last)| {
+            let keep_last = converged
+                && *last
+                && meets(*c, *v)
+                && meets(cost, max_violation)
+                && cost
+                    .zip(*c)
+                    .is_some_and(|(new, old)| old - new <= CONVERGED_MARGIN * old.abs().max(1.0));
+            !keep_last && rank(cost, max_violation) < rank(*c, *v)
+        });
         if better {
             chosen = Some((x, cost, max_violation, index == 0));
         }

@@ -32,6 +32,7 @@
 pub mod keepout;
 pub mod nonpen;
 pub mod points;
+mod problem;
 pub mod settings;
 pub mod swept;
 
@@ -41,7 +42,7 @@ use crate::grasp::cost::{file_cost_terms, CostContext, PlacementCost};
 use crate::grasp::problem::GraspProblem;
 use crate::grasp::qp::{GraspQp, Preload, QpSettings};
 use crate::nlp::stall::BestFeasible;
-use crate::nlp::{EvalFailure, EvalResult, NlpProblem};
+use crate::nlp::{EvalFailure, EvalResult};
 
 use self::keepout::keepout_polygon;
 use self::nonpen::{KeepoutShapes, SweptScene};
@@ -77,7 +78,7 @@ fn worst_violation(violations: impl Iterator<Item = f64>) -> f64 {
     })
 }
 
-/// Problem (3.4) as an [`NlpProblem`], with per-`x` caches of the cost and of the constraints.
+/// Problem (3.4) as an [`crate::nlp::NlpProblem`], with per-`x` caches of the cost and of the constraints.
 pub struct GraspNlp<'p> {
     problem: &'p GraspProblem,
     layout: VariableLayout,
@@ -97,6 +98,9 @@ pub struct GraspNlp<'p> {
     own_g: Vec<f64>,
     own_rows: Vec<f64>,
     occlusion_offset: f64,
+    /// Non-penetration rows per contact: 1 (the union of the other objects' sweeps) or `K - 1`
+    /// (one per other object, [`GraspSettings::member_rows`]).
+    rows_per_contact: usize,
     /// Dense row scratch, `4 K + 1 + M` entries.
     row: Vec<f64>,
     points: Vec<ContactPoint>,
@@ -210,7 +214,13 @@ impl<'p> GraspNlp<'p> {
             .map(|o| o.object.contacts.len())
             .max()
             .unwrap_or(0);
+        let rows_per_contact = if settings.member_rows && keepouts.is_none() && k > 1 {
+            k - 1
+        } else {
+            1
+        };
         let mut nlp = Self {
+            rows_per_contact,
             problem,
             layout,
             qps,
@@ -233,8 +243,8 @@ impl<'p> GraspNlp<'p> {
             cost_grad: vec![0.0; n],
             con_x: Vec::new(),
             con_value: Err(EvalFailure::new("not evaluated")),
-            con_g: vec![0.0; m],
-            con_rows: vec![0.0; m * (POSE_VARS * k + 1) + extra],
+            con_g: vec![0.0; m * rows_per_contact],
+            con_rows: vec![0.0; m * rows_per_contact * (POSE_VARS * k + 1) + extra],
             con_violation: f64::INFINITY,
             term_grad: vec![0.0; n],
             constraint_tolerance: settings.constraint_tolerance,
@@ -415,7 +425,22 @@ impl<'p> GraspNlp<'p> {
             .map_err(|e| EvalFailure::new(format!("swept objects: {e}")))?;
         let width = POSE_VARS * self.problem.objects.len() + 1;
         let mut at = 0;
+        let split = self.rows_per_contact > 1;
         for (r, c) in self.points.iter().enumerate() {
+            if split {
+                // One row per other object (`GraspSettings::member_rows`), in object order.
+                let others = (0..self.problem.objects.len()).filter(|&o| o != c.object);
+                for (i, o) in others.enumerate() {
+                    let row = r * self.rows_per_contact + i;
+                    self.con_g[row] = scene.member_distance(c, o, &mut self.row);
+                    self.con_rows[at..at + width].copy_from_slice(&self.row[..width]);
+                    at += width;
+                }
+                let mut own = [0.0; 5];
+                self.own_g[r] = scene.own_distance(c, self.occlusion_offset, &mut own);
+                self.own_rows[5 * r..5 * r + 5].copy_from_slice(&own);
+                continue;
+            }
             self.con_g[r] = scene.distance(c, &self.points, &mut self.row);
             self.con_rows[at..at + width].copy_from_slice(&self.row[..width]);
             at += width;
@@ -499,119 +524,4 @@ fn build_qps(
             }
         })
         .collect()
-}
-
-impl NlpProblem for GraspNlp<'_> {
-    fn num_variables(&self) -> usize {
-        self.layout.len()
-    }
-
-    /// `m` non-penetration rows (one per contact), `m` own-edge visibility rows, then `m`
-    /// own-object occlusion rows (see [`nonpen`]).
-    fn num_constraints(&self) -> usize {
-        3 * self.con_g.len()
-    }
-
-    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        lower.fill(f64::NEG_INFINITY);
-        upper.fill(f64::INFINITY);
-        // 0 <= t <= 1 of (3.4), tightened to [f, 1 - f] by the problem's edge margin f.
-        let (t_lo, t_hi) = self.problem.t_bounds();
-        for k in 0..self.layout.objects() {
-            lower[self.layout.gamma(k)] = 0.0;
-            for i in 0..self.layout.contacts(k) {
-                lower[self.layout.t(k, i)] = t_lo;
-                upper[self.layout.t(k, i)] = t_hi;
-            }
-        }
-        if self.fix_gauge {
-            for v in self.fixed() {
-                lower[v] = self.start[v];
-                upper[v] = self.start[v];
-            }
-        }
-    }
-
-    fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
-        // phi >= 0 and visibility >= 0.
-        lower.fill(0.0);
-        upper.fill(f64::INFINITY);
-    }
-
-    fn initial_point(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.start);
-    }
-
-    fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
-        let value = self.eval_cost(x);
-        self.record_if_best(x);
-        value
-    }
-
-    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> EvalResult<()> {
-        self.eval_cost(x)?;
-        grad.copy_from_slice(&self.cost_grad);
-        Ok(())
-    }
-
-    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
-        self.eval_constraints(x)?;
-        let m = self.con_g.len();
-        g[..m].copy_from_slice(&self.con_g);
-        for (r, (vis, _)) in self.visibility(x).enumerate() {
-            g[m + r] = vis;
-        }
-        g[2 * m..].copy_from_slice(&self.own_g);
-        self.record_if_best(x);
-        Ok(())
-    }
-
-    /// Row of contact `(k, i)`: the four configuration variables of every object (the closest
-    /// swept feature may belong to any object), then `t_i[k]`.
-    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-        let mut s = Vec::with_capacity(self.con_rows.len());
-        let mut r = 0;
-        for k in 0..self.layout.objects() {
-            for i in 0..self.layout.contacts(k) {
-                for m in 0..self.layout.objects() {
-                    for c in 0..POSE_VARS {
-                        s.push((r, self.layout.pose(m) + c));
-                    }
-                }
-                s.push((r, self.layout.t(k, i)));
-                for &g in &self.opposite[r] {
-                    s.push((r, self.t_of_global[g]));
-                }
-                r += 1;
-            }
-        }
-        for k in 0..self.layout.objects() {
-            for _ in 0..self.layout.contacts(k) {
-                s.push((r, self.layout.theta(k)));
-                r += 1;
-            }
-        }
-        for k in 0..self.layout.objects() {
-            for i in 0..self.layout.contacts(k) {
-                for c in 0..POSE_VARS {
-                    s.push((r, self.layout.pose(k) + c));
-                }
-                s.push((r, self.layout.t(k, i)));
-                r += 1;
-            }
-        }
-        s
-    }
-
-    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> EvalResult<()> {
-        self.eval_constraints(x)?;
-        let n = self.con_rows.len();
-        values[..n].copy_from_slice(&self.con_rows);
-        let m = self.con_g.len();
-        for (r, (_, d)) in self.visibility(x).enumerate() {
-            values[n + r] = d;
-        }
-        values[n + m..].copy_from_slice(&self.own_rows);
-        Ok(())
-    }
 }

@@ -240,6 +240,52 @@ impl SweptScene {
         q.distance
     }
 
+    /// The signed distance of contact `c` to the swept object `member` alone (one of the
+    /// *other* objects, no keep-outs), and its gradient in `row` as [`SweptScene::distance`]
+    /// (length `4 K + 1`). The union's exterior is the intersection of the members' exteriors,
+    /// so `phi_j^{(k, m)} >= 0` for every other object `m` says exactly what
+    /// [`SweptScene::distance`]` >= 0` says, without the union's switches between members:
+    /// the distance to one convex sweep is continuously differentiable outside it.
+    pub fn member_distance(&self, c: &ContactPoint, member: usize, row: &mut [f64]) -> f64 {
+        row.fill(0.0);
+        let outline = &self.outlines[c.jaw][member];
+        let single = Composite::new(vec![Member {
+            polygon: self.composites[c.jaw].member(member).polygon.clone(),
+            pose: Pose::identity(),
+            owner: 0,
+        }]);
+        let q = single.signed_distance(&c.p, None);
+        if !q.is_finite() {
+            return 1.0;
+        }
+        // As in `distance`: at the rounding level of zero the closest edge's outward normal.
+        let near = q.distance.abs() <= 1e-10 * (1.0 + c.p.coords.norm());
+        let g = if near {
+            let e = match q.feature {
+                Feature::Edge(e) => e,
+                Feature::Vertex(v) => (v + outline.polygon.len() - 1) % outline.polygon.len(),
+            };
+            let (a, b) = outline.polygon.edge(e);
+            Vector2::new(b.y - a.y, a.x - b.x).normalize()
+        } else {
+            q.gradient_point()
+        };
+        let own = POSE_VARS * c.object;
+        for col in 0..POSE_VARS {
+            row[own + col] += g.x * c.d_pose[(0, col)] + g.y * c.d_pose[(1, col)];
+        }
+        row[POSE_VARS * self.objects] = g.dot(&c.d_t);
+        // d phi = g . (dp - dc), c the member's closest material point.
+        let v = match q.feature {
+            Feature::Vertex(v) => outline.velocity[v],
+            Feature::Edge(e) => {
+                edge_velocity(&outline.polygon, &outline.velocity, e, &q.closest_local)
+            }
+        };
+        add_member(row, member, [-g.x, -g.y, 0.0], &v);
+        q.distance
+    }
+
     /// The signed distance of `c` to the union of *all* swept objects in its jaw frame, Eq.
     /// (3.3) exactly (for reporting; values within rounding of zero count as zero).
     pub fn exact_distance(&self, c: &ContactPoint) -> f64 {

@@ -39,6 +39,18 @@ pub struct GraspSettings {
     /// Largest constraint violation (`max(0, -phi)`) for a run's point to pass the exact check
     /// (in the NLP's length unit: internal units in the multi-start). Default `1e-6`.
     pub constraint_tolerance: f64,
+    /// One non-penetration row per contact and *other* object (`phi_j^{(k, m)}`, the signed
+    /// distance to object `m`'s sweep alone, [`super::nonpen::SweptScene::member_distance`])
+    /// instead of one per contact to the union of the other objects' sweeps. Both say the same
+    /// (outside the union is outside every member); the union's row switches between members
+    /// where several sweeps are near a contact, which is where compact designs end. Ignored
+    /// (the union rows) with jaw keep-outs or a single object. With it on, a multi-start run
+    /// turns Ipopt's acceptable-level exit off ([`crate::grasp::multistart::solver_options`]).
+    /// Default `false` (measured in docs/auto-contacts.md: on the torque-robust example the
+    /// runs converge and the best design is `solved`; on the compact and non-convex ones,
+    /// whose runs stop at kinks of the grasp metric, the best designs stay `feasible`, dearer
+    /// and slower).
+    pub member_rows: bool,
 }
 
 impl Default for GraspSettings {
@@ -54,6 +66,7 @@ impl Default for GraspSettings {
             max_iterations: 500,
             tolerance: 1e-6,
             constraint_tolerance: 1e-6,
+            member_rows: false,
         }
     }
 }
