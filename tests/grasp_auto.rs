@@ -335,3 +335,30 @@ fn the_rounds_spend_the_second_round_on_the_first_rounds_best() {
         assert_eq!((a.status, a.cost, &a.grasps), (b.status, b.cost, &b.grasps));
     }
 }
+
+/// With one non-penetration row per contact and other object
+/// (`GraspSettings::member_rows`), run 6 of the torque-robust auto example converges:
+/// `Solve_Succeeded` at the reported point, which passes the exact check, below the
+/// hand-assigned file's best (16.4766 in internal units, docs/auto-contacts.md).
+#[test]
+fn member_rows_let_a_torque_robust_auto_run_converge() {
+    let path = format!(
+        "{}/problems/grasp-torque-auto.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let Problem::Grasp(p) = effopt::io::load_problem(&path).unwrap() else {
+        panic!("not a grasp problem");
+    };
+    let mut settings = MultistartSettings::default();
+    settings.nlp.member_rows = true;
+    let out = multistart::run(&p, 6, &settings);
+    assert_eq!(out.status, effopt::nlp::Status::Solved, "{out:?}");
+    assert_eq!(
+        out.termination.ipopt.as_deref(),
+        Some("Solve_Succeeded"),
+        "{out:?}"
+    );
+    assert!(out.max_violation.is_some_and(|v| v <= 1e-6));
+    let cost = out.cost.unwrap();
+    assert!(cost < 16.4766, "{cost}");
+}
