@@ -11,8 +11,9 @@ impl NlpProblem for GraspNlp<'_> {
         self.layout.len()
     }
 
-    /// `m` non-penetration rows (one per contact), `m` own-edge visibility rows, then `m`
-    /// own-object occlusion rows (see [`nonpen`]).
+    /// `m` non-penetration rows (one per contact, or `K - 1` per contact with
+    /// [`super::GraspSettings::member_rows`]), `m` own-edge visibility rows, then `m` own-object
+    /// occlusion rows (see [`super::nonpen`]).
     fn num_constraints(&self) -> usize {
         self.con_g.len() + 2 * self.own_g.len()
     }
@@ -71,8 +72,9 @@ impl NlpProblem for GraspNlp<'_> {
         Ok(())
     }
 
-    /// Row of contact `(k, i)`: the four configuration variables of every object (the closest
-    /// swept feature may belong to any object), then `t_i[k]`.
+    /// Row of contact `(k, i)` (each of its rows with member rows): the four configuration
+    /// variables of every object (the closest swept feature may belong to any object), then
+    /// `t_i[k]`.
     fn jacobian_structure(&self) -> Vec<(usize, usize)> {
         let mut s = Vec::with_capacity(self.con_rows.len());
         let mut r = 0;
