@@ -95,7 +95,8 @@ fn the_command_line_refuses_ten_thousand_steps_with_the_size() {
 }
 
 /// A stop flag already set when the solve starts: the solve ends while its pairs are being
-/// chosen, with status `interrupted`, no iterations, and the initial guess checked exactly.
+/// chosen, with status `interrupted`, no iterations, and the initial guess checked exactly
+/// (and said to be the initial guess, not the best feasible point).
 #[test]
 fn a_stop_while_the_pairs_are_chosen_ends_the_solve_honestly() {
     let p = samples::square_slide(2000);
@@ -113,6 +114,16 @@ fn a_stop_while_the_pairs_are_chosen_ends_the_solve_honestly() {
     assert_eq!(s.iterations, 0);
     assert!(s.max_violation.is_finite());
     assert_eq!(s.effector.len(), 2001);
+    // Stopped before any point was checked: the initial guess is written, its reason says
+    // what its own exact check found, and nothing calls it the best feasible point.
+    assert!(!o.best_feasible);
+    let reason = s.reason.as_deref().unwrap_or_default();
+    assert!(
+        reason.contains("the written point passes the exact check")
+            || reason.contains("exceeds the tolerance"),
+        "{reason}"
+    );
+    assert!(!reason.contains("best feasible"), "{reason}");
     assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
 }
 

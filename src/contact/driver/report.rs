@@ -79,6 +79,9 @@ fn stopped_outcome(
         ..NlpSettings::default()
     };
     let mut nlp = ContactNlp::new(problem, &settings, extra)?;
+    // Only a point that passed the exact check is the "best feasible point"; without one the
+    // initial guess is written, feasible or not, and the reason says which by its check.
+    let from_best = best.is_some();
     let c = match best {
         Some(b) => b,
         None => {
@@ -91,9 +94,12 @@ fn stopped_outcome(
     solution.objective = c.objective;
     solution.iterations = stop.iterations;
     solution.max_violation = c.max_violation;
-    solution.residuals =
-        Residuals::unknown("the solve was stopped: the written point is the best one seen");
-    stopped_by(&mut solution, stop.cause, tol, true);
+    solution.residuals = Residuals::unknown(if from_best {
+        "the solve was stopped: the written point is the best feasible one seen"
+    } else {
+        "the solve was stopped before any point passed the exact check: the initial guess is written"
+    });
+    stopped_by(&mut solution, stop.cause, tol, from_best);
     solution.seconds = stop.started.elapsed().as_secs_f64();
     let (variables, constraints, jacobian_nonzeros) = sizes(&nlp);
     Ok(ContactOutcome {
@@ -112,7 +118,7 @@ fn stopped_outcome(
         pairs: 0,
         dropped_continuity: nlp.dropped_continuity_rows(),
         reason: None,
-        best_feasible: true,
+        best_feasible: from_best,
     })
 }
 

@@ -274,7 +274,14 @@ pub fn orientation_diagnosis(
             .all(|c| reach(o.inward_normal(c.edge), -d) < -1e-12)
     };
     if no_force {
-        if let Some(phi) = (0..8 * SWEEP).map(fine).find(|&phi| one_side(phi)) {
+        // The middle of the arc of such directions, not its first sampled edge: for both jaws
+        // on one face that is the face's inward normal.
+        let sides: Vec<bool> = (0..8 * SWEEP).map(|i| one_side(fine(i))).collect();
+        if let Some(phi) = middle_of_longest_arc(&sides).map(|m| {
+            let phi = -std::f64::consts::PI + std::f64::consts::TAU * m / (8 * SWEEP) as f64;
+            // Back into [-pi, pi) after a run that wraps past pi.
+            (phi + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        }) {
             return format!(
                 "no orientation can be feasible: every contact's friction cone (mu = {mu}) pushes \
                  the object towards direction {phi:.4} rad, so the contact forces cannot balance; \
@@ -298,10 +305,53 @@ pub fn orientation_diagnosis(
     }
 }
 
+/// The middle, as a fractional index, of the longest circular run of `true` in `flags` (the
+/// samples of a full turn); `None` when none is set.
+fn middle_of_longest_arc(flags: &[bool]) -> Option<f64> {
+    let n = flags.len();
+    if !flags.iter().any(|&f| f) {
+        return None;
+    }
+    if flags.iter().all(|&f| f) {
+        return Some(0.0);
+    }
+    // Start just after a `false`, so that no run is cut in two by the wrap.
+    let first_false = flags.iter().position(|&f| !f)?;
+    let (mut best, mut run) = ((0usize, 0usize), None::<usize>);
+    for j in 1..=n {
+        let i = (first_false + j) % n;
+        match (flags[i], run) {
+            (true, None) => run = Some(j),
+            (false, Some(start)) => {
+                if j - start > best.1 {
+                    best = (start, j - start);
+                }
+                run = None;
+            }
+            _ => {}
+        }
+    }
+    let (start, len) = best;
+    let middle = first_false as f64 + start as f64 + 0.5 * (len as f64 - 1.0);
+    Some(middle.rem_euclid(n as f64))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::io::{parse_str, Format, Problem};
+
+    #[test]
+    fn the_middle_of_the_longest_arc_wraps_around() {
+        assert_eq!(middle_of_longest_arc(&[false; 4]), None);
+        assert_eq!(
+            middle_of_longest_arc(&[false, true, true, true, false, true]),
+            Some(2.0)
+        );
+        // The run 7, 0, 1 wraps: its middle is index 0.
+        let wrapped = [true, true, false, true, false, false, false, true];
+        assert_eq!(middle_of_longest_arc(&wrapped), Some(0.0));
+    }
 
     fn square(contacts: &str, friction: f64) -> GraspProblem {
         let text = format!(
@@ -332,6 +382,8 @@ mod tests {
         let same = square("{ edge = 0, jaw = 0 }, { edge = 0, jaw = 1 }", 0.5);
         let why = orientation_diagnosis(&same, 0, &[0.3, 0.7], &settings);
         assert!(why.contains("cannot balance"), "{why}");
+        // ... and they push it along the bottom face's inward normal, +y (pi/2).
+        assert!(why.contains("direction 1.5708 rad"), "{why}");
         // Adjacent faces with friction 0.5: the cones do not share an open half-plane only if
         // they span it; here they do share one, so the diagnosis names the imbalance.
         let adjacent = square("{ edge = 0, jaw = 0 }, { edge = 1, jaw = 1 }", 0.5);

@@ -37,7 +37,7 @@ use nalgebra::{Point2, Vector2};
 
 use super::points::{ContactPoint, JawMap, VariableLayout, POSE_VARS};
 use super::swept::{swept_outline, SweptError, SweptOutline, Velocity};
-use crate::geometry::composite::{Composite, Feature, Member};
+use crate::geometry::composite::{Composite, Feature, Member, SdfQuery};
 use crate::geometry::{Polygon, Pose};
 use crate::grasp::problem::GraspProblem;
 
@@ -140,27 +140,8 @@ impl SweptScene {
             // A single object: nothing else to penetrate; a constant, positive value.
             return 1.0;
         }
-        // At distances at the rounding level (a contact on its own object's edge, the usual
-        // active case) the direction (p - closest) / distance is noise: use the closest edge's
-        // outward normal, the gradient of the distance to that edge's line.
-        let near = q.distance.abs() <= 1e-10 * (1.0 + c.p.coords.norm());
-        let g = if near && q.member < self.objects {
-            let outline = &self.outlines[c.jaw][q.member];
-            let e = match q.feature {
-                Feature::Edge(e) => e,
-                Feature::Vertex(v) => (v + outline.polygon.len() - 1) % outline.polygon.len(),
-            };
-            let (a, b) = outline.polygon.edge(e);
-            Vector2::new(b.y - a.y, a.x - b.x).normalize()
-        } else {
-            q.gradient_point()
-        };
-        let own = POSE_VARS * c.object;
-        for col in 0..POSE_VARS {
-            row[own + col] += g.x * c.d_pose[(0, col)] + g.y * c.d_pose[(1, col)];
-        }
+        let g = self.point_gradient(c, &q, (q.member < self.objects).then_some(q.member), row);
         let own_t = POSE_VARS * self.objects;
-        row[own_t] = g.dot(&c.d_t);
         // Adds (d phi / d translation of member m) . (velocity of its closest point).
         let add =
             |row: &mut [f64], m: usize, pg: [f64; 3], edge: Option<usize>, local: &Point2<f64>| {
@@ -240,6 +221,41 @@ impl SweptScene {
         q.distance
     }
 
+    /// The gradient `g` of a distance `q` (of contact `c`, to member `q.member` of its jaw's
+    /// composite) with respect to the contact point, and its share through the contact's own
+    /// pose and `t` written into `row` (`row[4 o + col]` of the contact's object `o`, and
+    /// `row[4 K]`). At distances at the rounding level of zero (a contact on its own object's
+    /// edge, the usual active case) the direction `(p - closest) / distance` is noise: when the
+    /// closest member is an object (`object`, its index; `None` for a keep-out), the outward
+    /// normal of `q`'s closest edge of that object is used, the gradient of the distance to
+    /// that edge's line.
+    fn point_gradient(
+        &self,
+        c: &ContactPoint,
+        q: &SdfQuery,
+        object: Option<usize>,
+        row: &mut [f64],
+    ) -> Vector2<f64> {
+        let near = q.distance.abs() <= 1e-10 * (1.0 + c.p.coords.norm());
+        let g = if let (true, Some(m)) = (near, object) {
+            let outline = &self.outlines[c.jaw][m];
+            let e = match q.feature {
+                Feature::Edge(e) => e,
+                Feature::Vertex(v) => (v + outline.polygon.len() - 1) % outline.polygon.len(),
+            };
+            let (a, b) = outline.polygon.edge(e);
+            Vector2::new(b.y - a.y, a.x - b.x).normalize()
+        } else {
+            q.gradient_point()
+        };
+        let own = POSE_VARS * c.object;
+        for col in 0..POSE_VARS {
+            row[own + col] += g.x * c.d_pose[(0, col)] + g.y * c.d_pose[(1, col)];
+        }
+        row[POSE_VARS * self.objects] = g.dot(&c.d_t);
+        g
+    }
+
     /// The signed distance of contact `c` to the swept object `member` alone (one of the
     /// *other* objects, no keep-outs), and its gradient in `row` as [`SweptScene::distance`]
     /// (length `4 K + 1`). The union's exterior is the intersection of the members' exteriors,
@@ -258,23 +274,7 @@ impl SweptScene {
         if !q.is_finite() {
             return 1.0;
         }
-        // As in `distance`: at the rounding level of zero the closest edge's outward normal.
-        let near = q.distance.abs() <= 1e-10 * (1.0 + c.p.coords.norm());
-        let g = if near {
-            let e = match q.feature {
-                Feature::Edge(e) => e,
-                Feature::Vertex(v) => (v + outline.polygon.len() - 1) % outline.polygon.len(),
-            };
-            let (a, b) = outline.polygon.edge(e);
-            Vector2::new(b.y - a.y, a.x - b.x).normalize()
-        } else {
-            q.gradient_point()
-        };
-        let own = POSE_VARS * c.object;
-        for col in 0..POSE_VARS {
-            row[own + col] += g.x * c.d_pose[(0, col)] + g.y * c.d_pose[(1, col)];
-        }
-        row[POSE_VARS * self.objects] = g.dot(&c.d_t);
+        let g = self.point_gradient(c, &q, Some(member), row);
         // d phi = g . (dp - dc), c the member's closest material point.
         let v = match q.feature {
             Feature::Vertex(v) => outline.velocity[v],
