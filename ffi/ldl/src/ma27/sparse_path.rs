@@ -21,7 +21,7 @@ thread_local! {
 }
 
 /// Runs `f` with `tol` as the null-pivot tolerance of the factorizations this thread makes
-/// on the sparse path ([`null_pivot`]; the tests compare it with none).
+/// on the sparse path (else `EFFOPT_LDL_NULL_PIVOT`, else 0: none; the tests compare it with none).
 pub fn with_null_pivot<R>(tol: f64, f: impl FnOnce() -> R) -> R {
     with_override(&NULL_PIVOT, tol, f)
 }
