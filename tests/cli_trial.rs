@@ -4,8 +4,8 @@
 //! under `--ipopt-options`, `render` of another problem's solution, the message of a
 //! float where a whole number is expected (and of a list entry, a list, a boolean), `export
 //! --out` as a file or a folder, `robustness` of a design that misses its constraints, the
-//! label of an unnamed grasp problem, and the figures of an unusable point that leaves no
-//! effector profile.
+//! label of an unnamed grasp problem, the figures of an unusable point that leaves no
+//! effector profile, and `check` on contacts whose friction cones cannot balance.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -463,4 +463,47 @@ fn an_unusable_point_without_a_profile_keeps_its_exit_status_and_gets_its_other_
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert!(text(&o.stderr).contains("note: no effector profile"));
     assert!(again.join("effector.svg").is_file());
+}
+
+/// Both jaws on the square's bottom face: `check` says what `solve` finds at once, that the
+/// forces cannot balance at any orientation; a square held on opposite faces gets no warning.
+#[test]
+fn check_warns_of_contacts_whose_friction_cones_cannot_balance() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, contacts: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(
+            &path,
+            format!(
+                "kind = \"grasp\"\nrestarts = 2\n[[objects]]\npolygon = {{ rectangle = [1.0, 1.0] }}\ncontacts = [{contacts}]\n"
+            ),
+        )
+        .unwrap();
+        path
+    };
+    let same = write("same.toml", "{ edge = 0, jaw = 0 }, { edge = 0, jaw = 1 }");
+    let o = run(effopt().arg("check").arg(&same));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout) + &text(&o.stderr);
+    assert!(
+        out.contains("warning: object 0: no orientation can be feasible")
+            && out.contains("1.5708 rad"),
+        "{out}"
+    );
+    let o = run(effopt().args(["check", "--json"]).arg(&same));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["no_stable_grasp"][0]["object"], 0, "{v}");
+    assert!(v["no_stable_grasp"][0]["reason"]
+        .as_str()
+        .unwrap()
+        .contains("cannot balance"));
+    let opposite = write(
+        "opposite.toml",
+        "{ edge = 3, jaw = 0 }, { edge = 1, jaw = 1 }",
+    );
+    let o = run(effopt().args(["check", "--json"]).arg(&opposite));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["no_stable_grasp"], serde_json::json!([]), "{v}");
+    let o = run(effopt().arg("check").arg(&opposite));
+    assert!(!(text(&o.stdout) + &text(&o.stderr)).contains("warning"));
 }

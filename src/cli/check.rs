@@ -146,6 +146,10 @@ fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
                 .collect::<Vec<_>>(),
             "restarts": p.restarts,
             "keep": p.keep,
+            "no_stable_grasp": cone_obstructions(p)
+                .into_iter()
+                .map(|(k, why)| json!({ "object": k, "reason": why }))
+                .collect::<Vec<_>>(),
         }),
         Err(e) => json!({
             "file": file,
@@ -193,8 +197,12 @@ pub fn describe(problem: &Problem) -> String {
                     )
                 })
                 .collect();
+            let blocked: String = cone_obstructions(p)
+                .into_iter()
+                .map(|(k, why)| format!("; warning: object {k}: {why}"))
+                .collect();
             format!(
-                "grasp design problem{}: {} object(s), {} contact(s), {} restart(s), keep {}{}",
+                "grasp design problem{}: {} object(s), {} contact(s), {} restart(s), keep {}{}{blocked}",
                 p.name
                     .as_deref()
                     .map(|n| format!(" \"{}\"", super::terminal_safe(n)))
@@ -214,6 +222,16 @@ pub fn describe(problem: &Problem) -> String {
             )
         }
     }
+}
+
+/// The hand-placed objects whose contacts' friction cones admit no stable grasp at any
+/// orientation, with why (`effopt::grasp::multistart::cone_obstruction`: from the normals and
+/// the friction alone, no QP): `solve` would end `infeasible` at once.
+fn cone_obstructions(p: &effopt::grasp::GraspProblem) -> Vec<(usize, String)> {
+    (0..p.objects.len())
+        .filter(|&k| p.objects[k].auto.is_none())
+        .filter_map(|k| effopt::grasp::multistart::cone_obstruction(p, k).map(|why| (k, why)))
+        .collect()
 }
 
 /// The contacts of a gripper file: the hand-placed ones and the counts of auto objects.

@@ -40,7 +40,9 @@ mod start;
 pub use run::{
     point_status, run, run_assigned, run_isolated, run_with_terms, solver_options, termination,
 };
-pub use start::{make_start, make_start_from, orientation_diagnosis, run_rng, Start, StartHint};
+pub use start::{
+    cone_obstruction, make_start, make_start_from, orientation_diagnosis, run_rng, Start, StartHint,
+};
 
 use serde::{Deserialize, Serialize};
 

@@ -214,6 +214,79 @@ fn qps_of(problem: &GraspProblem, k: usize, settings: &GraspSettings) -> Vec<Gra
     list.into_iter().flatten().collect()
 }
 
+/// With no external force to resist (torque-robust, or a zero wrench), jaw 1 must push back.
+fn no_external_force(problem: &GraspProblem) -> bool {
+    problem.torque_robust || (problem.wrench[0] == 0.0 && problem.wrench[1] == 0.0)
+}
+
+/// The largest push along `d` a contact with inward normal `n` can exert on the object, per
+/// unit normal force: `n.d + mu |t.d|` (the force on the object is `c_n n + c_t t`).
+fn reach(mu: f64, n: nalgebra::Vector2<f64>, d: nalgebra::Vector2<f64>) -> f64 {
+    let tangent = nalgebra::Vector2::new(-n.y, n.x);
+    n.dot(&d) + mu * tangent.dot(&d).abs()
+}
+
+/// The necessary cone condition at closing direction `phi` for object `k`
+/// ([`orientation_diagnosis`]): some jaw-0 contact's cone reaches along `a`, and with no
+/// external force some jaw-1 contact's along `-a`.
+fn cones_allow(problem: &GraspProblem, k: usize, phi: f64) -> bool {
+    let o = &problem.objects[k].object;
+    let a = nalgebra::Vector2::new(phi.cos(), phi.sin());
+    let pushes = |sign: f64| {
+        o.contacts
+            .iter()
+            .filter(|c| c.jaw.closing_sign() == sign)
+            .any(|c| reach(problem.friction, o.inward_normal(c.edge), a * sign) > 1e-12)
+    };
+    pushes(1.0) && (!no_external_force(problem) || pushes(-1.0))
+}
+
+/// Why no orientation of object `k` can be QP-feasible, from its contacts' normals and the
+/// friction alone (the first two cases of [`orientation_diagnosis`], which hold for every edge
+/// position `t`); `None` when the cones allow some orientation (or there is no object `k`).
+/// Cheap (no QP): `effopt check` runs it on every hand-placed object.
+pub fn cone_obstruction(problem: &GraspProblem, k: usize) -> Option<String> {
+    let o = &problem.objects.get(k)?.object;
+    let mu = problem.friction;
+    let no_force = no_external_force(problem);
+    let cones_allow = |phi: f64| cones_allow(problem, k, phi);
+    let reach = |n, d| reach(mu, n, d);
+    const SWEEP: usize = 720;
+    let fine =
+        |i: usize| -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / (8 * SWEEP) as f64;
+    if !(0..8 * SWEEP).any(|i| cones_allow(fine(i))) {
+        return Some(format!(
+            "no orientation can be feasible: no closing direction lets the jaws push within the \
+             contacts' friction cones (mu = {mu})"
+        ));
+    }
+    // Every contact's cone lies in the open half-plane `f.d > 0` when none can push along
+    // `-d`: the least push along `d`, `n.d - mu |t.d|`, is `-reach(n, -d)`.
+    let one_side = |phi: f64| {
+        let d = nalgebra::Vector2::new(phi.cos(), phi.sin());
+        o.contacts
+            .iter()
+            .all(|c| reach(o.inward_normal(c.edge), -d) < -1e-12)
+    };
+    if no_force {
+        // The middle of the arc of such directions, not its first sampled edge: for both jaws
+        // on one face that is the face's inward normal.
+        let sides: Vec<bool> = (0..8 * SWEEP).map(|i| one_side(fine(i))).collect();
+        if let Some(phi) = middle_of_longest_arc(&sides).map(|m| {
+            let phi = -std::f64::consts::PI + std::f64::consts::TAU * m / (8 * SWEEP) as f64;
+            // Back into [-pi, pi) after a run that wraps past pi.
+            (phi + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+        }) {
+            return Some(format!(
+                "no orientation can be feasible: every contact's friction cone (mu = {mu}) pushes \
+                 the object towards direction {phi:.4} rad, so the contact forces cannot balance; \
+                 choose edges that face each other"
+            ));
+        }
+    }
+    None
+}
+
 /// Why object `k` has no QP-feasible start orientation with edge positions `t`, in words:
 /// - "no orientation can be feasible" when no closing direction `a` satisfies the necessary
 ///   condition of the contacts' friction cones (jaw 0 must push along `a` with preload `F > 0`,
@@ -233,66 +306,18 @@ pub fn orientation_diagnosis(
     t: &[f64],
     settings: &GraspSettings,
 ) -> String {
-    let Some(design) = problem.objects.get(k) else {
+    if problem.objects.get(k).is_none() {
         return "no such object".to_owned();
-    };
-    let o = &design.object;
-    let mu = problem.friction;
-    let no_force = problem.torque_robust || (problem.wrench[0] == 0.0 && problem.wrench[1] == 0.0);
-    // The largest push along `d` a contact with inward normal `n` can exert on the object, per
-    // unit normal force: `n.d + mu |t.d|` (the force on the object is `c_n n + c_t t`).
-    let reach = |n: nalgebra::Vector2<f64>, d: nalgebra::Vector2<f64>| {
-        let tangent = nalgebra::Vector2::new(-n.y, n.x);
-        n.dot(&d) + mu * tangent.dot(&d).abs()
-    };
-    let cones_allow = |phi: f64| {
-        let a = nalgebra::Vector2::new(phi.cos(), phi.sin());
-        let pushes = |sign: f64| {
-            o.contacts
-                .iter()
-                .filter(|c| c.jaw.closing_sign() == sign)
-                .any(|c| reach(o.inward_normal(c.edge), a * sign) > 1e-12)
-        };
-        pushes(1.0) && (!no_force || pushes(-1.0))
-    };
+    }
+    if let Some(why) = cone_obstruction(problem, k) {
+        return why;
+    }
     const SWEEP: usize = 720;
     let angle = |i: usize| -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / SWEEP as f64;
-    let fine =
-        |i: usize| -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / (8 * SWEEP) as f64;
-    if !(0..8 * SWEEP).any(|i| cones_allow(fine(i))) {
-        return format!(
-            "no orientation can be feasible: no closing direction lets the jaws push within the \
-             contacts' friction cones (mu = {mu})"
-        );
-    }
-    // Every contact's cone lies in the open half-plane `f.d > 0` when none can push along
-    // `-d`: the least push along `d`, `n.d - mu |t.d|`, is `-reach(n, -d)`.
-    let one_side = |phi: f64| {
-        let d = nalgebra::Vector2::new(phi.cos(), phi.sin());
-        o.contacts
-            .iter()
-            .all(|c| reach(o.inward_normal(c.edge), -d) < -1e-12)
-    };
-    if no_force {
-        // The middle of the arc of such directions, not its first sampled edge: for both jaws
-        // on one face that is the face's inward normal.
-        let sides: Vec<bool> = (0..8 * SWEEP).map(|i| one_side(fine(i))).collect();
-        if let Some(phi) = middle_of_longest_arc(&sides).map(|m| {
-            let phi = -std::f64::consts::PI + std::f64::consts::TAU * m / (8 * SWEEP) as f64;
-            // Back into [-pi, pi) after a run that wraps past pi.
-            (phi + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-        }) {
-            return format!(
-                "no orientation can be feasible: every contact's friction cone (mu = {mu}) pushes \
-                 the object towards direction {phi:.4} rad, so the contact forces cannot balance; \
-                 choose edges that face each other"
-            );
-        }
-    }
     let mut qps = qps_of(problem, k, settings);
-    let feasible = (0..SWEEP)
-        .map(angle)
-        .find(|&phi| cones_allow(phi) && qps.iter_mut().all(|q| q.grasp_metric(phi, t).is_ok()));
+    let feasible = (0..SWEEP).map(angle).find(|&phi| {
+        cones_allow(problem, k, phi) && qps.iter_mut().all(|q| q.grasp_metric(phi, t).is_ok())
+    });
     match feasible {
         Some(phi) => format!(
             "orientation {phi:.4} rad relative to the object is QP-feasible with this start's \
