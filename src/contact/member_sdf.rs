@@ -156,6 +156,17 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// The square `[-1, 1]^2`.
+    fn square() -> Polygon {
+        Polygon::new(vec![
+            Point2::new(-1.0, -1.0),
+            Point2::new(1.0, -1.0),
+            Point2::new(1.0, 1.0),
+            Point2::new(-1.0, 1.0),
+        ])
+        .unwrap()
+    }
+
     fn l_shape() -> Polygon {
         Polygon::new(vec![
             Point2::new(0.0, 0.0),
@@ -170,13 +181,7 @@ mod tests {
 
     #[test]
     fn values_on_a_square() {
-        let sq = Polygon::new(vec![
-            Point2::new(-1.0, -1.0),
-            Point2::new(1.0, -1.0),
-            Point2::new(1.0, 1.0),
-            Point2::new(-1.0, 1.0),
-        ])
-        .unwrap();
+        let sq = square();
         let s = member_sdf(&sq, &Point2::new(3.0, 0.0));
         assert!((s.value - 2.0).abs() < 1e-15);
         assert!((s.gradient - Vector2::new(1.0, 0.0)).norm() < 1e-15);
@@ -192,13 +197,7 @@ mod tests {
 
     #[test]
     fn edge_lines_on_a_square() {
-        let sq = Polygon::new(vec![
-            Point2::new(-1.0, -1.0),
-            Point2::new(1.0, -1.0),
-            Point2::new(1.0, 1.0),
-            Point2::new(-1.0, 1.0),
-        ])
-        .unwrap();
+        let sq = square();
         assert!(is_convex(&sq));
         assert!(!is_convex(&l_shape()));
         // Vertex region: the larger edge-line distance (1), below the exact distance (sqrt 2).

@@ -75,6 +75,18 @@ pub(in crate::contact) fn run_ipopt<'o>(
     Ok(crate::nlp::Solver::new(opts).solve(nlp, observer)?)
 }
 
+/// Evaluates `nlp` at its own initial point (the projected guess), whose state is then
+/// `nlp.state()`; a guess the layout cannot propagate is the error.
+pub(in crate::contact) fn evaluate_start(nlp: &mut ContactNlp<'_>) -> Result<(), ContactError> {
+    let x0 = nlp.initial_x().to_vec();
+    nlp.evaluate(&x0).map_err(|e| {
+        ContactError::Layout(crate::contact::layout::LayoutError::Propagation {
+            step: 0,
+            reason: e.reason,
+        })
+    })
+}
+
 /// Evaluates `nlp` at `x` (or, if that fails, its start) and checks the state exactly.
 pub(in crate::contact) fn candidate_at(
     nlp: &mut ContactNlp<'_>,
@@ -83,13 +95,7 @@ pub(in crate::contact) fn candidate_at(
     x: &[f64],
 ) -> Result<Candidate, ContactError> {
     if nlp.evaluate(x).is_err() {
-        let x0 = nlp.initial_x().to_vec();
-        nlp.evaluate(&x0).map_err(|e| {
-            ContactError::Layout(crate::contact::layout::LayoutError::Propagation {
-                step: 0,
-                reason: e.reason,
-            })
-        })?;
+        evaluate_start(nlp)?;
     }
     let exact = exact_check(problem, kin, nlp.state());
     Ok(Candidate {

@@ -126,13 +126,7 @@ pub(super) fn solve<'o>(
     // The start's poses (the projected guess) choose the first obstacle rows; its exact check
     // is the first round's.
     let mut nlp = ContactNlp::new(problem, &with_pairs(&HashSet::new()), Vec::new())?;
-    let x0 = nlp.initial_x().to_vec();
-    nlp.evaluate(&x0).map_err(|e| {
-        ContactError::Layout(crate::contact::layout::LayoutError::Propagation {
-            step: 0,
-            reason: e.reason,
-        })
-    })?;
+    super::candidate::evaluate_start(&mut nlp)?;
     let start_poses = nlp.state().poses.clone();
     drop(nlp);
     let mut out = Relaxed {
