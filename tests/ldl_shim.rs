@@ -318,3 +318,37 @@ fn cli_solves_agree_between_linear_solvers() {
         "{objectives:?}"
     );
 }
+
+/// The rank rule of the null-pivot tolerance (sparse path): a tiny pivot is reported as rank
+/// deficiency only on a row with a zero diagonal, i.e. an unregularized constraint row. The
+/// KKT matrix `[I Jᵀ; J 0]` with two rows of `J` differing by `1e-13` is rank deficient at a
+/// tolerance of `1e-10`; the same matrix regularized as Ipopt does it, by less than the
+/// tolerance (`-1e-12` on the constraint rows' diagonal), is factorized with its exact inertia
+/// (2 negative eigenvalues) and no rank deficiency, so that Ipopt does not raise its
+/// perturbation again.
+#[test]
+fn null_pivot_rule_spares_regularized_constraint_rows() {
+    let kkt = |delta_c: f64| {
+        vec![
+            vec![1.0, 0.0, 0.0, 1.0, 1.0],
+            vec![0.0, 1.0, 0.0, 1.0, 1.0 + 1e-13],
+            vec![0.0, 0.0, 1.0, 1.0, 1.0],
+            vec![1.0, 1.0, 1.0, -delta_c, 0.0],
+            vec![1.0, 1.0 + 1e-13, 1.0, 0.0, -delta_c],
+        ]
+    };
+    let factor = |k: &[Vec<f64>]| {
+        let t = Triplets::lower_of(k);
+        let mut s = Ma27::analyse(&t, 5.0);
+        let flag = s.factor(&t);
+        (flag, s.info[1], s.info[14])
+    };
+    hsl::ma27::with_dense_max(0, || {
+        hsl::ma27::with_null_pivot(1e-10, || {
+            let (flag, rank, _) = factor(&kkt(0.0));
+            assert_eq!((flag, rank), (3, 4), "unregularized");
+            let (flag, _, negative) = factor(&kkt(1e-12));
+            assert_eq!((flag, negative), (0, 2), "regularized");
+        });
+    });
+}

@@ -37,6 +37,65 @@ pub(super) fn null_pivot() -> f64 {
     parameter(&NULL_PIVOT, "EFFOPT_LDL_NULL_PIVOT", 0.0_f64).max(0.0)
 }
 
+/// Which rows of the matrix (entries `irn`, `icn`, `values`, duplicates summed, entries out
+/// of range ignored) have a zero diagonal.
+fn zero_diagonal(n: usize, irn: &[Int], icn: &[Int], values: &[f64]) -> Vec<bool> {
+    let mut diagonal = vec![0.0_f64; n];
+    for ((&r, &c), &v) in irn.iter().zip(icn).zip(values) {
+        if r == c && r >= 1 && (r as usize) <= n {
+            diagonal[r as usize - 1] += v;
+        }
+    }
+    diagonal.iter().map(|&d| d == 0.0).collect()
+}
+
+/// The rank rule of the null-pivot tolerance ([`null_pivot`]): the pivots of `factors` (of the
+/// scaled matrix) of modulus at most `tol` (a 2 × 2 block: its eigenvalue of least modulus)
+/// that sit on a row whose diagonal in the caller's matrix is zero (`zero_diagonal`, by
+/// variable). In an Ipopt KKT matrix those are the constraint rows while Ipopt has not
+/// regularized them (`delta_c = 0`): a tiny pivot there is a nearly dependent constraint row,
+/// which Ipopt answers by regularizing (`-delta_c` on those rows). A tiny pivot on a row with a
+/// diagonal of its own (a variable or slack row, a regularized constraint row) is taken as
+/// computed, so that the rule neither fires again on the regularized matrix (Ipopt would then
+/// raise `delta_x` over and over) nor on the badly scaled rows of the barrier's last iterations.
+fn near_null_pivots(factors: &sparse::Factors, zero_diagonal: &[bool], tol: f64) -> usize {
+    use crate::dense::{PIVOT_1X1, PIVOT_2X2_FIRST};
+    let (ints, reals) = (&factors.ints, &factors.reals);
+    let fronts = ints[0].max(0) as usize;
+    let (mut at, mut r, mut count) = (sparse::HEADER, 0usize, 0usize);
+    for _ in 0..fronts {
+        let (f, p) = (ints[at] as usize, ints[at + 1] as usize);
+        let vars = &ints[at + 2..at + 2 + f];
+        let kinds = &ints[at + 2 + f..at + 2 + f + p];
+        // Offsets of the pivot columns in `reals`: column c holds rows c..f.
+        let mut col = Vec::with_capacity(p);
+        let mut o = r;
+        for c in 0..p {
+            col.push(o);
+            o += f - c;
+        }
+        let zero = |c: usize| zero_diagonal[vars[c] as usize];
+        for c in 0..p {
+            match kinds[c] {
+                PIVOT_1X1 if zero(c) && reals[col[c]].abs() <= tol => count += 1,
+                PIVOT_2X2_FIRST if c + 1 < p && (zero(c) || zero(c + 1)) => {
+                    let (d11, d21, d22) = (reals[col[c]], reals[col[c] + 1], reals[col[c + 1]]);
+                    let det = d11 * d22 - d21 * d21;
+                    let half = 0.5 * (d11 + d22);
+                    let largest = half.abs() + (half * half - det).max(0.0).sqrt();
+                    if det.abs() <= tol * largest {
+                        count += 1;
+                    }
+                }
+                _ => {}
+            }
+        }
+        r = o;
+        at += 2 + f + p;
+    }
+    count
+}
+
 /// Runs `f` with `nemin` in place of [`sparse::NEMIN`] for the analyses this thread makes (the
 /// tests compare amalgamated and fundamental supernodes).
 pub fn with_nemin<R>(nemin: usize, f: impl FnOnce() -> R) -> R {
@@ -240,12 +299,16 @@ pub(super) unsafe fn factorize_sparse(
     // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`: its default 1e-8, or 1e-4 as effopt
     // sets it), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
-    let Ok((factors, inertia)) =
-        sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0), null_pivot())
+    let Ok((factors, mut inertia)) =
+        sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0), 0.0)
     else {
         info[0] = crate::stop::STOPPED;
         return;
     };
+    let tol = null_pivot();
+    if tol > 0.0 {
+        inertia.near_null = near_null_pivots(&factors, &zero_diagonal(n, irn, icn, values), tol);
+    }
     *delays = (inertia.delayed, inertia.max_front);
     let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len() + n);
     if (liw.max(0) as usize) < need_iw {
