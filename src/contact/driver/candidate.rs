@@ -12,6 +12,7 @@ use crate::contact::{ContactError, SolveOptions};
 use crate::nlp::{Observer, OptionValue, SolveResult, SolverOptions};
 
 /// A candidate point to report.
+#[derive(Clone)]
 pub(in crate::contact) struct Candidate {
     pub(in crate::contact) state: State,
     pub(in crate::contact) objective: f64,

@@ -137,12 +137,19 @@ pub(super) fn run<'p, 'c: 'p, 'o>(
         observer,
     )?;
     let best_x = nlp.best_feasible().map(|(_, x)| x.to_vec());
+    // The best feasible iterate is often Ipopt's last one (a converged solve): then it is
+    // checked once and the last iterate is that check.
+    let best_is_last = best_x.as_deref() == Some(result.x.as_slice());
     let seen = match best_x {
         // Unknown when a stop cut its check short: then not a candidate.
         Some(x) => candidate_until(&mut nlp, problem, kin, &x, stop)?,
         None => None,
     };
-    let last = match candidate_until(&mut nlp, problem, kin, &result.x, stop)? {
+    let last = match seen.as_ref().filter(|_| best_is_last) {
+        Some(c) => Some(c.clone()),
+        None => candidate_until(&mut nlp, problem, kin, &result.x, stop)?,
+    };
+    let last = match last {
         Some(c) => c,
         None if has_best
             || seen.is_some()
