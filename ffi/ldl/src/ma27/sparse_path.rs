@@ -30,9 +30,10 @@ pub fn with_null_pivot<R>(tol: f64, f: impl FnOnce() -> R) -> R {
 /// environment variable `EFFOPT_LDL_NULL_PIVOT` (read at each factorization, for
 /// measurements), else 0. A pivot of the scaled matrix (entries at most 1 in modulus,
 /// `sparse::scaling`) whose modulus is at most this (for a 2 × 2 block, its eigenvalue of
-/// least modulus) makes `ma27bd_` report a rank-deficient matrix (`INFO(1) = 3`, the rank
-/// without those pivots in `INFO(2)`), so that Ipopt regularizes (`delta_c`, then `delta_x`)
-/// as for an exactly null pivot. 0 is MA27's own rule (`CNTL(3) = 0`: only exact zeros).
+/// least modulus) on a row whose diagonal is zero ([`near_null_pivots`]) makes `ma27bd_`
+/// report a rank-deficient matrix (`INFO(1) = 3`, the rank without those pivots in
+/// `INFO(2)`), so that Ipopt regularizes (`delta_c`) as for an exactly null pivot. 0 is
+/// MA27's own rule (`CNTL(3) = 0`: only exact zeros).
 pub(super) fn null_pivot() -> f64 {
     parameter(&NULL_PIVOT, "EFFOPT_LDL_NULL_PIVOT", 0.0_f64).max(0.0)
 }
