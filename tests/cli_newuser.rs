@@ -302,3 +302,99 @@ fn figure_labels_are_the_same_in_metres_and_in_millimetres() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `effopt check` of `text` (TOML) in a scratch folder: its exit status and stderr.
+fn check_toml(name: &str, body: &str) -> (Option<i32>, String) {
+    let dir = scratch(name);
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, body).unwrap();
+    let o = run(effopt().arg("check").arg(&path));
+    let _ = std::fs::remove_dir_all(&dir);
+    (o.status.code(), text(&o.stderr))
+}
+
+const L_SHAPE_SLIDE: &str = r#"kind = "contact"
+[effector]
+dofs = ["x", "y"]
+[object]
+polygon = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]]
+[motion]
+steps = 4
+keyframes = [ { step = 0, pose = [0.0, 0.0, 0.0] }, { step = 4, pose = [1.0, 0.0, 0.0] } ]
+[[contacts]]
+vertex = 2
+"#;
+
+#[test]
+fn a_repeated_path_length_contact_or_dof_is_named_not_a_garbled_limit() {
+    // With N_c = 1, `contacts = [0, 0]` used to read "2 contact indices, more than the limit of
+    // 1; expected at most 1 contact indices (Limits::(N_c))"; four DOFs read likewise.
+    let cost = format!("{L_SHAPE_SLIDE}[[cost]]\nterm = \"path_length\"\ncontacts = [0, 0]\n");
+    let (code, e) = check_toml("twice", &cost);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains(":13:16: cost[0].contacts[1]: contact 0 is listed twice"),
+        "{e}"
+    );
+    assert!(!e.contains("Limits::"), "{e}");
+    let out_of_range = cost.replace("[0, 0]", "[1]");
+    let (code, e) = check_toml("range", &out_of_range);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("cost[0].contacts[0]: contact index 1 is out of range; expected an integer contact index from 0 to 0"),
+        "{e}"
+    );
+    let dofs = L_SHAPE_SLIDE.replace(r#"["x", "y"]"#, r#"["x", "y", "theta", "y"]"#);
+    let (code, e) = check_toml("dofs", &dofs);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("effector.dofs[3]: the DOF `y` is listed twice"),
+        "{e}"
+    );
+    assert!(!e.contains("Limits::"), "{e}");
+}
+
+#[test]
+fn a_stray_incomplete_step_in_a_shorthand_file_is_reported_as_the_mix() {
+    // A `[[steps]]` without contacts in a shorthand file used to be refused as
+    // "steps[0].contacts: the required field `contacts` is missing", which sends the user to
+    // complete a step they never meant to write.
+    let mixed = format!("{L_SHAPE_SLIDE}[[steps]]\npose = [0.0, 0.0, 0.0]\n");
+    let (code, e) = check_toml("mixed", &mixed);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains(":4:1: object: the file has both `[[steps]]` and the motion shorthand (`object`, `motion`, `contacts`)"),
+        "{e}"
+    );
+    // The same in JSON, where the location comes from the text scanner.
+    let dir = scratch("mixed-json");
+    let path = dir.join("m.json");
+    std::fs::write(
+        &path,
+        r#"{"kind": "contact", "effector": {"dofs": ["x"]},
+ "motion": {"steps": 2, "rotate": {"pivot": [0, 0], "angle": 1}},
+ "steps": [{"pose": [0, 0, 0]}]}"#,
+    )
+    .unwrap();
+    let o = run(effopt().arg("check").arg(&path));
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("m.json:2:12: motion: the file has both `[[steps]]` and the motion shorthand (`motion`)"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    // A shorthand file without `[[steps]]` whose structure fails is still told its own fault.
+    let (code, e) = check_toml("plain", &L_SHAPE_SLIDE.replace("steps = 4\n", ""));
+    assert_eq!(code, Some(2), "{e}");
+    assert!(!e.contains("both `[[steps]]`"), "{e}");
+    // A file with only `[[steps]]` keeps the message about its incomplete step.
+    let canonical =
+        "kind = \"contact\"\n[effector]\ndofs = [\"x\"]\n[[steps]]\npose = [0.0, 0.0, 0.0]\n";
+    let (code, e) = check_toml("canonical", canonical);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("steps[0].contacts: the required field `contacts` is missing"),
+        "{e}"
+    );
+}

@@ -51,7 +51,7 @@ pub use write::{write_bytes_atomic, write_json_atomic, IoError};
 
 use crate::contact::ContactProblem;
 use crate::grasp::problem::{GraspProblem, GraspQualityProblem};
-use source::{Kind, Source};
+use source::{Document, Kind, Source};
 use validate::Ctx;
 
 /// A validated problem of any of the three kinds.
@@ -234,7 +234,22 @@ pub fn parse_str_with(
     let mut ctx = Ctx::new(&options.limits, &options.tolerances);
     let checked = match kind {
         Kind::Contact => {
-            let raw = src.deserialize(doc)?;
+            // The layout keys, read before the typed pass consumes the document: a file that
+            // mixes `[[steps]]` with the shorthand is told so even when a step is incomplete.
+            let toml_layout = match &doc {
+                Document::Toml(t) => {
+                    Some(shorthand::LAYOUT_KEYS.map(|k| t.get_ref().get(k).is_some()))
+                }
+                Document::Json => None,
+            };
+            let raw = src.deserialize(doc).map_err(|e| {
+                let given = toml_layout.unwrap_or_else(|| json_layout(text));
+                let shorthand: Vec<&str> = (1..given.len())
+                    .filter(|&j| given[j])
+                    .map(|j| shorthand::LAYOUT_KEYS[j])
+                    .collect();
+                shorthand::mixed_layout(given[0], &shorthand).map_or(e, |issue| src.error(issue))
+            })?;
             validate::contact_problem(&raw, &mut ctx).map(Problem::Contact)
         }
         Kind::GraspQuality => {
@@ -252,4 +267,12 @@ pub fn parse_str_with(
         }
     };
     checked.map_err(|issue| src.error(issue))
+}
+
+/// Which of [`shorthand::LAYOUT_KEYS`] a JSON contact file has at its top level (its syntax is
+/// already known to be valid).
+fn json_layout(text: &str) -> [bool; 4] {
+    serde_json::from_str::<serde_json::Map<String, serde_json::Value>>(text)
+        .map(|m| shorthand::LAYOUT_KEYS.map(|k| m.contains_key(k)))
+        .unwrap_or([false; 4])
 }

@@ -105,6 +105,33 @@ impl Layout {
     }
 }
 
+/// The top-level keys of a contact file that choose its layout: `[[steps]]` or the shorthand.
+pub(crate) const LAYOUT_KEYS: [&str; 4] = ["steps", "object", "motion", "contacts"];
+
+/// The refusal of a file with both `[[steps]]` and shorthand fields (`shorthand` lists the
+/// ones given, in the order of [`LAYOUT_KEYS`]), at the first shorthand field; `None` when
+/// the layout is not mixed. Also asked when the file's structure fails to deserialize, so that
+/// a stray `[[steps]]` in a shorthand file is reported as the mix it is, not as a step with
+/// missing fields.
+pub(crate) fn mixed_layout(steps: bool, shorthand: &[&str]) -> Option<Issue> {
+    let first = shorthand.first().filter(|_| steps)?;
+    let listed = shorthand
+        .iter()
+        .map(|k| format!("`{k}`"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    Some(Issue::new(
+        &FieldPath::root().key(first),
+        format!(
+            "the file has both `[[steps]]` and the motion shorthand ({listed}); the two \
+             describe the same thing"
+        ),
+        "one of them: keep `[[steps]]` and remove `[object]`, `[motion]` and \
+         `[[contacts]]`, or keep the shorthand and remove `[[steps]]` (`effopt expand` \
+         writes the shorthand out as `[[steps]]`)",
+    ))
+}
+
 /// The steps of a contact file: its own `[[steps]]`, or the expansion of the motion shorthand.
 /// Mixing the two, or giving neither, is refused.
 pub(crate) fn steps_of<'r>(
@@ -122,22 +149,8 @@ pub(crate) fn steps_of<'r>(
     .map(|(k, _)| *k)
     .collect();
     if let Some(steps) = &raw.steps {
-        if let Some(first) = shorthand.first() {
-            let listed = shorthand
-                .iter()
-                .map(|k| format!("`{k}`"))
-                .collect::<Vec<_>>()
-                .join(", ");
-            return Err(Issue::new(
-                &root.key(first),
-                format!(
-                    "the file has both `[[steps]]` and the motion shorthand ({listed}); the two \
-                     describe the same thing"
-                ),
-                "one of them: keep `[[steps]]` and remove `[object]`, `[motion]` and \
-                 `[[contacts]]`, or keep the shorthand and remove `[[steps]]` (`effopt expand` \
-                 writes the shorthand out as `[[steps]]`)",
-            ));
+        if let Some(issue) = mixed_layout(true, &shorthand) {
+            return Err(issue);
         }
         return Ok((std::borrow::Cow::Borrowed(steps), Layout::Steps));
     }

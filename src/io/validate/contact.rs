@@ -94,7 +94,6 @@ fn effector(raw: &RawEffector, path: &FieldPath, _ctx: &Ctx<'_>) -> Result<Effec
             "a non-empty subset of \"x\", \"y\", \"theta\"",
         ));
     }
-    at_most(raw.dofs.len(), 3, &dpath, "DOFs", "(three planar DOFs)")?;
     for (i, d) in raw.dofs.iter().enumerate() {
         let slot = match d.as_str() {
             "x" => &mut dofs.x,
@@ -320,7 +319,6 @@ fn cost_term(raw: &RawCost, path: &FieldPath, n_c: usize) -> Result<CostTerm, Is
                             "contact indices from 0 to N_c - 1, or leave `contacts` out for all",
                         ));
                     }
-                    at_most(list.len(), n_c, &cpath, "contact indices", "(N_c)")?;
                     let mut seen = vec![false; n_c];
                     let mut out = Vec::with_capacity(list.len());
                     for (j, &c) in list.iter().enumerate() {
