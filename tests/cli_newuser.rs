@@ -398,3 +398,64 @@ fn a_stray_incomplete_step_in_a_shorthand_file_is_reported_as_the_mix() {
         "{e}"
     );
 }
+
+#[test]
+fn an_unusable_contact_summary_names_the_violated_families_as_verify_does() {
+    // Vertex 2 of the L moves through a fixed block: no effector can keep the obstacle
+    // constraint (2.3d), so the solve ends unusable, and `max_violation` alone did not say
+    // which constraint to look at.
+    let dir = scratch("violated");
+    let path = dir.join("v.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{L_SHAPE_SLIDE}[[obstacles]]\npolygon = [[1.5, 0.5], [3.5, 0.5], [3.5, 1.5], [1.5, 1.5]]\n[solver]\nmax_iterations = 20\n"
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = run(effopt()
+        .args(["solve", "--no-figures", "--json", "--out"])
+        .arg(&out)
+        .arg(&path));
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let detail = summary["problems"][0]["detail"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let (code, v) = verify_json(&path, &out.join("solution.json"));
+    assert_eq!(code, Some(3));
+    let tol = v["tolerance"].as_f64().unwrap();
+    let (_, listed) = detail.split_once("; violated: ").expect(&detail);
+    // "name value, name value, ..." worst first.
+    let shown: Vec<(String, f64)> = listed
+        .split(", ")
+        .map(|item| {
+            let (name, x) = item.rsplit_once(' ').expect(item);
+            (name.to_owned(), x.parse().expect(item))
+        })
+        .collect();
+    assert_eq!(shown[0].0, "obstacles (2.3d)", "{detail}");
+    assert!(shown.windows(2).all(|w| w[0].1 >= w[1].1), "{detail}");
+    for (name, family) in v["families"].as_object().unwrap() {
+        let x = family["violation"].as_f64().unwrap();
+        match shown.iter().find(|(n, _)| n == name) {
+            Some((_, y)) => assert!(
+                x > tol && (x - y).abs() <= 0.005 * x,
+                "{name} {x}: {detail}"
+            ),
+            None => assert!(x <= tol, "{name} {x} not named: {detail}"),
+        }
+    }
+    // A usable point names none.
+    let usable = dir.join("ok.toml");
+    std::fs::write(&usable, L_SHAPE_SLIDE).unwrap();
+    let o = run(effopt()
+        .args(["solve", "--no-figures", "--json", "--out"])
+        .arg(dir.join("ok"))
+        .arg(&usable));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(!text(&o.stdout).contains("violated:"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

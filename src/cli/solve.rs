@@ -395,7 +395,7 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 
 /// The solve's formulation in one line: parameterization, Hessian, rows, rounds, and why the
 /// status is what it is when that is not obvious.
-fn contact_detail(o: &contact::ContactOutcome) -> String {
+fn contact_detail(o: &contact::ContactOutcome, tolerance: f64) -> String {
     let mut s = format!(
         "{:?} parameterization, {} Hessian, {} variables, {} constraints ({} pair rows), {} round(s)",
         o.parameterization,
@@ -418,7 +418,30 @@ fn contact_detail(o: &contact::ContactOutcome) -> String {
     if let Some(r) = &o.reason {
         s.push_str(&format!("; {r}"));
     }
+    if let Some(v) = violated_families(&o.violations, tolerance) {
+        s.push_str(&format!("; {v}"));
+    }
     s
+}
+
+/// The constraint families that the written point violates beyond `tolerance` (a length in
+/// the problem's units), worst first, with `effopt verify`'s names: `max_violation` alone does
+/// not say which constraint to look at. `None` when the point passes.
+fn violated_families(v: &contact::constraints::Violations, tolerance: f64) -> Option<String> {
+    let mut over: Vec<(&str, f64)> = [
+        ("continuity (2.1)", v.continuity),
+        ("non-penetration (2.2)", v.non_penetration),
+        ("obstacles (2.3d)", v.obstacles),
+        ("rate limits (2.3e-f)", v.rates),
+    ]
+    .into_iter()
+    .filter(|(_, x)| *x > tolerance)
+    .collect();
+    over.sort_by(|a, b| b.1.total_cmp(&a.1));
+    (!over.is_empty()).then(|| {
+        let list: Vec<String> = over.iter().map(|(n, x)| format!("{n} {x:.2e}")).collect();
+        format!("violated: {}", list.join(", "))
+    })
 }
 
 /// Whether the `--ipopt-options` file sets `hessian_approximation limited-memory` (its last
@@ -487,7 +510,8 @@ fn solve_contact(
     observer.finish();
     let (mut solution, detail) = match result {
         Ok(o) => {
-            let detail = contact_detail(&o);
+            let detail =
+                contact_detail(&o, effopt::contact::scale::ContactScale::tolerance(problem));
             (o.solution, detail)
         }
         Err(e) => {
