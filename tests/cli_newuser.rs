@@ -459,3 +459,24 @@ fn an_unusable_contact_summary_names_the_violated_families_as_verify_does() {
     assert!(!text(&o.stdout).contains("violated:"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn keep_above_restarts_names_both_values() {
+    // It read "number of kept solutions (at most `restarts`) 8 is out of range; expected an
+    // integer number of kept solutions (at most `restarts`) from 1 to 5".
+    let grasp = "kind = \"grasp\"\nrestarts = 5\nkeep = 8\n[[objects]]\npolygon = { rectangle = [1.0, 1.0] }\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n";
+    let (code, e) = check_toml("keep", grasp);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains(":3:8: keep: keep = 8 is more than restarts = 5: a run keeps at most one design; expected keep from 1 to 5, or more restarts"),
+        "{e}"
+    );
+    let (code, e) = check_toml("keep0", &grasp.replace("keep = 8", "keep = 0"));
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("keep: number of kept designs 0 is out of range; expected an integer number of kept designs from 1 to 5"),
+        "{e}"
+    );
+    let (code, e) = check_toml("keep5", &grasp.replace("keep = 8", "keep = 5"));
+    assert_eq!(code, Some(0), "{e}");
+}

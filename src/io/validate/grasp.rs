@@ -85,12 +85,23 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
         &root.key("restarts"),
         "restart count",
     )?;
+    let keep = raw.keep.unwrap_or(KEEP.min(restarts));
+    if keep > restarts {
+        // The bound is the file's own `restarts`, not a fixed range: say so.
+        return Err(Issue::new(
+            &root.key("keep"),
+            format!(
+                "keep = {keep} is more than restarts = {restarts}: a run keeps at most one design"
+            ),
+            format!("keep from 1 to {restarts}, or more restarts"),
+        ));
+    }
     let keep = int_in(
-        raw.keep.unwrap_or(KEEP.min(restarts)),
+        keep,
         1,
         restarts,
         &root.key("keep"),
-        "number of kept solutions (at most `restarts`)",
+        "number of kept designs",
     )?;
     let seed = int_in(
         raw.seed.unwrap_or(SEED),
