@@ -468,7 +468,7 @@ fn keep_above_restarts_names_both_values() {
     let (code, e) = check_toml("keep", grasp);
     assert_eq!(code, Some(2), "{e}");
     assert!(
-        e.contains(":3:8: keep: keep = 8 is more than restarts = 5: a run keeps at most one design; expected keep from 1 to 5, or more restarts"),
+        e.contains(":3:8: keep: keep = 8 is more than restarts = 5: a run keeps at most one design; expected keep at most `restarts`, from 1 to 5, or more restarts"),
         "{e}"
     );
     let (code, e) = check_toml("keep0", &grasp.replace("keep = 8", "keep = 0"));

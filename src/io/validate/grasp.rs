@@ -93,7 +93,7 @@ pub(crate) fn grasp_problem(raw: &RawGraspFile, ctx: &mut Ctx<'_>) -> Result<Gra
             format!(
                 "keep = {keep} is more than restarts = {restarts}: a run keeps at most one design"
             ),
-            format!("keep from 1 to {restarts}, or more restarts"),
+            format!("keep at most `restarts`, from 1 to {restarts}, or more restarts"),
         ));
     }
     let keep = int_in(
