@@ -303,14 +303,15 @@ fn figure_labels_are_the_same_in_metres_and_in_millimetres() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// `effopt check` of `text` (TOML) in a scratch folder: its exit status and stderr.
+/// `effopt check` of `body` (TOML) in a scratch folder: its exit status, stdout and stderr.
 fn check_toml(name: &str, body: &str) -> (Option<i32>, String) {
     let dir = scratch(name);
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, body).unwrap();
     let o = run(effopt().arg("check").arg(&path));
     let _ = std::fs::remove_dir_all(&dir);
-    (o.status.code(), text(&o.stderr))
+    // The summary line goes to stdout, errors to stderr.
+    (o.status.code(), text(&o.stdout) + &text(&o.stderr))
 }
 
 const L_SHAPE_SLIDE: &str = r#"kind = "contact"
@@ -479,4 +480,57 @@ fn keep_above_restarts_names_both_values() {
     );
     let (code, e) = check_toml("keep5", &grasp.replace("keep = 8", "keep = 5"));
     assert_eq!(code, Some(0), "{e}");
+}
+
+#[test]
+fn check_warns_of_a_contact_that_the_motion_puts_inside_an_obstacle() {
+    // A wheel rolled half a turn carries vertex 4 (radius 1) to 1 - 0.98 = 0.02 below the
+    // floor: no effector can keep Eq. (2.3d), and `solve` spent 3000 iterations to end
+    // `not_converged`. `check` says so at once.
+    let wheel = |end: f64| {
+        format!(
+            r#"kind = "contact"
+[effector]
+dofs = ["x", "y", "theta"]
+[object]
+polygon = {{ regular = 16, radius = 1.0 }}
+[motion]
+steps = 8
+interpolation = "linear"
+keyframes = [ {{ step = 0, pose = [0.0, 0.98, 0.0] }}, {{ step = 8, pose = [{x}, 0.98, {end}] }} ]
+[[contacts]]
+vertex = 4
+[[obstacles]]
+polygon = [[-10.0, -1.0], [10.0, -1.0], [10.0, 0.0], [-10.0, 0.0]]
+"#,
+            x = -end
+        )
+    };
+    let (code, e) = check_toml("wheel", &wheel(std::f64::consts::PI));
+    assert_eq!(code, Some(0), "{e}");
+    assert!(
+        e.contains("warning: contact 0 at step 8 lies 2.000e-2 inside obstacle 0 (world frame)"),
+        "{e}"
+    );
+    let dir = scratch("wheel-json");
+    let path = dir.join("w.toml");
+    std::fs::write(&path, wheel(std::f64::consts::PI)).unwrap();
+    let o = run(effopt().args(["check", "--json"]).arg(&path));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["contact_in_obstacle"];
+    assert_eq!(
+        (c["contact"].as_u64(), c["step"].as_u64()),
+        (Some(0), Some(8))
+    );
+    assert_eq!(c["obstacle"].as_u64(), Some(0));
+    assert!((c["depth"].as_f64().unwrap() - 0.02).abs() < 1e-9, "{v}");
+    // Rolled 2.8 rad, the vertex stays above the floor: no warning, and `null` in JSON.
+    std::fs::write(&path, wheel(2.8)).unwrap();
+    let o = run(effopt().args(["check", "--json"]).arg(&path));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["contact_in_obstacle"].is_null(), "{v}");
+    let (code, e) = check_toml("wheel-ok", &wheel(2.8));
+    assert_eq!(code, Some(0), "{e}");
+    assert!(!e.contains("warning"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

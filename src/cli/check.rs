@@ -119,6 +119,12 @@ fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
                 // motion is fully determined), and more contacts than DOFs over-determine it.
                 "fully_determined": n_c == n_d,
                 "over_determined": n_c > n_d,
+                "contact_in_obstacle": contact_in_obstacle(p).map(|c| json!({
+                    "contact": c.contact,
+                    "step": c.step,
+                    "obstacle": c.obstacle,
+                    "depth": c.depth,
+                })),
             })
         }
         Ok(Problem::GraspQuality(p)) => json!({
@@ -166,7 +172,7 @@ fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
 pub fn describe(problem: &Problem) -> String {
     match problem {
         Problem::Contact(p) => format!(
-            "contact problem{}: N_t = {}, N_c = {}, N_d = {}, {} obstacle(s), {} cost term(s){}",
+            "contact problem{}: N_t = {}, N_c = {}, N_d = {}, {} obstacle(s), {} cost term(s){}{}",
             p.name
                 .as_deref()
                 .map(|n| format!(" \"{}\"", super::terminal_safe(n)))
@@ -182,7 +188,16 @@ pub fn describe(problem: &Problem) -> String {
                  are left out and every row is checked on the result"
             } else {
                 ""
-            }
+            },
+            contact_in_obstacle(p)
+                .map(|c| format!(
+                    "; warning: contact {} at step {} lies {:.3e} inside obstacle {} (world \
+                     frame): the object's motion places it there, so no effector can keep Eq. \
+                     (2.3d) and `solve` cannot succeed; change the motion, the contact or the \
+                     obstacle",
+                    c.contact, c.step, c.depth, c.obstacle
+                ))
+                .unwrap_or_default()
         ),
         Problem::GraspQuality(p) => {
             format!("grasp-quality evaluation of {} object(s)", p.objects.len())
@@ -227,6 +242,47 @@ pub fn describe(problem: &Problem) -> String {
 /// The hand-placed objects whose contacts' friction cones admit no stable grasp at any
 /// orientation, with why (`effopt::grasp::multistart::cone_obstruction`: from the normals and
 /// the friction alone, no QP): `solve` would end `infeasible` at once.
+/// A contact point that the object's motion puts inside an obstacle.
+struct ObstacleConflict {
+    contact: usize,
+    step: usize,
+    obstacle: usize,
+    /// The distance from the point to the obstacle's boundary, in the file's units.
+    depth: f64,
+}
+
+/// The deepest contact point inside an obstacle, beyond the problem's length tolerance
+/// (`tolerance * l`). Eq. (2.3d) asks `p_i^E[k]` to clear every obstacle mapped into the
+/// effector frame `E[k]` among others, which is the world point `T_O[k] p_i^O` clearing the
+/// obstacle in the world: a property of the file alone, whatever the effector does.
+fn contact_in_obstacle(p: &effopt::ContactProblem) -> Option<ObstacleConflict> {
+    use effopt::geometry::polygon::boundary_distance;
+    let tol = effopt::contact::scale::ContactScale::tolerance(p);
+    let bounds: Vec<_> = p.obstacles.iter().map(|o| o.bounds()).collect();
+    let mut worst: Option<ObstacleConflict> = None;
+    for (k, step) in p.steps.iter().enumerate() {
+        for (i, c) in step.contacts.iter().enumerate() {
+            let w = step.pose.transform_point(&c.point_o);
+            for (o, obstacle) in p.obstacles.iter().enumerate() {
+                let (lo, hi) = bounds[o];
+                if w.x < lo.x || w.y < lo.y || w.x > hi.x || w.y > hi.y || !obstacle.contains(&w) {
+                    continue;
+                }
+                let depth = boundary_distance(obstacle.vertices(), &w);
+                if depth > tol && worst.as_ref().is_none_or(|b| depth > b.depth) {
+                    worst = Some(ObstacleConflict {
+                        contact: i,
+                        step: k,
+                        obstacle: o,
+                        depth,
+                    });
+                }
+            }
+        }
+    }
+    worst
+}
+
 fn cone_obstructions(p: &effopt::grasp::GraspProblem) -> Vec<(usize, String)> {
     (0..p.objects.len())
         .filter(|&k| p.objects[k].auto.is_none())
