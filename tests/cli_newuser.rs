@@ -302,3 +302,235 @@ fn figure_labels_are_the_same_in_metres_and_in_millimetres() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `effopt check` of `body` (TOML) in a scratch folder: its exit status, stdout and stderr.
+fn check_toml(name: &str, body: &str) -> (Option<i32>, String) {
+    let dir = scratch(name);
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, body).unwrap();
+    let o = run(effopt().arg("check").arg(&path));
+    let _ = std::fs::remove_dir_all(&dir);
+    // The summary line goes to stdout, errors to stderr.
+    (o.status.code(), text(&o.stdout) + &text(&o.stderr))
+}
+
+const L_SHAPE_SLIDE: &str = r#"kind = "contact"
+[effector]
+dofs = ["x", "y"]
+[object]
+polygon = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0]]
+[motion]
+steps = 4
+keyframes = [ { step = 0, pose = [0.0, 0.0, 0.0] }, { step = 4, pose = [1.0, 0.0, 0.0] } ]
+[[contacts]]
+vertex = 2
+"#;
+
+#[test]
+fn a_repeated_path_length_contact_or_dof_is_named_not_a_garbled_limit() {
+    // With N_c = 1, `contacts = [0, 0]` used to read "2 contact indices, more than the limit of
+    // 1; expected at most 1 contact indices (Limits::(N_c))"; four DOFs read likewise.
+    let cost = format!("{L_SHAPE_SLIDE}[[cost]]\nterm = \"path_length\"\ncontacts = [0, 0]\n");
+    let (code, e) = check_toml("twice", &cost);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains(":13:16: cost[0].contacts[1]: contact 0 is listed twice"),
+        "{e}"
+    );
+    assert!(!e.contains("Limits::"), "{e}");
+    let out_of_range = cost.replace("[0, 0]", "[1]");
+    let (code, e) = check_toml("range", &out_of_range);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("cost[0].contacts[0]: contact index 1 is out of range; expected an integer contact index from 0 to 0"),
+        "{e}"
+    );
+    let dofs = L_SHAPE_SLIDE.replace(r#"["x", "y"]"#, r#"["x", "y", "theta", "y"]"#);
+    let (code, e) = check_toml("dofs", &dofs);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("effector.dofs[3]: the DOF `y` is listed twice"),
+        "{e}"
+    );
+    assert!(!e.contains("Limits::"), "{e}");
+}
+
+#[test]
+fn a_stray_incomplete_step_in_a_shorthand_file_is_reported_as_the_mix() {
+    // A `[[steps]]` without contacts in a shorthand file used to be refused as
+    // "steps[0].contacts: the required field `contacts` is missing", which sends the user to
+    // complete a step they never meant to write.
+    let mixed = format!("{L_SHAPE_SLIDE}[[steps]]\npose = [0.0, 0.0, 0.0]\n");
+    let (code, e) = check_toml("mixed", &mixed);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains(":4:1: object: the file has both `[[steps]]` and the motion shorthand (`object`, `motion`, `contacts`)"),
+        "{e}"
+    );
+    // The same in JSON, where the location comes from the text scanner.
+    let dir = scratch("mixed-json");
+    let path = dir.join("m.json");
+    std::fs::write(
+        &path,
+        r#"{"kind": "contact", "effector": {"dofs": ["x"]},
+ "motion": {"steps": 2, "rotate": {"pivot": [0, 0], "angle": 1}},
+ "steps": [{"pose": [0, 0, 0]}]}"#,
+    )
+    .unwrap();
+    let o = run(effopt().arg("check").arg(&path));
+    let e = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("m.json:2:12: motion: the file has both `[[steps]]` and the motion shorthand (`motion`)"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    // A shorthand file without `[[steps]]` whose structure fails is still told its own fault.
+    let (code, e) = check_toml("plain", &L_SHAPE_SLIDE.replace("steps = 4\n", ""));
+    assert_eq!(code, Some(2), "{e}");
+    assert!(!e.contains("both `[[steps]]`"), "{e}");
+    // A file with only `[[steps]]` keeps the message about its incomplete step.
+    let canonical =
+        "kind = \"contact\"\n[effector]\ndofs = [\"x\"]\n[[steps]]\npose = [0.0, 0.0, 0.0]\n";
+    let (code, e) = check_toml("canonical", canonical);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("steps[0].contacts: the required field `contacts` is missing"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_unusable_contact_summary_names_the_violated_families_as_verify_does() {
+    // Vertex 2 of the L moves through a fixed block: no effector can keep the obstacle
+    // constraint (2.3d), so the solve ends unusable, and `max_violation` alone did not say
+    // which constraint to look at.
+    let dir = scratch("violated");
+    let path = dir.join("v.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{L_SHAPE_SLIDE}[[obstacles]]\npolygon = [[1.5, 0.5], [3.5, 0.5], [3.5, 1.5], [1.5, 1.5]]\n[solver]\nmax_iterations = 20\n"
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = run(effopt()
+        .args(["solve", "--no-figures", "--json", "--out"])
+        .arg(&out)
+        .arg(&path));
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let detail = summary["problems"][0]["detail"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let (code, v) = verify_json(&path, &out.join("solution.json"));
+    assert_eq!(code, Some(3));
+    let tol = v["tolerance"].as_f64().unwrap();
+    let (_, listed) = detail.split_once("; violated: ").expect(&detail);
+    // "name value, name value, ..." worst first.
+    let shown: Vec<(String, f64)> = listed
+        .split(", ")
+        .map(|item| {
+            let (name, x) = item.rsplit_once(' ').expect(item);
+            (name.to_owned(), x.parse().expect(item))
+        })
+        .collect();
+    assert_eq!(shown[0].0, "obstacles (2.3d)", "{detail}");
+    assert!(shown.windows(2).all(|w| w[0].1 >= w[1].1), "{detail}");
+    for (name, family) in v["families"].as_object().unwrap() {
+        let x = family["violation"].as_f64().unwrap();
+        match shown.iter().find(|(n, _)| n == name) {
+            Some((_, y)) => assert!(
+                x > tol && (x - y).abs() <= 0.005 * x,
+                "{name} {x}: {detail}"
+            ),
+            None => assert!(x <= tol, "{name} {x} not named: {detail}"),
+        }
+    }
+    // A usable point names none.
+    let usable = dir.join("ok.toml");
+    std::fs::write(&usable, L_SHAPE_SLIDE).unwrap();
+    let o = run(effopt()
+        .args(["solve", "--no-figures", "--json", "--out"])
+        .arg(dir.join("ok"))
+        .arg(&usable));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(!text(&o.stdout).contains("violated:"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn keep_above_restarts_names_both_values() {
+    // It read "number of kept solutions (at most `restarts`) 8 is out of range; expected an
+    // integer number of kept solutions (at most `restarts`) from 1 to 5".
+    let grasp = "kind = \"grasp\"\nrestarts = 5\nkeep = 8\n[[objects]]\npolygon = { rectangle = [1.0, 1.0] }\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n";
+    let (code, e) = check_toml("keep", grasp);
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains(":3:8: keep: keep = 8 is more than restarts = 5: a run keeps at most one design; expected keep at most `restarts`, from 1 to 5, or more restarts"),
+        "{e}"
+    );
+    let (code, e) = check_toml("keep0", &grasp.replace("keep = 8", "keep = 0"));
+    assert_eq!(code, Some(2), "{e}");
+    assert!(
+        e.contains("keep: number of kept designs 0 is out of range; expected an integer number of kept designs from 1 to 5"),
+        "{e}"
+    );
+    let (code, e) = check_toml("keep5", &grasp.replace("keep = 8", "keep = 5"));
+    assert_eq!(code, Some(0), "{e}");
+}
+
+#[test]
+fn check_warns_of_a_contact_that_the_motion_puts_inside_an_obstacle() {
+    // A wheel rolled half a turn carries vertex 4 (radius 1) to 1 - 0.98 = 0.02 below the
+    // floor: no effector can keep Eq. (2.3d), and `solve` spent 3000 iterations to end
+    // `not_converged`. `check` says so at once.
+    let wheel = |end: f64| {
+        format!(
+            r#"kind = "contact"
+[effector]
+dofs = ["x", "y", "theta"]
+[object]
+polygon = {{ regular = 16, radius = 1.0 }}
+[motion]
+steps = 8
+interpolation = "linear"
+keyframes = [ {{ step = 0, pose = [0.0, 0.98, 0.0] }}, {{ step = 8, pose = [{x}, 0.98, {end}] }} ]
+[[contacts]]
+vertex = 4
+[[obstacles]]
+polygon = [[-10.0, -1.0], [10.0, -1.0], [10.0, 0.0], [-10.0, 0.0]]
+"#,
+            x = -end
+        )
+    };
+    let (code, e) = check_toml("wheel", &wheel(std::f64::consts::PI));
+    assert_eq!(code, Some(0), "{e}");
+    assert!(
+        e.contains("warning: contact 0 at step 8 lies 2.000e-2 inside obstacle 0 (world frame)"),
+        "{e}"
+    );
+    let dir = scratch("wheel-json");
+    let path = dir.join("w.toml");
+    std::fs::write(&path, wheel(std::f64::consts::PI)).unwrap();
+    let o = run(effopt().args(["check", "--json"]).arg(&path));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["contact_in_obstacle"];
+    assert_eq!(
+        (c["contact"].as_u64(), c["step"].as_u64()),
+        (Some(0), Some(8))
+    );
+    assert_eq!(c["obstacle"].as_u64(), Some(0));
+    assert!((c["depth"].as_f64().unwrap() - 0.02).abs() < 1e-9, "{v}");
+    // Rolled 2.8 rad, the vertex stays above the floor: no warning, and `null` in JSON.
+    std::fs::write(&path, wheel(2.8)).unwrap();
+    let o = run(effopt().args(["check", "--json"]).arg(&path));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["contact_in_obstacle"].is_null(), "{v}");
+    let (code, e) = check_toml("wheel-ok", &wheel(2.8));
+    assert_eq!(code, Some(0), "{e}");
+    assert!(!e.contains("warning"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
