@@ -143,6 +143,19 @@ pub(crate) fn check_contact(
                     a || b
                 }
             };
+            if !convex {
+                return Err(ProblemError::new(
+                    tangent_path,
+                    format!(
+                        "vertex {i} at [{}, {}] is reflex (concave): every tangent there, in one \
+                         sense or the other, points into the object",
+                        v[i].x, v[i].y
+                    ),
+                    "a contact at a convex vertex, or an edge contact on one of the two edges \
+                     that meet at it (thesis Sec. 2.1.1)"
+                        .to_owned(),
+                ));
+            }
             if inside(tangent) || inside(&-tangent) {
                 return Err(ProblemError::new(
                     tangent_path,
@@ -233,6 +246,12 @@ mod tests {
         ] {
             let res = check_contact(&l, l.vertices(), &at, &unit(d).unwrap(), &t, &r, &r, "o");
             assert_eq!(res.is_ok(), ok, "{d:?}");
+            // The message names the cause (the vertex), not the tangent the user wrote.
+            let message = res.unwrap_err().to_string();
+            assert!(
+                message.contains("vertex 3") && message.contains("reflex"),
+                "{message}"
+            );
         }
     }
 }
