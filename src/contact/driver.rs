@@ -335,10 +335,17 @@ pub(crate) fn solve_problem<'o>(
             narrowed = true;
             margin *= 0.1;
             pair_rows = Some(
-                select_pairs(&kin, &members, &start_poses, margin, &options.stop)?
-                    .iter()
-                    .map(|p| (p.k as usize, p.i as usize, p.m as usize))
-                    .collect(),
+                select_pairs(
+                    &kin,
+                    &members,
+                    &start_poses,
+                    margin,
+                    crate::contact::nlp::continuity_determined(problem),
+                    &options.stop,
+                )?
+                .iter()
+                .map(|p| (p.k as usize, p.i as usize, p.m as usize))
+                .collect(),
             );
             current = problem.clone();
             consider(&mut best, last);

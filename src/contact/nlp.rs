@@ -105,6 +105,13 @@ pub fn pair_margin(problem: &ContactProblem) -> f64 {
     0.6 * r
 }
 
+/// Whether continuity (2.1) leaves no free variable per step: at least as many contacts as
+/// DOFs (`N_c >= N_d`, each contact's two rows against its one path length), so that the
+/// motion is determined by the start where the rows are consistent.
+pub(crate) fn continuity_determined(problem: &ContactProblem) -> bool {
+    problem.num_contacts() >= problem.effector.dofs.count()
+}
+
 /// The most (point, member) pair rows an NLP may have (about 1 GB of rows, Jacobian and
 /// Hessian slots).
 pub const MAX_PAIR_ROWS: usize = 4_000_000;
@@ -113,7 +120,9 @@ pub const MAX_PAIR_ROWS: usize = 4_000_000;
 pub const MAX_REDUCED_ENTRIES: usize = 50_000_000;
 
 /// The first pairs at `poses`: per point, those of [`pairs::select`] within `margin` and the
-/// nearest object snapshot, sorted.
+/// nearest object snapshot, sorted. When `determined` (continuity leaves no free variable per
+/// step, `N_c >= N_d`, [`continuity_determined`]) and every snapshot coincides at `poses`, at
+/// most [`pairs::COINCIDING_PAIRS_PER_POINT`] by slack and as many by time.
 ///
 /// # Errors
 /// [`ContactError::TooLarge`] past [`MAX_PAIR_ROWS`]; [`ContactError::Stopped`] when `stop`
@@ -123,6 +132,7 @@ pub(crate) fn select_pairs(
     members: &[pairs::PairMember],
     poses: &[crate::geometry::Pose],
     margin: f64,
+    determined: bool,
     stop: &StopCheck,
 ) -> Result<Vec<Pair>, ContactError> {
     let mut cause = None;
@@ -130,7 +140,14 @@ pub(crate) fn select_pairs(
         cause = stop.cause();
         cause.is_some()
     };
-    let selected = pairs::select(
+    // Fewer pairs per point where every snapshot coincides and continuity leaves no free
+    // variable per step (`COINCIDING_PAIRS_PER_POINT`).
+    let cap = if determined && pairs::all_snapshots_coincide(members, poses) {
+        pairs::COINCIDING_PAIRS_PER_POINT
+    } else {
+        pairs::PAIRS_PER_POINT
+    };
+    let selected = pairs::select_capped(
         kin,
         members,
         poses,
@@ -139,6 +156,7 @@ pub(crate) fn select_pairs(
         true,
         |_| false,
         &mut poll,
+        cap,
     );
     let Ok((out, _)) = selected else {
         return Err(ContactError::Stopped(
@@ -293,6 +311,7 @@ impl<'p> ContactNlp<'p> {
                     &members,
                     &state0.poses,
                     pair_margin(problem),
+                    continuity_determined(problem),
                     &settings.stop,
                 )?,
             })

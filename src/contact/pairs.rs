@@ -193,18 +193,33 @@ pub(crate) fn pair_eval(
 /// between them is active at once, and no first-order motion other than a rigid one keeps
 /// them all (docs/contact-solver.md).
 pub(crate) fn coinciding_snapshots(members: &[PairMember], poses: &[Pose]) -> bool {
-    let seen = |m: &PairMember| poses[m.step].inverse().compose(&m.frame);
     let objects: Vec<&PairMember> = members.iter().filter(|m| m.object).collect();
-    objects.windows(2).any(|w| {
-        let (a, b) = (w[0], w[1]);
-        let same_polygon =
-            Arc::ptr_eq(&a.polygon, &b.polygon) || a.polygon.vertices() == b.polygon.vertices();
-        let (pa, pb) = (seen(a), seen(b));
-        let scale = a.circle.1.max(f64::MIN_POSITIVE);
-        same_polygon
-            && (pa.x - pb.x).hypot(pa.y - pb.y) <= 1e-9 * scale
-            && (pa.theta - pb.theta).abs() <= 1e-9
-    })
+    objects.windows(2).any(|w| seen_alike(w[0], w[1], poses))
+}
+
+/// Whether every object snapshot coincides with the first as seen from the effector at
+/// `poses` (as in [`coinciding_snapshots`]): the start of the effector rigidly following the
+/// object, where every contact point lies on the boundary of every other snapshot and all
+/// its pairs have the same value, 0.
+pub(crate) fn all_snapshots_coincide(members: &[PairMember], poses: &[Pose]) -> bool {
+    let mut objects = members.iter().filter(|m| m.object);
+    let Some(first) = objects.next() else {
+        return false;
+    };
+    let mut others = objects.peekable();
+    others.peek().is_some() && others.all(|m| seen_alike(first, m, poses))
+}
+
+/// The same polygon posed `E[j]^{-1} O[j]` within `1e-9` (see [`coinciding_snapshots`]).
+fn seen_alike(a: &PairMember, b: &PairMember, poses: &[Pose]) -> bool {
+    let seen = |m: &PairMember| poses[m.step].inverse().compose(&m.frame);
+    let same_polygon =
+        Arc::ptr_eq(&a.polygon, &b.polygon) || a.polygon.vertices() == b.polygon.vertices();
+    let (pa, pb) = (seen(a), seen(b));
+    let scale = a.circle.1.max(f64::MIN_POSITIVE);
+    same_polygon
+        && (pa.x - pb.x).hypot(pa.y - pb.y) <= 1e-9 * scale
+        && (pa.theta - pb.theta).abs() <= 1e-9
 }
 
 /// The world position `y` the effector-attached point of contact `i` at step `k` has at step
@@ -226,6 +241,18 @@ pub(crate) fn seen_at(
 /// examples' `N_t = 20` rows are unchanged; with 4 the square slide took 322 iterations
 /// instead of 162, docs/contact-solver.md).
 pub(crate) const PAIRS_PER_POINT: usize = 12;
+
+/// The cap of [`PAIRS_PER_POINT`] for the first rows at a start where every snapshot
+/// coincides ([`all_snapshots_coincide`]) and continuity leaves no free variable per step
+/// (`N_c >= N_d`): there each point's pairs all have the value 0 and are told apart by time
+/// only, and with 12 (the 24 nearest snapshots) the rows outnumber the variables 6-10 times,
+/// all active at once. On the generated family (2026-12-17) each iteration then cost 0.3-0.7
+/// CPU s, nearly all in the linear solver's dense fronts (`dgemm` 89% of a `perf` profile),
+/// and such proximity cases ran out of their 5 CPU s; with 3 (the 6 nearest in time;
+/// constraint generation adds the others where they are violated) they end `solved`. Not
+/// where continuity leaves freedom (`N_c < N_d`): the square slide (every snapshot coincides
+/// at its start) then took 171 iterations instead of 50.
+pub(crate) const COINCIDING_PAIRS_PER_POINT: usize = 3;
 
 /// The selection was stopped (see [`select`]'s `stop`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -260,9 +287,35 @@ pub(crate) fn select(
     skip: impl Fn(Pair) -> bool,
     stop: &mut dyn FnMut() -> bool,
 ) -> Result<(Vec<Pair>, f64), Stopped> {
+    select_capped(
+        kin,
+        members,
+        poses,
+        margin,
+        bound,
+        nearest,
+        skip,
+        stop,
+        PAIRS_PER_POINT,
+    )
+}
+
+/// [`select`] with `cap` in place of [`PAIRS_PER_POINT`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn select_capped(
+    kin: &Kinematics,
+    members: &[PairMember],
+    poses: &[Pose],
+    margin: f64,
+    bound: impl Fn(usize, usize, &PairMember) -> f64,
+    nearest: bool,
+    skip: impl Fn(Pair) -> bool,
+    stop: &mut dyn FnMut() -> bool,
+    cap: usize,
+) -> Result<(Vec<Pair>, f64), Stopped> {
     let mut out = Vec::new();
     let mut lowest = f64::INFINITY;
-    let (pv, pt) = (PAIRS_PER_POINT, PAIRS_PER_POINT);
+    let (pv, pt) = (cap, cap);
     // (slack, |j - k|, m) of the point's candidates.
     let mut cands: Vec<(f64, usize, u32)> = Vec::new();
     for k in 0..=kin.n_t {
@@ -435,9 +488,30 @@ mod tests {
             p.theta = 1e-3 * k as f64;
         }
         assert!(!coinciding_snapshots(&members, &poses));
+        assert!(!all_snapshots_coincide(&members, &poses));
         let moving = samples::pickup(6);
         let rest = vec![moving.effector.start; 7];
         assert!(!coinciding_snapshots(&super::members(&moving), &rest));
+    }
+
+    /// Every snapshot coincides where the effector rigidly follows the object (the default
+    /// start of a 3-DOF problem); one pose off and they no longer all do.
+    #[test]
+    fn all_snapshots_coincide_where_the_effector_follows_the_object() {
+        let problem = samples::pickup(6);
+        let members = members(&problem);
+        let (start, inv0) = (problem.effector.start, problem.steps[0].pose.inverse());
+        let following: Vec<Pose> = problem
+            .steps
+            .iter()
+            .map(|s| s.pose.compose(&inv0).compose(&start))
+            .collect();
+        assert!(all_snapshots_coincide(&members, &following));
+        let mut bent = following.clone();
+        bent[3].theta += 1e-3;
+        assert!(!all_snapshots_coincide(&members, &bent));
+        assert!(coinciding_snapshots(&members, &bent));
+        assert!(!all_snapshots_coincide(&members, &vec![start; 7]));
     }
 
     /// The pair row's gradient and Hessian against central differences over the six pose
