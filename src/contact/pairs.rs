@@ -197,17 +197,13 @@ pub(crate) fn coinciding_snapshots(members: &[PairMember], poses: &[Pose]) -> bo
     objects.windows(2).any(|w| seen_alike(w[0], w[1], poses))
 }
 
-/// Whether every object snapshot coincides with the first as seen from the effector at
+/// Whether every two consecutive object snapshots coincide as seen from the effector at
 /// `poses` (as in [`coinciding_snapshots`]): the start of the effector rigidly following the
 /// object, where every contact point lies on the boundary of every other snapshot and all
 /// its pairs have the same value, 0.
 pub(crate) fn all_snapshots_coincide(members: &[PairMember], poses: &[Pose]) -> bool {
-    let mut objects = members.iter().filter(|m| m.object);
-    let Some(first) = objects.next() else {
-        return false;
-    };
-    let mut others = objects.peekable();
-    others.peek().is_some() && others.all(|m| seen_alike(first, m, poses))
+    let objects: Vec<&PairMember> = members.iter().filter(|m| m.object).collect();
+    objects.len() > 1 && objects.windows(2).all(|w| seen_alike(w[0], w[1], poses))
 }
 
 /// The same polygon posed `E[j]^{-1} O[j]` within `1e-9` (see [`coinciding_snapshots`]).
