@@ -194,28 +194,40 @@ pub(crate) fn pair_eval(
 /// them all (docs/contact-solver.md).
 pub(crate) fn coinciding_snapshots(members: &[PairMember], poses: &[Pose]) -> bool {
     let objects: Vec<&PairMember> = members.iter().filter(|m| m.object).collect();
-    objects.windows(2).any(|w| seen_alike(w[0], w[1], poses))
+    objects
+        .windows(2)
+        .any(|w| seen_alike(w[0], w[1], poses, 1e-9))
 }
 
 /// Whether every two consecutive object snapshots coincide as seen from the effector at
-/// `poses` (as in [`coinciding_snapshots`]): the start of the effector rigidly following the
+/// `poses` (as in [`coinciding_snapshots`], within [`ALL_COINCIDE_TOLERANCE`]): the start of the effector rigidly following the
 /// object, where every contact point lies on the boundary of every other snapshot and all
 /// its pairs have the same value, 0.
 pub(crate) fn all_snapshots_coincide(members: &[PairMember], poses: &[Pose]) -> bool {
     let objects: Vec<&PairMember> = members.iter().filter(|m| m.object).collect();
-    objects.len() > 1 && objects.windows(2).all(|w| seen_alike(w[0], w[1], poses))
+    objects.len() > 1
+        && objects
+            .windows(2)
+            .all(|w| seen_alike(w[0], w[1], poses, ALL_COINCIDE_TOLERANCE))
 }
 
-/// The same polygon posed `E[j]^{-1} O[j]` within `1e-9` (see [`coinciding_snapshots`]).
-fn seen_alike(a: &PairMember, b: &PairMember, poses: &[Pose]) -> bool {
+/// The relative tolerance of [`all_snapshots_coincide`]: it only chooses how many first rows
+/// a point gets, so it is looser than [`coinciding_snapshots`]'s `1e-9`, which the projected
+/// start of follow-xyt seed 15 of the generated family (three contacts, dofs x, y, theta)
+/// misses at some steps.
+const ALL_COINCIDE_TOLERANCE: f64 = 1e-6;
+
+/// The same polygon posed `E[j]^{-1} O[j]` within `tol` (lengths relative to the polygon's
+/// enclosing radius, and radians).
+fn seen_alike(a: &PairMember, b: &PairMember, poses: &[Pose], tol: f64) -> bool {
     let seen = |m: &PairMember| poses[m.step].inverse().compose(&m.frame);
     let same_polygon =
         Arc::ptr_eq(&a.polygon, &b.polygon) || a.polygon.vertices() == b.polygon.vertices();
     let (pa, pb) = (seen(a), seen(b));
     let scale = a.circle.1.max(f64::MIN_POSITIVE);
     same_polygon
-        && (pa.x - pb.x).hypot(pa.y - pb.y) <= 1e-9 * scale
-        && (pa.theta - pb.theta).abs() <= 1e-9
+        && (pa.x - pb.x).hypot(pa.y - pb.y) <= tol * scale
+        && (pa.theta - pb.theta).abs() <= tol
 }
 
 /// The world position `y` the effector-attached point of contact `i` at step `k` has at step
