@@ -163,7 +163,7 @@ fn translate_xy_solves() {
 }
 
 #[test]
-#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31, 1800+ pair rows at coinciding snapshots) is still running after 138 iterations and 5 s CPU (family bench, 2026-12-17); seeds 1-4 solve (seed 1: 6 iterations)"]
+#[ignore = "issue #11: follow-xyt seed 0 (proximity, N_t 31, N_c 2 < N_d 3: 1536 first pair rows at coinciding snapshots, not capped) is still running after 110 iterations and 5 s CPU (family bench, 2026-12-17, 08:00 UTC); seeds 1-4 solve (seed 1: 6 iterations)"]
 fn follow_xyt_solves() {
     assert_family_solves(Family::FollowXyt);
 }
@@ -191,8 +191,10 @@ fn pivot_over_solves() {
     assert_family_solves(Family::PivotOver);
 }
 
-/// Seed 0 (proximity) is the slow one: 28 iterations, 16 s CPU (2026-12-17), nearly all in
-/// two identical rounds of 1679 pair rows at coinciding snapshots.
+/// Seed 0 (proximity, the effector following the object) is the slow one: 39 iterations,
+/// 2.1 s CPU in the family bench of 2026-12-17 (16 s before its first rows were capped at a
+/// start where every snapshot coincides, `contact::pairs::COINCIDING_PAIRS_PER_POINT`); the
+/// whole test took 1.9 s CPU.
 #[test]
 fn translate_over_solves() {
     assert_family_solves(Family::TranslateOver);

@@ -519,7 +519,7 @@ mod tests {
         bent[3].theta += 1e-3;
         assert!(!all_snapshots_coincide(&members, &bent));
         assert!(coinciding_snapshots(&members, &bent));
-        assert!(!all_snapshots_coincide(&members, &vec![start; 7]));
+        assert!(!all_snapshots_coincide(&members, &[start; 7]));
     }
 
     /// The pair row's gradient and Hessian against central differences over the six pose
