@@ -38,8 +38,8 @@ mod relaxed;
 mod report;
 mod round;
 
-use candidate::candidate_until;
-pub(super) use candidate::{candidate_at, run_ipopt, Candidate};
+use candidate::{candidate_after_stop, candidate_until};
+pub(super) use candidate::{run_ipopt, Candidate};
 
 use report::{finish, sizes, stopped_after, stopped_by};
 use round::{Context, Request, Round};
@@ -109,13 +109,14 @@ pub(crate) fn solve_problem<'o>(
         used += result.iterations;
         ipopt_seconds += result.seconds;
         callback_seconds += result.callback_seconds;
-        let c = candidate_at(&mut nlp, problem, &kin, &result.x)?;
+        let c = candidate_after_stop(&mut nlp, problem, &kin, &result.x, &options.stop)?;
         current.solver.initial_guess = Some(c.state.poses.clone());
         consider(&mut best, c);
         if matches!(result.status, Status::Interrupted | Status::TimeLimit) {
-            let c = best
-                .take()
-                .map_or_else(|| candidate_at(&mut nlp, problem, &kin, &result.x), Ok)?;
+            let c = best.take().map_or_else(
+                || candidate_after_stop(&mut nlp, problem, &kin, &result.x, &options.stop),
+                Ok,
+            )?;
             let mut outcome = finish(
                 problem,
                 &kin,

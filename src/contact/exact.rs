@@ -22,6 +22,57 @@ pub(crate) struct ExactCheck {
     pub phi: Vec<f64>,
 }
 
+impl ExactCheck {
+    /// The contract's `max_violation` ([`Violations::max`]); NaN, "not known", for a check a
+    /// stop cut short ([`unchecked`]).
+    pub(crate) fn max_violation(&self) -> f64 {
+        let v = &self.violations;
+        if v.non_penetration.is_nan() || v.obstacles.is_nan() {
+            f64::NAN
+        } else {
+            v.max()
+        }
+    }
+}
+
+/// A state whose exact check a stop cut short: the families whose check is linear in `N_t`
+/// are computed (continuity, Eq. (2.1); rates, Eq. (2.3e-f)), non-penetration (Eq. (2.2)) and
+/// the obstacles (Eq. (2.3d), when there are any) are NaN, and so is every
+/// `phi[k](p_i^E[k])`: not known. [`ExactCheck::max_violation`] is then NaN.
+pub(crate) fn unchecked(problem: &ContactProblem, kin: &Kinematics, state: &State) -> ExactCheck {
+    let unknown = f64::NAN;
+    ExactCheck {
+        violations: Violations {
+            continuity: continuity_violation(kin, state),
+            non_penetration: unknown,
+            obstacles: if problem.obstacles.is_empty() {
+                0.0
+            } else {
+                unknown
+            },
+            rates: rate_violation(problem, state),
+        },
+        phi: vec![unknown; problem.steps.len() * problem.num_contacts()],
+    }
+}
+
+/// The largest rate-limit excess (Eq. (2.3e), (2.3f)), 0 when every limit holds.
+fn rate_violation(problem: &ContactProblem, state: &State) -> f64 {
+    let dofs = problem.effector.dofs;
+    let mut rates = 0.0f64;
+    for k in 1..=problem.num_intervals() {
+        let (a, b) = (&state.poses[k - 1], &state.poses[k]);
+        let h = problem.steps[k].h;
+        if let Some(s) = problem.effector.max_speed.filter(|_| dofs.x || dofs.y) {
+            rates = rates.max((b.x - a.x).hypot(b.y - a.y) - h * s);
+        }
+        if let Some(w) = problem.effector.max_turn_rate.filter(|_| dofs.theta) {
+            rates = rates.max((b.theta - a.theta).abs() - h * w);
+        }
+    }
+    rates
+}
+
 /// Checks `state` against every row of Problem (2.3) with the exact union SDF.
 pub(crate) fn exact_check(problem: &ContactProblem, kin: &Kinematics, state: &State) -> ExactCheck {
     match exact_check_until(problem, kin, state, &mut || false) {
@@ -94,17 +145,7 @@ pub(crate) fn exact_check_until(
             }
         }
     }
-    let dofs = problem.effector.dofs;
-    for k in 1..=n_t {
-        let (a, b) = (&state.poses[k - 1], &state.poses[k]);
-        let h = problem.steps[k].h;
-        if let Some(s) = problem.effector.max_speed.filter(|_| dofs.x || dofs.y) {
-            v.rates = v.rates.max((b.x - a.x).hypot(b.y - a.y) - h * s);
-        }
-        if let Some(w) = problem.effector.max_turn_rate.filter(|_| dofs.theta) {
-            v.rates = v.rates.max((b.theta - a.theta).abs() - h * w);
-        }
-    }
+    v.rates = rate_violation(problem, state);
     Some(ExactCheck { violations: v, phi })
 }
 
@@ -138,6 +179,16 @@ mod tests {
             flag: Some(Arc::new(AtomicBool::new(true))),
             deadline: None,
         };
-        assert_eq!(exact_check_stopping(&p, &kin, &state, &stop), Some(full));
+        assert_eq!(
+            exact_check_stopping(&p, &kin, &state, &stop),
+            Some(full.clone())
+        );
+        // An unchecked state knows its linear families and nothing of phi.
+        let u = unchecked(&p, &kin, &state);
+        assert_eq!(u.violations.continuity, full.violations.continuity);
+        assert_eq!(u.violations.rates, full.violations.rates);
+        assert!(u.max_violation().is_nan() && u.violations.non_penetration.is_nan());
+        assert!(u.phi.len() == full.phi.len() && u.phi.iter().all(|d| d.is_nan()));
+        assert_eq!(full.max_violation(), full.violations.max());
     }
 }

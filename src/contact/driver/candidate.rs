@@ -1,9 +1,10 @@
 //! The points the solve loop evaluates: one Ipopt run of a round's NLP ([`run_ipopt`]) and
-//! the exact check of a point ([`candidate_at`], [`candidate_until`]) that makes it a
-//! [`Candidate`] to report.
+//! the exact check of a point ([`candidate_until`], and on the stop path
+//! [`candidate_after_stop`], which may leave it unchecked) that makes it a [`Candidate`] to
+//! report. Every check polls the solve's stop.
 
 use crate::contact::budget;
-use crate::contact::exact::{exact_check, exact_check_stopping};
+use crate::contact::exact::{self, exact_check_stopping, ExactCheck};
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::State;
 use crate::contact::nlp::ContactNlp;
@@ -14,9 +15,34 @@ use crate::nlp::{Observer, OptionValue, SolveResult, SolverOptions};
 /// A candidate point to report.
 pub(in crate::contact) struct Candidate {
     pub(in crate::contact) state: State,
+    /// NaN (not known) for an unchecked point whose cost reads `phi` ([`Candidate::unchecked`]).
     pub(in crate::contact) objective: f64,
+    /// NaN (not known) for an unchecked point: every comparison with a tolerance is false.
     pub(in crate::contact) max_violation: f64,
     pub(in crate::contact) violations: crate::contact::constraints::Violations,
+}
+
+impl Candidate {
+    /// `nlp`'s current state with its exact check.
+    fn checked(nlp: &ContactNlp<'_>, exact: ExactCheck) -> Self {
+        Self {
+            state: nlp.state().clone(),
+            objective: nlp.cost_at(Some(&exact.phi)),
+            max_violation: exact.max_violation(),
+            violations: exact.violations,
+        }
+    }
+
+    /// `nlp`'s current state when a stop cut its exact check short
+    /// ([`crate::contact::exact::unchecked`]): `max_violation` is NaN, and so is the objective
+    /// when a cost term reads `phi`.
+    pub(in crate::contact) fn unchecked(
+        nlp: &ContactNlp<'_>,
+        problem: &ContactProblem,
+        kin: &Kinematics,
+    ) -> Self {
+        Self::checked(nlp, exact::unchecked(problem, kin, nlp.state()))
+    }
 }
 
 /// One Ipopt solve of `nlp` with the problem's tolerance and the remaining iteration budget.
@@ -87,26 +113,8 @@ pub(in crate::contact) fn evaluate_start(nlp: &mut ContactNlp<'_>) -> Result<(),
     })
 }
 
-/// Evaluates `nlp` at `x` (or, if that fails, its start) and checks the state exactly.
-pub(in crate::contact) fn candidate_at(
-    nlp: &mut ContactNlp<'_>,
-    problem: &ContactProblem,
-    kin: &Kinematics,
-    x: &[f64],
-) -> Result<Candidate, ContactError> {
-    if nlp.evaluate(x).is_err() {
-        evaluate_start(nlp)?;
-    }
-    let exact = exact_check(problem, kin, nlp.state());
-    Ok(Candidate {
-        state: nlp.state().clone(),
-        objective: nlp.cost_at(Some(&exact.phi)),
-        max_violation: exact.violations.max(),
-        violations: exact.violations,
-    })
-}
-
-/// [`candidate_at`], with the exact check polling `stop`
+/// The candidate at `x` (or, if `nlp` cannot be evaluated there, its start), with the exact
+/// check polling `stop`
 /// ([`crate::contact::exact::exact_check_stopping`]): `None` when a stop cut it short.
 pub(super) fn candidate_until(
     nlp: &mut ContactNlp<'_>,
@@ -116,14 +124,23 @@ pub(super) fn candidate_until(
     stop: &budget::StopCheck,
 ) -> Result<Option<Candidate>, ContactError> {
     if nlp.evaluate(x).is_err() {
-        return candidate_at(nlp, problem, kin, x).map(Some);
+        evaluate_start(nlp)?;
     }
-    Ok(
-        exact_check_stopping(problem, kin, nlp.state(), stop).map(|exact| Candidate {
-            state: nlp.state().clone(),
-            objective: nlp.cost_at(Some(&exact.phi)),
-            max_violation: exact.violations.max(),
-            violations: exact.violations,
-        }),
-    )
+    Ok(exact_check_stopping(problem, kin, nlp.state(), stop).map(|e| Candidate::checked(nlp, e)))
+}
+
+/// The candidate at `x` (or, if `nlp` cannot be evaluated there, its start) on the stop path:
+/// checked when the exact check ends within its grace after the stop
+/// ([`crate::contact::exact::exact_check_stopping`]), else [`Candidate::unchecked`].
+pub(super) fn candidate_after_stop(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    x: &[f64],
+    stop: &budget::StopCheck,
+) -> Result<Candidate, ContactError> {
+    Ok(match candidate_until(nlp, problem, kin, x, stop)? {
+        Some(c) => c,
+        None => Candidate::unchecked(nlp, problem, kin),
+    })
 }

@@ -3,7 +3,7 @@
 use std::time::Instant;
 
 use super::round::Context;
-use super::{candidate_at, Candidate};
+use super::{candidate_after_stop, Candidate};
 use crate::contact::budget::{self, StopCause};
 use crate::contact::costs::CostFunction;
 use crate::contact::kinematics::Kinematics;
@@ -58,18 +58,21 @@ pub(super) fn stopped_after(
         ctx.extra.clone(),
         best,
         stop,
+        &ctx.options.stop,
         parameterization,
     )
 }
 
 /// The outcome of a solve stopped while an NLP was built or a point was checked: the best
-/// feasible point seen, else the initial guess, with the exact check.
+/// feasible point seen, else the initial guess, with the exact check when it ends within its
+/// grace after the stop (`check`), else unchecked (`max_violation` not known).
 fn stopped_outcome(
     problem: &ContactProblem,
     kin: &Kinematics,
     extra: Vec<(f64, &dyn CostFunction)>,
     best: Option<Candidate>,
     stop: budget::Stopped,
+    check: &budget::StopCheck,
     parameterization: Parameterization,
 ) -> Result<ContactOutcome, ContactError> {
     // No pair rows: built in time linear in N_t, only for the initial guess's state.
@@ -86,7 +89,7 @@ fn stopped_outcome(
         Some(b) => b,
         None => {
             let x0 = nlp.initial_x().to_vec();
-            candidate_at(&mut nlp, problem, kin, &x0)?
+            candidate_after_stop(&mut nlp, problem, kin, &x0, check)?
         }
     };
     let tol = problem.solver.tolerance;
@@ -96,6 +99,9 @@ fn stopped_outcome(
     solution.max_violation = c.max_violation;
     solution.residuals = Residuals::unknown(if from_best {
         "the solve was stopped: the written point is the best feasible one seen"
+    } else if c.max_violation.is_nan() {
+        "the solve was stopped before any point passed the exact check: the initial guess is \
+         written, not checked"
     } else {
         "the solve was stopped before any point passed the exact check: the initial guess is written"
     });

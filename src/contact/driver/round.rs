@@ -5,7 +5,7 @@
 
 use std::collections::HashSet;
 
-use super::{candidate_at, candidate_until, run_ipopt, Candidate};
+use super::{candidate_until, run_ipopt, Candidate};
 use crate::contact::budget::{self, StopCause};
 use crate::contact::constraints::Row;
 use crate::contact::costs::CostFunction;
@@ -88,7 +88,7 @@ pub(super) enum Round<'p> {
 
 /// Runs one round (see the module docs). `has_best`: a feasible point was seen before, so a
 /// stop during the last iterate's check ends the solve there (otherwise the last iterate is
-/// checked in full: the written numbers must describe the written point).
+/// written unchecked, [`Candidate::unchecked`]: its `max_violation` not known).
 pub(super) fn run<'p, 'c: 'p, 'o>(
     ctx: &Context<'_, 'c>,
     req: Request<'p>,
@@ -150,7 +150,8 @@ pub(super) fn run<'p, 'c: 'p, 'o>(
         {
             return cut(result.iterations, start.into_iter().chain(seen).collect());
         }
-        None => candidate_at(&mut nlp, problem, kin, &result.x)?,
+        // Otherwise the last iterate is written, unchecked (its figures not known).
+        None => Candidate::unchecked(&nlp, problem, kin),
     };
     let rows: HashSet<Pair> = nlp
         .constraints
