@@ -522,13 +522,13 @@ fn solve_contact(
     let summary = contact_summary(job, &solution, &detail, &files);
     if !args.quiet && !args.json {
         eprintln!(
-            "{label}: {} | objective {:.6e} | {} iterations ({}) | {:.3} s | max violation {:.2e}\n  {detail}\n  wrote {}",
+            "{label}: {} | objective {} | {} iterations ({}) | {:.3} s | max violation {}\n  {detail}\n  wrote {}",
             solution.status,
-            solution.objective,
+            super::verify::shown(solution.objective, 6),
             solution.iterations,
             solution.linear_solver.map_or("no solve", |l| l.name()),
             solution.seconds,
-            solution.max_violation,
+            super::verify::shown(solution.max_violation, 2),
             path.display()
         );
         for f in figures.iter().flat_map(|f| &f.files) {

@@ -59,25 +59,44 @@ pub(super) fn contact_number_mismatches(
     // The written max_violation is the contract's (continuity, -phi, rates); the largest
     // family row also counts the consistency checks.
     let recomputed = v.max_violation();
-    if !(solution.max_violation.is_finite() && (solution.max_violation - recomputed).abs() <= tol) {
+    // A point a stop left unchecked writes `null` (not known): no claim to compare, unless its
+    // status claims the check passed.
+    let unchecked = !solution.checked() && !solution.status.is_usable();
+    if !unchecked
+        && !(solution.max_violation.is_finite()
+            && (solution.max_violation - recomputed).abs() <= tol)
+    {
         mismatches.push(format!(
-            "max_violation {:.3e} written, {recomputed:.3e} recomputed",
-            solution.max_violation
+            "max_violation {} written, {recomputed:.3e} recomputed",
+            shown(solution.max_violation, 3)
         ));
     }
     let objective_tol = 1e-6 * solution.objective.abs().max(v.objective.abs())
         + problem.solver.tolerance
             * scale.objective
             * (problem.steps.len() * problem.num_contacts()) as f64;
-    if !(solution.objective.is_finite()
-        && (solution.objective - v.objective).abs() <= objective_tol)
+    let objective_unknown = unchecked && solution.objective.is_nan();
+    if !objective_unknown
+        && !(solution.objective.is_finite()
+            && (solution.objective - v.objective).abs() <= objective_tol)
     {
         mismatches.push(format!(
-            "objective {:.9e} written, {:.9e} recomputed",
-            solution.objective, v.objective
+            "objective {} written, {:.9e} recomputed",
+            shown(solution.objective, 9),
+            v.objective
         ));
     }
     mismatches
+}
+
+/// A written number in scientific notation with `digits` decimals, or `not checked` for one
+/// the file leaves unknown (`null`, NaN in memory).
+pub(super) fn shown(value: f64, digits: usize) -> String {
+    if value.is_nan() {
+        "not checked".to_owned()
+    } else {
+        format!("{value:.digits$e}")
+    }
 }
 
 /// Verifies the solution; see the module docs for the exit statuses.
@@ -159,16 +178,16 @@ pub fn run(args: &Args) -> Outcome {
                     if passed { "ok" } else { "VIOLATED" }
                 );
                 outln!(
-                    "{:<24} {:>10.3e}  (written {:.3e})",
+                    "{:<24} {:>10.3e}  (written {})",
                     "max_violation",
                     recomputed,
-                    solution.max_violation
+                    shown(solution.max_violation, 3)
                 );
                 outln!(
-                    "{:<24} {:>10.3e}  (written {:.3e})",
+                    "{:<24} {:>10.3e}  (written {})",
                     "objective",
                     v.objective,
-                    solution.objective
+                    shown(solution.objective, 3)
                 );
                 for m in &mismatches {
                     outln!("MISMATCH: {m}");

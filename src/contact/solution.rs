@@ -56,7 +56,9 @@ pub struct ContactSolution {
     /// Why the written point is not usable (any status but `solved` and `feasible`), in words.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
-    /// The cost `J` at the final iterate.
+    /// The cost `J` at the written point; NaN (`null` in the file) when a cost term reads
+    /// `phi` and the point's exact check was not done (see `max_violation`).
+    #[serde(with = "point_serde::unknown_as_null")]
     pub objective: f64,
     /// Ipopt iterations.
     pub iterations: usize,
@@ -67,7 +69,10 @@ pub struct ContactSolution {
     /// Wall time of the whole solve (setup and Ipopt), seconds.
     pub seconds: f64,
     /// The largest of the continuity residual norm, `-phi` (non-penetration and obstacles) and
-    /// the rate-limit excess, over all contacts and steps (0 when all hold).
+    /// the rate-limit excess, over all contacts and steps (0 when all hold). NaN (`null` in
+    /// the file) when a stop cut the written point's exact check short (status `interrupted`
+    /// or `time_limit`, never `solved` or `feasible`): not known; `effopt verify` computes it.
+    #[serde(with = "point_serde::unknown_as_null")]
     pub max_violation: f64,
     /// The effector poses `[x, y, theta]`, `k = 0..=N_t`, world frame.
     pub effector: Vec<Pose>,
@@ -112,6 +117,11 @@ impl ContactSolution {
 }
 
 impl ContactSolution {
+    /// Whether the written point's exact check was done (`max_violation` known).
+    pub fn checked(&self) -> bool {
+        !self.max_violation.is_nan()
+    }
+
     /// Sets `termination`, `status` and `reason` from the rule that ended the solve and the
     /// exact check of the written point (`max_violation` within `tolerance`): the library's one
     /// termination model ([`crate::nlp::classify`]). `best_feasible` says the written point is
@@ -133,6 +143,10 @@ impl ContactSolution {
             let ipopt = termination.ipopt.as_deref().unwrap_or("no Ipopt status");
             let point = if best_feasible {
                 "the best feasible point evaluated is written, not Ipopt's last iterate".to_owned()
+            } else if self.max_violation.is_nan() {
+                "the written point is not checked: the stop cut its exact check short, so \
+                 max_violation is not known (`effopt verify` computes it)"
+                    .to_owned()
             } else if passes {
                 "the written point passes the exact check".to_owned()
             } else {

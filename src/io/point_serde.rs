@@ -17,6 +17,21 @@ pub(crate) fn points_from_arrays(l: &[[f64; 2]]) -> Vec<Point2<f64>> {
     l.iter().map(|&[x, y]| Point2::new(x, y)).collect()
 }
 
+/// A number that may be not known: NaN in memory, `null` in the file (the contract's
+/// `max_violation` and `objective` of a point whose exact check a stop cut short). A finite
+/// value reads and writes as itself; `null` reads as NaN.
+pub(crate) mod unknown_as_null {
+    use super::*;
+
+    pub(crate) fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        v.is_finite().then_some(*v).serialize(s)
+    }
+
+    pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
 /// `Vec<Vec<Point2<f64>>>` as `[[[x, y], ...], ...]` (polylines, one per contact).
 pub(crate) mod polylines {
     use super::*;
