@@ -3,7 +3,7 @@
 //! gives `time_limit`, and SIGKILL never leaves a partial solution.json nor an earlier
 //! problem's solution beside the new problem.
 //!
-//! The long solve is tests/data/square-slide-100.toml, the square slide with N_t = 100: it runs
+//! tests/data/hex-spin-300.toml (N_t = 300) is stopped during its set-up. The long solve is tests/data/square-slide-100.toml, the square slide with N_t = 100: it runs
 //! for tens of seconds in release, so it is still running when the signal comes (the N_t = 20
 //! example now solves in about 50 iterations and a fraction of a second). Signals are sent with `kill(1)`, so no extra crate is needed.
 
@@ -99,9 +99,23 @@ fn check_square_slide_solution(v: &serde_json::Value, status: &str) {
     let surfaces = v["surfaces"].as_array().unwrap();
     assert_eq!(surfaces.len(), 2);
     assert!(surfaces.iter().all(|c| c.as_array().unwrap().len() == 101));
-    assert!(v["max_violation"].as_f64().unwrap().is_finite(), "{v}");
     assert!(v["iterations"].as_u64().is_some(), "{v}");
-    assert!(v["objective"].as_f64().unwrap().is_finite(), "{v}");
+    check_numbers_or_not_checked(v);
+}
+
+/// A written point's `max_violation` and `objective` are numbers, or, for a stopped solve
+/// whose exact check the stop cut short, `null` with a reason that says so.
+fn check_numbers_or_not_checked(v: &serde_json::Value) {
+    if v["max_violation"].is_null() {
+        assert!(
+            matches!(v["status"].as_str(), Some("interrupted" | "time_limit")),
+            "{v}"
+        );
+        assert!(v["reason"].as_str().unwrap().contains("not checked"), "{v}");
+    } else {
+        assert!(v["max_violation"].as_f64().unwrap().is_finite(), "{v}");
+        assert!(v["objective"].as_f64().unwrap().is_finite(), "{v}");
+    }
 }
 
 const SLOW: &str = "tests/data/square-slide-100.toml";
@@ -389,5 +403,70 @@ fn with_the_ldl_sigint_and_the_time_limit_act_within_a_second_at_200_steps() {
     let v = read_solution(&out.join("solution.json"));
     assert!(matches!(status.code(), Some(0 | 3)), "{err}");
     assert_eq!(v["termination"]["rule"], "time_limit", "{v}");
+    assert!(took < Duration::from_secs(3), "{took:?}");
+}
+
+/// A 300-step hexagon spin whose start is costly to check exactly (hundreds of overlapping
+/// snapshots): the first seconds of its solve are set-up (the start's exact check).
+const BIG: &str = "tests/data/hex-spin-300.toml";
+
+#[test]
+fn sigint_and_the_time_limit_act_within_a_second_and_a_half_during_set_up_at_300_steps() {
+    // Before the stop path's exact check polled the stop, a SIGINT during this set-up took
+    // 5-6 s to act; measured 1.0 s from the signal to the exit (2026-12-17, load ~12 on 2
+    // cores): the polled checks' grace (`contact::exact::STOP_GRACE`, twice at most).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut child = start(Path::new(BIG), &out, &[]);
+    wait_for(&out.join("problem.toml"), &mut child);
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the solve ended too soon"
+    );
+    let sent = Instant::now();
+    signal(&child, "-INT");
+    let status = wait(&mut child);
+    let latency = sent.elapsed();
+    let err = stderr_of(&mut child);
+    assert_eq!(status.code(), Some(3), "{err}");
+    let path = out.join("solution.json");
+    let v = read_solution(&path);
+    assert_eq!(v["status"], "interrupted", "{v}");
+    assert_eq!(v["effector"].as_array().unwrap().len(), 301, "{v}");
+    check_numbers_or_not_checked(&v);
+    assert!(latency < Duration::from_millis(1500), "{latency:?}");
+    eprintln!("SIGINT during set-up at 300 steps: exit {latency:?} after the signal");
+    // `verify` computes what the stopped solve could not, and a `null` is no mismatch.
+    let verified = Command::new(effopt_path())
+        .args(["verify", BIG])
+        .arg(&path)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&verified.stdout).unwrap();
+    assert!(
+        report["max_violation"]["recomputed"].as_f64().unwrap() > 0.1,
+        "{report}"
+    );
+    assert_eq!(report["max_violation"]["written"], v["max_violation"]);
+    assert_eq!(report["mismatches"], serde_json::json!([]), "{report}");
+    assert_eq!(verified.status.code(), Some(3), "{report}");
+
+    let out = dir.path().join("out-limit");
+    let started = Instant::now();
+    // Without figures: their own `--time-limit` would stop them too (exit 1, docs/limits.md).
+    let mut child = start(
+        Path::new(BIG),
+        &out,
+        &["--time-limit", "0.5", "--no-figures"],
+    );
+    let status = wait(&mut child);
+    let took = started.elapsed();
+    let err = stderr_of(&mut child);
+    assert_eq!(status.code(), Some(3), "{err}");
+    let v = read_solution(&out.join("solution.json"));
+    assert_eq!(v["status"], "time_limit", "{v}");
+    check_numbers_or_not_checked(&v);
     assert!(took < Duration::from_secs(3), "{took:?}");
 }

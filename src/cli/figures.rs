@@ -50,6 +50,25 @@ fn profile_error(e: RenderError) -> String {
     }
 }
 
+/// The motion of a contact solution, validated against `problem`, and its effector profile
+/// (or the renderer's reason why not), stopping as `stop` says.
+type MotionProfile = (
+    ContactMotion,
+    Result<(Profile, effopt::render::ProfileReport), RenderError>,
+);
+
+fn motion_and_profile(
+    problem: &ContactProblem,
+    solution: &ContactSolution,
+    options: &ProfileOptions,
+    stop: &StopCheck,
+) -> Result<MotionProfile, String> {
+    let motion = ContactMotion::from_solution(solution);
+    motion.validate(problem).map_err(|e| e.to_string())?;
+    let profile = effector_profile_until(problem, &motion, options, &|| stop.stop());
+    Ok((motion, profile))
+}
+
 /// The effector profile of a contact solution and its check line.
 fn contact_profile(
     problem: &ContactProblem,
@@ -57,14 +76,12 @@ fn contact_profile(
     thickness: Option<f64>,
     stop: &StopCheck,
 ) -> Result<(ContactMotion, Profile, String, bool), String> {
-    let motion = ContactMotion::from_solution(solution);
-    motion.validate(problem).map_err(|e| e.to_string())?;
     let options = ProfileOptions {
         thickness,
         ..ProfileOptions::default()
     };
-    let (profile, report) = effector_profile_until(problem, &motion, &options, &|| stop.stop())
-        .map_err(profile_error)?;
+    let (motion, profile) = motion_and_profile(problem, solution, &options, stop)?;
+    let (profile, report) = profile.map_err(profile_error)?;
     Ok((motion, profile, report.to_string(), report.passed()))
 }
 
@@ -88,21 +105,19 @@ pub fn write_contact_figures(
     out: &Path,
     stop: &StopCheck,
 ) -> Result<ContactFigures, String> {
-    let motion = ContactMotion::from_solution(solution);
-    motion.validate(problem).map_err(|e| e.to_string())?;
-    let options = ProfileOptions::default();
-    let (profile, no_profile) =
-        match effector_profile_until(problem, &motion, &options, &|| stop.stop()) {
-            Ok((profile, _)) => (Some(profile), None),
-            Err(RenderError::EmptyProfile(why)) if !solution.status.is_usable() => (
-                None,
-                Some(format!(
-                    "no effector profile for a {} point: {why}",
-                    solution.status
-                )),
-            ),
-            Err(e) => return Err(profile_error(e)),
-        };
+    let (motion, profile) =
+        motion_and_profile(problem, solution, &ProfileOptions::default(), stop)?;
+    let (profile, no_profile) = match profile {
+        Ok((profile, _)) => (Some(profile), None),
+        Err(RenderError::EmptyProfile(why)) if !solution.status.is_usable() => (
+            None,
+            Some(format!(
+                "no effector profile for a {} point: {why}",
+                solution.status
+            )),
+        ),
+        Err(e) => return Err(profile_error(e)),
+    };
     let files = render::contact_figure_files(
         problem,
         &motion,
