@@ -94,3 +94,24 @@ fn an_array_of_the_wrong_length_is_refused() {
     bad["surfaces"][0][0] = serde_json::json!([0.0, 1.0, 2.0]);
     assert!(serde_json::from_value::<ContactSolution>(bad).is_err());
 }
+
+#[test]
+fn an_unchecked_point_writes_null_and_reads_back_as_not_checked() {
+    // A stop that cut the exact check short: `max_violation` (and a phi-reading objective)
+    // not known, `null` in the file, NaN in memory; written again, `null` again.
+    let text = String::from_utf8(data("square-slide.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["status"] = "interrupted".into();
+    v["max_violation"] = serde_json::Value::Null;
+    v["objective"] = serde_json::Value::Null;
+    let s: ContactSolution = serde_json::from_value(v).unwrap();
+    assert!(!s.checked() && s.max_violation.is_nan() && s.objective.is_nan());
+    let back = serde_json::to_value(&s).unwrap();
+    assert!(back["max_violation"].is_null() && back["objective"].is_null(), "{back}");
+    // A checked point's numbers stay numbers.
+    let s: ContactSolution = serde_json::from_str(&text).unwrap();
+    assert!(s.checked() && s.max_violation.is_finite());
+    // Any other non-number is still refused.
+    let bad = text.replacen("\"max_violation\": ", "\"max_violation\": \"x\", \"_\": ", 1);
+    assert!(serde_json::from_str::<ContactSolution>(&bad).is_err());
+}
