@@ -10,7 +10,13 @@ use effopt::contact::solution::ContactSolution;
 use effopt::io::{load_problem, Problem};
 
 fn square_slide() -> (ContactProblem, ContactSolution) {
-    let Problem::Contact(problem) = load_problem("problems/square-slide.toml").unwrap() else {
+    stationary("problems/square-slide.toml")
+}
+
+/// The problem at `path` with a stationary effector at the world frame whose surfaces are the
+/// contact points themselves (a design that keeps every contact as planned).
+fn stationary(path: &str) -> (ContactProblem, ContactSolution) {
+    let Problem::Contact(problem) = load_problem(path).unwrap() else {
         panic!("not a contact problem");
     };
     let n_t = problem.num_intervals();
@@ -95,4 +101,52 @@ fn position_noise_opens_gaps_of_the_expected_size() {
 fn the_report_is_the_same_for_a_seed_whatever_the_thread_count() {
     let p = ContactPerturbation::default();
     assert_eq!(run(p, 200, 1), run(p, 200, 3));
+}
+
+#[test]
+fn the_defaults_are_relative_to_the_size_the_same_in_mm_and_m_and_tell_designs_apart() {
+    // The same pentagon pivot written in metres and in millimetres: the same numbers (the gaps
+    // and depths times 1000).
+    let report = |path: &str| {
+        let (problem, solution) = stationary(path);
+        robustness(
+            &problem,
+            &solution,
+            &ContactPerturbation::default(),
+            300,
+            5,
+            2,
+            &AtomicBool::new(false),
+        )
+        .unwrap()
+    };
+    let m = report("tests/data/pent-pivot-m.toml");
+    let mm = report("tests/data/pent-pivot-mm.toml");
+    assert!(
+        (mm.size / m.size - 1000.0).abs() < 1e-9,
+        "{} {}",
+        m.size,
+        mm.size
+    );
+    assert_eq!(m.all_steps, mm.all_steps);
+    for (a, b) in m.steps.iter().zip(&mm.steps) {
+        assert_eq!(a.in_contact, b.in_contact);
+        for (x, y) in [
+            (a.gap.median, b.gap.median),
+            (a.gap.p95, b.gap.p95),
+            (a.penetration.p95, b.penetration.p95),
+        ] {
+            assert!((y - 1000.0 * x).abs() <= 1e-9 * y.abs().max(1.0), "{x} {y}");
+        }
+    }
+    // (The stationary effector is no design of the pivot: the turning pentagon covers its
+    // other steps' surface points, so no sample keeps every step.) On the square slide, where
+    // it is one, the share of samples keeping every step is neither 0 nor 1 at the defaults (at
+    // the gripper's noise of 0.01 it was 0.000 for every design), and per step most samples
+    // keep contact.
+    let slide = run(ContactPerturbation::default(), 300, 2);
+    let q = slide.all_steps.probability;
+    assert!(q > 0.02 && q < 0.98, "{q}");
+    assert!(slide.steps.iter().all(|s| s.in_contact.probability > 0.5));
+    eprintln!("every step in contact at the defaults: square slide {q:.3}");
 }

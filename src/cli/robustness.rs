@@ -39,14 +39,17 @@ pub struct Args {
     #[arg(short, long)]
     jobs: Option<usize>,
     /// Object vertex noise, fraction of the object's size.
-    #[arg(long, default_value_t = Perturbation::default().shape)]
-    shape: f64,
+    /// Default 0.01 for a gripper, 0.002 for a contact effector (docs/robustness.md).
+    #[arg(long)]
+    shape: Option<f64>,
     /// Object position noise relative to the gripper, fraction of the object's size.
-    #[arg(long, default_value_t = Perturbation::default().position)]
-    position: f64,
+    /// Default 0.01 for a gripper, 0.002 for a contact effector (docs/robustness.md).
+    #[arg(long)]
+    position: Option<f64>,
     /// Object orientation noise relative to the gripper, radians.
-    #[arg(long, default_value_t = Perturbation::default().rotation)]
-    rotation: f64,
+    /// Default 0.01 for a gripper, 0.002 for a contact effector (docs/robustness.md).
+    #[arg(long)]
+    rotation: Option<f64>,
     /// Error of the opening before closing, fraction of the object's size.
     #[arg(long, default_value_t = Perturbation::default().opening)]
     opening: f64,
@@ -54,8 +57,9 @@ pub struct Args {
     #[arg(long, default_value_t = Perturbation::default().jaw_shape)]
     jaw_shape: f64,
     /// The gap that still counts as contact, fraction of the object's size.
-    #[arg(long, default_value_t = Tolerances::default().gap)]
-    gap: f64,
+    /// Default 0.005 for a gripper, 0.005 for a contact effector (docs/robustness.md).
+    #[arg(long)]
+    gap: Option<f64>,
     /// How far a contact may slide along its edge, fraction of the object's size.
     #[arg(long, default_value_t = Tolerances::default().slide)]
     slide: f64,
@@ -152,14 +156,14 @@ pub fn run(args: &Args) -> Outcome {
     }
     let settings = RobustnessSettings {
         perturbation: Perturbation {
-            shape: args.shape,
-            position: args.position,
-            rotation: args.rotation,
+            shape: args.shape.unwrap_or(Perturbation::default().shape),
+            position: args.position.unwrap_or(Perturbation::default().position),
+            rotation: args.rotation.unwrap_or(Perturbation::default().rotation),
             opening: args.opening,
             jaw_shape: args.jaw_shape,
         },
         tolerances: Tolerances {
-            gap: args.gap,
+            gap: args.gap.unwrap_or(Tolerances::default().gap),
             slide: args.slide,
             normal: args.normal,
             clearance: args.clearance,
@@ -273,11 +277,13 @@ fn contact(args: &Args, problem: &effopt::contact::problem::ContactProblem) -> O
     if let Err(o) = refuse_unusable(args, "the solution", solution.status) {
         return o;
     }
+    // A flag left out takes the contact effector's own default (not the gripper's).
+    let d = ContactPerturbation::default();
     let p = ContactPerturbation {
-        shape: args.shape,
-        position: args.position,
-        rotation: args.rotation,
-        tolerance: args.gap,
+        shape: args.shape.unwrap_or(d.shape),
+        position: args.position.unwrap_or(d.position),
+        rotation: args.rotation.unwrap_or(d.rotation),
+        tolerance: args.gap.unwrap_or(d.tolerance),
     };
     let flag = super::observe::interrupt_flag();
     let report = match robustness(

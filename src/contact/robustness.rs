@@ -38,23 +38,28 @@ use crate::stats::{normal, Quantiles, SuccessRate};
 /// The perturbations of a contact-effector sample (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactPerturbation {
-    /// Object vertex noise, fraction of the objects' size. Default `0.01`.
+    /// Object vertex noise, fraction of the objects' size. Default `0.002`.
     pub shape: f64,
-    /// Effector position noise per step, fraction of the objects' size. Default `0.01`.
+    /// Effector position noise per step, fraction of the objects' size. Default `0.002`.
     pub position: f64,
-    /// Effector orientation noise per step, radians. Default `0.01`.
+    /// Effector orientation noise per step, radians. Default `0.002`.
     pub rotation: f64,
     /// Gap and depth that still count as keeping contact, fraction of the size. Default
     /// `0.005`.
     pub tolerance: f64,
 }
 
+/// The defaults: noise of 0.002 (of the size, and radians) against a tolerance of 0.005, so
+/// that a contact's gap stays within the tolerance in about 98% of the steps and the share of
+/// samples keeping every step tells designs apart (2026-12-17, 400 samples: cam 0.63, pickup 1
+/// 0.35, square slide 0.16, jar 2 0.04; at the gripper's 0.01 every one reads 0.000, at 0.001
+/// every one 0.99-1.00).
 impl Default for ContactPerturbation {
     fn default() -> Self {
         Self {
-            shape: 0.01,
-            position: 0.01,
-            rotation: 0.01,
+            shape: 0.002,
+            position: 0.002,
+            rotation: 0.002,
             tolerance: 0.005,
         }
     }
