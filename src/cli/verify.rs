@@ -62,10 +62,9 @@ pub(super) fn contact_number_mismatches(
     // A point a stop left unchecked writes `null` (not known): no claim to compare, unless its
     // status claims the check passed.
     let unchecked = !solution.checked() && !solution.status.is_usable();
-    if !unchecked
-        && !(solution.max_violation.is_finite()
-            && (solution.max_violation - recomputed).abs() <= tol)
-    {
+    let matches =
+        solution.max_violation.is_finite() && (solution.max_violation - recomputed).abs() <= tol;
+    if !(unchecked || matches) {
         mismatches.push(format!(
             "max_violation {} written, {recomputed:.3e} recomputed",
             shown(solution.max_violation, 3)
@@ -76,10 +75,9 @@ pub(super) fn contact_number_mismatches(
             * scale.objective
             * (problem.steps.len() * problem.num_contacts()) as f64;
     let objective_unknown = unchecked && solution.objective.is_nan();
-    if !objective_unknown
-        && !(solution.objective.is_finite()
-            && (solution.objective - v.objective).abs() <= objective_tol)
-    {
+    let objective_matches =
+        solution.objective.is_finite() && (solution.objective - v.objective).abs() <= objective_tol;
+    if !(objective_unknown || objective_matches) {
         mismatches.push(format!(
             "objective {} written, {:.9e} recomputed",
             shown(solution.objective, 9),
