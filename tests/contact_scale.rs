@@ -112,7 +112,8 @@ fn a_stop_while_the_pairs_are_chosen_ends_the_solve_honestly() {
     let s = &o.solution;
     assert_eq!(s.status, Status::Interrupted, "{:?}", s.reason);
     assert_eq!(s.iterations, 0);
-    assert!(s.max_violation.is_finite());
+    // Checked, unless its check outlasted the stop's grace: then not checked, and said so.
+    assert!(s.max_violation.is_finite() || !s.checked());
     assert_eq!(s.effector.len(), 2001);
     // Stopped before any point was checked: the initial guess is written, its reason says
     // what its own exact check found, and nothing calls it the best feasible point.
@@ -120,7 +121,8 @@ fn a_stop_while_the_pairs_are_chosen_ends_the_solve_honestly() {
     let reason = s.reason.as_deref().unwrap_or_default();
     assert!(
         reason.contains("the written point passes the exact check")
-            || reason.contains("exceeds the tolerance"),
+            || reason.contains("exceeds the tolerance")
+            || reason.contains("not checked"),
         "{reason}"
     );
     assert!(!reason.contains("best feasible"), "{reason}");
@@ -160,7 +162,8 @@ fn a_time_limit_acts_while_the_problem_is_built() {
         .unwrap_or_else(|e| panic!("no solution.json ({e}): {stderr}"));
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["termination"]["rule"], "time_limit", "{stderr}");
-    let viol = v["max_violation"].as_f64().unwrap();
+    // `null` (NaN): a point whose exact check the stop cut short.
+    let viol = v["max_violation"].as_f64().unwrap_or(f64::NAN);
     match v["status"].as_str().unwrap() {
         "feasible" => assert!(viol <= 1e-6, "{viol}"),
         "time_limit" => assert!(viol > 1e-6 || viol.is_nan(), "{viol}"),
@@ -275,7 +278,9 @@ fn a_deadline_acts_in_every_phase_at_two_thousand_steps() {
         assert_eq!(s.termination.rule, StopRule::TimeLimit, "{:?}", s.reason);
         match s.status {
             Status::Feasible => assert!(s.max_violation <= tol, "{}", s.max_violation),
-            Status::TimeLimit => assert!(s.max_violation > tol, "{}", s.max_violation),
+            Status::TimeLimit => {
+                assert!(s.max_violation > tol || !s.checked(), "{}", s.max_violation)
+            }
             other => panic!("status {other}"),
         }
         assert!(late < 20.0, "{late} s late");

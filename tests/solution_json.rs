@@ -107,11 +107,18 @@ fn an_unchecked_point_writes_null_and_reads_back_as_not_checked() {
     let s: ContactSolution = serde_json::from_value(v).unwrap();
     assert!(!s.checked() && s.max_violation.is_nan() && s.objective.is_nan());
     let back = serde_json::to_value(&s).unwrap();
-    assert!(back["max_violation"].is_null() && back["objective"].is_null(), "{back}");
+    assert!(
+        back["max_violation"].is_null() && back["objective"].is_null(),
+        "{back}"
+    );
     // A checked point's numbers stay numbers.
     let s: ContactSolution = serde_json::from_str(&text).unwrap();
     assert!(s.checked() && s.max_violation.is_finite());
     // Any other non-number is still refused.
-    let bad = text.replacen("\"max_violation\": ", "\"max_violation\": \"x\", \"_\": ", 1);
+    let bad = text.replacen(
+        "\"max_violation\": ",
+        "\"max_violation\": \"x\", \"_\": ",
+        1,
+    );
     assert!(serde_json::from_str::<ContactSolution>(&bad).is_err());
 }
