@@ -96,7 +96,7 @@ fn main() {
                 brute_bad += 1;
             }
             let v = check_known(&case);
-            if !v.passed(tol) {
+            if !v.passed_within(tol) {
                 verify_bad += 1;
                 verify_worst = verify_worst.max(v.max_violation());
             }

@@ -534,3 +534,45 @@ polygon = [[-10.0, -1.0], [10.0, -1.0], [10.0, 0.0], [-10.0, 0.0]]
     assert!(!e.contains("warning"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `verify --json` writes a gripper design's `max_violation` as the contact form does, in the
+/// file's length unit next to the written value (a new user found the internal value under
+/// that key, 30x off from solution.json's in a millimetre file).
+#[test]
+fn a_gripper_max_violation_is_verified_in_the_files_units() {
+    let dir = scratch("grasp-mm");
+    let path = dir.join("g.toml");
+    std::fs::write(
+        &path,
+        "kind = \"grasp\"\nrestarts = 2\n[[objects]]\npolygon = { rectangle = [10.0, 10.0] }\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n[[objects]]\npolygon = { rectangle = [20.0, 10.0] }\npose = [30.0, 0.0, 0.0]\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = run(effopt()
+        .args(["solve", "--quiet", "--no-figures", "--jobs", "1", "--out"])
+        .arg(&out)
+        .arg(&path));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let solution = out.join("solution.json");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&solution).unwrap()).unwrap();
+    let (code, v) = verify_json(&path, &solution);
+    assert_eq!(code, Some(0), "{v}");
+    for (design, w) in v["designs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(written["solutions"].as_array().unwrap())
+    {
+        let m = &design["max_violation"];
+        assert_eq!(m["written"], w["max_violation"], "{v}");
+        let recomputed = m["recomputed"].as_f64().unwrap();
+        let file = w["max_violation"].as_f64().unwrap();
+        let unit = design["length_unit"].as_f64().unwrap();
+        assert!(unit > 1.0, "{v}");
+        // Same unit: equal within the tolerance times the length, not a factor `unit` apart.
+        assert!((recomputed - file).abs() <= 1e-6 * unit, "{v}");
+        assert!(design["largest_violation"].is_number(), "{v}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

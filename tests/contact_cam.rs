@@ -12,7 +12,7 @@ fn solve_cam(n_t: usize, options: &SolveOptions) -> (f64, usize) {
     assert_eq!(s.status, Status::Solved, "N_t = {n_t}: {s:?}");
     assert_eq!(outcome.parameterization, Parameterization::Full);
     let check = verify::verify(&problem, s).unwrap();
-    assert!(check.passed(1e-8), "N_t = {n_t}: {check:?}");
+    assert!(check.passed_within(1e-8), "N_t = {n_t}: {check:?}");
     let theta: Vec<f64> = s.effector.iter().map(|p| p.theta).collect();
     (samples::cam_error(&theta), s.iterations)
 }

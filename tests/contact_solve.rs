@@ -113,7 +113,7 @@ fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
     assert_eq!(obj["surfaces"][0][0].as_array().unwrap().len(), 2);
     let back: ContactSolution = serde_json::from_str(&text).unwrap();
     assert_eq!(back, s);
-    assert!(verify::verify(&p, &back).unwrap().passed(1e-8));
+    assert!(verify::verify(&p, &back).unwrap().passed_within(1e-8));
     // Another kind is refused.
     let other = text.replace("\"contact\"", "\"grasp\"");
     assert!(serde_json::from_str::<ContactSolution>(&other).is_err());
@@ -123,7 +123,7 @@ fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
 fn verify_catches_a_tampered_solution() {
     let p = samples::pickup(6);
     let mut s = contact::solve(&p, &SolveOptions::default(), None).unwrap();
-    assert!(verify::verify(&p, &s).unwrap().passed(1e-8));
+    assert!(verify::verify(&p, &s).unwrap().passed_within(1e-8));
     s.path_length[0][2] += 1e-3;
     let v = verify::verify(&p, &s).unwrap();
     assert!(v.continuity > 1e-4, "{v:?}");

@@ -134,7 +134,7 @@ pub fn run(args: &Args) -> Outcome {
             ];
             let recomputed = v.max_violation();
             let mut mismatches = contact_number_mismatches(&problem, &solution, &v);
-            let passed = v.passed(tol);
+            let passed = v.passed_within(tol);
             if solution.status.is_usable() && !passed {
                 mismatches.push(format!(
                     "status {} written, but a constraint family is violated",
@@ -283,7 +283,10 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path, as_json
                 "status": s.status.to_string(),
                 "complete": s.complete,
                 "passed": passed,
-                "max_violation": v.max_violation,
+                // The contract's `max_violation` (Eq. (3.3), in the file's length unit), as
+                // the contact form writes it; the families' largest violation is internal.
+                "max_violation": { "recomputed": check.max_violation, "written": s.max_violation },
+                "largest_violation": v.max_violation,
                 "tolerance": v.tolerance,
                 "length_unit": check.length,
                 "families": rows,
@@ -294,12 +297,13 @@ fn verify_grasp_solution(problem: &GraspProblem, path: &std::path::Path, as_json
             continue;
         }
         outln!(
-            "gripper {} (run {}, {}{}): {} (largest violation {:.3e}, tolerance {:.1e}; lengths in units of {:.6e})",
+            "gripper {} (run {}, {}{}): {} (max_violation {:.3e} in the file's units; largest violation {:.3e}, tolerance {:.1e}, in units of {:.6e})",
             rank + 1,
             s.run,
             s.status,
             if s.complete { "" } else { ", incomplete" },
             if passed { "ok" } else { "VIOLATED" },
+            check.max_violation,
             v.max_violation,
             v.tolerance,
             check.length

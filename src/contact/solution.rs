@@ -140,7 +140,6 @@ impl ContactSolution {
         }
         self.status = status;
         self.reason = (!status.is_usable()).then(|| {
-            let ipopt = termination.ipopt.as_deref().unwrap_or("no Ipopt status");
             let point = if best_feasible {
                 "the best feasible point evaluated is written, not Ipopt's last iterate".to_owned()
             } else if self.max_violation.is_nan() {
@@ -155,10 +154,7 @@ impl ContactSolution {
                     self.max_violation
                 )
             };
-            format!(
-                "{status}: Ipopt ended with {ipopt} ({:?}); {point}",
-                termination.rule
-            )
+            format!("{status}: {}; {point}", termination.in_words())
         });
         self.termination = termination;
     }

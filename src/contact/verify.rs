@@ -48,17 +48,18 @@ impl Verification {
             .max(0.0)
     }
 
-    /// True when every family, including the consistency checks, is within `tol` (a length in
-    /// the problem's units; the problem's own is [`ContactScale::tolerance`], see
-    /// [`Verification::passed_for`]).
-    pub fn passed(&self, tol: f64) -> bool {
-        self.largest() <= tol
+    /// True when every family, including the consistency checks, is within `length`, an
+    /// absolute length in the problem's units: not the problem's relative `tolerance`, which
+    /// [`Verification::passed_for`] multiplies by the characteristic length
+    /// ([`ContactScale::tolerance`]) and is the check to use for `solved` and `feasible`.
+    pub fn passed_within(&self, length: f64) -> bool {
+        self.largest() <= length
     }
 
-    /// [`Verification::passed`] at the problem's tolerance times its characteristic length
+    /// [`Verification::passed_within`] at the problem's tolerance times its characteristic length
     /// ([`ContactScale::tolerance`]): the exact check of `solved` and `feasible`.
     pub fn passed_for(&self, problem: &ContactProblem) -> bool {
-        self.passed(ContactScale::tolerance(problem))
+        self.passed_within(ContactScale::tolerance(problem))
     }
 
     /// The largest value over every family, the consistency checks included (what the summary

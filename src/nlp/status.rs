@@ -319,11 +319,28 @@ impl Termination {
             rule: StopRule::NotRun,
         }
     }
+
+    /// How the solve ended, in words for a reason: `Ipopt ended with NAME (Rule)`, or, when
+    /// Ipopt did not run (a stop before its first iteration), `ended before Ipopt ran (Rule)`.
+    pub fn in_words(&self) -> String {
+        match &self.ipopt {
+            Some(name) => format!("Ipopt ended with {name} ({:?})", self.rule),
+            None => format!("ended before Ipopt ran ({:?})", self.rule),
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_solve_that_never_ran_does_not_say_ipopt_ended() {
+        let t = Termination::not_run();
+        assert_eq!(t.in_words(), "ended before Ipopt ran (NotRun)");
+        let t = Termination::ipopt(IpoptStatus::from_code(0));
+        assert_eq!(t.in_words(), "Ipopt ended with Solve_Succeeded (Tolerance)");
+    }
 
     #[test]
     fn every_code_maps() {

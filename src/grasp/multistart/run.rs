@@ -418,7 +418,6 @@ fn failure_reason(
     tol: f64,
     design_passes: bool,
 ) -> String {
-    let ipopt = termination.ipopt.as_deref().unwrap_or("no Ipopt status");
     let point = match (cost, max_violation) {
         (None, _) => "the cost cannot be evaluated at the reported point".to_owned(),
         (_, None) => "the swept shapes cannot be formed at the reported point".to_owned(),
@@ -430,10 +429,7 @@ fn failure_reason(
         }
         _ => "the reported point passes the exact check".to_owned(),
     };
-    format!(
-        "{status}: Ipopt ended with {ipopt} ({:?}); {point}",
-        termination.rule
-    )
+    format!("{status}: {}; {point}", termination.in_words())
 }
 
 /// Why no QP-feasible start was found, per object: whether any orientation can be feasible at
