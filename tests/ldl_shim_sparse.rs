@@ -331,3 +331,66 @@ fn null_pivot_tolerance_reports_nearly_dependent_rows() {
         });
     });
 }
+
+/// A row whose pivot stays just below the threshold in every front of a chain (diagonal
+/// `2e-6` against an entry 1 to the chain's last position; an entry `1e-9` to its first, too
+/// small to change it, makes the chain its path to the root; the fill it brings keeps each
+/// chain position a supernode of its own) is not passed up every front to the root: each delay
+/// divides its threshold by `RELAX_PER_DELAY`, so it is eliminated after at most
+/// `log(u / 2e-6) / log(RELAX_PER_DELAY)` delays (2 at `u = 1e-4`), not the 40 fronts of the
+/// chain; the inertia and the solve stay exact.
+#[test]
+fn a_row_below_the_threshold_is_delayed_a_bounded_number_of_times() {
+    use hsl::sparse::{analyse, factorize, solve, Columns, RELAX_PER_DELAY};
+    let len = 41; // position 0 the row, 1..=40 the chain
+    let mut m = vec![vec![0.0; len]; len];
+    let set = |m: &mut Vec<Vec<f64>>, i: usize, j: usize, v: f64| {
+        m[i][j] = v;
+        m[j][i] = v;
+    };
+    set(&mut m, 0, 0, -2e-6);
+    for k in 1..len {
+        set(&mut m, k, k, 4.0 + k as f64 * 0.01);
+        if k + 1 < len {
+            set(&mut m, k, k + 1, 1.0);
+        }
+    }
+    set(&mut m, 0, 1, 1e-9);
+    set(&mut m, 0, len - 1, 1.0);
+    let entries: Vec<(usize, usize, f64)> = (0..len)
+        .flat_map(|i| (0..=i).map(move |j| (i, j)))
+        .filter(|&(i, j)| m[i][j] != 0.0)
+        .map(|(i, j)| (i, j, m[i][j]))
+        .collect();
+    let adj: Vec<Vec<usize>> = (0..len)
+        .map(|i| (0..len).filter(|&j| j != i && m[i][j] != 0.0).collect())
+        .collect();
+    // Fundamental supernodes (nemin 1): one front per chain position.
+    let an = analyse(&adj, &[], 1);
+    let cols = Columns::new(len, entries.iter().copied());
+    let var_of: Vec<usize> = (0..len).collect();
+    let u = 1e-4;
+    let (factors, inertia) = factorize(&cols, &an, &var_of, u, 0.0, 0.0).unwrap();
+    let bound = ((u / 2e-6_f64).ln() / RELAX_PER_DELAY.ln()).ceil() as usize;
+    // Without the relaxation the row would be delayed from each of the 40 fronts.
+    assert!(
+        bound <= 4,
+        "RELAX_PER_DELAY {RELAX_PER_DELAY} relaxes too little"
+    );
+    assert!(
+        inertia.delayed <= bound,
+        "{} delays (bound {bound})",
+        inertia.delayed
+    );
+    assert!(inertia.delayed >= 1, "the first test at u must fail");
+    // One negative eigenvalue (the row's Schur complement -2e-6 - 1/d_40 - ...), exact.
+    assert_eq!(inertia.negative, 1);
+    let b: Vec<f64> = (0..len).map(|i| (i as f64 * 0.7).sin()).collect();
+    let mut x = b.clone();
+    solve(&factors.ints, &factors.reals, &mut x).unwrap();
+    assert!(
+        residual(&m, &x, &b) < 1e-9,
+        "residual {}",
+        residual(&m, &x, &b)
+    );
+}

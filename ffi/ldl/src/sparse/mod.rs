@@ -13,7 +13,12 @@
 //! largest other entries stays below `1/u`, as in Duff & Reid 1983, "The multifrontal solution
 //! of indefinite sparse symmetric linear equations"). A variable no pivot passes for is delayed
 //! to the parent, where more of its column is summed; at a root every row is fully summed, and
-//! Bunch & Kaufman's rule chooses the pivots that remain. The inertia is that of the computed
+//! Bunch & Kaufman's rule chooses the pivots that remain. Each delay of a row divides the
+//! threshold its pivot is tested with by [`RELAX_PER_DELAY`], down to [`MIN_THRESHOLD`]
+//! ([`row_threshold`]): without that bound, on Ipopt's KKT matrices in its restoration phase
+//! thousands of constraint rows whose pivots fell just below `u` (ratios `1e-8..1e-4` at
+//! `u = 1e-4`) were carried up long chains of supernodes, fronts of 3 000 rows each, and one
+//! factorization took minutes (docs/benchmarks.md). The inertia is that of the computed
 //! block diagonal `D` (Sylvester's law), so it is exact for the factorization used.
 //!
 //! The factors are written as two flat arrays (integers and reals) that [`solve`] reads; the
@@ -33,6 +38,25 @@ pub use solve::{solve, Malformed};
 
 /// `α = (1 + √17) / 8` of Bunch & Kaufman's rule (the roots' fallback).
 const ALPHA: f64 = 0.640_388_203_202_208_4;
+
+/// Each delay of a row divides the threshold of its pivot tests by this ([`row_threshold`]).
+pub const RELAX_PER_DELAY: f64 = 10.0;
+
+/// The least threshold a delayed row is tested with: Ipopt's default `ma27_pivtol` (MA27's
+/// `CNTL(1)` as Ipopt sets it unless told otherwise), so that no pivot is taken that MA27
+/// under Ipopt's defaults would refuse. A caller's smaller `u` is kept.
+pub const MIN_THRESHOLD: f64 = 1e-8;
+
+/// The threshold of the pivot tests of a row delayed `delays` times, for the caller's `u`:
+/// `u / RELAX_PER_DELAY^delays`, not below `min(u, MIN_THRESHOLD)`. A row delayed once is
+/// usually eliminated in the parent with `u / 10`; the bound keeps a row whose pivot stays
+/// just below `u` from being passed up every front to the root (the delays, and the dense
+/// work of the fronts they grow, stay bounded), while each pivot still passes a threshold
+/// test: the growth of `L`'s entries per pivot is at most `1 / threshold`.
+#[inline]
+pub fn row_threshold(u: f64, delays: u8) -> f64 {
+    (u / RELAX_PER_DELAY.powi(i32::from(delays))).max(u.min(MIN_THRESHOLD))
+}
 
 /// Integers of the header [`factorize`] writes first.
 pub const HEADER: usize = 3;
@@ -301,6 +325,8 @@ pub fn factorize(
     out.ints.reserve(an.ints);
     let mut inertia = Inertia::default();
     let mut local = vec![NONE; n];
+    // Times each position was delayed so far (its threshold: `row_threshold`).
+    let mut delays = vec![0u8; n];
     let mut rows: Vec<usize> = Vec::new();
     let mut buf: Vec<f64> = Vec::new();
     let mut kinds: Vec<i32> = Vec::new();
@@ -375,7 +401,7 @@ pub fn factorize(
                 // on its own, without the threshold passes.
                 bunch_kaufman(&fr, e, nfs, zero_tol)
             } else if e < nfs - failed {
-                match try_pivot(&fr, e, nfs, u, zero_tol) {
+                match try_pivot(&fr, e, nfs, row_threshold(u, delays[rows[e]]), zero_tol) {
                     Some(p) => p,
                     None => {
                         failed += 1;
@@ -451,6 +477,9 @@ pub fn factorize(
             }
         }
         inertia.delayed += nfs - e;
+        for &r in &rows[e..nfs] {
+            delays[r] = delays[r].saturating_add(1);
+        }
         // The factors of this front.
         out.ints.extend([f as i32, e as i32]);
         out.ints.extend(rows.iter().map(|&r| var_of[r] as i32));
