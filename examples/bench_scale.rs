@@ -7,7 +7,9 @@
 //! the edge-lines phase and each constraint-generation round are solves of their own; with
 //! the LDLᵀ also its factorizations, milliseconds and delayed pivots per factorization, and
 //! the largest front so far);
-//! `--iterations N` caps each solve at `N` iterations and
+//! `--iterations N` caps each solve at `N` iterations, `--time-limit S` stops each `N_t`'s
+//! solve `S` seconds after its start (`SolveOptions::stop`; the line then says `time_limit`),
+//! and
 //! `--ipopt NAME=VALUE` (repeatable) sets an Ipopt option on every solve (an integer, else a
 //! number, else a string), to compare the linear solver's options; `--linear-solver NAME`
 //! (`mumps`, `ldl` or `auto`, as `effopt solve` takes it) picks the linear solver. Peak memory is measured
@@ -93,6 +95,12 @@ fn main() {
         .and_then(|i| raw.get(i + 1))
         .and_then(|v| v.parse::<usize>().ok());
     let after = |i: usize, flag: &str| raw.get(i.wrapping_sub(1)).map(String::as_str) == Some(flag);
+    let time_limit = raw
+        .iter()
+        .position(|a| a == "--time-limit")
+        .and_then(|i| raw.get(i + 1))
+        .and_then(|v| v.parse::<f64>().ok())
+        .map(std::time::Duration::from_secs_f64);
     let ipopt: Vec<(String, OptionValue)> = raw
         .iter()
         .enumerate()
@@ -103,7 +111,10 @@ fn main() {
         .iter()
         .enumerate()
         .filter(|&(i, _)| {
-            !after(i, "--iterations") && !after(i, "--ipopt") && !after(i, "--linear-solver")
+            !after(i, "--iterations")
+                && !after(i, "--ipopt")
+                && !after(i, "--linear-solver")
+                && !after(i, "--time-limit")
         })
         .filter_map(|(_, a)| a.parse().ok())
         .collect();
@@ -120,7 +131,7 @@ fn main() {
             }
         }
     }
-    let options = SolveOptions {
+    let base = SolveOptions {
         ipopt,
         ..SolveOptions::default()
     };
@@ -137,6 +148,8 @@ fn main() {
             problem.solver.max_iterations = cap;
         }
         let started = Instant::now();
+        let mut options = base.clone();
+        options.stop.deadline = time_limit.map(|t| started + t);
         let mut solves: Vec<SolveSeen> = Vec::new();
         let mut observe = |info: &IterationInfo| {
             let now = Instant::now();

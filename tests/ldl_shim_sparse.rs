@@ -332,31 +332,32 @@ fn null_pivot_tolerance_reports_nearly_dependent_rows() {
     });
 }
 
-/// A row whose pivot stays just below the threshold in every front of a chain (diagonal
-/// `2e-6` against an entry 1 to the chain's last position; an entry `1e-9` to its first, too
-/// small to change it, makes the chain its path to the root; the fill it brings keeps each
-/// chain position a supernode of its own) is not passed up every front to the root: each delay
-/// divides its threshold by `RELAX_PER_DELAY`, so it is eliminated after at most
-/// `log(u / 2e-6) / log(RELAX_PER_DELAY)` delays (2 at `u = 1e-4`), not the 40 fronts of the
-/// chain; the inertia and the solve stay exact.
-#[test]
-fn a_row_below_the_threshold_is_delayed_a_bounded_number_of_times() {
-    use hsl::sparse::{analyse, factorize, solve, Columns, RELAX_PER_DELAY};
-    let len = 41; // position 0 the row, 1..=40 the chain
+/// `stubborn` rows whose pivots stay just below the threshold in every front of a chain
+/// (diagonal `-2e-6` against an entry 1 to the chain's last position; an entry `1e-9` to its
+/// first, too small to change them, makes the chain their path to the root; the fill they
+/// bring keeps each chain position a supernode of its own), factorized at `u = 1e-4` with
+/// fundamental supernodes: the delays, the negative eigenvalues and the solve's residual.
+fn chain_of_delays(stubborn: usize) -> (usize, usize, f64) {
+    use hsl::sparse::{analyse, factorize, solve, Columns};
+    let chain = 40;
+    let len = stubborn + chain;
+    let last = len - 1;
     let mut m = vec![vec![0.0; len]; len];
     let set = |m: &mut Vec<Vec<f64>>, i: usize, j: usize, v: f64| {
         m[i][j] = v;
         m[j][i] = v;
     };
-    set(&mut m, 0, 0, -2e-6);
-    for k in 1..len {
+    for r in 0..stubborn {
+        set(&mut m, r, r, -2e-6);
+        set(&mut m, r, stubborn, 1e-9);
+        set(&mut m, r, last, 1.0);
+    }
+    for k in stubborn..len {
         set(&mut m, k, k, 4.0 + k as f64 * 0.01);
-        if k + 1 < len {
+        if k < last {
             set(&mut m, k, k + 1, 1.0);
         }
     }
-    set(&mut m, 0, 1, 1e-9);
-    set(&mut m, 0, len - 1, 1.0);
     let entries: Vec<(usize, usize, f64)> = (0..len)
         .flat_map(|i| (0..=i).map(move |j| (i, j)))
         .filter(|&(i, j)| m[i][j] != 0.0)
@@ -365,32 +366,48 @@ fn a_row_below_the_threshold_is_delayed_a_bounded_number_of_times() {
     let adj: Vec<Vec<usize>> = (0..len)
         .map(|i| (0..len).filter(|&j| j != i && m[i][j] != 0.0).collect())
         .collect();
-    // Fundamental supernodes (nemin 1): one front per chain position.
     let an = analyse(&adj, &[], 1);
     let cols = Columns::new(len, entries.iter().copied());
     let var_of: Vec<usize> = (0..len).collect();
-    let u = 1e-4;
-    let (factors, inertia) = factorize(&cols, &an, &var_of, u, 0.0, 0.0).unwrap();
-    let bound = ((u / 2e-6_f64).ln() / RELAX_PER_DELAY.ln()).ceil() as usize;
-    // Without the relaxation the row would be delayed from each of the 40 fronts.
-    assert!(
-        bound <= 4,
-        "RELAX_PER_DELAY {RELAX_PER_DELAY} relaxes too little"
-    );
-    assert!(
-        inertia.delayed <= bound,
-        "{} delays (bound {bound})",
-        inertia.delayed
-    );
-    assert!(inertia.delayed >= 1, "the first test at u must fail");
-    // One negative eigenvalue (the row's Schur complement -2e-6 - 1/d_40 - ...), exact.
-    assert_eq!(inertia.negative, 1);
+    let (factors, inertia) = factorize(&cols, &an, &var_of, 1e-4, 0.0, 0.0).unwrap();
     let b: Vec<f64> = (0..len).map(|i| (i as f64 * 0.7).sin()).collect();
     let mut x = b.clone();
     solve(&factors.ints, &factors.reals, &mut x).unwrap();
+    (inertia.delayed, inertia.negative, residual(&m, &x, &b))
+}
+
+/// Rows whose pivots stay just below the threshold are not passed up every front to the
+/// root: once a front carries `RELAX_FRONT_DELAYS` of them each earlier delay divides their
+/// threshold by `RELAX_PER_DELAY`, so each is eliminated after at most
+/// `1 + log(u / 2e-6) / log(RELAX_PER_DELAY)` delays (3 at `u = 1e-4`), not the 40 fronts of
+/// the chain. Fewer of them are tested at `u` for their first `FREE_DELAYS` delays (MA27's
+/// rule), then relaxed the same way. The inertia and the solve stay exact either way.
+#[test]
+fn rows_below_the_threshold_are_delayed_a_bounded_number_of_times() {
+    use hsl::sparse::{FREE_DELAYS, RELAX_FRONT_DELAYS, RELAX_PER_DELAY};
+    let many = RELAX_FRONT_DELAYS + 20;
+    let per_row = 1 + ((1e-4_f64 / 2e-6).ln() / RELAX_PER_DELAY.ln()).ceil() as usize;
     assert!(
-        residual(&m, &x, &b) < 1e-9,
-        "residual {}",
-        residual(&m, &x, &b)
+        per_row <= 4,
+        "RELAX_PER_DELAY {RELAX_PER_DELAY} relaxes too little"
     );
+    let (delayed, negative, res) = chain_of_delays(many);
+    assert!(delayed >= many, "the first test at u fails for each row");
+    assert!(
+        delayed <= many * per_row,
+        "{delayed} delays for {many} rows"
+    );
+    assert_eq!(negative, many);
+    assert!(res < 1e-9, "residual {res}");
+    // Below the trigger: the first FREE_DELAYS tests at u, then the same relaxation.
+    let few = 10;
+    let free = usize::from(FREE_DELAYS);
+    let (delayed, negative, res) = chain_of_delays(few);
+    assert!(delayed > few * free, "{delayed} delays for {few} rows");
+    assert!(
+        delayed <= few * (free + per_row),
+        "{delayed} delays for {few} rows"
+    );
+    assert_eq!(negative, few);
+    assert!(res < 1e-9, "residual {res}");
 }

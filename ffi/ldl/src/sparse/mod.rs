@@ -13,9 +13,11 @@
 //! largest other entries stays below `1/u`, as in Duff & Reid 1983, "The multifrontal solution
 //! of indefinite sparse symmetric linear equations"). A variable no pivot passes for is delayed
 //! to the parent, where more of its column is summed; at a root every row is fully summed, and
-//! Bunch & Kaufman's rule chooses the pivots that remain. Each delay of a row divides the
-//! threshold its pivot is tested with by [`RELAX_PER_DELAY`], down to [`MIN_THRESHOLD`]
-//! ([`row_threshold`]): without that bound, on Ipopt's KKT matrices in its restoration phase
+//! Bunch & Kaufman's rule chooses the pivots that remain. In a front that carries at least
+//! [`RELAX_FRONT_DELAYS`] delayed rows, and anywhere for a row delayed more than
+//! [`FREE_DELAYS`] times, each delay divides the threshold its pivot is tested with by
+//! [`RELAX_PER_DELAY`], down to [`MIN_THRESHOLD`] ([`row_threshold`]):
+//! without that bound, on Ipopt's KKT matrices in its restoration phase
 //! thousands of constraint rows whose pivots fell just below `u` (ratios `1e-8..1e-4` at
 //! `u = 1e-4`) were carried up long chains of supernodes, fronts of 3 000 rows each, and one
 //! factorization took minutes (docs/benchmarks.md). The inertia is that of the computed
@@ -47,15 +49,37 @@ pub const RELAX_PER_DELAY: f64 = 10.0;
 /// under Ipopt's defaults would refuse. A caller's smaller `u` is kept.
 pub const MIN_THRESHOLD: f64 = 1e-8;
 
+/// A front into which at least this many delayed rows were carried tests them (and its own
+/// rows) with [`row_threshold`]; smaller fronts test every row at `u`, as MA27 does. Below
+/// it the delays cost little and the rows usually pass in the parent; a cascade (thousands of
+/// rows carried up a chain of supernodes, each front eliminating its 16 own columns and few
+/// of the delayed ones) is what the relaxation stops. Measured on 2026-12-17 on
+/// problems/square-slide.toml (`--linear-solver ldl`): relaxing only in fronts that carry 200
+/// or 256 delayed rows leaves its solve as it was (217 iterations, `solved`), relaxing in
+/// every front ended it `feasible` after 1 134 (the iteration paths depend on the rounding).
+pub const RELAX_FRONT_DELAYS: usize = 256;
+
+/// Delays of a row after which its threshold falls in any front (see [`row_threshold`]).
+/// Measured on problems/square-slide.toml (2026-12-17, one run each): relaxing after 3 delays
+/// took 129 iterations (`solved`), after 2 322 (`solved`), after 1 1 134 (`feasible`), never
+/// 217 (`solved`).
+pub const FREE_DELAYS: u8 = 3;
+
 /// The threshold of the pivot tests of a row delayed `delays` times, for the caller's `u`:
-/// `u / RELAX_PER_DELAY^delays`, not below `min(u, MIN_THRESHOLD)`. A row delayed once is
-/// usually eliminated in the parent with `u / 10`; the bound keeps a row whose pivot stays
-/// just below `u` from being passed up every front to the root (the delays, and the dense
-/// work of the fronts they grow, stay bounded), while each pivot still passes a threshold
-/// test: the growth of `L`'s entries per pivot is at most `1 / threshold`.
+/// in a `crowded` front (one that carries at least [`RELAX_FRONT_DELAYS`] delayed rows)
+/// `u / RELAX_PER_DELAY^delays`, elsewhere `u / RELAX_PER_DELAY^(delays - FREE_DELAYS)` once
+/// `delays` exceeds [`FREE_DELAYS`] (else `u`), never below `min(u, MIN_THRESHOLD)`. The bound keeps a row whose
+/// pivot stays just below `u` from being passed up every front to the root (the delays, and
+/// the dense work of the fronts they grow, stay bounded), while each pivot still passes a
+/// threshold test: the growth of `L`'s entries per pivot is at most `1 / threshold`.
 #[inline]
-pub fn row_threshold(u: f64, delays: u8) -> f64 {
-    (u / RELAX_PER_DELAY.powi(i32::from(delays))).max(u.min(MIN_THRESHOLD))
+pub fn row_threshold(u: f64, delays: u8, crowded: bool) -> f64 {
+    let relaxations = if crowded {
+        delays
+    } else {
+        delays.saturating_sub(FREE_DELAYS)
+    };
+    (u / RELAX_PER_DELAY.powi(i32::from(relaxations))).max(u.min(MIN_THRESHOLD))
 }
 
 /// Integers of the header [`factorize`] writes first.
@@ -340,6 +364,7 @@ pub fn factorize(
         }
         rows.extend(lo..hi);
         let nfs = rows.len();
+        let delayed_in = nfs - (hi - lo);
         for (l, &r) in rows.iter().enumerate() {
             local[r] = l;
         }
@@ -401,7 +426,8 @@ pub fn factorize(
                 // on its own, without the threshold passes.
                 bunch_kaufman(&fr, e, nfs, zero_tol)
             } else if e < nfs - failed {
-                match try_pivot(&fr, e, nfs, row_threshold(u, delays[rows[e]]), zero_tol) {
+                let ue = row_threshold(u, delays[rows[e]], delayed_in >= RELAX_FRONT_DELAYS);
+                match try_pivot(&fr, e, nfs, ue, zero_tol) {
                     Some(p) => p,
                     None => {
                         failed += 1;
