@@ -55,8 +55,9 @@ pub const MIN_THRESHOLD: f64 = 1e-8;
 /// rows carried up a chain of supernodes, each front eliminating its 16 own columns and few
 /// of the delayed ones) is what the relaxation stops. Measured on 2026-12-17 on
 /// problems/square-slide.toml (`--linear-solver ldl`): relaxing only in fronts that carry 200
-/// or 256 delayed rows leaves its solve as it was (217 iterations, `solved`), relaxing in
-/// every front ended it `feasible` after 1 134 (the iteration paths depend on the rounding).
+/// or 256 delayed rows leaves its solve as it was (217 iterations, `solved`), relaxing from a
+/// row's second delay on in every front ended it `feasible` after 1 134 (the iteration paths
+/// depend on the rounding).
 pub const RELAX_FRONT_DELAYS: usize = 256;
 
 /// Delays of a row after which its threshold falls in any front (see [`row_threshold`]).
