@@ -331,3 +331,83 @@ fn null_pivot_tolerance_reports_nearly_dependent_rows() {
         });
     });
 }
+
+/// `stubborn` rows whose pivots stay just below the threshold in every front of a chain
+/// (diagonal `-2e-6` against an entry 1 to the chain's last position; an entry `1e-9` to its
+/// first, too small to change them, makes the chain their path to the root; the fill they
+/// bring keeps each chain position a supernode of its own), factorized at `u = 1e-4` with
+/// fundamental supernodes: the delays, the negative eigenvalues and the solve's residual.
+fn chain_of_delays(stubborn: usize) -> (usize, usize, f64) {
+    use hsl::sparse::{analyse, factorize, solve, Columns};
+    let chain = 40;
+    let len = stubborn + chain;
+    let last = len - 1;
+    let mut m = vec![vec![0.0; len]; len];
+    let set = |m: &mut Vec<Vec<f64>>, i: usize, j: usize, v: f64| {
+        m[i][j] = v;
+        m[j][i] = v;
+    };
+    for r in 0..stubborn {
+        set(&mut m, r, r, -2e-6);
+        set(&mut m, r, stubborn, 1e-9);
+        set(&mut m, r, last, 1.0);
+    }
+    for k in stubborn..len {
+        set(&mut m, k, k, 4.0 + k as f64 * 0.01);
+        if k < last {
+            set(&mut m, k, k + 1, 1.0);
+        }
+    }
+    let entries: Vec<(usize, usize, f64)> = (0..len)
+        .flat_map(|i| (0..=i).map(move |j| (i, j)))
+        .filter(|&(i, j)| m[i][j] != 0.0)
+        .map(|(i, j)| (i, j, m[i][j]))
+        .collect();
+    let adj: Vec<Vec<usize>> = (0..len)
+        .map(|i| (0..len).filter(|&j| j != i && m[i][j] != 0.0).collect())
+        .collect();
+    let an = analyse(&adj, &[], 1);
+    let cols = Columns::new(len, entries.iter().copied());
+    let var_of: Vec<usize> = (0..len).collect();
+    let (factors, inertia) = factorize(&cols, &an, &var_of, 1e-4, 0.0, 0.0).unwrap();
+    let b: Vec<f64> = (0..len).map(|i| (i as f64 * 0.7).sin()).collect();
+    let mut x = b.clone();
+    solve(&factors.ints, &factors.reals, &mut x).unwrap();
+    (inertia.delayed, inertia.negative, residual(&m, &x, &b))
+}
+
+/// Rows whose pivots stay just below the threshold are not passed up every front to the
+/// root: once a front carries `RELAX_FRONT_DELAYS` of them each earlier delay divides their
+/// threshold by `RELAX_PER_DELAY`, so each is eliminated after at most
+/// `1 + log(u / 2e-6) / log(RELAX_PER_DELAY)` delays (3 at `u = 1e-4`), not the 40 fronts of
+/// the chain. Fewer of them are tested at `u` for their first `FREE_DELAYS` delays (MA27's
+/// rule), then relaxed the same way. The inertia and the solve stay exact either way.
+#[test]
+fn rows_below_the_threshold_are_delayed_a_bounded_number_of_times() {
+    use hsl::sparse::{FREE_DELAYS, RELAX_FRONT_DELAYS, RELAX_PER_DELAY};
+    let many = RELAX_FRONT_DELAYS + 20;
+    let per_row = 1 + ((1e-4_f64 / 2e-6).ln() / RELAX_PER_DELAY.ln()).ceil() as usize;
+    assert!(
+        per_row <= 4,
+        "RELAX_PER_DELAY {RELAX_PER_DELAY} relaxes too little"
+    );
+    let (delayed, negative, res) = chain_of_delays(many);
+    assert!(delayed >= many, "the first test at u fails for each row");
+    assert!(
+        delayed <= many * per_row,
+        "{delayed} delays for {many} rows"
+    );
+    assert_eq!(negative, many);
+    assert!(res < 1e-9, "residual {res}");
+    // Below the trigger: the first FREE_DELAYS tests at u, then the same relaxation.
+    let few = 10;
+    let free = usize::from(FREE_DELAYS);
+    let (delayed, negative, res) = chain_of_delays(few);
+    assert!(delayed > few * free, "{delayed} delays for {few} rows");
+    assert!(
+        delayed <= few * (free + per_row),
+        "{delayed} delays for {few} rows"
+    );
+    assert_eq!(negative, few);
+    assert!(res < 1e-9, "residual {res}");
+}

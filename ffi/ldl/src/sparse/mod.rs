@@ -13,7 +13,14 @@
 //! largest other entries stays below `1/u`, as in Duff & Reid 1983, "The multifrontal solution
 //! of indefinite sparse symmetric linear equations"). A variable no pivot passes for is delayed
 //! to the parent, where more of its column is summed; at a root every row is fully summed, and
-//! Bunch & Kaufman's rule chooses the pivots that remain. The inertia is that of the computed
+//! Bunch & Kaufman's rule chooses the pivots that remain. In a front that carries at least
+//! [`RELAX_FRONT_DELAYS`] delayed rows, and anywhere for a row delayed more than
+//! [`FREE_DELAYS`] times, each delay divides the threshold its pivot is tested with by
+//! [`RELAX_PER_DELAY`], down to [`MIN_THRESHOLD`] ([`row_threshold`]):
+//! without that bound, on Ipopt's KKT matrices in its restoration phase
+//! thousands of constraint rows whose pivots fell just below `u` (ratios `1e-8..1e-4` at
+//! `u = 1e-4`) were carried up long chains of supernodes, fronts of 3 000 rows each, and one
+//! factorization took minutes (docs/benchmarks.md). The inertia is that of the computed
 //! block diagonal `D` (Sylvester's law), so it is exact for the factorization used.
 //!
 //! The factors are written as two flat arrays (integers and reals) that [`solve`] reads; the
@@ -33,6 +40,48 @@ pub use solve::{solve, Malformed};
 
 /// `α = (1 + √17) / 8` of Bunch & Kaufman's rule (the roots' fallback).
 const ALPHA: f64 = 0.640_388_203_202_208_4;
+
+/// Each delay of a row divides the threshold of its pivot tests by this ([`row_threshold`]).
+pub const RELAX_PER_DELAY: f64 = 10.0;
+
+/// The least threshold a delayed row is tested with: Ipopt's default `ma27_pivtol` (MA27's
+/// `CNTL(1)` as Ipopt sets it unless told otherwise), so that no pivot is taken that MA27
+/// under Ipopt's defaults would refuse. A caller's smaller `u` is kept.
+pub const MIN_THRESHOLD: f64 = 1e-8;
+
+/// A front into which at least this many delayed rows were carried tests them (and its own
+/// rows) with [`row_threshold`]; smaller fronts test every row at `u`, as MA27 does. Below
+/// it the delays cost little and the rows usually pass in the parent; a cascade (thousands of
+/// rows carried up a chain of supernodes, each front eliminating its 16 own columns and few
+/// of the delayed ones) is what the relaxation stops. Measured on 2026-12-17 on
+/// problems/square-slide.toml (`--linear-solver ldl`): relaxing only in fronts that carry 200
+/// or 256 delayed rows leaves its solve as it was (217 iterations, `solved`), relaxing from a
+/// row's second delay on in every front ended it `feasible` after 1 134 (the iteration paths
+/// depend on the rounding).
+pub const RELAX_FRONT_DELAYS: usize = 256;
+
+/// Delays of a row after which its threshold falls in any front (see [`row_threshold`]).
+/// Measured on problems/square-slide.toml (2026-12-17, one run each): relaxing after 3 delays
+/// took 129 iterations (`solved`), after 2 322 (`solved`), after 1 1 134 (`feasible`), never
+/// 217 (`solved`).
+pub const FREE_DELAYS: u8 = 3;
+
+/// The threshold of the pivot tests of a row delayed `delays` times, for the caller's `u`:
+/// in a `crowded` front (one that carries at least [`RELAX_FRONT_DELAYS`] delayed rows)
+/// `u / RELAX_PER_DELAY^delays`, elsewhere `u / RELAX_PER_DELAY^(delays - FREE_DELAYS)` once
+/// `delays` exceeds [`FREE_DELAYS`] (else `u`), never below `min(u, MIN_THRESHOLD)`. The bound keeps a row whose
+/// pivot stays just below `u` from being passed up every front to the root (the delays, and
+/// the dense work of the fronts they grow, stay bounded), while each pivot still passes a
+/// threshold test: the growth of `L`'s entries per pivot is at most `1 / threshold`.
+#[inline]
+pub fn row_threshold(u: f64, delays: u8, crowded: bool) -> f64 {
+    let relaxations = if crowded {
+        delays
+    } else {
+        delays.saturating_sub(FREE_DELAYS)
+    };
+    (u / RELAX_PER_DELAY.powi(i32::from(relaxations))).max(u.min(MIN_THRESHOLD))
+}
 
 /// Integers of the header [`factorize`] writes first.
 pub const HEADER: usize = 3;
@@ -301,6 +350,8 @@ pub fn factorize(
     out.ints.reserve(an.ints);
     let mut inertia = Inertia::default();
     let mut local = vec![NONE; n];
+    // Times each position was delayed so far (its threshold: `row_threshold`).
+    let mut delays = vec![0u8; n];
     let mut rows: Vec<usize> = Vec::new();
     let mut buf: Vec<f64> = Vec::new();
     let mut kinds: Vec<i32> = Vec::new();
@@ -314,6 +365,7 @@ pub fn factorize(
         }
         rows.extend(lo..hi);
         let nfs = rows.len();
+        let delayed_in = nfs - (hi - lo);
         for (l, &r) in rows.iter().enumerate() {
             local[r] = l;
         }
@@ -375,7 +427,8 @@ pub fn factorize(
                 // on its own, without the threshold passes.
                 bunch_kaufman(&fr, e, nfs, zero_tol)
             } else if e < nfs - failed {
-                match try_pivot(&fr, e, nfs, u, zero_tol) {
+                let ue = row_threshold(u, delays[rows[e]], delayed_in >= RELAX_FRONT_DELAYS);
+                match try_pivot(&fr, e, nfs, ue, zero_tol) {
                     Some(p) => p,
                     None => {
                         failed += 1;
@@ -451,6 +504,9 @@ pub fn factorize(
             }
         }
         inertia.delayed += nfs - e;
+        for &r in &rows[e..nfs] {
+            delays[r] = delays[r].saturating_add(1);
+        }
         // The factors of this front.
         out.ints.extend([f as i32, e as i32]);
         out.ints.extend(rows.iter().map(|&r| var_of[r] as i32));
