@@ -159,31 +159,42 @@ fn a_closed_stdout_is_an_error_message_and_status_1_not_a_panic() {
     let mm = hexagon_tip(&dir, "tip", 1.0);
     let out = dir.join("out");
     solve(&mm, &out);
-    let mut child = effopt()
-        .arg("verify")
-        .arg(&mm)
-        .arg(out.join("solution.json"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // The reader leaves before reading a byte.
-    drop(child.stdout.take());
-    let mut stderr = String::new();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
-    let status = child.wait().unwrap();
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    assert_eq!(
-        stderr.matches("error: cannot write to stdout").count(),
-        1,
-        "{stderr}"
-    );
-    assert_eq!(status.code(), Some(1), "{stderr}");
+    // A sibling test's fork that has not yet exec'd can hold the read end for a moment, and
+    // then the write succeeds: such an attempt says nothing and is run again.
+    let mut closed = false;
+    for _attempt in 0..5 {
+        let mut child = effopt()
+            .arg("verify")
+            .arg(&mm)
+            .arg(out.join("solution.json"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader leaves before reading a byte.
+        drop(child.stdout.take());
+        let mut stderr = String::new();
+        child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut stderr)
+            .unwrap();
+        let status = child.wait().unwrap();
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        if status.code() == Some(0) && stderr.is_empty() {
+            continue;
+        }
+        assert_eq!(
+            stderr.matches("error: cannot write to stdout").count(),
+            1,
+            "{stderr}"
+        );
+        assert_eq!(status.code(), Some(1), "{stderr}");
+        closed = true;
+        break;
+    }
+    assert!(closed, "no attempt met a closed stdout");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
