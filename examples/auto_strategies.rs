@@ -7,7 +7,8 @@
 //! `cargo run --release --example auto_strategies [STRATEGY ...] [EXAMPLE ...]` with
 //! strategies `best`, `sample`, `ranked`, `rounds` (the outer loop of
 //! [`effopt::grasp::auto::rounds`], elite of 3) and examples `compact`, `torque`, `nonconvex`
-//! (all when none is named); `members` solves with `GraspSettings::member_rows` on.
+//! (all when none is named); `members` solves with `GraspSettings::member_rows` on, `held`
+//! with `GraspSettings::hold_active_set` on.
 
 use std::collections::BTreeSet;
 use std::time::Instant;
@@ -62,6 +63,8 @@ fn main() {
             settings.auto.strategy = strategy.unwrap_or(Strategy::Sample);
             // `members`: one non-penetration row per contact and other object.
             settings.nlp.member_rows = wanted.iter().any(|w| w == "members");
+            // `held`: the re-solve with the grasp QPs' active sets held.
+            settings.nlp.hold_active_set = wanted.iter().any(|w| w == "held");
             let clock = Instant::now();
             let internal = Scale::of(&problem).to_internal(&problem);
             let plan = auto::plan(&internal, &settings.auto);

@@ -34,6 +34,7 @@
 //! run (the stall detection, the choice of the reported point, its jaws, termination and
 //! status: [`run_with_terms`], [`termination`], [`point_status`]).
 
+mod polish;
 mod run;
 mod start;
 

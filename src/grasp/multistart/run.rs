@@ -272,9 +272,30 @@ fn run_internal(
         let why = "Ipopt returned no point".to_owned();
         return failed(start.report, records(&start.grasps, &none), clock, why);
     };
+    // A feasible point that is not a converged one: the re-solve with the QPs' active sets
+    // held ([`super::polish`]) replaces it when that finds a converged point of (3.4).
+    let polished = (settings.nlp.hold_active_set
+        && !(converged && last_iterate)
+        && meets(cost, max_violation))
+    .then(|| {
+        let c = cost.unwrap_or(f64::INFINITY);
+        super::polish::polish(&mut nlp, &settings.nlp, &x, c, CONVERGED_MARGIN)
+    })
+    .flatten();
+    let mut iterations = result.iterations;
+    let (x, cost, max_violation, last_iterate, termination, result) = match polished {
+        Some(p) => {
+            iterations += p.result.iterations;
+            let t = Termination::ipopt(p.result.ipopt_status);
+            (p.x, Some(p.cost), Some(p.max_violation), true, t, p.result)
+        }
+        None => {
+            let t = termination(result.ipopt_status, stall.verdict());
+            (x, cost, max_violation, last_iterate, t, result)
+        }
+    };
     let grasps = nlp.layout().grasps(&x);
     let quality = nlp.object_metrics(&x);
-    let termination = termination(result.ipopt_status, stall.verdict());
     // The design's jaws (Sec. 3.1.2, steps 1-4, with the NLP's sweep length) and the exact
     // check of the whole design ([`verify_grasp_with`], the check `effopt verify` makes): the
     // status needs the non-jaw families to pass, the jaws are kept only when theirs pass.
@@ -359,7 +380,7 @@ fn run_internal(
         grasps: records(&grasps, &quality),
         jaws,
         jaw_error,
-        iterations: result.iterations,
+        iterations,
         linear_solver: Some(result.linear_solver),
         seconds: clock.elapsed().as_secs_f64(),
         qp_seconds: stats.qp_seconds,

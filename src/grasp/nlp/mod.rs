@@ -123,6 +123,9 @@ pub struct GraspNlp<'p> {
     best_x: Vec<f64>,
     best: BestFeasible,
     stats: EvalStats,
+    /// Per object and QP workspace, the friction-cone rows held active
+    /// ([`GraspNlp::hold_active_sets`]); `None`: the QPs themselves.
+    held: Option<Vec<Vec<Vec<bool>>>>,
 }
 
 impl std::fmt::Debug for GraspNlp<'_> {
@@ -251,6 +254,7 @@ impl<'p> GraspNlp<'p> {
             best_x: Vec::with_capacity(n),
             best: BestFeasible::new(),
             stats: EvalStats::default(),
+            held: None,
         };
         // The metric cap relative to the start (Sec. 3.4; see `GraspSettings::metric_cap`):
         // no cap when some QP is infeasible at the start (it cannot be measured there).
@@ -356,11 +360,16 @@ impl<'p> GraspNlp<'p> {
             let theta = x[self.layout.theta(k)] - self.problem.objects[k].pose.theta;
             let nc = self.layout.contacts(k);
             let t0 = self.layout.t(k, 0);
-            for qp in &mut self.qps[k] {
+            for (w, qp) in self.qps[k].iter_mut().enumerate() {
                 let grad = &mut self.qp_grad[..nc + 1];
-                let v = qp
-                    .metric_and_gradient(theta, &x[t0..t0 + nc], grad)
-                    .map_err(|e| EvalFailure::new(format!("grasp QP of object {k}: {e}")))?;
+                let t = &x[t0..t0 + nc];
+                let v = match &self.held {
+                    None => qp.metric_and_gradient(theta, t, grad),
+                    Some(held) => qp
+                        .solve_fixed(theta, t, &held[k][w])
+                        .and_then(|s| qp.gradient(grad).map(|()| s.metric)),
+                }
+                .map_err(|e| EvalFailure::new(format!("grasp QP of object {k}: {e}")))?;
                 if v > self.max_metric {
                     return Err(EvalFailure::new(format!(
                         "grasp metric of object {k} is {v:e}, above the cap"
@@ -488,6 +497,56 @@ impl<'p> GraspNlp<'p> {
     /// the solve.
     pub fn best_feasible_handle(&self) -> BestFeasible {
         self.best.clone()
+    }
+
+    /// The friction-cone rows active at `x` in every QP (per object, per workspace; see
+    /// [`crate::grasp::qp::GraspQp::active_set`]); `None` where a QP cannot be solved there.
+    pub fn active_sets(&mut self, x: &[f64]) -> Option<Vec<Vec<Vec<bool>>>> {
+        let mut out = Vec::with_capacity(self.qps.len());
+        for k in 0..self.qps.len() {
+            let theta = x[self.layout.theta(k)] - self.problem.objects[k].pose.theta;
+            let t0 = self.layout.t(k, 0);
+            let t = &x[t0..t0 + self.layout.contacts(k)];
+            let mut sets = Vec::with_capacity(self.qps[k].len());
+            for qp in &mut self.qps[k] {
+                qp.solve(theta, t).ok()?;
+                sets.push(qp.active_set()?.to_vec());
+            }
+            out.push(sets);
+        }
+        Some(out)
+    }
+
+    /// From now on the cost holds the QPs' active sets at `held` (from
+    /// [`GraspNlp::active_sets`]): each grasp metric is that of the equality-constrained system
+    /// of [`crate::grasp::qp::GraspQp::solve_fixed`], smooth where the QP's active set would
+    /// change; `None` returns to the QPs themselves. The solve starts at `start`; the cached
+    /// evaluations and the best feasible point are forgotten (the cost is another function).
+    pub fn hold_active_sets(&mut self, held: Option<Vec<Vec<Vec<bool>>>>, start: &[f64]) {
+        self.held = held;
+        self.start.copy_from_slice(start);
+        self.cost_x.clear();
+        self.con_x.clear();
+        self.best_x.clear();
+        self.best = BestFeasible::new();
+    }
+
+    /// Switches between one non-penetration row per contact (the union of the other objects'
+    /// sweeps) and one per contact and other object ([`GraspSettings::member_rows`]; ignored
+    /// with jaw keep-outs or a single object). The feasible set is the same; the cached
+    /// constraint evaluation is forgotten. For the next solve: Ipopt reads the row count anew.
+    pub fn set_member_rows(&mut self, on: bool) {
+        let k = self.problem.objects.len();
+        self.rows_per_contact = if on && self.keepouts.is_none() && k > 1 {
+            k - 1
+        } else {
+            1
+        };
+        let m = self.own_g.len();
+        let extra: usize = self.opposite.iter().map(Vec::len).sum();
+        self.con_g = vec![0.0; m * self.rows_per_contact];
+        self.con_rows = vec![0.0; m * self.rows_per_contact * (POSE_VARS * k + 1) + extra];
+        self.con_x.clear();
     }
 
     /// The gauge variables fixed at their start values (module docs).

@@ -51,6 +51,14 @@ pub struct GraspSettings {
     /// whose runs stop at kinks of the grasp metric, the best designs stay `feasible`, dearer
     /// and slower).
     pub member_rows: bool,
+    /// A multi-start run that ends at a feasible point without meeting Ipopt's tolerance is
+    /// solved once more from that point with the grasp QPs' active sets held and the rows per
+    /// other object ([`crate::grasp::multistart`]'s `polish`); its answer replaces the run's
+    /// point only when it is a converged point of Problem (3.4) itself (`solved`). Default
+    /// `false` (measured in docs/auto-contacts.md, 2026-12-17: on the torque-robust auto
+    /// example 7 of 20 runs end `solved` with it, the best of them 9% dearer than the best
+    /// `feasible` design, at several times the CPU time; on the compact one 2 of 195).
+    pub hold_active_set: bool,
 }
 
 impl Default for GraspSettings {
@@ -67,6 +75,7 @@ impl Default for GraspSettings {
             tolerance: 1e-6,
             constraint_tolerance: 1e-6,
             member_rows: false,
+            hold_active_set: false,
         }
     }
 }

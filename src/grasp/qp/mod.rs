@@ -75,12 +75,15 @@
 //! that Ipopt steps back, Sec. 3.4).
 
 mod envelope;
+mod fixed;
 mod layout;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::Vector2;
 use thiserror::Error;
+
+pub use self::fixed::FixedSolve;
 
 use self::envelope::{metric_gradient, EnvelopeInput};
 use self::layout::{col_cn, col_ct, Layout, COL_Q0, COL_R0, N_DISPLACEMENTS};
@@ -247,6 +250,16 @@ pub struct GraspQp {
     last_theta: f64,
     /// `t` of the last successful solve (allocated once).
     last_t: Vec<f64>,
+    /// Whether the last successful solve held an active set ([`GraspQp::solve_fixed`]) instead
+    /// of solving the QP itself.
+    last_fixed: bool,
+    /// The primal solution `[r, q, c]` of the last successful solve.
+    x: Vec<f64>,
+    /// The multipliers of every row of `A` at the last successful solve.
+    z: Vec<f64>,
+    /// Per friction-cone row (the non-negative cone, in row order): whether it is active at
+    /// the last QP solve (its multiplier exceeds its slack).
+    active: Vec<bool>,
     solution: QpSolution,
 }
 
@@ -364,6 +377,7 @@ impl GraspQp {
             ));
         }
 
+        let (nv, rows, m_in) = (layout.n_variables(), layout.n_rows(), layout.m_in);
         Ok(Self {
             contacts,
             layout,
@@ -375,6 +389,10 @@ impl GraspQp {
             solved: false,
             last_theta: f64::NAN,
             last_t: vec![f64::NAN; n],
+            last_fixed: false,
+            x: vec![0.0; nv],
+            z: vec![0.0; rows],
+            active: vec![false; m_in],
             solution: QpSolution {
                 grasp_metric: f64::NAN,
                 r: [0.0; 3],
@@ -431,22 +449,14 @@ impl GraspQp {
         if !theta.is_finite() || t.iter().any(|v| !v.is_finite()) {
             return Err(QpError::NonFiniteParameter);
         }
-        if self.solved && self.last_theta == theta && self.last_t.as_slice() == t {
+        if self.solved
+            && !self.last_fixed
+            && self.last_theta == theta
+            && self.last_t.as_slice() == t
+        {
             return Ok(&self.solution);
         }
-        self.solved = false;
-
-        for (i, c) in self.contacts.iter().enumerate() {
-            self.points[i] = point(c, t[i]);
-        }
-        let length = self.points.iter().map(|p| p[0].hypot(p[1])).sum::<f64>() / n as f64;
-        if length <= 0.0 {
-            return Err(QpError::ZeroLength);
-        }
-        let (sin, cos) = theta.sin_cos();
-        self.axis = [cos, sin];
-        self.layout
-            .write_parameters(&self.contacts, self.axis, &self.points);
+        let length = self.set_parameters(theta, t)?;
         self.solver
             .update_A(&self.layout.values)
             .map_err(|e| QpError::Setup(e.to_string()))?;
@@ -461,11 +471,44 @@ impl GraspQp {
             }
             other => return Err(QpError::SolverFailed(format!("{other:?}"))),
         }
-        let x = &sol.x;
+        self.x.copy_from_slice(&sol.x);
+        self.z.copy_from_slice(&sol.z);
+        let m_eq = self.layout.m_eq;
+        for (i, a) in self.active.iter_mut().enumerate() {
+            *a = sol.z[m_eq + i] > sol.s[m_eq + i];
+        }
+        let iterations = sol.iterations;
+        self.store_solution(theta, t, length, iterations, false);
+        Ok(&self.solution)
+    }
+
+    /// Writes `theta` and `t` into the constraint matrix's values (not into the solver);
+    /// returns the characteristic length `L`. Marks the workspace unsolved.
+    fn set_parameters(&mut self, theta: f64, t: &[f64]) -> Result<f64, QpError> {
+        self.solved = false;
+        for (i, c) in self.contacts.iter().enumerate() {
+            self.points[i] = point(c, t[i]);
+        }
+        let n = self.contacts.len();
+        let length = self.points.iter().map(|p| p[0].hypot(p[1])).sum::<f64>() / n as f64;
+        if length <= 0.0 {
+            return Err(QpError::ZeroLength);
+        }
+        let (sin, cos) = theta.sin_cos();
+        self.axis = [cos, sin];
+        self.layout
+            .write_parameters(&self.contacts, self.axis, &self.points);
+        Ok(length)
+    }
+
+    /// Fills [`QpSolution`] from `self.x` and marks the workspace solved at `(theta, t)`.
+    fn store_solution(&mut self, theta: f64, t: &[f64], length: f64, iterations: u32, fixed: bool) {
+        let x = &self.x;
         let out = &mut self.solution;
         out.r = [x[COL_R0], x[COL_R0 + 1], x[COL_R0 + 2]];
         out.q = [x[COL_Q0], x[COL_Q0 + 1]];
         let s: f64 = x[..N_DISPLACEMENTS].iter().map(|v| v * v).sum();
+        // Eq. (3.2).
         out.grasp_metric = s / (length * length);
         let mut preload = 0.0;
         for (i, c) in self.contacts.iter().enumerate() {
@@ -478,11 +521,11 @@ impl GraspQp {
         }
         out.preload = preload;
         out.characteristic_length = length;
-        out.iterations = sol.iterations;
+        out.iterations = iterations;
         self.last_theta = theta;
         self.last_t.copy_from_slice(t);
+        self.last_fixed = fixed;
         self.solved = true;
-        Ok(&self.solution)
     }
 
     /// The grasp metric `J_G*(theta, t)`, Eq. (3.2) at the optimum of Problem (3.1)/(3.5).
@@ -511,12 +554,11 @@ impl GraspQp {
                 got: grad.len().saturating_sub(1),
             });
         }
-        let sol = &self.solver.solution;
         metric_gradient(
             &EnvelopeInput {
                 contacts: &self.contacts,
-                x: &sol.x,
-                z: &sol.z,
+                x: &self.x,
+                z: &self.z,
                 preload_row: self.layout.preload_row,
                 a: self.axis,
                 p: &self.points,

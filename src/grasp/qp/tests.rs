@@ -132,3 +132,90 @@ fn zero_friction_square_is_solved() {
     .unwrap();
     assert!((qp.grasp_metric(0.0, &[0.5, 0.5]).unwrap() - 2.0).abs() < 1e-7);
 }
+
+/// Two contacts on the left edge (jaw 0) and two on the right edge (jaw 1).
+fn four_contacts(t: [f64; 4]) -> GraspObject {
+    let c = |edge, t, jaw| EdgeContact { edge, t, jaw };
+    square(vec![
+        c(3, t[0], Jaw::Zero),
+        c(3, t[1], Jaw::Zero),
+        c(1, t[2], Jaw::One),
+        c(1, t[3], Jaw::One),
+    ])
+}
+
+#[test]
+fn held_active_set_reproduces_the_qp_and_its_gradient() {
+    // Problem (3.5) at a unit torque: the friction cones of some contacts become active.
+    let mut with_active_rows = 0;
+    let mut solved = 0;
+    for (k, theta) in [-0.5, -0.25, 0.0, 0.15, 0.3].into_iter().enumerate() {
+        for t in [
+            [0.2, 0.8, 0.3, 0.7],
+            [0.1, 0.4, 0.6, 0.9],
+            [0.45, 0.55, 0.2, 0.5],
+        ] {
+            let object = four_contacts(t);
+            let wrench = [0.0, 0.0, if k % 2 == 0 { 1.0 } else { -1.0 }];
+            let s = QpSettings::default();
+            let mut qp = GraspQp::new(&object, 0.3, Preload::Free, wrench, &s).unwrap();
+            let Ok(sol) = qp.solve(theta, &t) else {
+                continue;
+            };
+            solved += 1;
+            let metric = sol.grasp_metric;
+            let mut g = [0.0; 5];
+            qp.gradient(&mut g).unwrap();
+            let active = qp.active_set().unwrap().to_vec();
+            with_active_rows += usize::from(active.iter().any(|&a| a));
+            let held = qp.solve_fixed(theta, &t, &active).unwrap();
+            assert!(qp.active_set().is_none());
+            assert!(
+                (held.metric - metric).abs() <= 1e-6 * metric,
+                "{theta} {t:?}: {} vs {metric}",
+                held.metric
+            );
+            assert!(
+                held.margin >= -1e-7,
+                "{theta} {t:?}: margin {}",
+                held.margin
+            );
+            let mut gh = [0.0; 5];
+            qp.gradient(&mut gh).unwrap();
+            for (a, b) in g.iter().zip(&gh) {
+                assert!((a - b).abs() <= 1e-5 * (1.0 + a.abs()), "{g:?} vs {gh:?}");
+            }
+            // The held system's gradient against central differences of its own metric.
+            let h = 1e-6;
+            let mut p = [theta, t[0], t[1], t[2], t[3]];
+            for v in 0..5 {
+                let base = p[v];
+                p[v] = base + h;
+                let up = qp.solve_fixed(p[0], &p[1..], &active).unwrap().metric;
+                p[v] = base - h;
+                let down = qp.solve_fixed(p[0], &p[1..], &active).unwrap().metric;
+                p[v] = base;
+                let fd = (up - down) / (2.0 * h);
+                assert!(
+                    (fd - gh[v]).abs() <= 1e-4 * (1.0 + fd.abs()),
+                    "{theta} {t:?} variable {v}: {fd} vs {}",
+                    gh[v]
+                );
+            }
+            // Holding every cone row instead is not the QP's solution where some were free.
+            if active.iter().any(|&a| !a) {
+                let all = vec![true; active.len()];
+                let wrong = qp.solve_fixed(theta, &t, &all).unwrap();
+                assert!(
+                    wrong.margin < 0.0 || (wrong.metric - metric).abs() <= 1e-6 * metric,
+                    "{wrong:?}"
+                );
+            }
+        }
+    }
+    assert!(solved >= 10, "{solved} solves");
+    assert!(
+        with_active_rows > 0,
+        "no sample with an active friction cone"
+    );
+}
