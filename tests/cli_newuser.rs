@@ -234,21 +234,32 @@ fn a_trailing_comma_in_json_is_named_at_its_place() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn a_gripper_export_report_names_objects_not_steps() {
-    let dir = scratch("jaws");
+/// A two-square gripper problem (sizes times `a`) in `dir`, solved into `dir/out`: the file.
+fn two_square_gripper(dir: &Path, a: f64) -> PathBuf {
     let path = dir.join("g.toml");
     std::fs::write(
         &path,
-        "kind = \"grasp\"\nrestarts = 2\n[[objects]]\npolygon = { rectangle = [1.0, 1.0] }\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n[[objects]]\npolygon = { rectangle = [2.0, 1.0] }\npose = [3.0, 0.0, 0.0]\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n",
+        format!(
+            "kind = \"grasp\"\nrestarts = 2\n[[objects]]\npolygon = {{ rectangle = [{s}, {s}] }}\ncontacts = [ {{ edge = 1, jaw = 0 }}, {{ edge = 3, jaw = 1 }} ]\n[[objects]]\npolygon = {{ rectangle = [{w}, {s}] }}\npose = [{x}, 0.0, 0.0]\ncontacts = [ {{ edge = 1, jaw = 0 }}, {{ edge = 3, jaw = 1 }} ]\n",
+            s = a,
+            w = 2.0 * a,
+            x = 3.0 * a
+        ),
     )
     .unwrap();
-    let out = dir.join("out");
     let o = run(effopt()
         .args(["solve", "--quiet", "--no-figures", "--jobs", "1", "--out"])
-        .arg(&out)
+        .arg(dir.join("out"))
         .arg(&path));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    path
+}
+
+#[test]
+fn a_gripper_export_report_names_objects_not_steps() {
+    let dir = scratch("jaws");
+    two_square_gripper(&dir, 1.0);
+    let out = dir.join("out");
     let o = run(effopt()
         .arg("export")
         .arg(out.join("solution.json"))
@@ -552,18 +563,8 @@ polygon = [[-10.0, -1.0], [10.0, -1.0], [10.0, 0.0], [-10.0, 0.0]]
 #[test]
 fn a_gripper_max_violation_is_verified_in_the_files_units() {
     let dir = scratch("grasp-mm");
-    let path = dir.join("g.toml");
-    std::fs::write(
-        &path,
-        "kind = \"grasp\"\nrestarts = 2\n[[objects]]\npolygon = { rectangle = [10.0, 10.0] }\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n[[objects]]\npolygon = { rectangle = [20.0, 10.0] }\npose = [30.0, 0.0, 0.0]\ncontacts = [ { edge = 1, jaw = 0 }, { edge = 3, jaw = 1 } ]\n",
-    )
-    .unwrap();
+    let path = two_square_gripper(&dir, 10.0);
     let out = dir.join("out");
-    let o = run(effopt()
-        .args(["solve", "--quiet", "--no-figures", "--jobs", "1", "--out"])
-        .arg(&out)
-        .arg(&path));
-    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let solution = out.join("solution.json");
     let written: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&solution).unwrap()).unwrap();
