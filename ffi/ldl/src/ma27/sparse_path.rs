@@ -1,7 +1,7 @@
 //! `ma27bd_`'s sparse path: the analysis kept in `IKEEP`, the multifrontal factorization
 //! ([`crate::sparse`]) and the copy of its factors into the caller's `IW` and `A`.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::slice;
 
 use super::{parameter, to_int, valid_order, with_override, Int, BAD_HANDLE, HEADER, MAGIC_SPARSE};
@@ -18,6 +18,23 @@ thread_local! {
     static MATCHING: Cell<Option<bool>> = const { Cell::new(None) };
     static NEMIN: Cell<Option<usize>> = const { Cell::new(None) };
     static NULL_PIVOT: Cell<Option<f64>> = const { Cell::new(None) };
+    /// The arrays of this thread's sparse factorizations, kept between `ma27bd_` calls
+    /// ([`Scratch`]).
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// What `ma27bd_`'s sparse path keeps between calls on one thread: the matrix sorted into
+/// columns and the factorization's work arrays and factors ([`sparse::Workspace`]). Ipopt
+/// factorizes a matrix of one structure per iteration; kept, these arrays are allocated at
+/// the first factorizations and reused, where allocating and freeing them per call made the
+/// kernel fault their pages in again at every call (docs/benchmarks.md). They are only
+/// scratch: the factors a call makes are copied into the caller's `IW` and `A` before it
+/// returns, so nothing read later lives here, and the space (the largest of the thread's
+/// factorizations so far) is freed when the thread ends.
+#[derive(Default)]
+struct Scratch {
+    cols: sparse::Columns,
+    ws: sparse::Workspace,
 }
 
 /// Runs `f` with `tol` as the null-pivot tolerance of the factorizations this thread makes
@@ -292,7 +309,6 @@ pub(super) unsafe fn factorize_sparse(
         .zip(icn)
         .filter(|(&r, &c)| !ok(r) || !ok(c))
         .count();
-    let cols = sparse::Columns::new(n, entries);
     let mut var_of = vec![0usize; n];
     for (var, &p) in ikeep[..n].iter().enumerate() {
         var_of[p as usize - 1] = var;
@@ -300,15 +316,95 @@ pub(super) unsafe fn factorize_sparse(
     // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`: its default 1e-8, or 1e-4 as effopt
     // sets it), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
-    let Ok((factors, mut inertia)) =
-        sparse::factorize(&cols, an, &var_of, u, cntl[2].max(0.0), 0.0)
-    else {
+    let zero_tol = cntl[2].max(0.0);
+    SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
+        Ok(mut scratch) => {
+            let Scratch { cols, ws } = &mut *scratch;
+            cols.fill(n, entries);
+            let stored = sparse::factorize_in(ws, cols, an, &var_of, u, zero_tol, 0.0);
+            // SAFETY: forwarded from this function's contract (`ws` is not the caller's).
+            unsafe {
+                finish(
+                    n,
+                    nz,
+                    irn,
+                    icn,
+                    values,
+                    a,
+                    la,
+                    iw,
+                    liw,
+                    &scale,
+                    out_of_range,
+                    maxfrt,
+                    info,
+                    delays,
+                    stored.map(|inertia| (ws.factors(), inertia)),
+                )
+            }
+        }
+        // Not reached (nothing here calls back into ma27bd_); a fresh workspace then.
+        Err(_) => {
+            let cols = sparse::Columns::new(n, entries);
+            let stored = sparse::factorize(&cols, an, &var_of, u, zero_tol, 0.0);
+            // SAFETY: forwarded from this function's contract.
+            unsafe {
+                finish(
+                    n,
+                    nz,
+                    irn,
+                    icn,
+                    values,
+                    a,
+                    la,
+                    iw,
+                    liw,
+                    &scale,
+                    out_of_range,
+                    maxfrt,
+                    info,
+                    delays,
+                    stored
+                        .as_ref()
+                        .map(|(f, inertia)| (f, *inertia))
+                        .map_err(|e| *e),
+                )
+            }
+        }
+    })
+}
+
+/// The end of [`factorize_sparse`]: the rank rule, then the factors (of the matrix scaled by
+/// `scale`) copied into `IW` and `A(NZ+1:)` when they fit, else `INFO(1) = -3` / `-4` with the
+/// size needed in `INFO(2)`; `INFO(1) = STOPPED` when the factorization stopped.
+///
+/// # Safety
+/// As `ma27bd_`; `values` is `A(1:NZ)`, read before `A(NZ+1:)` is written.
+#[allow(clippy::too_many_arguments)]
+unsafe fn finish(
+    n: usize,
+    nz: usize,
+    irn: &[Int],
+    icn: &[Int],
+    values: &[f64],
+    a: *mut f64,
+    la: Int,
+    iw: *mut Int,
+    liw: Int,
+    scale: &[f64],
+    out_of_range: usize,
+    maxfrt: *mut Int,
+    info: &mut [Int],
+    delays: &mut (usize, usize),
+    stored: Result<(&sparse::Factors, sparse::Inertia), crate::stop::Stopped>,
+) {
+    let Ok((factors, mut inertia)) = stored else {
         info[0] = crate::stop::STOPPED;
         return;
     };
     let tol = null_pivot();
     if tol > 0.0 {
-        inertia.near_null = near_null_pivots(&factors, &zero_diagonal(n, irn, icn, values), tol);
+        inertia.near_null = near_null_pivots(factors, &zero_diagonal(n, irn, icn, values), tol);
     }
     *delays = (inertia.delayed, inertia.max_front);
     let (need_iw, need_a) = (HEADER + factors.ints.len(), nz + factors.reals.len() + n);
@@ -332,7 +428,7 @@ pub(super) unsafe fn factorize_sparse(
     };
     let (stored, stored_scale) = stored.split_at_mut(factors.reals.len());
     stored.copy_from_slice(&factors.reals);
-    stored_scale.copy_from_slice(&scale);
+    stored_scale.copy_from_slice(scale);
     let rank = n - inertia.zero - inertia.near_null;
     iw[..HEADER].copy_from_slice(&[
         MAGIC_SPARSE,

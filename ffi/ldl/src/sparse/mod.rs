@@ -32,14 +32,15 @@ pub const NONE: usize = usize::MAX;
 use crate::dense::{PIVOT_1X1, PIVOT_2X2_FIRST, PIVOT_2X2_SECOND, PIVOT_ZERO};
 
 mod analysis;
+mod front;
 pub mod ordering;
 pub mod scaling;
 mod solve;
 pub use analysis::{analyse, Analysis, NEMIN};
 pub use solve::{solve, Malformed};
-
-/// `α = (1 + √17) / 8` of Bunch & Kaufman's rule (the roots' fallback).
-const ALPHA: f64 = 0.640_388_203_202_208_4;
+pub use workspace::Workspace;
+mod workspace;
+use front::{bunch_kaufman, try_pivot, Front, Pivot};
 
 /// Each delay of a row divides the threshold of its pivot tests by this ([`row_threshold`]).
 pub const RELAX_PER_DELAY: f64 = 10.0;
@@ -117,173 +118,9 @@ pub struct Factors {
     pub reals: Vec<f64>,
 }
 
-/// A contribution block waiting for its parent: its rows (positions; the first `delayed` are
-/// pivots passed up) and its lower triangle, column-major in a full square.
-struct Contribution {
-    rows: Vec<usize>,
-    delayed: usize,
-    values: Vec<f64>,
-}
-
-/// A dense front of `f` rows, lower triangle of a column-major square.
-struct Front<'a> {
-    f: usize,
-    a: &'a mut [f64],
-}
-
-impl Front<'_> {
-    #[inline]
-    fn get(&self, i: usize, j: usize) -> f64 {
-        if i >= j {
-            self.a[i + j * self.f]
-        } else {
-            self.a[j + i * self.f]
-        }
-    }
-
-    /// Largest modulus in column `k` over the active rows `e..f`, skipping `k` and `skip`.
-    fn col_max(&self, e: usize, k: usize, skip: usize) -> f64 {
-        let mut m: f64 = 0.0;
-        for i in e..self.f {
-            if i != k && i != skip {
-                m = m.max(self.get(i, k).abs());
-            }
-        }
-        m
-    }
-
-    /// Swaps rows and columns `p < q` (the rows of the columns of L already computed too).
-    fn swap(&mut self, p: usize, q: usize) {
-        let f = self.f;
-        for c in 0..p {
-            self.a.swap(p + c * f, q + c * f);
-        }
-        self.a.swap(p + p * f, q + q * f);
-        for i in p + 1..q {
-            self.a.swap(i + p * f, q + i * f);
-        }
-        for i in q + 1..f {
-            self.a.swap(i + p * f, i + q * f);
-        }
-    }
-
-    /// Eliminates the 1 × 1 pivot at `e`.
-    fn eliminate_1x1(&mut self, e: usize) {
-        let f = self.f;
-        let d = self.a[e + e * f];
-        let (head, tail) = self.a.split_at_mut((e + 1) * f);
-        let ce = &mut head[e * f..];
-        for j in e + 1..f {
-            let lj = ce[j] / d;
-            if lj != 0.0 {
-                let cj = &mut tail[(j - e - 1) * f..(j - e) * f];
-                for i in j..f {
-                    cj[i] -= ce[i] * lj;
-                }
-            }
-        }
-        for v in &mut ce[e + 1..f] {
-            *v /= d;
-        }
-    }
-
-    /// Eliminates the 2 × 2 pivot at `e, e + 1`.
-    fn eliminate_2x2(&mut self, e: usize) {
-        let f = self.f;
-        let (d11, d21, d22) = (
-            self.a[e + e * f],
-            self.a[e + 1 + e * f],
-            self.a[e + 1 + (e + 1) * f],
-        );
-        let det = d11 * d22 - d21 * d21;
-        let (head, tail) = self.a.split_at_mut((e + 2) * f);
-        let (c1, c2) = head[e * f..].split_at_mut(f);
-        for j in e + 2..f {
-            let l1 = (c1[j] * d22 - c2[j] * d21) / det;
-            let l2 = (c2[j] * d11 - c1[j] * d21) / det;
-            if l1 != 0.0 || l2 != 0.0 {
-                let cj = &mut tail[(j - e - 2) * f..(j - e - 1) * f];
-                for i in j..f {
-                    cj[i] -= c1[i] * l1 + c2[i] * l2;
-                }
-            }
-        }
-        for i in e + 2..f {
-            let (x1, x2) = (c1[i], c2[i]);
-            c1[i] = (x1 * d22 - x2 * d21) / det;
-            c2[i] = (x2 * d11 - x1 * d21) / det;
-        }
-    }
-}
-
-/// A pivot choice.
-enum Pivot {
-    Zero(usize),
-    One(usize),
-    Two(usize, usize),
-}
-
-/// Tests the fully summed row `e` as the next pivot: `None` when no pivot at `e` passes the
-/// threshold `u` (a 1 × 1 on `e`, or a 2 × 2 with the fully summed row of `e..nfs` largest in
-/// column `e`).
-fn try_pivot(fr: &Front, e: usize, nfs: usize, u: f64, zero_tol: f64) -> Option<Pivot> {
-    let akk = fr.get(e, e).abs();
-    let gk = fr.col_max(e, e, e);
-    if akk.max(gk) <= zero_tol {
-        // The column is null in the front and stays null: no later front holds its row.
-        return Some(Pivot::Zero(e));
-    }
-    if akk >= u * gk {
-        return Some(Pivot::One(e));
-    }
-    let (mut r, mut ark) = (NONE, 0.0_f64);
-    for i in e + 1..nfs {
-        if fr.get(i, e).abs() > ark {
-            ark = fr.get(i, e).abs();
-            r = i;
-        }
-    }
-    if r == NONE {
-        return None;
-    }
-    let (gk2, gr2) = (fr.col_max(e, e, r), fr.col_max(e, r, e));
-    let (a11, a21, a22) = (fr.get(e, e), fr.get(r, e), fr.get(r, r));
-    let det = (a11 * a22 - a21 * a21).abs();
-    let passes = det > 0.0
-        && (a22.abs() * gk2 + a21.abs() * gr2) * u <= det
-        && (a21.abs() * gk2 + a11.abs() * gr2) * u <= det;
-    passes.then_some(Pivot::Two(e, r))
-}
-
-/// Bunch & Kaufman's rule on column `e` of a front whose rows `e..nfs` are all the rows left
-/// (a root): it always gives a pivot.
-fn bunch_kaufman(fr: &Front, e: usize, nfs: usize, zero_tol: f64) -> Pivot {
-    let akk = fr.get(e, e).abs();
-    let (mut r, mut gk) = (e, 0.0_f64);
-    for i in e + 1..nfs {
-        if fr.get(i, e).abs() > gk {
-            gk = fr.get(i, e).abs();
-            r = i;
-        }
-    }
-    if akk.max(gk) <= zero_tol {
-        return Pivot::Zero(e);
-    }
-    if akk >= ALPHA * gk {
-        return Pivot::One(e);
-    }
-    let gr = fr.col_max(e, r, r);
-    if akk * gr >= ALPHA * gk * gk {
-        Pivot::One(e)
-    } else if fr.get(r, r).abs() >= ALPHA * gr {
-        Pivot::One(r)
-    } else {
-        Pivot::Two(e, r)
-    }
-}
-
 /// The lower triangle of `M` in positions: for each column `j`, the entries `(i, v)`, `i >= j`
 /// (duplicates allowed: they are summed).
+#[derive(Debug, Clone, Default)]
 pub struct Columns {
     /// Column starts, `n + 1`.
     pub start: Vec<usize>,
@@ -296,7 +133,17 @@ pub struct Columns {
 impl Columns {
     /// Sorts the entries `(i, j, v)` (positions, either triangle) into columns.
     pub fn new(n: usize, entries: impl Iterator<Item = (usize, usize, f64)> + Clone) -> Self {
-        let mut start = vec![0usize; n + 2];
+        let mut cols = Columns::default();
+        cols.fill(n, entries);
+        cols
+    }
+
+    /// [`Columns::new`] into these arrays, which keep their space (a factorization per
+    /// matrix of one structure then allocates nothing here).
+    pub fn fill(&mut self, n: usize, entries: impl Iterator<Item = (usize, usize, f64)> + Clone) {
+        let Columns { start, row, value } = self;
+        start.clear();
+        start.resize(n + 2, 0);
         for (i, j, _) in entries.clone() {
             start[i.min(j) + 2] += 1;
         }
@@ -304,7 +151,10 @@ impl Columns {
             start[j + 2] += start[j + 1];
         }
         let len = start[n + 1];
-        let (mut row, mut value) = (vec![0usize; len], vec![0.0; len]);
+        row.clear();
+        row.resize(len, 0);
+        value.clear();
+        value.resize(len, 0.0);
         for (i, j, v) in entries {
             let c = i.min(j);
             let at = start[c + 1];
@@ -313,7 +163,6 @@ impl Columns {
             value[at] = v;
         }
         start.truncate(n + 1);
-        Columns { start, row, value }
     }
 }
 
@@ -322,7 +171,7 @@ impl Columns {
 /// pivot tests, `zero_tol` the modulus at or below which a column is taken as null, `null_tol`
 /// the modulus at or below which a pivot that was taken is counted in [`Inertia::near_null`].
 /// [`crate::stop::Stopped`] when the stop hook ([`crate::stop`], polled before each pivot
-/// step) asked to stop.
+/// step) asked to stop. A fresh [`Workspace`] for one factorization; see [`factorize_in`].
 pub fn factorize(
     cols: &Columns,
     an: &Analysis,
@@ -331,9 +180,39 @@ pub fn factorize(
     zero_tol: f64,
     null_tol: f64,
 ) -> Result<(Factors, Inertia), crate::stop::Stopped> {
+    let mut ws = Workspace::new();
+    let inertia = factorize_in(&mut ws, cols, an, var_of, u, zero_tol, null_tol)?;
+    Ok((ws.take_factors(), inertia))
+}
+
+/// [`factorize`] with the work arrays of `ws`, which keeps them (grown, never shrunk) for the
+/// next call and holds the factors ([`Workspace::factors`]): a sequence of factorizations
+/// allocates only while it meets larger fronts or factors than before. Same factors and
+/// inertia, bit for bit, as [`factorize`], whatever `ws` factorized before.
+pub fn factorize_in(
+    ws: &mut Workspace,
+    cols: &Columns,
+    an: &Analysis,
+    var_of: &[usize],
+    u: f64,
+    zero_tol: f64,
+    null_tol: f64,
+) -> Result<Inertia, crate::stop::Stopped> {
     let n = an.parent.len();
-    let mut supernode = vec![0usize; n];
-    let mut first = Vec::new();
+    let Workspace {
+        supernode,
+        first,
+        local,
+        delays,
+        rows,
+        front: buf,
+        kinds,
+        blocks,
+        factors: out,
+    } = ws;
+    supernode.clear();
+    supernode.resize(n, 0);
+    first.clear();
     for (k, sn) in supernode.iter_mut().enumerate() {
         if an.starts[k] {
             first.push(k);
@@ -342,25 +221,30 @@ pub fn factorize(
     }
     let ns = first.len();
     first.push(n);
-    let mut pending: Vec<Vec<Contribution>> = (0..ns).map(|_| Vec::new()).collect();
-    let mut out = Factors {
-        ints: vec![0; HEADER],
-        reals: Vec::with_capacity(an.reals),
-    };
+    blocks.reset(ns);
+    out.ints.clear();
+    out.ints.resize(HEADER, 0);
     out.ints.reserve(an.ints);
+    out.reals.clear();
+    out.reals.reserve(an.reals);
     let mut inertia = Inertia::default();
-    let mut local = vec![NONE; n];
+    // A factorization that stopped may have left rows marked: all are reset.
+    local.clear();
+    local.resize(n, NONE);
     // Times each position was delayed so far (its threshold: `row_threshold`).
-    let mut delays = vec![0u8; n];
-    let mut rows: Vec<usize> = Vec::new();
-    let mut buf: Vec<f64> = Vec::new();
-    let mut kinds: Vec<i32> = Vec::new();
+    delays.clear();
+    delays.resize(n, 0);
     for s in 0..ns {
         let (lo, hi) = (first[s], first[s + 1]);
-        let children = std::mem::take(&mut pending[s]);
+        let children = || {
+            std::iter::successors(Some(blocks.first(s)).filter(|&b| b != NONE), |&b| {
+                Some(blocks.next(b)).filter(|&b| b != NONE)
+            })
+            .map(|b| blocks.get(b))
+        };
         // The front's rows: delayed pivots, own columns (the fully summed), then the rest.
         rows.clear();
-        for c in &children {
+        for c in children() {
             rows.extend_from_slice(&c.rows[..c.delayed]);
         }
         rows.extend(lo..hi);
@@ -375,14 +259,14 @@ pub fn factorize(
                 rows.push(r);
             }
         };
-        for c in &children {
+        for c in children() {
             for &r in &c.rows[c.delayed..] {
-                push(r, &mut rows);
+                push(r, rows);
             }
         }
         for j in lo..hi {
             for &r in &cols.row[cols.start[j]..cols.start[j + 1]] {
-                push(r, &mut rows);
+                push(r, rows);
             }
         }
         let f = rows.len();
@@ -398,21 +282,23 @@ pub fn factorize(
                 buf[a + b * f] += cols.value[at];
             }
         }
-        for c in &children {
+        for c in children() {
             let m = c.rows.len();
+            let mut o = 0;
             for (cj, &rj) in c.rows.iter().enumerate() {
                 let lj = local[rj];
-                for ci in cj..m {
+                for (ci, &v) in (cj..m).zip(&c.values[o..o + m - cj]) {
                     let li = local[c.rows[ci]];
                     let (a, b) = (li.max(lj), li.min(lj));
-                    buf[a + b * f] += c.values[ci + cj * m];
+                    buf[a + b * f] += v;
                 }
+                o += m - cj;
             }
         }
-        drop(children);
+        blocks.free(s);
         // Partial factorization of the fully summed rows.
         let root = an.parent[hi - 1] == NONE;
-        let mut fr = Front { f, a: &mut buf };
+        let mut fr = Front { f, a: buf };
         kinds.clear();
         let mut e = 0;
         // Rows that failed since the last full pass sit at the end of the fully summed block;
@@ -454,7 +340,7 @@ pub fn factorize(
             };
             match p {
                 Pivot::Zero(k) => {
-                    bring(k, e, &mut fr, &mut rows);
+                    bring(k, e, &mut fr, rows);
                     for i in e..f {
                         fr.a[i + e * f] = 0.0;
                     }
@@ -463,7 +349,7 @@ pub fn factorize(
                     e += 1;
                 }
                 Pivot::One(k) => {
-                    bring(k, e, &mut fr, &mut rows);
+                    bring(k, e, &mut fr, rows);
                     if fr.a[e + e * f] < 0.0 {
                         inertia.negative += 1;
                     }
@@ -477,8 +363,8 @@ pub fn factorize(
                 Pivot::Two(k, r) => {
                     // Bring k to e and r to e + 1 (r may sit at e, where k goes).
                     let r = if r == e { k } else { r };
-                    bring(k, e, &mut fr, &mut rows);
-                    bring(r, e + 1, &mut fr, &mut rows);
+                    bring(k, e, &mut fr, rows);
+                    bring(r, e + 1, &mut fr, rows);
                     let (d11, d21, d22) = (
                         fr.a[e + e * f],
                         fr.a[e + 1 + e * f],
@@ -510,34 +396,24 @@ pub fn factorize(
         // The factors of this front.
         out.ints.extend([f as i32, e as i32]);
         out.ints.extend(rows.iter().map(|&r| var_of[r] as i32));
-        out.ints.extend_from_slice(&kinds);
+        out.ints.extend_from_slice(kinds);
         for c in 0..e {
             out.reals.extend_from_slice(&buf[c + c * f..(c + 1) * f]);
         }
-        for &r in &rows {
+        for &r in rows.iter() {
             local[r] = NONE;
         }
         if e < f {
-            let m = f - e;
-            let mut values = vec![0.0; m * m];
-            for j in 0..m {
-                values[j + j * m..(j + 1) * m]
-                    .copy_from_slice(&buf[(e + j) + (e + j) * f..(e + j + 1) * f]);
-            }
             let parent = an.parent[hi - 1];
             // A root cannot delay (its rows are all fully summed and `choose` always picks).
             debug_assert!(parent != NONE);
             if parent != NONE {
-                pending[supernode[parent]].push(Contribution {
-                    rows: rows[e..].to_vec(),
-                    delayed: nfs - e,
-                    values,
-                });
+                blocks.push(supernode[parent], &rows[e..], nfs - e, buf, f, e);
             }
         }
     }
     out.ints[0] = ns as i32;
     out.ints[1] = out.reals.len() as i32;
     out.ints[2] = out.ints.len() as i32;
-    Ok((out, inertia))
+    Ok(inertia)
 }
