@@ -16,8 +16,11 @@
 //!
 //! # Where the factors live
 //! As in MA27, in Ipopt's own arrays: `A(NZ+1 : NZ+n(n+1)/2)` holds the packed factors and `IW`
-//! a header, the pivot order and the pivot kinds. Nothing is allocated across calls, so nothing
-//! leaks when Ipopt frees or grows its arrays, and a new `ma27bd_` call simply overwrites them.
+//! a header, the pivot order and the pivot kinds. Nothing a later call reads is kept across
+//! calls, so nothing leaks when Ipopt frees or grows its arrays, and a new `ma27bd_` call simply
+//! overwrites them. The sparse path keeps only its scratch arrays between calls, per thread
+//! (`sparse_path`'s workspace), so that a factorization per iteration does not allocate them
+//! again.
 //!
 //! # What differs from MA27
 //! - The factorization is one dense front in a fill-reducing order (AMD) whose updates skip zero
