@@ -85,19 +85,15 @@ fn near_null_pivots(factors: &sparse::Factors, zero_diagonal: &[bool], tol: f64)
         let (f, p) = (ints[at] as usize, ints[at + 1] as usize);
         let vars = &ints[at + 2..at + 2 + f];
         let kinds = &ints[at + 2 + f..at + 2 + f + p];
-        // Offsets of the pivot columns in `reals`: column c holds rows c..f.
-        let mut col = Vec::with_capacity(p);
-        let mut o = r;
-        for c in 0..p {
-            col.push(o);
-            o += f - c;
-        }
+        // Offset of pivot column c in `reals`: the columns before it hold rows k..f, k < c.
+        let col = |c: usize| r + c * f - c * c.saturating_sub(1) / 2;
+        let o = col(p);
         let zero = |c: usize| zero_diagonal[vars[c] as usize];
         for c in 0..p {
             match kinds[c] {
-                PIVOT_1X1 if zero(c) && reals[col[c]].abs() <= tol => count += 1,
+                PIVOT_1X1 if zero(c) && reals[col(c)].abs() <= tol => count += 1,
                 PIVOT_2X2_FIRST if c + 1 < p && (zero(c) || zero(c + 1)) => {
-                    let (d11, d21, d22) = (reals[col[c]], reals[col[c] + 1], reals[col[c + 1]]);
+                    let (d11, d21, d22) = (reals[col(c)], reals[col(c) + 1], reals[col(c + 1)]);
                     let det = d11 * d22 - d21 * d21;
                     let half = 0.5 * (d11 + d22);
                     let largest = half.abs() + (half * half - det).max(0.0).sqrt();
