@@ -22,17 +22,20 @@ use rand_chacha::ChaCha8Rng;
 fn random_sparse(n: usize, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     let mut m = vec![vec![0.0; n]; n];
     for i in 0..n {
-        m[i][i] = match rng.random_range(0..3) {
+        let d = match rng.random_range(0..3) {
             0 => 0.0,
             1 => rng.random_range(-1.0..1.0) * 1e-6,
             _ => rng.random_range(-2.0..2.0),
         };
+        let set = |m: &mut Vec<Vec<f64>>, j: usize, v: f64| {
+            m[i][j] = v;
+            m[j][i] = v;
+        };
+        set(&mut m, i, d);
         for _ in 0..3 {
             let j = rng.random_range(0..n);
             if j != i {
-                let v = rng.random_range(-1.0..1.0);
-                m[i][j] = v;
-                m[j][i] = v;
+                set(&mut m, j, rng.random_range(-1.0..1.0));
             }
         }
     }
