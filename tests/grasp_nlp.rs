@@ -1,6 +1,6 @@
 //! The gripper design NLP, Problem (3.4): derivative checks of every constraint and cost (plain
 //! and torque-robust), a small two-object problem that solves, determinism of runs, and shard
-//! selection equal to single selection.
+//! selection equal to single selection, and the cost's object order after a failed QP.
 
 use effopt::geometry::{Polygon, Pose};
 use effopt::grasp::cost::{CompactCost, CostContext, PlacementCost};
@@ -374,5 +374,58 @@ fn keepouts_keep_contacts_out_of_the_other_jaw() {
                 );
             }
         }
+    }
+}
+
+/// A cost evaluation that fails at an object's QP solves that object first next time (no other
+/// object's QP is solved for a trial point that fails again), and the order changes no number.
+#[test]
+fn a_failing_object_is_solved_first_and_the_cost_is_unchanged() {
+    let p = Scale::of(&two_objects(false)).to_internal(&two_objects(false));
+    let x0 = start_of(&p, 0);
+    let settings = GraspSettings::default();
+    let layout = VariableLayout::new(&p);
+    // A point where object 1's grasp QP fails and object 0's does not: object 1 turned.
+    let mut probe = GraspNlp::new(&p, &settings, x0.clone()).unwrap();
+    let mut x_fail = (1..72)
+        .map(|i| {
+            let mut x = x0.clone();
+            x[layout.theta(1)] += f64::from(i) * std::f64::consts::PI / 36.0;
+            x
+        })
+        .find(|x| {
+            let q = probe.object_metrics(x);
+            q[0].is_some() && q[1].is_none()
+        })
+        .expect("some orientation of object 1 makes its QP infeasible");
+    // Object 0 off its start too, so that its QP is solved anew (not its start's solution).
+    x_fail[layout.t(0, 0)] += 2e-3;
+    let q = probe.object_metrics(&x_fail);
+    assert!(q[0].is_some() && q[1].is_none());
+    let mut nlp = GraspNlp::new(&p, &settings, x0.clone()).unwrap();
+    let solves = |nlp: &GraspNlp<'_>| nlp.stats().qp_solves;
+    let before = solves(&nlp);
+    assert!(nlp.objective(&x_fail).is_err());
+    // Object 0 first (its QP solves), then object 1's fails.
+    assert_eq!(solves(&nlp) - before, 2);
+    // Object 0 moved a little, object 1 as before: only object 1's QP is solved (it fails).
+    let mut x_fail2 = x_fail.clone();
+    x_fail2[layout.t(0, 0)] += 1e-3;
+    assert!(probe.object_metrics(&x_fail2)[0].is_some());
+    let before = solves(&nlp);
+    assert!(nlp.objective(&x_fail2).is_err());
+    assert_eq!(solves(&nlp) - before, 1);
+    assert_eq!(nlp.stats().failed_cost_evaluations, 2);
+    // Back at the start, with object 1 now solved first: the same bits as a fresh NLP's.
+    let mut fresh = GraspNlp::new(&p, &settings, x0.clone()).unwrap();
+    let mut x1 = x0.clone();
+    x1[layout.t(0, 1)] += 1e-3;
+    for x in [&x0, &x1] {
+        let (mut g, mut h) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        let (a, b) = (nlp.objective(x).unwrap(), fresh.objective(x).unwrap());
+        assert_eq!(a.to_bits(), b.to_bits());
+        nlp.gradient(x, &mut g).unwrap();
+        fresh.gradient(x, &mut h).unwrap();
+        assert!(g.iter().zip(&h).all(|(u, v)| u.to_bits() == v.to_bits()));
     }
 }

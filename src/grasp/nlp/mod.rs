@@ -29,6 +29,7 @@
 //! Where a grasp QP is infeasible the objective evaluation fails ([`EvalFailure`]), so Ipopt
 //! backtracks (Sec. 3.4); starts must be QP-feasible (see [`crate::grasp::multistart`]).
 
+mod cost_eval;
 pub mod keepout;
 pub mod nonpen;
 pub mod points;
@@ -38,7 +39,7 @@ pub mod swept;
 
 use std::time::Instant;
 
-use crate::grasp::cost::{file_cost_terms, CostContext, PlacementCost};
+use crate::grasp::cost::{file_cost_terms, PlacementCost};
 use crate::grasp::problem::GraspProblem;
 use crate::grasp::qp::{GraspQp, Preload, QpSettings};
 use crate::nlp::stall::BestFeasible;
@@ -84,6 +85,10 @@ pub struct GraspNlp<'p> {
     layout: VariableLayout,
     /// One (Problem (3.1)) or two (Problem (3.5) at `+-` torque) workspaces per object.
     qps: Vec<Vec<GraspQp>>,
+    /// The grasp metric of each workspace at `cost_x` (the terms of Eq. (3.4a)).
+    metrics: Vec<Vec<f64>>,
+    /// The object whose QP failed at the last failed cost evaluation: solved first.
+    first_object: usize,
     terms: Vec<Box<dyn PlacementCost>>,
     start: Vec<f64>,
     fix_gauge: bool,
@@ -222,7 +227,10 @@ impl<'p> GraspNlp<'p> {
         } else {
             1
         };
+        let metrics = qps.iter().map(|q| vec![0.0; q.len()]).collect();
         let mut nlp = Self {
+            metrics,
+            first_object: 0,
             rows_per_contact,
             problem,
             layout,
@@ -279,7 +287,10 @@ impl<'p> GraspNlp<'p> {
 
     /// Time and evaluation counts so far.
     pub fn stats(&self) -> EvalStats {
-        self.stats
+        EvalStats {
+            qp_solves: self.qps.iter().flatten().map(GraspQp::solve_count).sum(),
+            ..self.stats
+        }
     }
 
     /// The grasp metric term of each object at `x` (for torque robustness the sum of both
@@ -337,73 +348,6 @@ impl<'p> GraspNlp<'p> {
     pub fn contact_points(&mut self, x: &[f64]) -> &[ContactPoint] {
         contact_points(self.problem, &self.layout, x, &mut self.points);
         &self.points
-    }
-
-    fn eval_cost(&mut self, x: &[f64]) -> EvalResult<f64> {
-        if self.cost_x.as_slice() == x {
-            return self.cost_value.clone();
-        }
-        self.cost_x.clear();
-        self.cost_x.extend_from_slice(x);
-        // Keyed to `x` before computing: if the computation panics, the cache says so.
-        self.cost_value = Err(EvalFailure::new("the evaluation did not finish"));
-        self.cost_value = self.compute_cost(x);
-        self.cost_value.clone()
-    }
-
-    fn compute_cost(&mut self, x: &[f64]) -> EvalResult<f64> {
-        self.stats.cost_evaluations += 1;
-        self.cost_grad.fill(0.0);
-        let clock = Instant::now();
-        let mut total = 0.0;
-        for k in 0..self.qps.len() {
-            let theta = x[self.layout.theta(k)] - self.problem.objects[k].pose.theta;
-            let nc = self.layout.contacts(k);
-            let t0 = self.layout.t(k, 0);
-            for (w, qp) in self.qps[k].iter_mut().enumerate() {
-                let grad = &mut self.qp_grad[..nc + 1];
-                let t = &x[t0..t0 + nc];
-                let v = match &self.held {
-                    None => qp.metric_and_gradient(theta, t, grad),
-                    Some(held) => qp
-                        .solve_fixed(theta, t, &held[k][w])
-                        .and_then(|s| qp.gradient(grad).map(|()| s.metric)),
-                }
-                .map_err(|e| EvalFailure::new(format!("grasp QP of object {k}: {e}")))?;
-                if v > self.max_metric {
-                    return Err(EvalFailure::new(format!(
-                        "grasp metric of object {k} is {v:e}, above the cap"
-                    )));
-                }
-                total += v;
-                // d/dtheta_E = d/dtheta (theta = theta_E - theta_O), Eq. (3.4a).
-                self.cost_grad[self.layout.theta(k)] += grad[0];
-                for i in 0..nc {
-                    self.cost_grad[t0 + i] += grad[1 + i];
-                }
-            }
-        }
-        self.stats.qp_seconds += clock.elapsed().as_secs_f64();
-        if !self.terms.is_empty() {
-            contact_points(self.problem, &self.layout, x, &mut self.points);
-            let ctx = CostContext {
-                x,
-                layout: &self.layout,
-                points: &self.points,
-                objects: self.problem.objects.len(),
-            };
-            let w = self.problem.cost_weight;
-            let g = &mut self.term_grad;
-            g.fill(0.0);
-            for term in &self.terms {
-                total += w * term.value(&ctx);
-                term.add_gradient(&ctx, g);
-            }
-            for (a, b) in self.cost_grad.iter_mut().zip(g.iter()) {
-                *a += w * b;
-            }
-        }
-        Ok(total)
     }
 
     fn eval_constraints(&mut self, x: &[f64]) -> EvalResult<()> {

@@ -112,8 +112,14 @@ pub struct EvalStats {
     pub qp_seconds: f64,
     /// Seconds in the swept shapes and signed distances.
     pub geometry_seconds: f64,
-    /// Number of cost evaluations (each solves every QP once).
+    /// Number of cost evaluations (each solves every QP once, or stops at the first that
+    /// fails).
     pub cost_evaluations: usize,
+    /// Number of cost evaluations that failed (an infeasible QP or a metric above the cap).
+    pub failed_cost_evaluations: usize,
+    /// Number of grasp QPs solved by the NLP's workspaces (repeated solves at the same
+    /// parameters, served from the workspace's last solution, not counted).
+    pub qp_solves: usize,
     /// Number of constraint evaluations.
     pub constraint_evaluations: usize,
 }

@@ -261,6 +261,8 @@ pub struct GraspQp {
     /// the last QP solve (its multiplier exceeds its slack).
     active: Vec<bool>,
     solution: QpSolution,
+    /// The number of QPs solved by [`GraspQp::solve`] (cache misses).
+    solves: usize,
 }
 
 impl std::fmt::Debug for GraspQp {
@@ -403,7 +405,14 @@ impl GraspQp {
                 characteristic_length: f64::NAN,
                 iterations: 0,
             },
+            solves: 0,
         })
+    }
+
+    /// The number of QPs [`GraspQp::solve`] has solved (a repeated call at the parameters of
+    /// the last successful solve is served from it and not counted).
+    pub fn solve_count(&self) -> usize {
+        self.solves
     }
 
     /// The number of contacts `N`.
@@ -460,6 +469,7 @@ impl GraspQp {
         self.solver
             .update_A(&self.layout.values)
             .map_err(|e| QpError::Setup(e.to_string()))?;
+        self.solves += 1;
         self.solver.solve();
 
         let sol = &self.solver.solution;
