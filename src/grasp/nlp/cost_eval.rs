@@ -1,6 +1,6 @@
 //! The grasp-metric part of the cost of Problem (3.4), Eq. (3.4a): every object's QP
 //! workspaces solved at `x`, the metrics summed and their envelope gradients placed, cached
-//! per `x` ([`GraspNlp::eval_cost`]).
+//! per `x` (`GraspNlp::eval_cost`).
 
 use std::time::Instant;
 
