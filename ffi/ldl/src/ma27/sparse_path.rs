@@ -313,60 +313,35 @@ pub(super) unsafe fn factorize_sparse(
     // sets it), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
     let zero_tol = cntl[2].max(0.0);
+    let run = |scratch: &mut Scratch| {
+        let Scratch { cols, ws } = scratch;
+        cols.fill(n, entries);
+        let stored = sparse::factorize_in(ws, cols, an, &var_of, u, zero_tol, 0.0);
+        // SAFETY: forwarded from this function's contract (`ws` is not the caller's).
+        unsafe {
+            finish(
+                n,
+                nz,
+                irn,
+                icn,
+                values,
+                a,
+                la,
+                iw,
+                liw,
+                &scale,
+                out_of_range,
+                maxfrt,
+                info,
+                delays,
+                stored.map(|inertia| (ws.factors(), inertia)),
+            )
+        }
+    };
     SCRATCH.with(|scratch| match scratch.try_borrow_mut() {
-        Ok(mut scratch) => {
-            let Scratch { cols, ws } = &mut *scratch;
-            cols.fill(n, entries);
-            let stored = sparse::factorize_in(ws, cols, an, &var_of, u, zero_tol, 0.0);
-            // SAFETY: forwarded from this function's contract (`ws` is not the caller's).
-            unsafe {
-                finish(
-                    n,
-                    nz,
-                    irn,
-                    icn,
-                    values,
-                    a,
-                    la,
-                    iw,
-                    liw,
-                    &scale,
-                    out_of_range,
-                    maxfrt,
-                    info,
-                    delays,
-                    stored.map(|inertia| (ws.factors(), inertia)),
-                )
-            }
-        }
+        Ok(mut scratch) => run(&mut scratch),
         // Not reached (nothing here calls back into ma27bd_); a fresh workspace then.
-        Err(_) => {
-            let cols = sparse::Columns::new(n, entries);
-            let stored = sparse::factorize(&cols, an, &var_of, u, zero_tol, 0.0);
-            // SAFETY: forwarded from this function's contract.
-            unsafe {
-                finish(
-                    n,
-                    nz,
-                    irn,
-                    icn,
-                    values,
-                    a,
-                    la,
-                    iw,
-                    liw,
-                    &scale,
-                    out_of_range,
-                    maxfrt,
-                    info,
-                    delays,
-                    stored
-                        .as_ref()
-                        .map(|(f, inertia)| (f, *inertia))
-                        .map_err(|e| *e),
-                )
-            }
-        }
+        Err(_) => run(&mut Scratch::default()),
     })
 }
 
