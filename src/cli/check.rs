@@ -239,9 +239,6 @@ pub fn describe(problem: &Problem) -> String {
     }
 }
 
-/// The hand-placed objects whose contacts' friction cones admit no stable grasp at any
-/// orientation, with why (`effopt::grasp::multistart::cone_obstruction`: from the normals and
-/// the friction alone, no QP): `solve` would end `infeasible` at once.
 /// A contact point that the object's motion puts inside an obstacle.
 struct ObstacleConflict {
     contact: usize,
@@ -256,7 +253,7 @@ struct ObstacleConflict {
 /// effector frame `E[k]` among others, which is the world point `T_O[k] p_i^O` clearing the
 /// obstacle in the world: a property of the file alone, whatever the effector does.
 fn contact_in_obstacle(p: &effopt::ContactProblem) -> Option<ObstacleConflict> {
-    use effopt::geometry::polygon::boundary_distance;
+    use effopt::geometry::polygon::signed_distance;
     let tol = effopt::contact::scale::ContactScale::tolerance(p);
     let bounds: Vec<_> = p.obstacles.iter().map(|o| o.bounds()).collect();
     let mut worst: Option<ObstacleConflict> = None;
@@ -265,10 +262,10 @@ fn contact_in_obstacle(p: &effopt::ContactProblem) -> Option<ObstacleConflict> {
             let w = step.pose.transform_point(&c.point_o);
             for (o, obstacle) in p.obstacles.iter().enumerate() {
                 let (lo, hi) = bounds[o];
-                if w.x < lo.x || w.y < lo.y || w.x > hi.x || w.y > hi.y || !obstacle.contains(&w) {
+                if w.x < lo.x || w.y < lo.y || w.x > hi.x || w.y > hi.y {
                     continue;
                 }
-                let depth = boundary_distance(obstacle.vertices(), &w);
+                let depth = -signed_distance(obstacle.vertices(), &w);
                 if depth > tol && worst.as_ref().is_none_or(|b| depth > b.depth) {
                     worst = Some(ObstacleConflict {
                         contact: i,
@@ -283,6 +280,9 @@ fn contact_in_obstacle(p: &effopt::ContactProblem) -> Option<ObstacleConflict> {
     worst
 }
 
+/// The hand-placed objects whose contacts' friction cones admit no stable grasp at any
+/// orientation, with why (`effopt::grasp::multistart::cone_obstruction`: from the normals and
+/// the friction alone, no QP): `solve` would end `infeasible` at once.
 fn cone_obstructions(p: &effopt::grasp::GraspProblem) -> Vec<(usize, String)> {
     (0..p.objects.len())
         .filter(|&k| p.objects[k].auto.is_none())

@@ -296,6 +296,16 @@ pub fn boundary_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The signed distance from `p` to the simple loop `l`: negative inside, positive outside.
+pub fn signed_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {
+    let d = boundary_distance(l, p);
+    if winds_around(l, p) {
+        -d
+    } else {
+        d
+    }
+}
+
 /// Whether the closed loop `l` (either orientation, its last vertex joined to its first) winds
 /// around `p` an odd number of times: the crossing-number test, the one point-in-polygon test
 /// of the crate. Points exactly on the boundary may land on either side (a measure-zero set).

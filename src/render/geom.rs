@@ -31,17 +31,9 @@ pub fn bounds_of<'a>(
     }))
 }
 
-pub use crate::geometry::polygon::{boundary_distance, segment_distance, winds_around};
-
-/// The signed distance from `p` to the simple loop `l`: negative inside, positive outside.
-pub fn signed_distance(l: &[Point2<f64>], p: &Point2<f64>) -> f64 {
-    let d = boundary_distance(l, p);
-    if winds_around(l, p) {
-        -d
-    } else {
-        d
-    }
-}
+pub use crate::geometry::polygon::{
+    boundary_distance, segment_distance, signed_distance, winds_around,
+};
 
 /// The convex hull of `points`, counter-clockwise, collinear points dropped (Andrew's monotone
 /// chain). Fewer than three distinct non-collinear points give a degenerate (short) list.
