@@ -6,8 +6,8 @@
 use std::path::PathBuf;
 
 use effopt::grasp::problem::GraspQualityProblem;
-use effopt::grasp::qp::{GraspQp, Preload, QpError, QpSettings};
-use effopt::grasp::quality::evaluate;
+use effopt::grasp::qp::{QpError, QpSettings};
+use effopt::grasp::quality::{evaluate, nearest_feasible_theta};
 use effopt::io::{load_problem, Problem};
 
 use super::Outcome;
@@ -78,46 +78,22 @@ pub fn run(args: &Args) -> Outcome {
 const SWEEP: usize = 720;
 
 /// Where object `k`'s grasp QP has a solution with the same contacts (`t`), preload and
-/// wrench: the sampled orientation nearest its `theta`, or that none of [`SWEEP`] has, in words.
+/// wrench: the sampled orientation nearest its `theta`
+/// ([`effopt::grasp::quality::nearest_feasible_theta`]), or that none of [`SWEEP`] has, in words.
 fn nearest_feasible(problem: &GraspQualityProblem, k: usize) -> Result<String, QpError> {
-    let entry = &problem.objects[k];
-    let preload = if problem.free_preload {
-        Preload::Free
-    } else {
-        Preload::Fixed(problem.preload)
-    };
-    let mut qp = GraspQp::new(
-        &entry.object,
-        problem.friction,
-        preload,
-        problem.wrench,
-        &QpSettings::default(),
-    )?;
-    let t: Vec<f64> = entry.object.contacts.iter().map(|c| c.t).collect();
-    let tau = std::f64::consts::TAU;
-    // Orientations at increasing angular distance from `theta`, both ways.
-    let mut nearest = None;
-    for i in 0..=SWEEP / 2 {
-        let step = tau * i as f64 / SWEEP as f64;
-        for theta in [entry.theta + step, entry.theta - step] {
-            if nearest.is_none() && qp.solve(theta, &t).is_ok() {
-                nearest = Some(theta);
-            }
-        }
-        if nearest.is_some() {
-            break;
-        }
-    }
-    Ok(match nearest {
-        Some(theta) => format!(
-            "with these contacts the QP has a solution at theta = {theta:.4} rad, the nearest of \
-             {SWEEP} sampled orientations ({:.4} rad away)",
-            (theta - entry.theta).abs()
-        ),
-        None => format!(
-            "with these contacts (friction {}) none of {SWEEP} sampled orientations has one: \
-             move the contacts (edges facing each other) or raise the friction",
-            problem.friction
-        ),
-    })
+    let theta_k = problem.objects[k].theta;
+    Ok(
+        match nearest_feasible_theta(problem, k, SWEEP, &QpSettings::default())? {
+            Some(theta) => format!(
+                "with these contacts the QP has a solution at theta = {theta:.4} rad, the nearest \
+                 of {SWEEP} sampled orientations ({:.4} rad away)",
+                (theta - theta_k).abs()
+            ),
+            None => format!(
+                "with these contacts (friction {}) none of {SWEEP} sampled orientations has one: \
+                 move the contacts (edges facing each other) or raise the friction",
+                problem.friction
+            ),
+        },
+    )
 }

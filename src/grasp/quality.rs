@@ -45,22 +45,10 @@ pub fn evaluate(
     problem: &GraspQualityProblem,
     settings: &QpSettings,
 ) -> Result<GraspQualityReport, QpError> {
-    let preload = if problem.free_preload {
-        Preload::Free
-    } else {
-        Preload::Fixed(problem.preload)
-    };
     let mut objects = Vec::with_capacity(problem.objects.len());
-    for entry in &problem.objects {
-        let mut qp = GraspQp::new(
-            &entry.object,
-            problem.friction,
-            preload,
-            problem.wrench,
-            settings,
-        )?;
-        let t: Vec<f64> = entry.object.contacts.iter().map(|c| c.t).collect();
-        objects.push(match qp.solve(entry.theta, &t) {
+    for k in 0..problem.objects.len() {
+        let (mut qp, t) = object_qp(problem, k, settings)?;
+        objects.push(match qp.solve(problem.objects[k].theta, &t) {
             Ok(s) => ObjectQuality {
                 quality: Some(s.grasp_metric),
                 normal_forces: s.normal_forces.clone(),
@@ -77,4 +65,48 @@ pub fn evaluate(
         });
     }
     Ok(GraspQualityReport { objects })
+}
+
+/// Of `samples` orientations over a full turn, taken at increasing angular distance from
+/// object `k`'s `theta` (both ways), the first at which its grasp QP has a solution with the
+/// same contacts (`t`), preload and wrench; `None` when none has.
+///
+/// # Errors
+/// As [`evaluate`], for input the QP cannot be built from.
+pub fn nearest_feasible_theta(
+    problem: &GraspQualityProblem,
+    k: usize,
+    samples: usize,
+    settings: &QpSettings,
+) -> Result<Option<f64>, QpError> {
+    let (mut qp, t) = object_qp(problem, k, settings)?;
+    let theta = problem.objects[k].theta;
+    let step = std::f64::consts::TAU / samples as f64;
+    Ok((0..=samples / 2)
+        .flat_map(|i| [theta + step * i as f64, theta - step * i as f64])
+        .find(|&at| qp.solve(at, &t).is_ok()))
+}
+
+/// The grasp QP of object `k` (Problem (3.1), or (3.5) when the preload is free) and its
+/// contacts' `t`.
+fn object_qp(
+    problem: &GraspQualityProblem,
+    k: usize,
+    settings: &QpSettings,
+) -> Result<(GraspQp, Vec<f64>), QpError> {
+    let preload = if problem.free_preload {
+        Preload::Free
+    } else {
+        Preload::Fixed(problem.preload)
+    };
+    let entry = &problem.objects[k];
+    let qp = GraspQp::new(
+        &entry.object,
+        problem.friction,
+        preload,
+        problem.wrench,
+        settings,
+    )?;
+    let t = entry.object.contacts.iter().map(|c| c.t).collect();
+    Ok((qp, t))
 }
