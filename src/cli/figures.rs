@@ -50,13 +50,14 @@ fn profile_error(e: RenderError) -> String {
     }
 }
 
-/// The motion of a contact solution, validated against `problem`, and its effector profile
-/// (or the renderer's reason why not), stopping as `stop` says.
+/// A contact solution's motion and its effector profile, or the renderer's reason why not.
 type MotionProfile = (
     ContactMotion,
     Result<(Profile, effopt::render::ProfileReport), RenderError>,
 );
 
+/// The motion of a contact solution, validated against `problem`, and its effector profile
+/// (or the renderer's reason why not), stopping as `stop` says.
 fn motion_and_profile(
     problem: &ContactProblem,
     solution: &ContactSolution,
