@@ -507,3 +507,95 @@ fn check_warns_of_contacts_whose_friction_cones_cannot_balance() {
     let o = run(effopt().arg("check").arg(&opposite));
     assert!(!(text(&o.stdout) + &text(&o.stderr)).contains("warning"));
 }
+
+/// A four-point star held against gravity by two inner edges per jaw, and a square: the one
+/// run's design (`solved`) has jaws that pass through each other while closing on the star.
+const STAR_GRIPPER: &str = r#"kind = "grasp"
+friction = 0.5
+preload = 2.0
+wrench = [0.0, -0.5, 0.0]
+cost = "none"
+restarts = 1
+keep = 1
+seed = 5
+[[objects]]
+polygon = [[1.0, 0.0], [0.3, 0.3], [0.0, 1.0], [-0.3, 0.3], [-1.0, 0.0], [-0.3, -0.3], [0.0, -1.0], [0.3, -0.3]]
+contacts = [ { edge = 0, jaw = 1 }, { edge = 7, jaw = 1 }, { edge = 3, jaw = 0 }, { edge = 4, jaw = 0 } ]
+[[objects]]
+polygon = { rectangle = [1.2, 1.2] }
+pose = [4.0, 0.0, 0.0]
+contacts = [ { edge = 1, jaw = 1 }, { edge = 3, jaw = 0 } ]
+"#;
+
+/// A usable design whose jaws interpenetrate (`effopt verify`'s family, reported but not
+/// counted in the status) is named in the solve summary, on stderr and in `--json`'s `notes`,
+/// with the overlap verify finds, in the file's length unit; a design without it has no such
+/// note.
+#[test]
+fn a_usable_design_with_interpenetrating_jaws_is_named_in_the_summary() {
+    let dir = std::env::temp_dir().join(format!("effopt-trial-inter-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("star.toml");
+    std::fs::write(&path, STAR_GRIPPER).unwrap();
+    let out = dir.join("out");
+    let o = run(effopt()
+        .args(["solve", "--jobs", "1", "--no-figures", "--out"])
+        .arg(&out)
+        .arg(&path));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let v = run(effopt()
+        .args(["verify", "--json"])
+        .arg(&path)
+        .arg(out.join("solution.json")));
+    let v: serde_json::Value = serde_json::from_slice(&v.stdout).unwrap();
+    let design = &v["designs"][0];
+    let family = &design["families"]["jaw interpenetration"];
+    assert_eq!(family["passed"], false, "{v}");
+    assert_eq!(family["counted"], false, "{v}");
+    assert_eq!(design["passed"], true, "{v}");
+    let overlap = family["violation"].as_f64().unwrap() * design["length_unit"].as_f64().unwrap();
+    let line = err
+        .lines()
+        .find(|l| l.contains("jaws interpenetrate"))
+        .unwrap_or_else(|| panic!("no interpenetration note: {err}"));
+    let status = design["status"].as_str().unwrap();
+    assert!(
+        line.contains(&format!("design 1 (run 0, {status})")),
+        "{line}"
+    );
+    assert!(
+        line.contains(&format!("by {overlap:.3e} closing on object 0")),
+        "{line}"
+    );
+    assert!(line.contains("--jaw-keepout"), "{line}");
+
+    let o = run(effopt()
+        .args(["solve", "--jobs", "1", "--no-figures", "--json", "--out"])
+        .arg(dir.join("json"))
+        .arg(&path));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let notes = s["problems"][0]["notes"].as_array().unwrap();
+    assert_eq!(notes.len(), 1, "{s}");
+    assert!(line.ends_with(notes[0].as_str().unwrap()), "{line} / {s}");
+
+    // The square alone: its jaws stay apart, no note.
+    let square = dir.join("square.toml");
+    let body = "kind = \"grasp\"\nrestarts = 1\n[[objects]]\npolygon = { rectangle = [1.2, 1.2] }\ncontacts = [ { edge = 1, jaw = 1 }, { edge = 3, jaw = 0 } ]\n";
+    std::fs::write(&square, body).unwrap();
+    let o = run(effopt()
+        .args(["solve", "--jobs", "1", "--no-figures", "--json", "--out"])
+        .arg(dir.join("square"))
+        .arg(&square));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        s["problems"][0]["status"]
+            .as_str()
+            .map(|w| w == "solved" || w == "feasible"),
+        Some(true),
+        "{s}"
+    );
+    assert_eq!(s["problems"][0]["notes"], serde_json::json!([]), "{s}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -25,6 +25,7 @@ use effopt::grasp::design::{
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
 use effopt::grasp::nlp::keepout::KeepoutSettings;
 use effopt::grasp::problem::GraspProblem;
+use effopt::grasp::recheck::recheck_design;
 use effopt::grasp::solution::GraspSolution;
 use effopt::io::{load_problem, write_json_atomic, Problem};
 use effopt::nlp::Status;
@@ -206,7 +207,7 @@ pub(super) fn run_guarded(
 }
 
 /// The notes of the kept designs that are not complete (their jaws could not be built).
-fn incomplete_notes(solution: &GraspSolution) -> Vec<String> {
+pub(super) fn incomplete_notes(solution: &GraspSolution) -> Vec<String> {
     solution
         .solutions
         .iter()
@@ -215,6 +216,45 @@ fn incomplete_notes(solution: &GraspSolution) -> Vec<String> {
         .map(|(i, s)| {
             let why = s.reason.as_deref().unwrap_or("no jaw polygons");
             format!("design {} (run {}) is incomplete: {why}", i + 1, s.run)
+        })
+        .collect()
+}
+
+/// The notes of the kept designs whose jaws interpenetrate while closing (thesis Sec. 3.5.3):
+/// `effopt verify`'s family "jaw interpenetration", which is reported but not counted in a
+/// design's status, so a `solved` or `feasible` design may have it. The overlap is written in
+/// the file's length unit (the overlap area over the largest object's diagonal).
+pub(super) fn interpenetration_notes(
+    problem: &GraspProblem,
+    solution: &GraspSolution,
+    jaw_keepout: bool,
+) -> Vec<String> {
+    let nlp = settings(jaw_keepout).nlp;
+    solution
+        .solutions
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.jaws.is_some())
+        .filter_map(|(i, s)| {
+            let check = recheck_design(problem, s, &nlp).ok()?;
+            let family = check.verification.jaw_interpenetration?;
+            (!family.passed).then(|| {
+                format!(
+                    "design {} (run {}, {}): its jaws interpenetrate by {:.3e}{} (the overlap \
+                     area over the largest object's diagonal, in the file's length unit); \
+                     `effopt verify` reports this but does not count it in the status{}",
+                    i + 1,
+                    s.run,
+                    s.status,
+                    family.violation * check.length,
+                    family.at.map(|at| format!(" {at}")).unwrap_or_default(),
+                    if jaw_keepout {
+                        ""
+                    } else {
+                        "; `--jaw-keepout` keeps the jaws apart (Sec. 3.5.3)"
+                    }
+                )
+            })
         })
         .collect()
 }
@@ -375,7 +415,10 @@ pub fn solve(
         for f in &written {
             eprintln!("  wrote {}", f.display());
         }
-        for n in notes {
+        for n in notes
+            .into_iter()
+            .chain(interpenetration_notes(problem, &solution, jaw_keepout))
+        {
             eprintln!("  note: {n}");
         }
         if let Some(why) = &solution.infeasible {
@@ -516,7 +559,10 @@ pub fn merge(args: &MergeArgs) -> Outcome {
             solution.runs,
             path.display()
         );
-        for n in notes {
+        for n in notes
+            .into_iter()
+            .chain(interpenetration_notes(&problem, &solution, false))
+        {
             eprintln!("  note: {n}");
         }
     }

@@ -176,8 +176,10 @@ fn contact_summary(
     })
 }
 
-/// The JSON summary of one grasp solve, from the solution file it wrote (when it did).
-fn grasp_summary(job: &Job) -> Value {
+/// The JSON summary of one grasp solve, from the solution file it wrote (when it did). With
+/// `notes` (the problem and `--jaw-keepout`, for `--json`) it carries the stderr summary's
+/// notes: incomplete designs and jaws that interpenetrate.
+fn grasp_summary(job: &Job, notes: Option<(&effopt::grasp::problem::GraspProblem, bool)>) -> Value {
     let path = job.out.join("solution.json");
     let solution: Option<effopt::grasp::solution::GraspSolution> =
         super::figures::read_json(&path).ok();
@@ -202,6 +204,15 @@ fn grasp_summary(job: &Job) -> Value {
         // With --json the reasons are not printed on stderr: the file's own words.
         if let Some(why) = &s.infeasible {
             v["reason"] = json!(why);
+        }
+        if let Some((problem, jaw_keepout)) = notes {
+            let mut all = super::grasp::incomplete_notes(&s);
+            all.extend(super::grasp::interpenetration_notes(
+                problem,
+                &s,
+                jaw_keepout,
+            ));
+            v["notes"] = json!(all);
         }
         v["solution"] = json!(path.display().to_string());
     } else {
@@ -332,7 +343,10 @@ pub fn run(args: &Args) -> Outcome {
                     // The workers and the shard's fingerprint read the copy: the problem
                     // file itself is read once (it may be a FIFO).
                     let result = super::grasp::solve(&copy, &job.path, p, &job.out, &options);
-                    summaries.push(grasp_summary(job));
+                    summaries.push(grasp_summary(
+                        job,
+                        args.json.then_some((p, args.jaw_keepout)),
+                    ));
                     result
                 }
                 Err(e) => {
