@@ -599,3 +599,52 @@ fn a_usable_design_with_interpenetrating_jaws_is_named_in_the_summary() {
     assert_eq!(s["problems"][0]["notes"], serde_json::json!([]), "{s}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A number written as text (`angle = "0.5"`) or as a truth value is asked for as a number,
+/// with an example, not with Rust's type name `f64`; in a list the entries are.
+#[test]
+fn a_quoted_number_is_asked_for_as_a_number_not_as_f64() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(triangle(dir.path(), "tri", 1.5)).unwrap();
+    let cases = [
+        (
+            "bad.toml",
+            good.replacen("angle = 1.0", "angle = \"1.0\"", 1),
+            "motion.rotate.angle: angle must be a number, not string \"1.0\"",
+            "e.g. `angle = 0.5`",
+        ),
+        (
+            "list.toml",
+            good.replacen("max_speed = 0.2", "max_speed = true", 1),
+            "effector.max_speed: max_speed must be a number, not boolean `true`",
+            "a number (no quotes)",
+        ),
+        (
+            "pivot.toml",
+            good.replacen("pivot = [1.0, 0.5]", "pivot = [1.0, \"0.5\"]", 1),
+            "each entry of pivot must be a number",
+            "a list of numbers",
+        ),
+    ];
+    for (name, body, problem, expected) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, body).unwrap();
+        let o = run(effopt().arg("check").arg(&path));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(problem), "{err}");
+        assert!(err.contains(expected), "{err}");
+        assert!(!err.contains("f64"), "{err}");
+    }
+    let json = dir.path().join("q.json");
+    std::fs::write(
+        &json,
+        r#"{"kind": "grasp-quality", "friction": "0.3", "objects": []}"#,
+    )
+    .unwrap();
+    let o = run(effopt().arg("check").arg(&json));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("friction must be a number"), "{err}");
+    assert!(err.contains("e.g. `\"friction\": 0.5`"), "{err}");
+}

@@ -271,7 +271,7 @@ fn empty_objects() {
 #[test]
 fn wrong_type() {
     let text = edit(CONTACT_TOML, "h = 0.5", "h = \"half\"");
-    bad_toml(&text, "steps[1].h", Some("\"half\""), "invalid type");
+    bad_toml(&text, "steps[1].h", Some("\"half\""), "h must be a number");
 }
 
 #[test]

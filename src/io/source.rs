@@ -224,6 +224,25 @@ impl<'a> Source<'a> {
                 format!("{whose}{name} must be a whole number, not {got}"),
                 format!("{what}, e.g. {example}"),
             )
+        } else if let Some((p, _)) = message
+            .split_once(", expected ")
+            .filter(|(_, x)| matches!(*x, "f64" | "f32"))
+        {
+            // A number given as text (`angle = "0.5"`) or as a truth value: say so in words.
+            let name = last_key(&path);
+            let got = p.strip_prefix("invalid type: ").unwrap_or(p);
+            let (whose, what, value) = match path.0.last() {
+                Some(Segment::Index(_)) => ("each entry of ", "a list of numbers", "[0.5, 1]"),
+                _ => ("", "a number (no quotes)", "0.5"),
+            };
+            let example = match self.format {
+                Format::Toml => format!("`{name} = {value}`"),
+                Format::Json => format!("`\"{name}\": {value}`"),
+            };
+            (
+                format!("{whose}{name} must be a number, not {got}"),
+                format!("{what}, e.g. {example}"),
+            )
         } else if let Some((p, x)) = message
             .split_once(", expected ")
             .filter(|(_, x)| matches!(*x, "a sequence" | "a boolean"))

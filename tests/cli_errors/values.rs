@@ -141,7 +141,7 @@ fn number_of_wrong_type() {
         &text,
         "steps[1].h",
         "h = |\"one\"",
-        "invalid type",
+        "h must be a number, not string",
     );
 }
 
