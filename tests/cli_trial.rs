@@ -648,3 +648,44 @@ fn a_quoted_number_is_asked_for_as_a_number_not_as_f64() {
     assert!(err.contains("friction must be a number"), "{err}");
     assert!(err.contains("e.g. `\"friction\": 0.5`"), "{err}");
 }
+
+/// `--linear-solver ldl` where the LDLᵀ library cannot be loaded (a binary copied elsewhere;
+/// here `EFFOPT_LIBHSL` names a missing file) solves with MUMPS, says so on stderr without
+/// `--verbose`, with where the library is looked for, and writes `mumps`; `--json` keeps
+/// stderr free of it.
+#[test]
+fn an_ldl_request_that_falls_back_to_mumps_is_said_without_verbose() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = triangle(dir.path(), "tri", 1.5);
+    let missing = dir.path().join("nowhere").join("libhsl.so");
+    let solve = |out: &str, json: bool| {
+        let mut cmd = effopt();
+        cmd.env("EFFOPT_LIBHSL", &missing)
+            .args(["solve", "--linear-solver", "ldl", "--no-figures", "--out"])
+            .arg(dir.path().join(out))
+            .arg(&problem);
+        if json {
+            cmd.arg("--json");
+        }
+        run(&mut cmd)
+    };
+    let o = solve("text", false);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("could not be loaded"), "{err}");
+    assert!(err.contains("using MUMPS"), "{err}");
+    assert!(err.contains("EFFOPT_LIBHSL"), "{err}");
+    assert!(err.contains("(mumps)"), "{err}");
+    let written: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("text").join("solution.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(written["linear_solver"], "mumps");
+    let o = solve("json", true);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        !text(&o.stderr).contains("could not be loaded"),
+        "{}",
+        text(&o.stderr)
+    );
+}

@@ -144,14 +144,19 @@ pub fn write_stdout(args: std::fmt::Arguments<'_>) {
 /// The variable through which `effopt solve --linear-solver` reaches its worker processes.
 const LINEAR_SOLVER_VAR: &str = "EFFOPT_LINEAR_SOLVER";
 
-/// Makes `choice` the process's linear solver and hands it to worker processes; with
-/// `verbose`, says once when the LDLᵀ library cannot be loaded and MUMPS is used instead.
-fn use_linear_solver(choice: effopt::nlp::linear_solver::Choice, verbose: bool) {
+/// Makes `choice` the process's linear solver and hands it to worker processes; with `tell`,
+/// says once when the LDLᵀ library cannot be loaded and MUMPS is used instead, and where the
+/// library is looked for.
+fn use_linear_solver(choice: effopt::nlp::linear_solver::Choice, tell: bool) {
     effopt::nlp::linear_solver::set_default(choice);
     std::env::set_var(LINEAR_SOLVER_VAR, choice.name());
-    if verbose {
+    if tell {
         if let Some(note) = effopt::nlp::linear_solver::fallback_note(choice) {
-            eprintln!("note: {note}");
+            eprintln!(
+                "note: {note} (it is looked for as deps/libhsl.so or libhsl.so beside the \
+                 executable or its folder, or where EFFOPT_LIBHSL names it; cargo builds it \
+                 as target/release/deps/libhsl.so)"
+            );
         }
     }
 }

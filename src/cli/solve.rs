@@ -235,7 +235,13 @@ pub fn run(args: &Args) -> Outcome {
         eprintln!("error: {e}");
         return Outcome::InvalidInput;
     }
-    super::use_linear_solver(args.linear_solver, args.verbose);
+    // An explicit `--linear-solver ldl` that cannot be honoured is said even without
+    // `--verbose` (not under `--quiet` or `--json`, whose stderr keeps errors only).
+    let asked_ldl = args.linear_solver == effopt::nlp::linear_solver::Choice::Ldl;
+    super::use_linear_solver(
+        args.linear_solver,
+        args.verbose || (asked_ldl && !args.quiet && !args.json),
+    );
     if args.verbose {
         // Ipopt's banner and iteration table, which the library keeps off stdout.
         effopt::nlp::set_log_sink(Some(std::sync::Arc::new(|line: &str| eprintln!("{line}"))));
