@@ -689,3 +689,57 @@ fn an_ldl_request_that_falls_back_to_mumps_is_said_without_verbose() {
         text(&o.stderr)
     );
 }
+
+/// `robustness` says what it measured: the noise and the tolerances used, a flag's value or
+/// the default for the problem's kind (a robust gripper held its object in 16 % of samples,
+/// and nothing said at which noise).
+#[test]
+fn robustness_names_the_perturbations_it_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let contact = triangle(dir.path(), "tri", 1.5);
+    let out = dir.path().join("c");
+    assert_eq!(solve_quiet(&contact, &out, &[]).status.code(), Some(0));
+    let o = run(effopt()
+        .arg("robustness")
+        .arg(&contact)
+        .arg(out.join("solution.json"))
+        .args([
+            "--samples",
+            "20",
+            "--shape",
+            "0.003",
+            "--gap",
+            "0.004",
+            "--out",
+        ])
+        .arg(dir.path().join("cr")));
+    let said = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{said}{}", text(&o.stderr));
+    assert!(said.contains("every step in contact"), "{said}");
+    assert!(
+        said.contains("shape 0.003, position 0.002, rotation 0.002"),
+        "{said}"
+    );
+    assert!(said.contains("within a gap of 0.004"), "{said}");
+
+    let grasp = auto_square(dir.path(), 1);
+    let out = dir.path().join("g");
+    assert_eq!(
+        solve_quiet(&grasp, &out, &["--jobs", "1"]).status.code(),
+        Some(0)
+    );
+    let o = run(effopt()
+        .arg("robustness")
+        .arg(&grasp)
+        .arg(out.join("solution.json"))
+        .args(["--samples", "20", "--rotation", "0.02", "--out"])
+        .arg(dir.path().join("gr")));
+    let said = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{said}{}", text(&o.stderr));
+    assert!(said.contains("all objects: success"), "{said}");
+    assert!(
+        said.contains("shape 0.01, position 0.01, rotation 0.02"),
+        "{said}"
+    );
+    assert!(said.contains("gap 0.005"), "{said}");
+}

@@ -214,6 +214,23 @@ pub fn run(args: &Args) -> Outcome {
         report.samples,
         if report.stopped { " (stopped)" } else { "" }
     );
+    // What was measured: the noise and tolerances used, each flag's value or its default
+    // (a design's own `[robustness] shape` is not a default here).
+    let (p, tol) = (settings.perturbation, settings.tolerances);
+    outln!(
+        "  perturbed by (fractions of the object's size, angles in rad): shape {}, position {}, \
+         rotation {}, opening {}, jaw shape {}; counted as held within: gap {}, slide {}, \
+         normal {}, clearance {}",
+        p.shape,
+        p.position,
+        p.rotation,
+        p.opening,
+        p.jaw_shape,
+        tol.gap,
+        tol.slide,
+        tol.normal,
+        tol.clearance
+    );
     Outcome::Success
 }
 
@@ -313,6 +330,14 @@ fn contact(args: &Args, problem: &effopt::contact::problem::ContactProblem) -> O
         a.wilson95[1],
         report.samples,
         if report.stopped { " (stopped)" } else { "" }
+    );
+    outln!(
+        "  perturbed by (fractions of the object's size, angles in rad): shape {}, position {}, \
+         rotation {}; counted in contact within a gap of {}",
+        p.shape,
+        p.position,
+        p.rotation,
+        p.tolerance
     );
     Outcome::Success
 }
