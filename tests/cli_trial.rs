@@ -743,3 +743,32 @@ fn robustness_names_the_perturbations_it_used() {
     );
     assert!(said.contains("gap 0.005"), "{said}");
 }
+
+/// An unknown DOF is matched against the DOFs not listed yet: `["x", "z"]` suggests `y`, not
+/// the `x` already there; `["thet"]` still suggests `theta`.
+#[test]
+fn an_unknown_dof_suggests_one_not_listed_yet() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(triangle(dir.path(), "tri", 1.5)).unwrap();
+    for (dofs, guess) in [
+        (r#"["x", "z"]"#, "(did you mean `y`?)"),
+        (r#"["x", "y", "thet"]"#, "(did you mean `theta`?)"),
+    ] {
+        let path = dir.path().join("dof.toml");
+        std::fs::write(
+            &path,
+            good.replacen(
+                r#"dofs = ["x", "y", "theta"]"#,
+                &format!("dofs = {dofs}"),
+                1,
+            ),
+        )
+        .unwrap();
+        let o = run(effopt().arg("check").arg(&path));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("unknown DOF"), "{err}");
+        assert!(err.contains("expected one of `x`, `y`, `theta`"), "{err}");
+        assert!(err.contains(guess), "{err}");
+    }
+}

@@ -11,7 +11,7 @@ use crate::contact::{
     ContactProblem, CostKind, CostTerm, DofSet, EffectorSpec, Parameterization, SolverSpec, Step,
 };
 use crate::geometry::{Polygon, Pose};
-use crate::io::error::{one_of, FieldPath, Issue};
+use crate::io::error::{closest, one_of, FieldPath, Issue};
 use crate::io::raw::{RawContactFile, RawCost, RawEffector, RawPolygon, RawSolver, RawStep};
 use crate::io::shorthand::{steps_of, Layout};
 
@@ -100,11 +100,21 @@ fn effector(raw: &RawEffector, path: &FieldPath, _ctx: &Ctx<'_>) -> Result<Effec
             "y" => &mut dofs.y,
             "theta" => &mut dofs.theta,
             other => {
+                // The guess is among the DOFs not listed yet (`["x", "z"]` means `y`).
+                let unused: Vec<&str> = DOFS
+                    .into_iter()
+                    .filter(|k| !raw.dofs.iter().any(|d| d == k))
+                    .collect();
+                let list = "one of `x`, `y`, `theta`";
+                let expected = match closest(other, &unused) {
+                    Some(k) => format!("{list} (did you mean `{k}`?)"),
+                    None => list.to_owned(),
+                };
                 return Err(Issue::new(
                     &dpath.index(i),
                     format!("unknown DOF `{other}`"),
-                    one_of(other, &DOFS),
-                ))
+                    expected,
+                ));
             }
         };
         if *slot {
