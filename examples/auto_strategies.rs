@@ -8,13 +8,14 @@
 //! strategies `best`, `sample`, `ranked`, `rounds` (the outer loop of
 //! [`effopt::grasp::auto::rounds`], elite of 3) and examples `compact`, `torque`, `nonconvex`
 //! (all when none is named); `members` solves with `GraspSettings::member_rows` on, `held`
-//! with `GraspSettings::hold_active_set` on.
+//! with `GraspSettings::hold_active_set` on (then a line per example and strategy counts the
+//! held re-solves' verdicts, `effopt::grasp::multistart::HeldVerdict`).
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
 use effopt::grasp::auto::{self, Strategy};
-use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome};
+use effopt::grasp::multistart::{self, HeldVerdict, MultistartSettings, RunOutcome};
 use effopt::grasp::scale::Scale;
 use effopt::io::{load_problem, Problem};
 use effopt::nlp::Status;
@@ -93,6 +94,22 @@ fn main() {
                     format!("{c:?}")
                 })
                 .collect();
+            let mut verdicts: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+            for h in outcomes.iter().filter_map(|o| o.held.as_ref()) {
+                let name = match &h.verdict {
+                    HeldVerdict::NotConverged { ipopt, .. } => format!("not_converged ({ipopt})"),
+                    HeldVerdict::QpFails { object, .. } => format!("qp_fails (object {object})"),
+                    HeldVerdict::Accepted { round } => format!("accepted (held solve {round})"),
+                    other => format!("{other:?}"),
+                };
+                let e = verdicts.entry(name).or_default();
+                e.0 += 1;
+                e.1 += h.iterations;
+            }
+            let verdicts: Vec<String> = verdicts
+                .iter()
+                .map(|(k, (n, it))| format!("{k}: {n} ({it} iterations)"))
+                .collect();
             let best = multistart::best(outcomes, 1);
             let (status, cost, run) = best
                 .first()
@@ -112,6 +129,12 @@ fn main() {
                 counts.join(", "),
                 tried.len()
             );
+            if !verdicts.is_empty() {
+                println!(
+                    "held re-solves of {name} / {label}: {}",
+                    verdicts.join("; ")
+                );
+            }
         }
     }
 }

@@ -38,6 +38,7 @@ mod polish;
 mod run;
 mod start;
 
+pub use polish::{HeldReport, HeldVerdict, HELD_ROUNDS};
 pub use run::{
     point_status, run, run_assigned, run_isolated, run_with_terms, solver_options, termination,
 };
@@ -151,6 +152,10 @@ pub struct RunOutcome {
     /// check. `None` for a usable point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
+    /// The re-solve with the grasp QPs' active sets held ([`GraspSettings::hold_active_set`]),
+    /// when one ran: whether it replaced the run's point, or which test failed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub held: Option<HeldReport>,
 }
 
 impl RunOutcome {
@@ -184,6 +189,7 @@ impl RunOutcome {
                 infeasible_objects: Vec::new(),
             },
             failure: Some(why.into()),
+            held: None,
         }
     }
 

@@ -17,7 +17,12 @@
 //! 3. the cost of (3.4) there, by the QPs themselves, is not dearer than the run's point (by
 //!    more than `margin`, relative) and the rows meet the constraint tolerance.
 //!
-//! Anything else keeps the run's own point and status.
+//! When only test 2's active sets differ (the answer lies on another piece of the metric), the
+//! re-solve is repeated from the answer with the active sets found there held, at most
+//! [`HELD_ROUNDS`] held solves in all. Anything else keeps the run's own point and status, and
+//! [`HeldVerdict`] says which test failed.
+
+use serde::{Deserialize, Serialize};
 
 use super::run::solver_options;
 use crate::grasp::nlp::{GraspNlp, GraspSettings};
@@ -28,9 +33,67 @@ use crate::nlp::{IpoptStatus, NlpProblem, SolveResult, Solver};
 /// answer (the QPs' own tolerances are `1e-10`).
 const SAME_TOLERANCE: f64 = 1e-7;
 
-/// Iteration limit of the held re-solve (it starts at a point the run has already brought
-/// near a stationary point).
+/// Iteration limit of each held solve (it starts at a point the run has already brought near
+/// a stationary point).
 const HELD_MAX_ITERATIONS: usize = 150;
+
+/// Held solves at most in one re-solve: after one whose answer has other active sets, the next
+/// holds those, from that answer.
+pub const HELD_ROUNDS: usize = 3;
+
+/// What the held re-solve of a run gave ([`super::RunOutcome::held`]): accepted, or the first
+/// test of the module docs that failed. `round` counts held solves from 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "verdict")]
+pub enum HeldVerdict {
+    /// The answer passed every test and replaced the run's point.
+    Accepted {
+        /// The held solve that gave it.
+        round: usize,
+    },
+    /// The QPs could not be solved at the run's point itself.
+    NoActiveSet {
+        /// The object whose QP failed.
+        object: usize,
+    },
+    /// Test 1: Ipopt did not end with `Solve_Succeeded` on the held problem.
+    NotConverged {
+        /// The held solve.
+        round: usize,
+        /// Ipopt's status name, or what stopped the solve (a stall rule, a solver error).
+        ipopt: String,
+    },
+    /// Test 2: at the held answer a QP of Problem (3.4) itself is infeasible (or fails): the
+    /// held system, which leaves the inactive friction-cone rows out and holds the active ones
+    /// as equalities, describes no stable grasp there.
+    QpFails {
+        /// The held solve.
+        round: usize,
+        /// The first object whose QP fails.
+        object: usize,
+    },
+    /// Test 2: after the last held solve the QPs' active sets at its answer still differ from
+    /// the held ones.
+    ActiveSetChanged {
+        /// Friction-cone rows (over every QP) whose activity differs.
+        rows: usize,
+    },
+    /// Test 2: the active sets agree but the cost or its gradient does not (to `1e-7`).
+    Disagrees,
+    /// Test 3: the answer is dearer than the run's point (by more than the margin).
+    Dearer,
+    /// Test 3: the answer violates the rows (3.3) beyond the constraint tolerance.
+    Violates,
+}
+
+/// The held re-solve of one run: its verdict and the Ipopt iterations of its held solves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeldReport {
+    /// Accepted, or which test failed.
+    pub verdict: HeldVerdict,
+    /// Ipopt iterations of every held solve (also when rejected).
+    pub iterations: usize,
+}
 
 /// A converged point of Problem (3.4) found by the held re-solve.
 #[derive(Debug)]
@@ -43,76 +106,199 @@ pub(super) struct Polished {
     pub max_violation: f64,
     /// Ipopt's result on the held problem (multipliers for the residuals).
     pub result: SolveResult,
+    /// The held solve that gave it (from 1).
+    pub round: usize,
 }
 
-/// The held re-solve from `x` (cost `cost`), or `None` when its answer does not pass the three
-/// tests of the module docs. `nlp` is left on the QPs themselves with its start restored; with
-/// the rows per other object when the answer is taken (the rows Ipopt's multipliers belong to),
-/// with the settings' rows when not.
+/// The held re-solve from `x` (cost `cost`): the point when its answer passes the three tests
+/// of the module docs, else which failed; and the Ipopt iterations spent. `nlp` is left on the
+/// QPs themselves with its start restored; with the rows per other object when the answer is
+/// taken (the rows Ipopt's multipliers belong to), with the settings' rows when not.
 pub(super) fn polish(
     nlp: &mut GraspNlp<'_>,
     settings: &GraspSettings,
     x: &[f64],
     cost: f64,
     margin: f64,
-) -> Option<Polished> {
-    let held = nlp.active_sets(x)?;
+) -> (Result<Polished, HeldVerdict>, usize) {
+    let mut held = match nlp.active_sets(x) {
+        Ok(h) => h,
+        Err(object) => return (Err(HeldVerdict::NoActiveSet { object }), 0),
+    };
     let mut start = vec![0.0; x.len()];
     nlp.initial_point(&mut start);
-    nlp.hold_active_sets(Some(held.clone()), x);
     // The rows per other object: the union's row switches members where several sweeps are
     // near a contact ([`GraspSettings::member_rows`]); the same feasible set.
     nlp.set_member_rows(true);
-    let answer = held_solve(nlp, settings).and_then(|(mut p, result)| {
-        let n = p.len();
-        let (mut lower, mut upper) = (vec![0.0; n], vec![0.0; n]);
-        nlp.variable_bounds(&mut lower, &mut upper);
-        for ((v, lo), hi) in p.iter_mut().zip(&lower).zip(&upper) {
-            *v = v.clamp(*lo, *hi);
-        }
-        let mut grad = vec![0.0; n];
-        let held_cost = nlp.objective(&p).ok()?;
-        nlp.gradient(&p, &mut grad).ok()?;
-        Some((p, result, held_cost, grad))
-    });
-    nlp.hold_active_sets(None, &start);
-    let accepted = answer.and_then(|(p, result, held_cost, held_grad)| {
+    let mut from = x.to_vec();
+    let mut iterations = 0;
+    let mut verdict = Err(HeldVerdict::ActiveSetChanged { rows: 0 });
+    for round in 1..=HELD_ROUNDS {
+        let answer = held_round(nlp, settings, &held, &from);
+        iterations += answer.iterations;
+        let Some((p, result, held_cost, held_grad)) = answer.point else {
+            verdict = Err(HeldVerdict::NotConverged {
+                round,
+                ipopt: answer.stop,
+            });
+            break;
+        };
         // Test 2: the QPs themselves at `p` have the held active sets, the held cost and its
         // gradient.
-        if nlp.active_sets(&p)? != held {
-            return None;
+        let at_answer = match nlp.active_sets(&p) {
+            Ok(a) => a,
+            Err(object) => {
+                verdict = Err(HeldVerdict::QpFails { round, object });
+                break;
+            }
+        };
+        if at_answer != held {
+            let rows = changed_rows(&at_answer, &held);
+            verdict = Err(HeldVerdict::ActiveSetChanged { rows });
+            held = at_answer;
+            from = p;
+            continue;
         }
-        let new_cost = nlp.objective(&p).ok().filter(|c| c.is_finite())?;
-        let mut grad = vec![0.0; p.len()];
-        nlp.gradient(&p, &mut grad).ok()?;
-        let scale = held_grad.iter().fold(1.0_f64, |m, g| m.max(g.abs()));
-        let same_gradient = grad
-            .iter()
-            .zip(&held_grad)
-            .all(|(a, b)| (a - b).abs() <= SAME_TOLERANCE * scale);
-        let same_cost = (new_cost - held_cost).abs() <= SAME_TOLERANCE * held_cost.abs().max(1.0);
-        // Test 3.
-        let max_violation = nlp.max_violation(&p);
-        let cheap_enough = new_cost - cost <= margin * cost.abs().max(1.0);
-        (same_gradient
-            && same_cost
-            && cheap_enough
-            && max_violation <= settings.constraint_tolerance)
-            .then_some(Polished {
-                x: p,
-                cost: new_cost,
-                max_violation,
-                result,
-            })
-    });
-    if accepted.is_none() {
+        let answer = Answer {
+            round,
+            x: p,
+            result,
+            held_cost,
+            held_grad,
+        };
+        verdict = checked(nlp, settings, answer, cost, margin);
+        break;
+    }
+    nlp.hold_active_sets(None, &start);
+    if verdict.is_err() {
         nlp.set_member_rows(settings.member_rows);
     }
-    accepted
+    (verdict, iterations)
 }
 
-/// Ipopt on the held problem from its start; the last iterate when Ipopt met its tolerance.
-fn held_solve(nlp: &mut GraspNlp<'_>, settings: &GraspSettings) -> Option<(Vec<f64>, SolveResult)> {
+/// Friction-cone rows whose activity differs between `a` and `b` (same shapes).
+fn changed_rows(a: &[Vec<Vec<bool>>], b: &[Vec<Vec<bool>>]) -> usize {
+    a.iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .map(|(x, y)| x.iter().zip(y).filter(|(u, v)| u != v).count())
+        .sum()
+}
+
+/// One held solve's answer (inside the variable bounds), Ipopt's result and the held cost and
+/// gradient there; `None` with why not.
+struct Round {
+    point: Option<(Vec<f64>, SolveResult, f64, Vec<f64>)>,
+    stop: String,
+    iterations: usize,
+}
+
+/// The held answer to be checked against the QPs themselves.
+struct Answer {
+    round: usize,
+    x: Vec<f64>,
+    result: SolveResult,
+    held_cost: f64,
+    held_grad: Vec<f64>,
+}
+
+/// One held solve from `from` with `held` held ([`Round`]); `nlp` is left on the QPs
+/// themselves.
+fn held_round(
+    nlp: &mut GraspNlp<'_>,
+    settings: &GraspSettings,
+    held: &[Vec<Vec<bool>>],
+    from: &[f64],
+) -> Round {
+    nlp.hold_active_sets(Some(held.to_vec()), from);
+    let round = match held_solve(nlp, settings) {
+        Ok(result) => {
+            let mut p = result.x.clone();
+            let n = p.len();
+            let (mut lower, mut upper) = (vec![0.0; n], vec![0.0; n]);
+            nlp.variable_bounds(&mut lower, &mut upper);
+            for ((v, lo), hi) in p.iter_mut().zip(&lower).zip(&upper) {
+                *v = v.clamp(*lo, *hi);
+            }
+            let mut grad = vec![0.0; n];
+            let iterations = result.iterations;
+            let value = nlp
+                .objective(&p)
+                .and_then(|c| nlp.gradient(&p, &mut grad).map(|()| c));
+            match value {
+                Ok(c) => Round {
+                    point: Some((p, result, c, grad)),
+                    stop: String::new(),
+                    iterations,
+                },
+                Err(e) => Round {
+                    point: None,
+                    stop: format!("the held cost fails at the answer: {e}"),
+                    iterations,
+                },
+            }
+        }
+        Err((stop, iterations)) => Round {
+            point: None,
+            stop,
+            iterations,
+        },
+    };
+    nlp.hold_active_sets(None, from);
+    round
+}
+
+/// Tests 2 (cost and gradient) and 3 at the answer, whose QPs have the held active sets;
+/// `nlp` on the QPs themselves.
+fn checked(
+    nlp: &mut GraspNlp<'_>,
+    settings: &GraspSettings,
+    answer: Answer,
+    cost: f64,
+    margin: f64,
+) -> Result<Polished, HeldVerdict> {
+    let p = answer.x;
+    let new_cost = nlp
+        .objective(&p)
+        .ok()
+        .filter(|c| c.is_finite())
+        .ok_or(HeldVerdict::Disagrees)?;
+    let mut grad = vec![0.0; p.len()];
+    nlp.gradient(&p, &mut grad)
+        .map_err(|_| HeldVerdict::Disagrees)?;
+    let scale = answer.held_grad.iter().fold(1.0_f64, |m, g| m.max(g.abs()));
+    let same_gradient = grad
+        .iter()
+        .zip(&answer.held_grad)
+        .all(|(a, b)| (a - b).abs() <= SAME_TOLERANCE * scale);
+    let same_cost =
+        (new_cost - answer.held_cost).abs() <= SAME_TOLERANCE * answer.held_cost.abs().max(1.0);
+    if !(same_gradient && same_cost) {
+        return Err(HeldVerdict::Disagrees);
+    }
+    // Test 3.
+    if new_cost - cost > margin * cost.abs().max(1.0) {
+        return Err(HeldVerdict::Dearer);
+    }
+    let max_violation = nlp.max_violation(&p);
+    if max_violation > settings.constraint_tolerance || max_violation.is_nan() {
+        return Err(HeldVerdict::Violates);
+    }
+    Ok(Polished {
+        x: p,
+        cost: new_cost,
+        max_violation,
+        result: answer.result,
+        round: answer.round,
+    })
+}
+
+/// Ipopt on the held problem from its start: its result when Ipopt met its tolerance, else
+/// what stopped it and the iterations spent.
+fn held_solve(
+    nlp: &mut GraspNlp<'_>,
+    settings: &GraspSettings,
+) -> Result<SolveResult, (String, usize)> {
     let options = solver_options(settings)
         .max_iterations(HELD_MAX_ITERATIONS)
         // Start at the point: no push away from the bounds, a small barrier parameter.
@@ -128,7 +314,14 @@ fn held_solve(nlp: &mut GraspNlp<'_>, settings: &GraspSettings) -> Option<(Vec<f
         plateau_iterations: 0,
         ..StallSettings::default()
     });
-    let result = solver.solve(nlp, Some(&mut stall)).ok()?;
-    (result.ipopt_status == IpoptStatus::SolveSucceeded && stall.verdict().is_none())
-        .then(|| (result.x.clone(), result))
+    let result = solver
+        .solve(nlp, Some(&mut stall))
+        .map_err(|e| (format!("the solver stopped: {e}"), 0))?;
+    if let Some(v) = stall.verdict() {
+        return Err((format!("stall rule {v:?}"), result.iterations));
+    }
+    if result.ipopt_status != IpoptStatus::SolveSucceeded {
+        return Err((result.ipopt_status.name().to_owned(), result.iterations));
+    }
+    Ok(result)
 }

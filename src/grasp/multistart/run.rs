@@ -6,6 +6,7 @@
 
 use std::time::Instant;
 
+use super::polish::{HeldReport, HeldVerdict};
 use super::start::{make_start_from, StartHint};
 use super::{MultistartSettings, RunOutcome, StartReport};
 use crate::grasp::auto;
@@ -274,18 +275,31 @@ fn run_internal(
     };
     // A feasible point that is not a converged one: the re-solve with the QPs' active sets
     // held ([`super::polish`]) replaces it when that finds a converged point of (3.4).
-    let polished = (settings.nlp.hold_active_set
+    let held = (settings.nlp.hold_active_set
         && !(converged && last_iterate)
         && meets(cost, max_violation))
     .then(|| {
         let c = cost.unwrap_or(f64::INFINITY);
         super::polish::polish(&mut nlp, &settings.nlp, &x, c, CONVERGED_MARGIN)
-    })
-    .flatten();
+    });
     let mut iterations = result.iterations;
+    let (polished, held) = match held {
+        Some((answer, held_iterations)) => {
+            let verdict = match &answer {
+                Ok(p) => HeldVerdict::Accepted { round: p.round },
+                Err(v) => v.clone(),
+            };
+            let report = HeldReport {
+                verdict,
+                iterations: held_iterations,
+            };
+            (answer.ok(), Some(report))
+        }
+        None => (None, None),
+    };
     let (x, cost, max_violation, last_iterate, termination, result) = match polished {
         Some(p) => {
-            iterations += p.result.iterations;
+            iterations += held.as_ref().map_or(0, |h| h.iterations);
             let t = Termination::ipopt(p.result.ipopt_status);
             (p.x, Some(p.cost), Some(p.max_violation), true, t, p.result)
         }
@@ -387,6 +401,7 @@ fn run_internal(
         geometry_seconds: stats.geometry_seconds,
         start: start.report,
         failure,
+        held,
     }
 }
 

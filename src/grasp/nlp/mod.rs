@@ -444,8 +444,11 @@ impl<'p> GraspNlp<'p> {
     }
 
     /// The friction-cone rows active at `x` in every QP (per object, per workspace; see
-    /// [`crate::grasp::qp::GraspQp::active_set`]); `None` where a QP cannot be solved there.
-    pub fn active_sets(&mut self, x: &[f64]) -> Option<Vec<Vec<Vec<bool>>>> {
+    /// [`crate::grasp::qp::GraspQp::active_set`]).
+    ///
+    /// # Errors
+    /// The first object one of whose QPs cannot be solved at `x` (e.g. an infeasible grasp).
+    pub fn active_sets(&mut self, x: &[f64]) -> Result<Vec<Vec<Vec<bool>>>, usize> {
         let mut out = Vec::with_capacity(self.qps.len());
         for k in 0..self.qps.len() {
             let theta = x[self.layout.theta(k)] - self.problem.objects[k].pose.theta;
@@ -453,12 +456,12 @@ impl<'p> GraspNlp<'p> {
             let t = &x[t0..t0 + self.layout.contacts(k)];
             let mut sets = Vec::with_capacity(self.qps[k].len());
             for qp in &mut self.qps[k] {
-                qp.solve(theta, t).ok()?;
-                sets.push(qp.active_set()?.to_vec());
+                qp.solve(theta, t).map_err(|_| k)?;
+                sets.push(qp.active_set().ok_or(k)?.to_vec());
             }
             out.push(sets);
         }
-        Some(out)
+        Ok(out)
     }
 
     /// From now on the cost holds the QPs' active sets at `held` (from
