@@ -325,3 +325,46 @@ fn held_solve(
     }
     Ok(result)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn changed_rows_counts_every_row_whose_activity_differs() {
+        let a = vec![
+            vec![vec![true, false, true]],
+            vec![vec![false], vec![true, true]],
+        ];
+        let mut b = a.clone();
+        assert_eq!(changed_rows(&a, &b), 0);
+        b[0][0][1] = true;
+        b[1][1][0] = false;
+        b[1][1][1] = false;
+        assert_eq!(changed_rows(&a, &b), 3);
+    }
+
+    #[test]
+    fn a_verdict_survives_the_workers_json() {
+        for v in [
+            HeldVerdict::Accepted { round: 3 },
+            HeldVerdict::QpFails {
+                round: 1,
+                object: 2,
+            },
+            HeldVerdict::NotConverged {
+                round: 2,
+                ipopt: "Maximum_Iterations_Exceeded".into(),
+            },
+            HeldVerdict::Dearer,
+        ] {
+            let report = HeldReport {
+                verdict: v,
+                iterations: 17,
+            };
+            let text = serde_json::to_string(&report).unwrap();
+            let back: HeldReport = serde_json::from_str(&text).unwrap();
+            assert_eq!(back, report);
+        }
+    }
+}
