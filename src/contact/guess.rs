@@ -14,10 +14,18 @@
 //!    hull with the tangent along a supporting line (an edge rolling or sliding on a profile,
 //!    a vertex rocking), every snapshot lies on one side of the same line in `E` and touches
 //!    it at the contact point: no contact point enters another snapshot;
-//! 3. the effector at rest, `E[k] = start`.
+//! 3. the effector at rest, `E[k] = start`;
+//! 4. for each contact, and for all contacts together when `N_c > 1`, the effector *fitted to
+//!    the contacts* ([`fitted_contacts`]): per step, the allowed coordinates that keep the
+//!    contacts' points and tangents where they are in `E` at the start, by least squares. Where
+//!    the DOFs cannot turn with a contact frame (candidate 2 projected loses it), a translating
+//!    effector still keeps the point fixed in `E`, which meets continuity with `s_i[k] = 0`
+//!    (roll seed 9 of the generated family: `solved` after 0 iterations from it, 2026-12-17).
 //!
 //! The first candidate is kept when it passes the exact check (after the projection below);
-//! otherwise the one whose start penetrates the object least (the largest `-phi[k](p_i^E[k])`
+//! otherwise the candidates are ranked ([`ranked_starts`], the solve tries the next ones when
+//! one ends with no feasible point, `crate::contact::driver`), first the one whose start
+//! penetrates the object least (the largest `-phi[k](p_i^E[k])`
 //! of Eq. (2.2), the exact union SDF, counted as 0 within the tolerance), then the one with the
 //! smallest violation of every row (Eq. (2.1)-(2.3f)), the earlier one on a tie. Penetration
 //! comes first because it is what the constraint-generation rounds recover from worst: a point
@@ -128,19 +136,27 @@ fn start_state(problem: &ContactProblem, kin: &Arc<Kinematics>, poses: &[Pose]) 
 /// The guessed poses (see the module docs); `None` when the problem's `initial_guess` has the
 /// wrong length.
 pub(crate) fn initial_poses(problem: &ContactProblem) -> Option<Vec<Pose>> {
+    ranked_starts(problem).map(|mut starts| starts.swap_remove(0))
+}
+
+/// The default start candidates, best first by the ranking of the module docs (the earlier
+/// candidate on a tie); only the given guess (projected) when the problem has one, only the
+/// first candidate when it passes the exact check or the problem has more than
+/// [`MAX_CHECKED_STEPS`] steps. `None` when the problem's `initial_guess` has the wrong length.
+pub(crate) fn ranked_starts(problem: &ContactProblem) -> Option<Vec<Vec<Pose>>> {
     let n = problem.steps.len();
     let start = problem.effector.start;
     let dofs = dof_list(problem);
     let following = match &problem.solver.initial_guess {
         Some(g) if g.len() != n => return None,
-        Some(g) => return Some(projected(problem, &dofs, g)),
+        Some(g) => return Some(vec![projected(problem, &dofs, g)]),
         None => {
             let objects: Vec<Pose> = problem.steps.iter().map(|s| s.pose).collect();
             projected(problem, &dofs, &carried(&objects, &start))
         }
     };
     if n > MAX_CHECKED_STEPS {
-        return Some(following);
+        return Some(vec![following]);
     }
     let kin = Arc::new(Kinematics::new(problem));
     let tol = problem.solver.tolerance;
@@ -148,24 +164,132 @@ pub(crate) fn initial_poses(problem: &ContactProblem) -> Option<Vec<Pose>> {
     let violation = |poses: &[Pose]| {
         let state = start_state(problem, &kin, poses);
         let v = exact_check(problem, &kin, &state).violations;
-        (v.non_penetration.max(tol), v.max())
+        // A NaN (not known) ranks last.
+        let known = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
+        (known(v.non_penetration.max(tol)), known(v.max()))
     };
-    let mut best_violation = violation(&following);
-    if best_violation.1 <= tol {
-        return Some(following);
+    let first = violation(&following);
+    if first.1 <= tol {
+        return Some(vec![following]);
     }
-    let mut best = following;
-    let others = (0..kin.n_c)
-        .map(|i| carried(&contact_frames(&kin, i), &start))
-        .chain(std::iter::once(vec![start; n]));
-    for raw in others {
-        let poses = projected(problem, &dofs, &raw);
-        let v = violation(&poses);
-        if v < best_violation {
-            (best, best_violation) = (poses, v);
+    let length = object_length(problem);
+    let frames = (0..kin.n_c).map(|i| carried(&contact_frames(&kin, i), &start));
+    let fitted = (0..kin.n_c)
+        .map(|i| vec![i])
+        .chain((kin.n_c > 1).then(|| (0..kin.n_c).collect()))
+        .map(|contacts: Vec<usize>| fitted_contacts(problem, &kin, &dofs, &contacts, length));
+    let others = frames
+        .chain(std::iter::once(vec![start; n]))
+        .map(|raw| projected(problem, &dofs, &raw))
+        .chain(fitted);
+    let mut ranked = vec![(first, following)];
+    for poses in others {
+        // A candidate equal to one already ranked (the contact frame of a contact fixed on
+        // the object, following it) is not tried twice.
+        if ranked.iter().any(|(_, p)| *p == poses) {
+            continue;
+        }
+        ranked.push((violation(&poses), poses));
+    }
+    // Stable: the earlier candidate first on a tie.
+    ranked.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+    Some(ranked.into_iter().map(|(_, p)| p).collect())
+}
+
+/// Half the largest vertex-to-vertex distance over the objects of the steps: the length that
+/// weighs a tangent's misfit against a point's in [`fitted_contacts`].
+fn object_length(problem: &ContactProblem) -> f64 {
+    let mut d: f64 = 0.0;
+    let mut seen: Vec<*const crate::geometry::Polygon> = Vec::new();
+    for step in &problem.steps {
+        let ptr = Arc::as_ptr(&step.object);
+        if seen.contains(&ptr) {
+            continue;
+        }
+        seen.push(ptr);
+        let v = step.object.vertices();
+        for (n, a) in v.iter().enumerate() {
+            for b in &v[n + 1..] {
+                d = d.max((a - b).norm());
+            }
         }
     }
-    Some(best)
+    0.5 * d
+}
+
+/// Gauss-Newton iterations per step of [`fitted_contacts`].
+const FIT_ITERATIONS: usize = 8;
+
+/// The effector that keeps the listed contacts where they start in its frame as well as the
+/// allowed DOFs permit: step by step (from the previous step's pose), the pose minimizing
+/// `sum_i |p_i^E[k] - p_i^E[0]|^2 + l^2 |d_i^E[k] - d_i^E[0]|^2` over the allowed coordinates
+/// by Gauss-Newton (`l` the object's half diameter, [`object_length`]). With every DOF and one
+/// contact it is the contact-frame candidate; where the DOFs cannot turn with the contact
+/// frame, a point still fixed in `E` (a translating effector, `s_i[k] = 0`) meets continuity
+/// (Eq. (2.1)) whatever the tangents, and lies on the boundary of every snapshot whose edge
+/// passes through it (module docs).
+fn fitted_contacts(
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    dofs: &[usize],
+    contacts: &[usize],
+    length: f64,
+) -> Vec<Pose> {
+    use nalgebra::{Matrix3, Vector3};
+    let start = problem.effector.start;
+    let targets: Vec<_> = contacts
+        .iter()
+        .map(|&i| (kin.point_e(&start, i, 0), kin.tangent_e(&start, i, 0)))
+        .collect();
+    let l2 = length * length;
+    let mut poses = Vec::with_capacity(kin.n_t + 1);
+    let mut pose = start;
+    for k in 0..=kin.n_t {
+        if k > 0 || !problem.effector.fix_start {
+            for _ in 0..FIT_ITERATIONS {
+                let (mut jtj, mut jtr) = (Matrix3::<f64>::zeros(), Vector3::<f64>::zeros());
+                for (&i, (p0, d0)) in contacts.iter().zip(&targets) {
+                    let rp = kin.point_e(&pose, i, k) - p0;
+                    let jp = kin.point_e_jacobian(&pose, i, k);
+                    let d = kin.tangent_e(&pose, i, k);
+                    let rd = d - d0;
+                    // d/dtheta of R(-theta) delta = -J d = (d_y, -d_x); no x, y dependence.
+                    let jd_theta = nalgebra::Vector2::new(d.y, -d.x);
+                    jtj += jp.transpose() * jp;
+                    jtr += jp.transpose() * rp;
+                    jtj[(2, 2)] += l2 * jd_theta.norm_squared();
+                    jtr[2] += l2 * jd_theta.dot(&rd);
+                }
+                // Only the allowed coordinates move: the others' rows and columns are the
+                // identity with a zero right-hand side.
+                for c in 0..3 {
+                    if !dofs.contains(&c) {
+                        for r in 0..3 {
+                            jtj[(c, r)] = 0.0;
+                            jtj[(r, c)] = 0.0;
+                        }
+                        jtj[(c, c)] = 1.0;
+                        jtr[c] = 0.0;
+                    }
+                }
+                let Some(step) = jtj.try_inverse().map(|inv| -(inv * jtr)) else {
+                    break;
+                };
+                if !step.iter().all(|v| v.is_finite()) {
+                    break;
+                }
+                for &c in dofs {
+                    let moved = coord(&pose, c) + step[c];
+                    set_coord(&mut pose, c, moved);
+                }
+                if step.norm() <= 1e-12 * (1.0 + length) {
+                    break;
+                }
+            }
+        }
+        poses.push(pose);
+    }
+    poses
 }
 
 /// The state of `poses` with least-squares path lengths.
@@ -266,6 +390,54 @@ mod tests {
         }
         p.solver.initial_guess = Some(given[1..].to_vec());
         assert!(initial_poses(&p).is_none());
+    }
+
+    /// With both translations allowed a contact point stays where it starts in `E` (then
+    /// `s_i[k] = 0` meets continuity, Eq. (2.1)); with every DOF and one contact the fit is the
+    /// contact-frame candidate; coordinates that may not move keep the start's values.
+    #[test]
+    fn fitted_contacts_keep_the_contacts_put_as_the_dofs_allow() {
+        let mut translating = 0;
+        for p in variants() {
+            let kin = Kinematics::new(&p);
+            let dofs = dof_list(&p);
+            let length = object_length(&p);
+            assert!(length > 0.0);
+            let poses = fitted_contacts(&p, &kin, &dofs, &[0], length);
+            assert_eq!(poses.len(), p.steps.len());
+            let start = p.effector.start;
+            let p0 = kin.point_e(&start, 0, 0);
+            for (k, e) in poses.iter().enumerate() {
+                for c in (0..3).filter(|c| !dofs.contains(c)) {
+                    assert_eq!(coord(e, c), coord(&start, c), "{dofs:?} step {k}");
+                }
+                if p.effector.dofs.x && p.effector.dofs.y {
+                    let moved = (kin.point_e(e, 0, k) - p0).norm();
+                    assert!(
+                        moved <= 1e-9 * (1.0 + length),
+                        "{dofs:?} step {k}: {moved:e}"
+                    );
+                }
+            }
+            if p.effector.dofs.x && p.effector.dofs.y {
+                translating += 1;
+                let state = with_path_lengths(&kin, poses.clone());
+                let s_max = (1..=kin.n_t)
+                    .map(|k| state.s(0, k).abs())
+                    .fold(0.0, f64::max);
+                assert!(s_max <= 1e-9 * (1.0 + length), "{dofs:?}: s {s_max:e}");
+            }
+            if dofs.len() == 3 {
+                let frame = carried(&contact_frames(&kin, 0), &start);
+                let fixed = projected(&p, &dofs, &frame);
+                for (a, b) in poses.iter().zip(&fixed) {
+                    assert!((a.x - b.x).abs() <= 1e-9 * (1.0 + length), "{a:?} {b:?}");
+                    assert!((a.y - b.y).abs() <= 1e-9 * (1.0 + length), "{a:?} {b:?}");
+                    assert!((a.theta - b.theta).abs() <= 1e-9, "{a:?} {b:?}");
+                }
+            }
+        }
+        assert!(translating >= 4);
     }
 
     #[test]
