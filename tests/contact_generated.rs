@@ -174,6 +174,28 @@ fn roll_solves() {
     assert_family_solves(Family::Roll);
 }
 
+/// Roll seeds 9 and 1 (outside the `roll_solves` sample's failing seed 3): seed 9 starts from
+/// the effector fitted to its contact (`contact::guess`, candidate 4: a translating effector
+/// keeping the contact point fixed in `E`), feasible at once, where every earlier candidate
+/// penetrated (interrupted at 8.6e-2 in the family bench before, 2026-12-17); seed 1 (motion
+/// cost) ends with no feasible point from the best-ranked start and is solved again from the
+/// next (`contact::driver::solve_problem`).
+#[test]
+fn roll_seeds_that_need_another_start_solve() {
+    let mut failures = Vec::new();
+    for seed in [9, 1] {
+        let case = generate(Family::Roll, seed);
+        let r = run(&case, None);
+        if !r.ok() {
+            failures.push(format!(
+                "{case}: {} after {} iterations, verify {:.2e}",
+                r.status, r.iterations, r.max_violation
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 #[test]
 #[ignore = "issue #11: slide seed 4 (no cost, rates, 2 obstacles) ends not_converged after 3000 iterations (12 s CPU), violation 1.9e-3 (1285 iterations, 1.8e-3 at the family bench's 5 s CPU limit); seeds 0-3 solve (2026-12-17)"]
 fn slide_solves() {
