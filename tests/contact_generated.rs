@@ -169,9 +169,31 @@ fn follow_xyt_solves() {
 }
 
 #[test]
-#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, dofs x theta, constant cost, 2 obstacles): every default start candidate violates an obstacle by 0.39 and a rate by 0.11, the rounds end at 0.29 (interrupted at 5 s CPU, 158 iterations); seeds 0-2 and 4 solve (seed 1 from the start at rest: 295 iterations) (2026-12-17)"]
+#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, dofs x theta, constant cost, 2 obstacles): its best-ranked start (the effector following the object) violates an obstacle by 0.32 and a rate by 0.096 (internal units), the rounds are at 0.29 when the 5 s CPU limit stops them (158 iterations), before the next start is tried; forced to start from the fitted candidate it solves in 32 iterations. Seeds 0-2 and 4 solve (seed 1 through its second start: 741 + 295 iterations) (2026-12-17)"]
 fn roll_solves() {
     assert_family_solves(Family::Roll);
+}
+
+/// Roll seeds 9 and 1 (outside the `roll_solves` sample's failing seed 3): seed 9 starts from
+/// the effector fitted to its contact (`contact::guess`, candidate 4: a translating effector
+/// keeping the contact point fixed in `E`), feasible at once, where every earlier candidate
+/// penetrated (interrupted at 8.6e-2 in the family bench before, 2026-12-17); seed 1 (motion
+/// cost) ends with no feasible point from the best-ranked start and is solved again from the
+/// next (`contact::driver::solve_problem`).
+#[test]
+fn roll_seeds_that_need_another_start_solve() {
+    let mut failures = Vec::new();
+    for seed in [9, 1] {
+        let case = generate(Family::Roll, seed);
+        let r = run(&case, None);
+        if !r.ok() {
+            failures.push(format!(
+                "{case}: {} after {} iterations, verify {:.2e}",
+                r.status, r.iterations, r.max_violation
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
