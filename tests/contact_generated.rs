@@ -382,3 +382,40 @@ fn a_feasible_start_never_ends_at_an_infeasible_point() {
         }
     }
 }
+
+/// Roll seed 1 finds no feasible point from its first start and solves from the next one
+/// (above). A stop during that second start ends the whole solve `interrupted`, whichever
+/// start's point is kept: the status never tells how the abandoned first start ended.
+#[test]
+fn a_stop_during_another_start_is_what_the_status_says() {
+    use effopt::contact::{self, SolveOptions};
+    use effopt::nlp::{IterationInfo, Observer, ObserverAction};
+
+    let case = generate(Family::Roll, 1);
+    let solve_stopping_at = |limit: Option<usize>| {
+        let mut calls = 0usize;
+        let mut count = |_: &IterationInfo| {
+            calls += 1;
+            match limit {
+                Some(n) if calls >= n => ObserverAction::Stop,
+                _ => ObserverAction::Continue,
+            }
+        };
+        let observer: Option<&mut dyn Observer> = Some(&mut count);
+        let outcome =
+            contact::solve_with_costs(&case.problem, &SolveOptions::default(), vec![], observer)
+                .expect("roll seed 1 solves");
+        (outcome.solution, calls)
+    };
+    let (whole, calls) = solve_stopping_at(None);
+    assert_eq!(whole.status, Status::Solved, "{case}: the premise");
+    // The second start takes the last 295 or so of about 1 040 calls (2026-12-17): stop a
+    // little way into it.
+    let (stopped, _) = solve_stopping_at(Some(calls.saturating_sub(280)));
+    assert_eq!(stopped.status, Status::Interrupted, "{case}: {stopped:?}");
+    assert_eq!(
+        stopped.termination.rule,
+        effopt::nlp::StopRule::Interrupted,
+        "{case}"
+    );
+}

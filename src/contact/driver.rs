@@ -57,7 +57,8 @@ pub(super) const MAX_STARTS: usize = 3;
 /// point (and was not stopped, and has iterations left) is run again from the next default
 /// start candidate (`crate::contact::guess::ranked_starts`), up to [`MAX_STARTS`] in all,
 /// `max_iterations` capping them together; the outcome reported is the first that found a
-/// feasible point, else the one of least violation.
+/// feasible point, else the one of least violation, and a stop (Ctrl-C, a time limit) during
+/// a later start gives the status and rule of the whole solve.
 pub(crate) fn solve_problem<'o>(
     problem: &ContactProblem,
     options: &SolveOptions,
@@ -96,6 +97,12 @@ pub(crate) fn solve_problem<'o>(
             || best.solution.max_violation.is_nan() && !next.solution.max_violation.is_nan()
         {
             best = next;
+        } else if stopped {
+            // The point of an earlier start is kept, but the solve as a whole was stopped: its
+            // status and rule say so, not how that earlier start had ended.
+            best.solution.status = next.solution.status;
+            best.solution.termination = next.solution.termination;
+            best.solution.reason = next.solution.reason;
         }
         if stopped || done(&best, used) {
             break;
