@@ -12,7 +12,8 @@
 //! and
 //! `--ipopt NAME=VALUE` (repeatable) sets an Ipopt option on every solve (an integer, else a
 //! number, else a string), to compare the linear solver's options; `--linear-solver NAME`
-//! (`mumps`, `ldl` or `auto`, as `effopt solve` takes it) picks the linear solver. Peak memory is measured
+//! (`mumps`, `ldl` or `auto`, as `effopt solve` takes it) picks the linear solver; `--log`
+//! sends Ipopt's own text (with `--ipopt print_level=5`) to stderr. Peak memory is measured
 //! from outside, one `N_t` per process (`/usr/bin/time -v target/release/examples/bench_scale
 //! 1000`), as `scripts/bench` does.
 
@@ -130,6 +131,10 @@ fn main() {
                 std::process::exit(2);
             }
         }
+    }
+    if raw.iter().any(|a| a == "--log") {
+        // Ipopt's own text (with `--ipopt print_level=5`) on stderr.
+        effopt::nlp::set_log_sink(Some(std::sync::Arc::new(|line: &str| eprintln!("{line}"))));
     }
     let base = SolveOptions {
         ipopt,

@@ -67,6 +67,18 @@ pub(in crate::contact) fn run_ipopt<'o>(
         .number("bound_relax_factor", 0.0)
         .string("mu_strategy", "adaptive")
         .verbose(options.verbose);
+    if let Some(push) = interior_push(problem) {
+        // The start's slacks and epigraph variables sit at their bounds (coinciding snapshots:
+        // every pair row at phi = 0); see `interior_push`.
+        for name in [
+            "bound_push",
+            "bound_frac",
+            "slack_bound_push",
+            "slack_bound_frac",
+        ] {
+            opts = opts.number(name, push);
+        }
+    }
     if let Some(a) = options.acceptance {
         // With a constant cost every feasible point is optimal: complementarity is
         // irrelevant and the solve may stop at the first feasible iterate.
@@ -100,6 +112,44 @@ pub(in crate::contact) fn run_ipopt<'o>(
     let stop = options.stop.clone();
     opts = opts.stop_when(move || stop.cause().is_some());
     Ok(crate::nlp::Solver::new(opts).solve(nlp, observer)?)
+}
+
+/// Ipopt's default pushes (`bound_push`, `bound_frac` and their slack twins, 1e-2) and the
+/// threshold below which the rows' own scale replaces them.
+const IPOPT_PUSH: f64 = 1e-2;
+
+/// The largest motion of a contact point between consecutive steps, in the object's frame or
+/// in the world (`|p_i^O[k+1] - p_i^O[k]|`, `|O[k+1] p_i^O[k+1] - O[k] p_i^O[k]|`): the scale
+/// of the pair rows between neighbouring snapshots, whose `phi` is at most about this much
+/// at any motion that follows the contacts. 0 when nothing moves.
+pub(in crate::contact) fn step_motion(problem: &ContactProblem) -> f64 {
+    problem
+        .steps
+        .windows(2)
+        .flat_map(|w| {
+            w[0].contacts.iter().zip(&w[1].contacts).map(|(a, b)| {
+                let local = (b.point_o - a.point_o).norm();
+                let world = (w[1].pose.transform_point(&b.point_o)
+                    - w[0].pose.transform_point(&a.point_o))
+                .norm();
+                local.max(world)
+            })
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Ipopt's pushes of the start off its bounds when the rows are finer than they: Ipopt moves
+/// every slack and every variable at a bound (the epigraph `t_i[k] >= 0`) 1e-2 inside
+/// (`bound_push`, `slack_bound_push`), a fixed amount; at a start where snapshots coincide
+/// every pair row sits at `phi = 0` and its neighbours' `phi` cannot exceed about the step's
+/// motion `delta` ([`step_motion`]), so when `delta < 1e-2` the pushed start asks the pair
+/// rows for a clearance no nearby motion has, and Ipopt's first solve went to restoration and
+/// local infeasibility (the square slide at `N_t` = 200, 400 and 1 000, docs/benchmarks.md).
+/// Then the push is `1e-2 delta`: the same fraction of the rows' scale as Ipopt's default is
+/// of an O(1) quantity. `None` (Ipopt's default) otherwise, and when nothing moves.
+pub(in crate::contact) fn interior_push(problem: &ContactProblem) -> Option<f64> {
+    let delta = step_motion(problem);
+    (delta > 0.0 && delta < IPOPT_PUSH).then(|| IPOPT_PUSH * delta)
 }
 
 /// Evaluates `nlp` at its own initial point (the projected guess), whose state is then
@@ -144,4 +194,64 @@ pub(super) fn candidate_after_stop(
         Some(c) => c,
         None => Candidate::unchecked(nlp, problem, kin),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::samples;
+
+    #[test]
+    fn step_motion_is_the_contacts_largest_step() {
+        // The square slide's contacts move 1 / N_t along the edges of a static square.
+        for n_t in [10, 200] {
+            let delta = step_motion(&samples::square_slide(n_t));
+            assert!((delta - 1.0 / n_t as f64).abs() < 1e-12, "{n_t}: {delta}");
+        }
+    }
+
+    #[test]
+    fn the_push_follows_the_rows_only_when_they_are_finer_than_ipopts() {
+        assert_eq!(interior_push(&samples::square_slide(20)), None);
+        assert_eq!(interior_push(&samples::square_slide(50)), None);
+        let push = interior_push(&samples::square_slide(400)).expect("finer rows");
+        assert!((push - 1e-2 / 400.0).abs() < 1e-15, "{push}");
+        // Nothing moves: Ipopt's default.
+        let mut still = samples::square_slide(400);
+        let first = still.steps[0].contacts.clone();
+        for step in &mut still.steps {
+            step.contacts = first.clone();
+        }
+        assert_eq!(interior_push(&still), None);
+    }
+
+    #[test]
+    fn every_contact_example_keeps_ipopts_pushes() {
+        // The examples' steps move their contacts by more than 1e-2 of the object's radius
+        // (in internal units, as the driver sees them): the rule changes nothing on them but
+        // cam-80, whose constant cost ends its solve at the start that passes the exact check
+        // (no Ipopt iteration).
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(dir).expect("problems/") {
+            let path = entry.expect("entry").path();
+            if path.extension().is_none_or(|e| e != "toml") {
+                continue;
+            }
+            if let Ok(crate::io::Problem::Contact(p)) = crate::io::load_problem(&path) {
+                let internal = crate::contact::scale::ContactScale::of(&p)
+                    .to_internal(&p)
+                    .expect("internal");
+                let cam_80 = path.file_name().is_some_and(|n| n == "cam-80.toml");
+                assert_eq!(
+                    interior_push(&internal).is_some(),
+                    cam_80,
+                    "{}",
+                    path.display()
+                );
+                seen += 1;
+            }
+        }
+        assert!(seen >= 10, "{seen} contact examples");
+    }
 }
