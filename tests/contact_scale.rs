@@ -350,3 +350,36 @@ fn ctrl_c_acts_while_a_large_problem_is_built_and_first_evaluated() {
         assert!(late < 20.0, "{late} s after the signal");
     }
 }
+
+/// Ipopt pushes its start 1e-2 off every bound and every slack by default. At the square
+/// slide's start every pair row sits at `phi = 0`, and beyond `N_t` of about 140 a step moves
+/// the contacts by less than 1e-2 of the object's radius: the push then follows the rows'
+/// scale (1e-2 of a step's motion), so the first iterate's primal infeasibility is that small,
+/// not 1e-2 (with 1e-2 the first solve at `N_t = 200` went to restoration at its iteration
+/// 122 and ended locally infeasible; docs/benchmarks.md). Below that size Ipopt's default.
+#[test]
+fn the_start_is_pushed_off_its_bounds_by_the_rows_scale() {
+    let first_inf_pr = |n_t: usize| {
+        let mut p = samples::square_slide(n_t);
+        p.solver.max_iterations = 1;
+        let mut first = None;
+        let mut observe = |info: &effopt::nlp::IterationInfo| {
+            if info.iteration == 0 && first.is_none() {
+                first = Some(info.inf_pr);
+            }
+            effopt::nlp::ObserverAction::Continue
+        };
+        solve_with_costs(&p, &SolveOptions::default(), Vec::new(), Some(&mut observe))
+            .expect("solve");
+        first.expect("an iteration 0")
+    };
+    let fine = first_inf_pr(200);
+    // The push is 1e-2 of a step's motion (1 / 200 of the unit square's side, in units of
+    // its radius sqrt(2) / 2: 7.1e-5); the epigraph variable and the row's slack both move
+    // by it (measured 1.41e-4).
+    let push = 1e-2 * (1.0 / 200.0) / (0.5 * 2f64.sqrt());
+    assert!(fine > 0.0 && fine <= 2.01 * push, "N_t = 200: {fine}");
+    let coarse = first_inf_pr(50);
+    // Ipopt's default push, 1e-2, on each of them (measured 2e-2).
+    assert!(coarse >= 1e-2 - 1e-9, "N_t = 50: {coarse}");
+}
