@@ -149,7 +149,7 @@ pub(in crate::contact) fn step_motion(problem: &ContactProblem) -> f64 {
 /// of an O(1) quantity. `None` (Ipopt's default) otherwise, and when nothing moves.
 pub(in crate::contact) fn interior_push(problem: &ContactProblem) -> Option<f64> {
     let delta = step_motion(problem);
-    (delta > 0.0 && delta < IPOPT_PUSH).then(|| IPOPT_PUSH * delta)
+    (delta > 0.0 && delta < IPOPT_PUSH).then_some(IPOPT_PUSH * delta)
 }
 
 /// Evaluates `nlp` at its own initial point (the projected guess), whose state is then
