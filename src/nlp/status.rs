@@ -210,6 +210,11 @@ pub enum StopRule {
     /// such point is optimal (the KKT conditions hold there with zero multipliers), so it is
     /// converged whatever Ipopt's dual infeasibility (Ipopt ended at its acceptable level).
     FeasiblePoint,
+    /// Continuity (Eq. (2.1)) alone determines the whole motion from the fixed start, or shows
+    /// that no motion meets it (`crate::contact::determined`); the exact check of that motion
+    /// decides, and no solve ran: the only candidate passes it (then it is the optimum,
+    /// whatever the cost) or the problem is infeasible.
+    Determined,
     /// The plateau rule of [`crate::nlp::stall`]: a window of iterations without progress.
     Plateau,
     /// The no-step rule of [`crate::nlp::stall`]: the line search stopped moving the iterate.
@@ -270,7 +275,8 @@ pub fn classify(rule: StopRule, passes_exact_check: bool) -> Status {
     use StopRule::*;
     match (rule, passes_exact_check) {
         (Interrupted, _) => Status::Interrupted,
-        (Tolerance | FeasiblePoint, true) => Status::Solved,
+        (Tolerance | FeasiblePoint | Determined, true) => Status::Solved,
+        (Determined, false) => Status::Infeasible,
         (NotRun, _) => Status::Failed,
         (_, true) => Status::Feasible,
         (TimeLimit, false) => Status::TimeLimit,
@@ -373,6 +379,7 @@ mod tests {
             Tolerance,
             AcceptableLevel,
             FeasiblePoint,
+            Determined,
             Plateau,
             NoStep,
             SmallStep,
@@ -389,16 +396,20 @@ mod tests {
             let (pass, fail) = (classify(rule, true), classify(rule, false));
             assert_eq!(
                 pass == Status::Solved,
-                matches!(rule, Tolerance | FeasiblePoint),
+                matches!(rule, Tolerance | FeasiblePoint | Determined),
                 "{rule:?}"
             );
             assert!(!fail.is_usable(), "{rule:?}: {fail}");
-            if !matches!(rule, Tolerance | FeasiblePoint | Interrupted | NotRun) {
+            if !matches!(
+                rule,
+                Tolerance | FeasiblePoint | Determined | Interrupted | NotRun
+            ) {
                 assert_eq!(pass, Status::Feasible, "{rule:?}");
             }
         }
         assert_eq!(classify(TimeLimit, false), Status::TimeLimit);
         assert_eq!(classify(LocalInfeasibility, false), Status::Infeasible);
+        assert_eq!(classify(Determined, false), Status::Infeasible);
         assert_eq!(classify(SolverError, false), Status::Failed);
         assert_eq!(classify(Plateau, false), Status::NotConverged);
         assert_eq!(classify(Interrupted, true), Status::Interrupted);
