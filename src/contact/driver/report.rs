@@ -6,6 +6,7 @@ use super::round::Context;
 use super::{candidate_after_stop, Candidate};
 use crate::contact::budget::{self, StopCause};
 use crate::contact::costs::CostFunction;
+use crate::contact::exact::exact_check_stopping;
 use crate::contact::kinematics::Kinematics;
 use crate::contact::nlp::{ContactNlp, NlpSettings};
 use crate::contact::problem::{ContactProblem, Parameterization};
@@ -198,4 +199,201 @@ pub(super) fn finish(
         reason,
         best_feasible,
     }
+}
+
+/// How much a determined motion's violation (or an inconsistent step's residual) must exceed
+/// the tolerance for the verdict `infeasible`: the chain is certified root by root from its
+/// exact predecessor, and a motion meeting continuity within the tolerance may drift from it
+/// by a few tolerances per step (`crate::contact::determined`); a violation within this
+/// margin only makes the determined motion the solve's start.
+pub(in crate::contact) const VERDICT_MARGIN: f64 = 1e4;
+
+/// Before any solve: when continuity alone determines the motion
+/// ([`crate::contact::determined`]), the outcome of its exact check (`solved` when it passes,
+/// the only candidate; `infeasible` with the family, step and amount when it violates by more
+/// than [`VERDICT_MARGIN`] tolerances), or `infeasible` when no motion meets continuity at
+/// some step. Otherwise `None`, the determined motion (if any) written into `current`'s
+/// initial guess. With the caller's Ipopt options the solve always runs (they ask for it).
+/// Lengths in the reason are in object radii: `problem` is in internal units
+/// (`crate::contact::scale`), whose object radius is 1.
+pub(in crate::contact) fn by_continuity(
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    options: &crate::contact::SolveOptions,
+    extra: &[(f64, &dyn CostFunction)],
+    current: &mut ContactProblem,
+    started: Instant,
+) -> Result<Option<ContactOutcome>, ContactError> {
+    use crate::contact::determined::{determine_until, Determination};
+    let tol = problem.solver.tolerance;
+    let verdicts = options.ipopt.is_empty() && options.ipopt_option_file.is_none();
+    let Some(found) = determine_until(problem, kin, &mut || options.stop.cause().is_some()) else {
+        return Ok(None);
+    };
+    let settings = NlpSettings {
+        parameterization: Parameterization::Full,
+        pairs: Some(Vec::new()),
+        project_initial_guess: false,
+        ..NlpSettings::default()
+    };
+    let (n_c, n_d) = (problem.num_contacts(), problem.effector.dofs.count());
+    let (candidate, remark, nlp) = match found {
+        Determination::Underdetermined(_) => return Ok(None),
+        Determination::Inconsistent { step, residual } => {
+            if !verdicts || residual <= VERDICT_MARGIN * tol {
+                return Ok(None);
+            }
+            let mut nlp = ContactNlp::new(problem, &settings, extra.to_vec())?;
+            let x0 = nlp.initial_x().to_vec();
+            let Some(c) = super::candidate_until(&mut nlp, problem, kin, &x0, &options.stop)?
+            else {
+                return Ok(None);
+            };
+            let remark = format!(
+                "no motion meets continuity (Eq. 2.1) at step {step} from the fixed start \
+                 (N_c = {n_c}, N_d = {n_d}, within the rate limits): every pose leaves a \
+                 contact's residual of at least {residual:.3e} object radii; the initial guess \
+                 is written"
+            );
+            (c, remark, nlp)
+        }
+        Determination::Determined(state) => {
+            let mut nlp = ContactNlp::new(problem, &settings, extra.to_vec())?;
+            let x = match nlp.layout() {
+                crate::contact::layout::Layout::Full(l) => l.x_of(&state),
+                crate::contact::layout::Layout::Reduced(_) => return Ok(None),
+            };
+            if nlp.evaluate(&x).is_err() {
+                return Ok(None);
+            }
+            let Some(exact) = exact_check_stopping(problem, kin, nlp.state(), &options.stop) else {
+                return Ok(None);
+            };
+            let c = Candidate {
+                state: nlp.state().clone(),
+                objective: nlp.cost_at(Some(&exact.phi)),
+                max_violation: exact.max_violation(),
+                violations: exact.violations.clone(),
+            };
+            let v = &c.violations;
+            let worst = v.non_penetration.max(v.obstacles).max(v.rates);
+            let decided =
+                c.max_violation <= tol || (v.continuity <= tol && worst > VERDICT_MARGIN * tol);
+            if !verdicts || !decided {
+                current.solver.initial_guess = Some(c.state.poses.clone());
+                return Ok(None);
+            }
+            let remark = if c.max_violation <= tol {
+                format!(
+                    "continuity (Eq. 2.1) determines the whole motion from the fixed start \
+                     (N_c = {n_c}, N_d = {n_d}): its only motion passes the exact check, so it \
+                     is the optimum of any cost"
+                )
+            } else {
+                format!(
+                    "continuity (Eq. 2.1) determines the whole motion from the fixed start \
+                     (N_c = {n_c}, N_d = {n_d}), and that motion {}",
+                    worst_violation(problem, &c, &exact.phi)
+                )
+            };
+            (c, remark, nlp)
+        }
+    };
+    let mut solution = ContactSolution::from_state(kin, &candidate.state);
+    solution.objective = candidate.objective;
+    solution.max_violation = candidate.max_violation;
+    solution.parameterization = Some(UsedParameterization::Full);
+    solution.residuals = Residuals::unknown(
+        "no solve ran: continuity determines the motion (or shows that none exists)",
+    );
+    solution.conclude(
+        Termination {
+            ipopt: None,
+            rule: StopRule::Determined,
+        },
+        tol,
+        false,
+    );
+    solution.reason = Some(match solution.reason.take() {
+        Some(why) => format!("{why}; {remark}"),
+        None => remark.clone(),
+    });
+    solution.seconds = started.elapsed().as_secs_f64();
+    let (variables, constraints, jacobian_nonzeros) = sizes(&nlp);
+    Ok(Some(ContactOutcome {
+        solution,
+        violations: candidate.violations,
+        parameterization: Parameterization::Full,
+        // Ipopt did not run: continuity leaves the motion no degree of freedom (the code
+        // Ipopt itself gives a problem without one).
+        ipopt_status: crate::nlp::IpoptStatus::NotEnoughDegreesOfFreedom,
+        variables,
+        constraints,
+        jacobian_nonzeros,
+        ipopt_seconds: 0.0,
+        callback_seconds: 0.0,
+        exact_hessian: false,
+        rounds: 0,
+        pairs: 0,
+        dropped_continuity: nlp.dropped_continuity_rows(),
+        reason: Some(remark),
+        best_feasible: false,
+    }))
+}
+
+/// The family, step and amount of a determined motion's worst violation, in words (lengths in
+/// object radii, turns in radians).
+fn worst_violation(problem: &ContactProblem, c: &Candidate, phi: &[f64]) -> String {
+    let v = &c.violations;
+    let tol = problem.solver.tolerance;
+    if v.non_penetration >= v.obstacles.max(v.rates) {
+        let n_c = problem.num_contacts();
+        // The deepest contact point inside another snapshot, Eq. (2.2).
+        let (at, depth) =
+            phi.iter().enumerate().fold(
+                (0, 0.0f64),
+                |(a, d), (j, &phi)| {
+                    if -phi > d {
+                        (j, -phi)
+                    } else {
+                        (a, d)
+                    }
+                },
+            );
+        return format!(
+            "violates non-penetration (Eq. 2.2) by {depth:.3e} object radii: contact {} at \
+             step {} lies inside another step's object",
+            at % n_c,
+            at / n_c
+        );
+    }
+    if v.obstacles >= v.rates {
+        return format!(
+            "violates an obstacle (Eq. 2.3d) by {:.3e} object radii",
+            v.obstacles
+        );
+    }
+    let e = &problem.effector;
+    let poses = &c.state.poses;
+    for k in 1..poses.len() {
+        let (a, b) = (&poses[k - 1], &poses[k]);
+        let h = problem.steps[k].h;
+        if let Some(w) = e.max_turn_rate.filter(|_| e.dofs.theta) {
+            let excess = (b.theta - a.theta).abs() - h * w;
+            if excess > tol && excess >= v.rates * (1.0 - 1e-12) {
+                return format!(
+                    "exceeds the turn-rate limit (Eq. 2.3f) by {excess:.3e} rad at step {k}"
+                );
+            }
+        }
+        if let Some(s) = e.max_speed.filter(|_| e.dofs.x || e.dofs.y) {
+            let excess = (b.x - a.x).hypot(b.y - a.y) - h * s;
+            if excess > tol && excess >= v.rates * (1.0 - 1e-12) {
+                return format!(
+                    "exceeds the speed limit (Eq. 2.3e) by {excess:.3e} object radii at step {k}"
+                );
+            }
+        }
+    }
+    format!("violates a rate limit by {:.3e}", v.rates)
 }
