@@ -70,6 +70,13 @@ pub(crate) fn solve_problem<'o>(
         .unwrap_or(problem.solver.parameterization);
     let parameterization = crate::contact::nlp::resolve_parameterization(problem, requested);
     let mut current = problem.clone();
+    // Continuity may determine the whole motion (`crate::contact::determined`): its exact
+    // check then decides, or the motion becomes the start.
+    if let Some(outcome) =
+        report::by_continuity(problem, &kin, options, &extra, &mut current, started)?
+    {
+        return Ok(outcome);
+    }
     let mut used = 0usize;
     let mut ipopt_seconds = 0.0;
     let mut callback_seconds = 0.0;
