@@ -4,6 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use effopt::contact::determined::{continuity_determination, Determination};
+use effopt::contact::ContactProblem;
 use effopt::io::{LoadError, Problem};
 use serde_json::{json, Value};
 
@@ -98,12 +100,19 @@ fn write_preview(problem: &Problem, name: &Path, figure: &Path) -> Outcome {
     }
 }
 
+/// What continuity says about a contact problem; `None` when it cannot be tested (a problem
+/// that cannot be put in internal units is reported by `solve`).
+fn determination(p: &ContactProblem) -> Option<Determination> {
+    continuity_determination(p).ok()
+}
+
 /// The JSON report of one file.
 fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
     let file = path.display().to_string();
     match loaded {
         Ok(Problem::Contact(p)) => {
             let (n_c, n_d) = (p.num_contacts(), p.effector.dofs.count());
+            let det = determination(p);
             json!({
                 "file": file,
                 "valid": true,
@@ -119,6 +128,15 @@ fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
                 // motion is fully determined), and more contacts than DOFs over-determine it.
                 "fully_determined": n_c == n_d,
                 "over_determined": n_c > n_d,
+                // Whether continuity alone determines the motion from the fixed start, or
+                // shows at which step no motion meets it (`effopt::contact::determined`).
+                "motion_determined": matches!(det, Some(Determination::Determined(_))),
+                "continuity_inconsistent": match det {
+                    Some(Determination::Inconsistent { step, residual }) => {
+                        json!({ "step": step, "residual": residual })
+                    }
+                    _ => Value::Null,
+                },
                 "contact_in_obstacle": contact_in_obstacle(p).map(|c| json!({
                     "contact": c.contact,
                     "step": c.step,
@@ -172,7 +190,7 @@ fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
 pub fn describe(problem: &Problem) -> String {
     match problem {
         Problem::Contact(p) => format!(
-            "contact problem{}: N_t = {}, N_c = {}, N_d = {}, {} obstacle(s), {} cost term(s){}{}",
+            "contact problem{}: N_t = {}, N_c = {}, N_d = {}, {} obstacle(s), {} cost term(s){}{}{}",
             p.name
                 .as_deref()
                 .map(|n| format!(" \"{}\"", super::terminal_safe(n)))
@@ -188,6 +206,20 @@ pub fn describe(problem: &Problem) -> String {
                  are left out and every row is checked on the result"
             } else {
                 ""
+            },
+            match determination(p) {
+                Some(Determination::Determined(_)) => {
+                    "; the motion is determined by continuity: from the fixed start each step's \
+                     DOFs are the one root of Eq. (2.1) within the rate limits, so `solve` \
+                     checks that motion exactly without iterating"
+                        .to_owned()
+                }
+                Some(Determination::Inconsistent { step, residual }) => format!(
+                    "; warning: no motion meets continuity (Eq. 2.1) at step {step} from the \
+                     fixed start within the rate limits: every pose leaves a contact's residual \
+                     of at least {residual:.3e}, so `solve` cannot succeed"
+                ),
+                _ => String::new(),
             },
             contact_in_obstacle(p)
                 .map(|c| format!(

@@ -30,6 +30,7 @@ use nalgebra::{DMatrix, DVector, Point2, Vector2};
 use crate::contact::kinematics::Kinematics;
 use crate::contact::layout::{coord, set_coord, State};
 use crate::contact::problem::ContactProblem;
+use crate::contact::ContactError;
 use crate::geometry::{perp, rotation, Pose};
 
 /// The smallest singular value, relative to the largest, of a step's column-scaled continuity
@@ -46,7 +47,7 @@ const MAX_BOXES: usize = 2048;
 
 /// What continuity says about the motion.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) enum Determination {
+pub enum Determination {
     /// The only motion (poses and path lengths) that meets continuity from the fixed start.
     Determined(State),
     /// The test says nothing; why.
@@ -160,6 +161,36 @@ impl StepSystem {
             .collect();
         (s, worst)
     }
+}
+
+/// What continuity says about `problem` (module docs), in the file's units: the test runs on
+/// the problem in internal units ([`crate::contact::scale`]), whose tolerance is the one
+/// `solve` checks, and the determined motion's lengths and the residual are mapped back.
+///
+/// # Errors
+/// [`ContactError`] when the problem cannot be put in internal units.
+pub fn continuity_determination(problem: &ContactProblem) -> Result<Determination, ContactError> {
+    let scale = crate::contact::scale::ContactScale::of(problem);
+    let internal = scale.to_internal(problem)?;
+    let kin = Kinematics::new(&internal);
+    let l = scale.length;
+    Ok(match determine(&internal, &kin) {
+        Determination::Determined(mut state) => {
+            for e in &mut state.poses {
+                e.x *= l;
+                e.y *= l;
+            }
+            for s in &mut state.s {
+                *s *= l;
+            }
+            Determination::Determined(state)
+        }
+        Determination::Inconsistent { step, residual } => Determination::Inconsistent {
+            step,
+            residual: residual * l,
+        },
+        other => other,
+    })
 }
 
 /// [`determine_until`] without a stop.

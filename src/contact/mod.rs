@@ -66,7 +66,7 @@
 pub mod budget;
 pub mod constraints;
 pub mod costs;
-pub(crate) mod determined;
+pub mod determined;
 mod driver;
 pub(crate) mod exact;
 pub(crate) mod guess;
