@@ -131,9 +131,15 @@ fn report(path: &Path, loaded: &Result<Problem, LoadError>) -> Value {
                 // Whether continuity alone determines the motion from the fixed start, or
                 // shows at which step no motion meets it (`effopt::contact::determined`).
                 "motion_determined": matches!(det, Some(Determination::Determined(_))),
-                "continuity_inconsistent": match det {
+                "continuity_inconsistent": match &det {
                     Some(Determination::Inconsistent { step, residual }) => {
                         json!({ "step": step, "residual": residual })
+                    }
+                    _ => Value::Null,
+                },
+                "no_motion": match &det {
+                    Some(Determination::NoMotion { step, chains, why }) => {
+                        json!({ "step": step, "chains": chains, "reason": why })
                     }
                     _ => Value::Null,
                 },
@@ -218,6 +224,12 @@ pub fn describe(problem: &Problem) -> String {
                     "; warning: no motion meets continuity (Eq. 2.1) at step {step} from the \
                      fixed start within the rate limits: every pose leaves a contact's residual \
                      of at least {residual:.3e}, so `solve` cannot succeed"
+                ),
+                Some(Determination::NoMotion { step, chains, why }) => format!(
+                    "; warning: every motion that meets continuity (Eq. 2.1) from the fixed \
+                     start violates Problem (2.3) ({chains} partial chains of its roots \
+                     examined; the deepest reaches step {step}, where {why}, lengths in object \
+                     radii), so `solve` cannot succeed"
                 ),
                 _ => String::new(),
             },

@@ -8,7 +8,12 @@
 //! `v_i = w_i[k] - p_E[k] - R(phi) u_i`, the residual of Eq. (2.1) minimized over `s_i[k]` has
 //! length `|g_i| / |a_i|` with `g_i = a_i x v_i` (the 2-D cross product), reached at
 //! `s_i[k] = a_i . v_i / |a_i|^2`. Since `|a_i| <= 1`, `|g_i|` is a lower bound on that
-//! residual.
+//! residual. `g_i` also vanishes where the two tangents are opposite (`a_i = 0`), which meets
+//! no continuity unless the point stands still; with `b_i = (delta_i[k] - R(phi)
+//! delta_i[k-1]) / 2`, orthogonal to `a_i` and `|a_i|^2 + |b_i|^2 = 1`, the residual is also
+//! `|f_i| / |b_i|` with `f_i = b_i . v_i`, so `|f_i|` is a second lower bound, which does not
+//! vanish there. With `theta` the test uses both rows `g_i`, `f_i` (every point meeting
+//! continuity is a root of both).
 //!
 //! Per step the test decides one of three facts:
 //! - without `theta` among the DOFs every `g_i` is affine in the translation: a linear least
@@ -39,11 +44,18 @@ use crate::geometry::{perp, rotation, Pose};
 /// length of the step's own, [`theta_length`]).
 pub(crate) const RANK_TOLERANCE: f64 = 1e-8;
 
+/// How many tolerances a violation must exceed for a verdict: a determined motion's (then the
+/// problem is infeasible), a partial chain's in the search over several roots (then the chain
+/// is cut), an inconsistent step's residual. The chain is certified root by root from its
+/// exact predecessor, and a motion meeting continuity within the tolerance may drift from it
+/// by a few tolerances per step; a violation within this margin decides nothing.
+pub const VERDICT_MARGIN: f64 = 1e4;
+
 /// The most bisection levels of a step's branch-and-bound.
 const MAX_LEVELS: usize = 48;
 
 /// The most surviving boxes of a level: more means a continuum or many roots.
-const MAX_BOXES: usize = 2048;
+const MAX_BOXES: usize = 512;
 
 /// What continuity says about the motion.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,6 +72,17 @@ pub enum Determination {
         step: usize,
         /// A lower bound on the smallest worst residual at that step.
         residual: f64,
+    },
+    /// Some step has several roots, and every chain of roots from the fixed start ends in a
+    /// violation of Problem (2.3) that no later step can undo (`search.rs`): a contact point
+    /// inside another step's object (Eq. (2.2)), a speed excess, or a step without a root.
+    NoMotion {
+        /// The deepest step any chain reached before its violation.
+        step: usize,
+        /// How many partial chains were examined.
+        chains: usize,
+        /// The deepest chain's violation, in words (lengths in the problem's units).
+        why: String,
     },
 }
 
@@ -83,6 +106,10 @@ struct Eval {
     a: Vector2<f64>,
     v: Vector2<f64>,
     grad: [f64; 3],
+    /// `f_i = b_i . v_i` with `b_i = (delta_i[k] - R(phi) delta_i[k-1]) / 2`, and its gradient.
+    f: f64,
+    b: Vector2<f64>,
+    grad_f: [f64; 3],
 }
 
 impl StepSystem {
@@ -110,17 +137,24 @@ impl StepSystem {
         let cross = |p: &Vector2<f64>, q: &Vector2<f64>| p.x * q.y - p.y * q.x;
         // d a / d phi = perp(R d_prev) / 2, d v / d phi = -perp(R u).
         let g_theta = cross(&(0.5 * perp(&rd)), &v) + cross(&a, &(-perp(&ru)));
+        // d b / d phi = -perp(R d_prev) / 2.
+        let b = 0.5 * (self.d[i] - rd);
+        let f_theta = (-0.5 * perp(&rd)).dot(&v) + b.dot(&(-perp(&ru)));
         Eval {
             g: cross(&a, &v),
             a,
             v,
             grad: [a.y, -a.x, g_theta],
+            f: b.dot(&v),
+            b,
+            grad_f: [-b.x, -b.y, f_theta],
         }
     }
 
     /// Bounds over the box `c +- hw` of `|d g_i / d q_c|` and of the second derivatives
     /// `(theta, x)`, `(theta, y)`, `(theta, theta)` (the others vanish: `g_i` is affine in the
-    /// translation).
+    /// translation); the same bounds hold for `f_i` (`|b|, |b'|, |b''| <= 1, 1/2, 1/2` as for
+    /// `a`).
     fn bounds(&self, c: &Pose, hw: &[f64; 3], i: usize) -> ([f64; 3], [f64; 3]) {
         let u = self.u[i].norm();
         let big_v = (self.w[i].coords - Vector2::new(c.x, c.y)).norm() + hw[0].hypot(hw[1]) + u;
@@ -155,7 +189,13 @@ impl StepSystem {
                     worst = worst.max(ev.v.norm());
                     return 0.0;
                 }
-                worst = worst.max(ev.g.abs() / a2.sqrt());
+                // |a|^2 + |b|^2 = 1: the residual by the larger of the two.
+                let (a, b) = (a2.sqrt(), ev.b.norm());
+                worst = worst.max(if a >= b {
+                    ev.g.abs() / a
+                } else {
+                    ev.f.abs() / b
+                });
                 ev.a.dot(&ev.v) / a2
             })
             .collect();
@@ -165,7 +205,8 @@ impl StepSystem {
 
 /// What continuity says about `problem` (module docs), in the file's units: the test runs on
 /// the problem in internal units ([`crate::contact::scale`]), whose tolerance is the one
-/// `solve` checks, and the determined motion's lengths and the residual are mapped back.
+/// `solve` checks, and the determined motion's lengths and the residual are mapped back (the
+/// words of [`Determination::NoMotion`] keep internal lengths: object radii).
 ///
 /// # Errors
 /// [`ContactError`] when the problem cannot be put in internal units.
@@ -219,58 +260,71 @@ pub(crate) fn determine_until(
             n_d.saturating_sub(n_c)
         )));
     }
-    let tol = problem.solver.tolerance;
     let free: Vec<usize> = (0..3).filter(|&c| dofs.allows(c)).collect();
+    if dofs.theta && problem.effector.max_speed.is_none() && (dofs.x || dofs.y) {
+        return Some(Determination::Underdetermined(
+            "a translation DOF without max_speed leaves each step's box unbounded".into(),
+        ));
+    }
+    // First the chain of unique roots; where a step has several, the search over every chain.
     let mut poses = vec![problem.effector.start];
-    let mut state_s = vec![vec![0.0; problem.num_intervals()]; n_c];
     for k in 1..=problem.num_intervals() {
         if stop() {
             return None;
         }
-        let prev = poses[k - 1];
-        let sys = StepSystem::new(kin, prev, k, free.clone());
-        let h = problem.steps[k].h;
-        let root = if dofs.theta {
-            let turn = problem
-                .effector
-                .max_turn_rate
-                .map_or(std::f64::consts::PI, |w| (h * w).min(std::f64::consts::PI));
-            let reach = match problem.effector.max_speed {
-                Some(v) => h * v,
-                None if dofs.x || dofs.y => {
-                    return Some(Determination::Underdetermined(
-                        "a translation DOF without max_speed leaves each step's box unbounded"
-                            .into(),
-                    ))
-                }
-                None => 0.0,
-            };
-            let hw = [
-                if dofs.x { reach } else { 0.0 },
-                if dofs.y { reach } else { 0.0 },
-                turn,
-            ];
-            branch_and_bound(&sys, hw, tol, k)
-        } else {
-            linear_root(&sys, tol, k)
-        };
-        let e = match root {
-            Ok(e) => e,
+        match step_roots(problem, kin, &free, poses[k - 1], k) {
             Err(d) => return Some(d),
-        };
-        let (s, _) = sys.path_lengths(&e);
-        for (i, v) in s.into_iter().enumerate() {
-            state_s[i][k - 1] = v;
+            Ok(roots) if roots.len() == 1 => poses.push(roots[0]),
+            Ok(_) => return search::every_chain(problem, kin, &free, stop),
         }
-        poses.push(e);
     }
+    Some(Determination::Determined(state_of(
+        problem, kin, &free, poses,
+    )))
+}
+
+/// The state of a chain of poses, with the path lengths of [`StepSystem::path_lengths`].
+fn state_of(problem: &ContactProblem, kin: &Kinematics, free: &[usize], poses: Vec<Pose>) -> State {
+    let n_c = problem.num_contacts();
     let mut state = State::new(poses, n_c);
-    for (i, row) in state_s.iter().enumerate() {
-        for (j, &v) in row.iter().enumerate() {
-            state.set_s(i, j + 1, v);
+    for k in 1..=problem.num_intervals() {
+        let sys = StepSystem::new(kin, state.poses[k - 1], k, free.to_vec());
+        let (s, _) = sys.path_lengths(&state.poses[k]);
+        for (i, v) in s.into_iter().enumerate() {
+            state.set_s(i, k, v);
         }
     }
-    Some(Determination::Determined(state))
+    state
+}
+
+/// Every pose at step `k` that meets continuity from `prev` (each the certified unique root of
+/// its part of the step's box), or why the test says nothing, or
+/// [`Determination::Inconsistent`] when there is none.
+fn step_roots(
+    problem: &ContactProblem,
+    kin: &Kinematics,
+    free: &[usize],
+    prev: Pose,
+    k: usize,
+) -> Result<Vec<Pose>, Determination> {
+    let dofs = problem.effector.dofs;
+    let tol = problem.solver.tolerance;
+    let sys = StepSystem::new(kin, prev, k, free.to_vec());
+    if !dofs.theta {
+        return linear_root(&sys, tol, k).map(|e| vec![e]);
+    }
+    let h = problem.steps[k].h;
+    let turn = problem
+        .effector
+        .max_turn_rate
+        .map_or(std::f64::consts::PI, |w| (h * w).min(std::f64::consts::PI));
+    let reach = problem.effector.max_speed.map_or(0.0, |v| h * v);
+    let hw = [
+        if dofs.x { reach } else { 0.0 },
+        if dofs.y { reach } else { 0.0 },
+        turn,
+    ];
+    branch_and_bound(&sys, hw, tol, k)
 }
 
 /// The step's pose at the free coordinates `q`.
@@ -284,15 +338,24 @@ fn pose_at(sys: &StepSystem, q: &[f64]) -> Pose {
 
 /// The column-scaled Jacobian of `g` at `e` (rows contacts, columns the free coordinates;
 /// `theta` multiplied by `1 / ell`) and `g`.
-fn jacobian(sys: &StepSystem, e: &Pose, ell: f64) -> (DMatrix<f64>, DVector<f64>) {
+/// With `with_f`, the rows `f_i` follow (module docs).
+fn jacobian(sys: &StepSystem, e: &Pose, ell: f64, with_f: bool) -> (DMatrix<f64>, DVector<f64>) {
     let n_c = sys.u.len();
-    let mut j = DMatrix::zeros(n_c, sys.free.len());
-    let mut g = DVector::zeros(n_c);
+    let rows = if with_f { 2 * n_c } else { n_c };
+    let mut j = DMatrix::zeros(rows, sys.free.len());
+    let mut g = DVector::zeros(rows);
     for i in 0..n_c {
         let ev = sys.eval(e, i);
         g[i] = ev.g;
+        if with_f {
+            g[n_c + i] = ev.f;
+        }
         for (col, &c) in sys.free.iter().enumerate() {
-            j[(i, col)] = if c == 2 { ev.grad[c] / ell } else { ev.grad[c] };
+            let s = if c == 2 { 1.0 / ell } else { 1.0 };
+            j[(i, col)] = ev.grad[c] * s;
+            if with_f {
+                j[(n_c + i, col)] = ev.grad_f[c] * s;
+            }
         }
     }
     (j, g)
@@ -302,7 +365,7 @@ fn jacobian(sys: &StepSystem, e: &Pose, ell: f64) -> (DMatrix<f64>, DVector<f64>
 /// row of `J` a unit normal once divided by `|a_i|`.
 fn linear_root(sys: &StepSystem, tol: f64, k: usize) -> Result<Pose, Determination> {
     let n_c = sys.u.len();
-    let (mut j, mut g) = jacobian(sys, &sys.prev, 1.0);
+    let (mut j, mut g) = jacobian(sys, &sys.prev, 1.0, false);
     for i in 0..n_c {
         let a = sys.eval(&sys.prev, i).a.norm();
         if a == 0.0 {
@@ -357,7 +420,7 @@ fn branch_and_bound(
     hw: [f64; 3],
     tol: f64,
     k: usize,
-) -> Result<Pose, Determination> {
+) -> Result<Vec<Pose>, Determination> {
     let n_c = sys.u.len();
     let ell = {
         let l = sys.theta_length();
@@ -379,7 +442,7 @@ fn branch_and_bound(
                 let ev = sys.eval(&cell.c, i);
                 let (d1, _) = sys.bounds(&cell.c, &cell.hw, i);
                 let spread: f64 = (0..3).map(|c| d1[c] * cell.hw[c]).sum();
-                lb = lb.max(ev.g.abs() - spread);
+                lb = lb.max(ev.g.abs().max(ev.f.abs()) - spread);
             }
             if lb > tol {
                 lower = lower.min(lb);
@@ -396,8 +459,13 @@ fn branch_and_bound(
         if survivors.len() > MAX_BOXES {
             break;
         }
-        if let Some(root) = unique_root(sys, &survivors, ell, &scale, tol) {
-            return Ok(root);
+        let groups = clusters(&survivors, &scale);
+        let roots: Option<Vec<Pose>> = groups
+            .iter()
+            .map(|g| unique_root(sys, g, ell, &scale, tol))
+            .collect();
+        if let Some(roots) = roots {
+            return Ok(roots);
         }
         for cell in survivors {
             let widest = (0..3)
@@ -417,6 +485,41 @@ fn branch_and_bound(
     )))
 }
 
+/// The survivors grouped by contact (boxes that touch or overlap, transitively), each group
+/// sorted; the groups in order of their first box.
+fn clusters(cells: &[Cell], scale: &[f64; 3]) -> Vec<Vec<Cell>> {
+    let n = cells.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(parent: &mut [usize], mut a: usize) -> usize {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+    for a in 0..n {
+        for b in a + 1..n {
+            let touch = (0..3).all(|c| {
+                let gap = (coord(&cells[a].c, c) - coord(&cells[b].c, c)).abs();
+                gap <= (cells[a].hw[c] + cells[b].hw[c]) * (1.0 + 1e-9) + 1e-300 * scale[c]
+            });
+            if touch {
+                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                parent[ra.max(rb)] = ra.min(rb);
+            }
+        }
+    }
+    let mut groups: Vec<(usize, Vec<Cell>)> = Vec::new();
+    for a in 0..n {
+        let r = find(&mut parent, a);
+        match groups.iter_mut().find(|(root, _)| *root == r) {
+            Some((_, g)) => g.push(cells[a]),
+            None => groups.push((r, vec![cells[a]])),
+        }
+    }
+    groups.into_iter().map(|(_, g)| g).collect()
+}
+
 /// Gauss-Newton from the best survivor; the root when it meets continuity within `tol` and is
 /// the only one in the survivors' hull (module docs).
 fn unique_root(
@@ -428,7 +531,10 @@ fn unique_root(
 ) -> Option<Pose> {
     let worst = |e: &Pose| {
         (0..sys.u.len())
-            .map(|i| sys.eval(e, i).g.abs())
+            .map(|i| {
+                let ev = sys.eval(e, i);
+                ev.g.abs().max(ev.f.abs())
+            })
             .fold(0.0, f64::max)
     };
     let start = survivors
@@ -437,7 +543,7 @@ fn unique_root(
         .c;
     let mut q: Vec<f64> = sys.free.iter().map(|&c| coord(&start, c)).collect();
     for _ in 0..50 {
-        let (j, g) = jacobian(sys, &pose_at(sys, &q), ell);
+        let (j, g) = jacobian(sys, &pose_at(sys, &q), ell, true);
         let dz = j.svd(true, true).solve(&(-&g), 0.0).ok()?;
         let mut step = 0.0f64;
         for (col, &c) in sys.free.iter().enumerate() {
@@ -461,7 +567,7 @@ fn unique_root(
             dz[c] = dz[c].max(d);
         }
     }
-    let (j, _) = jacobian(sys, &root, ell);
+    let (j, _) = jacobian(sys, &root, ell, true);
     let sv = j.svd(false, false).singular_values;
     let (smax, smin) = singular_range(&sv);
     if smin <= RANK_TOLERANCE * smax {
@@ -478,11 +584,14 @@ fn unique_root(
                 0 | 1 => d2[c] * dz[2],
                 _ => d2[0] * dz[0] + d2[1] * dz[1] + d2[2] * dz[2],
             } / scale[c];
-            change2 += row * row;
+            // The rows g_i and f_i, with the same bounds.
+            change2 += 2.0 * row * row;
         }
     }
     (change2.sqrt() < smin).then_some(root)
 }
+
+mod search;
 
 #[cfg(test)]
 #[path = "determined_tests.rs"]

@@ -6,6 +6,7 @@ use super::round::Context;
 use super::{candidate_after_stop, Candidate};
 use crate::contact::budget::{self, StopCause};
 use crate::contact::costs::CostFunction;
+use crate::contact::determined::VERDICT_MARGIN;
 use crate::contact::exact::exact_check_stopping;
 use crate::contact::kinematics::Kinematics;
 use crate::contact::nlp::{ContactNlp, NlpSettings};
@@ -201,13 +202,6 @@ pub(super) fn finish(
     }
 }
 
-/// How much a determined motion's violation (or an inconsistent step's residual) must exceed
-/// the tolerance for the verdict `infeasible`: the chain is certified root by root from its
-/// exact predecessor, and a motion meeting continuity within the tolerance may drift from it
-/// by a few tolerances per step (`crate::contact::determined`); a violation within this
-/// margin only makes the determined motion the solve's start.
-pub(in crate::contact) const VERDICT_MARGIN: f64 = 1e4;
-
 /// Before any solve: when continuity alone determines the motion
 /// ([`crate::contact::determined`]), the outcome of its exact check (`solved` when it passes,
 /// the only candidate; `infeasible` with the family, step and amount when it violates by more
@@ -227,8 +221,29 @@ pub(in crate::contact) fn by_continuity(
     use crate::contact::determined::{determine_until, Determination};
     let tol = problem.solver.tolerance;
     let verdicts = options.ipopt.is_empty() && options.ipopt_option_file.is_none();
+    // A stop during the test or the check ends the solve here: the initial guess is written
+    // (checked within the stop's grace, `stopped_outcome`), not checked a second time by a
+    // round.
+    let stopped = |extra: &[(f64, &dyn CostFunction)]| {
+        let stop = budget::Stopped {
+            cause: options.stop.cause().unwrap_or(StopCause::Interrupted),
+            iterations: 0,
+            rounds: 0,
+            started,
+        };
+        stopped_outcome(
+            problem,
+            kin,
+            extra.to_vec(),
+            None,
+            stop,
+            &options.stop,
+            Parameterization::Full,
+        )
+        .map(Some)
+    };
     let Some(found) = determine_until(problem, kin, &mut || options.stop.cause().is_some()) else {
-        return Ok(None);
+        return stopped(extra);
     };
     let settings = NlpSettings {
         parameterization: Parameterization::Full,
@@ -239,22 +254,37 @@ pub(in crate::contact) fn by_continuity(
     let (n_c, n_d) = (problem.num_contacts(), problem.effector.dofs.count());
     let (candidate, remark, nlp) = match found {
         Determination::Underdetermined(_) => return Ok(None),
-        Determination::Inconsistent { step, residual } => {
-            if !verdicts || residual <= VERDICT_MARGIN * tol {
+        Determination::Inconsistent { .. } | Determination::NoMotion { .. } => {
+            let remark = match found {
+                Determination::Inconsistent { step, residual } => {
+                    if residual <= VERDICT_MARGIN * tol {
+                        return Ok(None);
+                    }
+                    format!(
+                        "no motion meets continuity (Eq. 2.1) at step {step} from the fixed \
+                         start (N_c = {n_c}, N_d = {n_d}, within the rate limits): every pose \
+                         leaves a contact's residual of at least {residual:.3e} object radii; \
+                         the initial guess is written"
+                    )
+                }
+                Determination::NoMotion { step, chains, why } => format!(
+                    "every motion that meets continuity (Eq. 2.1) from the fixed start \
+                     (N_c = {n_c}, N_d = {n_d}; {chains} partial chains of its roots examined) \
+                     violates Problem (2.3) by more than {VERDICT_MARGIN:.0e} tolerances; the \
+                     deepest reaches step {step}, where {why} (lengths in object radii); the \
+                     initial guess is written"
+                ),
+                _ => unreachable!("matched above"),
+            };
+            if !verdicts {
                 return Ok(None);
             }
             let mut nlp = ContactNlp::new(problem, &settings, extra.to_vec())?;
             let x0 = nlp.initial_x().to_vec();
             let Some(c) = super::candidate_until(&mut nlp, problem, kin, &x0, &options.stop)?
             else {
-                return Ok(None);
+                return stopped(extra);
             };
-            let remark = format!(
-                "no motion meets continuity (Eq. 2.1) at step {step} from the fixed start \
-                 (N_c = {n_c}, N_d = {n_d}, within the rate limits): every pose leaves a \
-                 contact's residual of at least {residual:.3e} object radii; the initial guess \
-                 is written"
-            );
             (c, remark, nlp)
         }
         Determination::Determined(state) => {
@@ -267,7 +297,7 @@ pub(in crate::contact) fn by_continuity(
                 return Ok(None);
             }
             let Some(exact) = exact_check_stopping(problem, kin, nlp.state(), &options.stop) else {
-                return Ok(None);
+                return stopped(extra);
             };
             let c = Candidate {
                 state: nlp.state().clone(),
