@@ -55,7 +55,10 @@ pub const VERDICT_MARGIN: f64 = 1e4;
 const MAX_LEVELS: usize = 48;
 
 /// The most surviving boxes of a level: more means a continuum or many roots.
-const MAX_BOXES: usize = 512;
+const MAX_BOXES: usize = 8192;
+
+/// The most survivors grouped into clusters (a quadratic pass) at one level.
+const MAX_CLUSTERED: usize = 256;
 
 /// What continuity says about the motion.
 #[derive(Debug, Clone, PartialEq)]
@@ -459,13 +462,21 @@ fn branch_and_bound(
         if survivors.len() > MAX_BOXES {
             break;
         }
-        let groups = clusters(&survivors, &scale);
-        let roots: Option<Vec<Pose>> = groups
-            .iter()
-            .map(|g| unique_root(sys, g, ell, &scale, tol))
-            .collect();
-        if let Some(roots) = roots {
-            return Ok(roots);
+        // One root for all survivors first; else, among few survivors, one per cluster.
+        if let Some(root) = unique_root(sys, &survivors, ell, &scale, tol) {
+            return Ok(vec![root]);
+        }
+        if survivors.len() <= MAX_CLUSTERED {
+            let groups = clusters(&survivors, &scale);
+            if groups.len() > 1 {
+                let roots: Option<Vec<Pose>> = groups
+                    .iter()
+                    .map(|g| unique_root(sys, g, ell, &scale, tol))
+                    .collect();
+                if let Some(roots) = roots {
+                    return Ok(roots);
+                }
+            }
         }
         for cell in survivors {
             let widest = (0..3)

@@ -54,14 +54,15 @@ fn a_spinning_hexagon_with_a_turn_limit_is_determined_and_penetrates() {
 }
 
 #[test]
-fn without_a_turn_limit_the_spinning_hexagon_has_several_roots() {
-    // Over the whole turn the scalar continuity condition has other roots besides theta = 0.
+fn without_a_turn_limit_the_spinning_hexagon_is_still_determined() {
+    // Over the whole turn `g` also vanishes where the two tangents are opposite; `f` rules
+    // that false root out, so theta = 0 is the one root at every step.
     let p = hex_spin(24, 1e6);
     let kin = Kinematics::new(&p);
-    assert!(matches!(
-        determine(&p, &kin),
-        Determination::Underdetermined(_)
-    ));
+    let Determination::Determined(state) = determine(&p, &kin) else {
+        panic!("not determined: {:?}", determine(&p, &kin));
+    };
+    assert!(state.poses.iter().all(|e| e.theta.abs() < 1e-9));
 }
 
 #[test]
