@@ -207,7 +207,8 @@ pub(super) fn finish(
 /// the only candidate; `infeasible` with the family, step and amount when it violates by more
 /// than [`VERDICT_MARGIN`] tolerances), or `infeasible` when no motion meets continuity at
 /// some step. Otherwise `None`, the determined motion (if any) written into `current`'s
-/// initial guess. With the caller's Ipopt options the solve always runs (they ask for it).
+/// initial guess. With the caller's Ipopt options the solve always runs (they ask for it);
+/// without `project_initial_guess` a determined feasible motion is left to Ipopt.
 /// Lengths in the reason are in object radii: `problem` is in internal units
 /// (`crate::contact::scale`), whose object radius is 1.
 pub(in crate::contact) fn by_continuity(
@@ -221,6 +222,14 @@ pub(in crate::contact) fn by_continuity(
     use crate::contact::determined::{determine_until, Determination};
     let tol = problem.solver.tolerance;
     let verdicts = options.ipopt.is_empty() && options.ipopt_option_file.is_none();
+    // A requested reduced parameterization is the caller's: its own checks (no free variable
+    // when N_c >= N_d) come first.
+    let requested = options
+        .parameterization
+        .unwrap_or(problem.solver.parameterization);
+    if requested == Parameterization::Reduced {
+        return Ok(None);
+    }
     // A stop during the test or the check ends the solve here: the initial guess is written
     // (checked within the stop's grace, `stopped_outcome`), not checked a second time by a
     // round.
@@ -309,8 +318,13 @@ pub(in crate::contact) fn by_continuity(
             let worst = v.non_penetration.max(v.obstacles).max(v.rates);
             let decided =
                 c.max_violation <= tol || (v.continuity <= tol && worst > VERDICT_MARGIN * tol);
-            if !verdicts || !decided {
-                current.solver.initial_guess = Some(c.state.poses.clone());
+            // Without the projection of the initial guess the caller asks Ipopt to meet
+            // continuity itself: only a violation's verdict ends the solve then.
+            let passes = c.max_violation <= tol;
+            if !verdicts || !decided || (passes && !options.project_initial_guess) {
+                if options.project_initial_guess {
+                    current.solver.initial_guess = Some(c.state.poses.clone());
+                }
                 return Ok(None);
             }
             let remark = if c.max_violation <= tol {
@@ -344,10 +358,11 @@ pub(in crate::contact) fn by_continuity(
         tol,
         false,
     );
-    solution.reason = Some(match solution.reason.take() {
-        Some(why) => format!("{why}; {remark}"),
-        None => remark.clone(),
-    });
+    // A usable point has no reason in its file (the rule says `determined`); the remark stays
+    // in the outcome.
+    if let Some(why) = solution.reason.take() {
+        solution.reason = Some(format!("{why}; {remark}"));
+    }
     solution.seconds = started.elapsed().as_secs_f64();
     let (variables, constraints, jacobian_nonzeros) = sizes(&nlp);
     Ok(Some(ContactOutcome {
