@@ -79,7 +79,9 @@ fn scoop_slide_with_a_degenerate_phase_solves_both_ways() {
 
 #[test]
 fn solution_json_has_exactly_the_contract_fields_and_round_trips() {
-    let p = samples::cam(8);
+    // Not the cam: continuity determines its motion, so no solve runs and `linear_solver` is
+    // absent (docs/problem-format.md).
+    let p = samples::pickup(8);
     let s = contact::solve(&p, &SolveOptions::default(), None).unwrap();
     let text = serde_json::to_string(&s).unwrap();
     let value: serde_json::Value = serde_json::from_str(&text).unwrap();
