@@ -521,11 +521,11 @@ fn clusters(cells: &[Cell], scale: &[f64; 3]) -> Vec<Vec<Cell>> {
         }
     }
     let mut groups: Vec<(usize, Vec<Cell>)> = Vec::new();
-    for a in 0..n {
+    for (a, cell) in cells.iter().enumerate() {
         let r = find(&mut parent, a);
         match groups.iter_mut().find(|(root, _)| *root == r) {
-            Some((_, g)) => g.push(cells[a]),
-            None => groups.push((r, vec![cells[a]])),
+            Some((_, g)) => g.push(*cell),
+            None => groups.push((r, vec![*cell])),
         }
     }
     groups.into_iter().map(|(_, g)| g).collect()
@@ -573,9 +573,9 @@ fn unique_root(
     // coordinate.
     let mut dz = [0.0f64; 3];
     for cell in survivors {
-        for c in 0..3 {
+        for (c, z) in dz.iter_mut().enumerate() {
             let d = (coord(&cell.c, c) - coord(&root, c)).abs() + cell.hw[c];
-            dz[c] = dz[c].max(d);
+            *z = z.max(d);
         }
     }
     let (j, _) = jacobian(sys, &root, ell, true);

@@ -312,7 +312,7 @@ pub(in crate::contact) fn by_continuity(
                 state: nlp.state().clone(),
                 objective: nlp.cost_at(Some(&exact.phi)),
                 max_violation: exact.max_violation(),
-                violations: exact.violations.clone(),
+                violations: exact.violations,
             };
             let v = &c.violations;
             let worst = v.non_penetration.max(v.obstacles).max(v.rates);
