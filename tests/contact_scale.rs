@@ -383,3 +383,25 @@ fn the_start_is_pushed_off_its_bounds_by_the_rows_scale() {
     // Ipopt's default push, 1e-2, on each of them (measured 2e-2).
     assert!(coarse >= 1e-2 - 1e-9, "N_t = 50: {coarse}");
 }
+
+/// The default linear solver (`Choice::Auto`) is MUMPS for the square slide at `N_t = 20` (about
+/// 2 000 KKT rows) and the LDLᵀ at `N_t = 200` (over 20 000), where MUMPS is several times
+/// slower per iteration and cannot be stopped inside a factorization (docs/linear-solver.md).
+/// Skipped in a process whose `EFFOPT_LINEAR_SOLVER` names another choice.
+#[test]
+fn the_default_linear_solver_follows_the_kkt_size() {
+    use effopt::nlp::linear_solver::{default_choice, Choice, LinearSolver};
+    if default_choice() != Choice::Auto {
+        return;
+    }
+    let solver_at = |n_t: usize| {
+        let mut p = samples::square_slide(n_t);
+        p.solver.max_iterations = 1;
+        let outcome =
+            solve_with_costs(&p, &SolveOptions::default(), Vec::new(), None).expect("solve");
+        outcome.solution.linear_solver
+    };
+    assert_eq!(solver_at(20), Some(LinearSolver::Mumps));
+    // The library is built with the workspace; were it missing, the fallback would be MUMPS.
+    assert_eq!(solver_at(200), Some(LinearSolver::Ldl));
+}

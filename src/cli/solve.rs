@@ -85,9 +85,10 @@ pub struct Args {
     #[arg(long, value_name = "COUNT")]
     pub max_pair_tests: Option<usize>,
 
-    /// Linear solver of Ipopt's KKT systems: `mumps`, `ldl` (effopt's LDLᵀ) or `auto` (the
-    /// LDLᵀ for small systems, MUMPS above); see docs/linear-solver.md.
-    #[arg(long, value_name = "SOLVER", default_value = "mumps")]
+    /// Linear solver of Ipopt's KKT systems: `auto` (MUMPS for KKT systems of at most 10 000
+    /// rows, effopt's LDLᵀ above), `mumps` or `ldl` (the LDLᵀ at every size); see
+    /// docs/linear-solver.md.
+    #[arg(long, value_name = "SOLVER", default_value = "auto")]
     pub linear_solver: effopt::nlp::linear_solver::Choice,
 }
 

@@ -15,9 +15,10 @@
 //! layout for binaries, tests and examples). When it cannot be loaded, the solve falls back to
 //! MUMPS and [`Selection::fallback`] says why.
 //!
-//! [`Choice::Mumps`] is the default; [`Choice::Ldl`] asks for the LDLᵀ, and [`Choice::Auto`]
-//! takes it for KKT systems of at most [`AUTO_MAX_ROWS`] rows (where it measures faster per
-//! iteration, docs/benchmarks.md) and MUMPS above.
+//! [`Choice::Auto`] is the default: MUMPS for KKT systems of at most [`AUTO_MUMPS_MAX_ROWS`]
+//! rows, the LDLᵀ above (where MUMPS is several times slower per iteration and a factorization
+//! of it cannot be interrupted, docs/linear-solver.md); [`Choice::Mumps`] and [`Choice::Ldl`]
+//! ask for one of them at every size.
 
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
@@ -47,15 +48,17 @@ impl LinearSolver {
     }
 }
 
-/// What the user asked for. The default is MUMPS: the LDLᵀ is faster per iteration on every
-/// example, but on the non-smooth contact problems the two solvers' rounding sends Ipopt down
-/// different paths, and the iteration counts differ both ways (docs/benchmarks.md).
+/// What the user asked for. The default is [`Choice::Auto`]: MUMPS on the small systems, where
+/// the two solvers' rounding sends Ipopt down different paths on the non-smooth contact
+/// problems and MUMPS's have solved more of the generated family; the LDLᵀ on the large ones,
+/// where MUMPS is several times slower per iteration and cannot be stopped inside a
+/// factorization (docs/benchmarks.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Choice {
-    /// The LDLᵀ for KKT systems of at most [`AUTO_MAX_ROWS`] rows, MUMPS above.
+    /// MUMPS for KKT systems of at most [`AUTO_MUMPS_MAX_ROWS`] rows, the LDLᵀ above.
+    #[default]
     Auto,
     /// MUMPS always.
-    #[default]
     Mumps,
     /// The LDLᵀ always (MUMPS only when the library cannot be loaded).
     Ldl,
@@ -86,12 +89,14 @@ impl std::str::FromStr for Choice {
     }
 }
 
-/// Largest KKT system (rows) [`Choice::Auto`] gives the LDLᵀ. Chosen when the LDLᵀ above 300
-/// rows was slower than MUMPS; its scaled sparse path has since measured faster per iteration
-/// at every size up to the square slide at N_t = 1000 (56,024 constraints; docs/benchmarks.md),
-/// but the multi-starts and the test suite were not measured with it as the choice for every
-/// size, so the limit is kept.
-pub const AUTO_MAX_ROWS: usize = 1000;
+/// Largest KKT system (rows, `n + 2m`) [`Choice::Auto`] gives MUMPS; above it takes the LDLᵀ.
+/// Measured on the generator's square slide (2026-12-17, docs/benchmarks.md): at `N_t` = 50
+/// and 100 (about 6 000-10 000 and 12 000-21 000 rows) MUMPS reached a 150 s time limit after
+/// 119 and 88 iterations (45 and 59 CPU-s) where the LDLᵀ solved in 70 and 171 (0.44 and 2.6
+/// CPU-s); at 200 a MUMPS run did not stop at its limit (a factorization is not interrupted)
+/// while the LDLᵀ polls the stop per pivot. Every example (at most about 4 000 rows), the
+/// generated contact family and the grasp problems stay below it, with MUMPS as before.
+pub const AUTO_MUMPS_MAX_ROWS: usize = 10_000;
 
 /// [`DEFAULT`] before any [`set_default`].
 const UNSET: u8 = u8::MAX;
@@ -117,7 +122,7 @@ pub fn set_default(choice: Choice) {
 }
 
 /// The process-wide choice: [`set_default`]'s, else [`CHOICE_VAR`]'s when it names one, else
-/// [`Choice::Mumps`].
+/// [`Choice::Auto`].
 pub fn default_choice() -> Choice {
     choice_of(DEFAULT.load(Ordering::Relaxed), || {
         std::env::var(CHOICE_VAR).ok()
@@ -127,10 +132,10 @@ pub fn default_choice() -> Choice {
 /// [`default_choice`] for the stored state `state`, with `var` the environment variable's value.
 fn choice_of(state: u8, var: impl FnOnce() -> Option<String>) -> Choice {
     match state {
-        1 => Choice::Auto,
+        0 => Choice::Mumps,
         2 => Choice::Ldl,
         UNSET => var().and_then(|v| v.parse().ok()).unwrap_or_default(),
-        _ => Choice::Mumps,
+        _ => Choice::Auto,
     }
 }
 
@@ -155,7 +160,7 @@ pub fn select(choice: Choice, rows: usize) -> Selection {
     let wanted = match choice {
         Choice::Mumps => false,
         Choice::Ldl => true,
-        Choice::Auto => rows <= AUTO_MAX_ROWS,
+        Choice::Auto => rows > AUTO_MUMPS_MAX_ROWS,
     };
     if !wanted {
         return Selection {
@@ -419,14 +424,16 @@ mod tests {
         let var = |v: &'static str| move || Some(v.to_owned());
         assert_eq!(choice_of(UNSET, var("ldl")), Choice::Ldl);
         assert_eq!(choice_of(UNSET, var("auto")), Choice::Auto);
-        assert_eq!(choice_of(UNSET, var("pardiso")), Choice::Mumps);
-        assert_eq!(choice_of(UNSET, || None), Choice::Mumps);
+        assert_eq!(choice_of(UNSET, var("pardiso")), Choice::Auto);
+        assert_eq!(choice_of(UNSET, || None), Choice::Auto);
+        assert_eq!(choice_of(UNSET, var("mumps")), Choice::Mumps);
+        assert_eq!(choice_of(1, var("mumps")), Choice::Auto);
         assert_eq!(choice_of(0, var("ldl")), Choice::Mumps);
         assert_eq!(choice_of(2, var("mumps")), Choice::Ldl);
     }
 
     #[test]
-    fn auto_takes_the_ldl_for_small_systems_only() {
+    fn auto_takes_the_ldl_for_large_systems_only() {
         assert_eq!(
             select(Choice::Mumps, 10),
             Selection {
@@ -435,10 +442,10 @@ mod tests {
             }
         );
         assert_eq!(
-            select(Choice::Auto, AUTO_MAX_ROWS + 1).solver,
+            select(Choice::Auto, AUTO_MUMPS_MAX_ROWS).solver,
             LinearSolver::Mumps
         );
-        let s = select(Choice::Auto, 10);
+        let s = select(Choice::Auto, AUTO_MUMPS_MAX_ROWS + 1);
         // Either the library loaded or the fallback says why.
         assert_eq!(s.solver == LinearSolver::Ldl, s.fallback.is_none());
     }
