@@ -10,7 +10,7 @@ use effopt::contact::{
     SolverSpec, Step,
 };
 use effopt::geometry::{Polygon, Pose};
-use effopt::nlp::{IpoptStatus, NlpProblem, Status};
+use effopt::nlp::{NlpProblem, Status, StopRule};
 use nalgebra::{Point2, Vector2};
 
 /// A unit square moved by `motion(t)`; three contacts fixed on it; the effector may only
@@ -81,7 +81,11 @@ fn consistent_over_determined_continuity_solves() {
     assert_eq!(nlp.dropped_continuity_rows(), 10);
     assert!(nlp.num_constraints() >= 50);
     let out = contact::solve_with_costs(&p, &SolveOptions::default(), vec![], None).unwrap();
-    assert_eq!(out.ipopt_status, IpoptStatus::SolveSucceeded);
+    // Three contacts on a translating effector: continuity alone determines the motion
+    // (`contact::determined`), and that motion passes the exact check, so no solve runs.
+    assert_eq!(out.solution.status, Status::Solved);
+    assert_eq!(out.solution.termination.rule, StopRule::Determined);
+    assert_eq!(out.solution.iterations, 0);
     // Every continuity row, kept or not, holds on the result.
     assert!(
         out.violations.continuity <= p.solver.tolerance,
@@ -94,15 +98,20 @@ fn consistent_over_determined_continuity_solves() {
 
 #[test]
 fn inconsistent_over_determined_continuity_is_not_usable_with_a_reason() {
-    // A rotating square cannot be followed by a translating effector at three contacts. The
-    // status is the termination model's: `infeasible` only when Ipopt declared it.
+    // A rotating square cannot be followed by a translating effector at three contacts: no
+    // pose of step 1 meets continuity (`contact::determined`), so the problem is `infeasible`
+    // before any solve, with the step in the reason.
     let p = three_contacts(|t| Pose::new(0.0, 0.0, 0.5 * t));
     let out = contact::solve_with_costs(&p, &SolveOptions::default(), vec![], None).unwrap();
     let s = &out.solution;
-    assert_eq!(s.status, effopt::nlp::classify(s.termination.rule, false));
+    assert_eq!(s.status, Status::Infeasible);
+    assert_eq!(s.termination.rule, StopRule::Determined);
     assert!(!s.status.is_usable());
-    let reason = out.reason.expect("a reason");
-    assert!(reason.contains("over-determined"), "{reason}");
+    let reason = s.reason.clone().expect("a reason");
+    assert!(
+        reason.contains("no motion meets continuity") && reason.contains("step 1"),
+        "{reason}"
+    );
     assert!(out.violations.continuity > 1e-6);
 }
 
