@@ -185,4 +185,9 @@ fn an_observer_can_stop_the_solve() {
     assert_eq!(s.status, Status::Interrupted);
     assert_eq!(seen, 2);
     assert_eq!(s.effector.len(), 11);
+    // The stop came inside the relaxed first solve (a motion cost): the record still names
+    // the Ipopt run that the stop ended, as for a stop in any other solve.
+    assert!(s.linear_solver.is_some(), "{s:?}");
+    assert_eq!(s.termination.ipopt.as_deref(), Some("User_Requested_Stop"));
+    assert!(s.parameterization.is_some(), "{s:?}");
 }

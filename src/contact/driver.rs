@@ -144,6 +144,8 @@ fn solve_from<'o>(
         return Ok(outcome);
     }
     let mut used = 0usize;
+    // The last Ipopt run of this solve, for the record of a stop between runs.
+    let mut last_run = None;
     let mut ipopt_seconds = 0.0;
     let mut callback_seconds = 0.0;
     let mut best: Option<Candidate> = None;
@@ -274,11 +276,20 @@ fn solve_from<'o>(
         callback_seconds += r.callback_seconds;
         // The relaxed start is the first round's: checked once, there.
         start_poses = r.start_poses;
+        last_run = r.last_run;
         for c in r.candidates {
             consider(&mut best, c);
         }
         if let Some(cause) = r.stopped {
-            return stopped_after(&ctx, best, Some(cause), used, 0, started, parameterization);
+            return stopped_after(
+                &ctx,
+                best,
+                Some(cause),
+                (used, last_run),
+                0,
+                started,
+                parameterization,
+            );
         }
         if let Some(outcome) = r.solved {
             return Ok(outcome);
@@ -331,7 +342,7 @@ fn solve_from<'o>(
                     &ctx,
                     best,
                     cut.cause,
-                    used,
+                    (used, last_run),
                     rounds - 1,
                     started,
                     parameterization,
@@ -360,6 +371,7 @@ fn solve_from<'o>(
             consider(&mut best, c);
         }
         used += result.iterations;
+        last_run = Some(report::LastRun::of(&result));
         ipopt_seconds += result.seconds;
         callback_seconds += result.callback_seconds;
         // With a constant cost (Eq. 2.3a) every feasible point is optimal, so Ipopt's

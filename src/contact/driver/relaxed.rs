@@ -53,6 +53,8 @@ pub(super) struct Relaxed {
     /// Set when a stop ended the relaxed solve (Ipopt's or `options.stop`'s): it ends the
     /// whole solve.
     pub stopped: Option<StopCause>,
+    /// The last Ipopt run of the relaxed solves, when one ran (for the record of a stop).
+    pub last_run: Option<super::report::LastRun>,
     /// The outcome when the relaxed optimum met Ipopt's tolerance and passes the exact check
     /// of every constraint: then it is a local optimum of the whole problem (its feasible set
     /// is a subset of the relaxed one), a KKT point with zero multipliers on the rows left
@@ -136,6 +138,7 @@ pub(super) fn solve<'o>(
         seconds: 0.0,
         callback_seconds: 0.0,
         stopped: None,
+        last_run: None,
         solved: None,
     };
     let stop_cause =
@@ -177,6 +180,7 @@ pub(super) fn solve<'o>(
             ..
         } = done;
         out.iterations += result.iterations;
+        out.last_run = Some(super::report::LastRun::of(&result));
         out.seconds += result.seconds;
         out.callback_seconds += result.callback_seconds;
         out.candidates.extend(start.into_iter().chain(seen));

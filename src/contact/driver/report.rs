@@ -13,7 +13,8 @@ use crate::contact::nlp::{ContactNlp, NlpSettings};
 use crate::contact::problem::{ContactProblem, Parameterization};
 use crate::contact::solution::{ContactSolution, UsedParameterization};
 use crate::contact::{ContactError, ContactOutcome};
-use crate::nlp::{NlpProblem, Residuals, SolveResult, StopRule, Termination};
+use crate::nlp::linear_solver::LinearSolver;
+use crate::nlp::{IpoptStatus, NlpProblem, Residuals, SolveResult, StopRule, Termination};
 
 /// The status of a solve that `options.stop` ended between Ipopt's runs (Ipopt's own stops
 /// are the observer's, see the CLI).
@@ -34,14 +35,32 @@ pub(super) fn stopped_by(
     solution.conclude(termination, tol, best_feasible);
 }
 
-/// The outcome of a solve that a stop ended between Ipopt's runs ([`stopped_outcome`]): for
-/// `cause`, else `options.stop`'s, else an interruption, after `iterations` Ipopt iterations
-/// and `rounds` rounds.
+/// What a solve's last Ipopt run was: its return status and linear solver, kept for the record
+/// of a solve that a stop ends after it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LastRun {
+    pub ipopt_status: IpoptStatus,
+    pub linear_solver: LinearSolver,
+}
+
+impl LastRun {
+    pub(super) fn of(result: &SolveResult) -> Self {
+        Self {
+            ipopt_status: result.ipopt_status,
+            linear_solver: result.linear_solver,
+        }
+    }
+}
+
+/// The outcome of a solve that a stop ended between Ipopt's runs or in one of the relaxed
+/// solves ([`stopped_outcome`]): for `cause`, else `options.stop`'s, else an interruption,
+/// after `iterations` Ipopt iterations (the last of them `last_run`, when Ipopt ran) and
+/// `rounds` rounds.
 pub(super) fn stopped_after(
     ctx: &Context<'_, '_>,
     best: Option<Candidate>,
     cause: Option<StopCause>,
-    iterations: usize,
+    (iterations, last_run): (usize, Option<LastRun>),
     rounds: usize,
     started: Instant,
     parameterization: Parameterization,
@@ -62,6 +81,7 @@ pub(super) fn stopped_after(
         stop,
         &ctx.options.stop,
         parameterization,
+        last_run,
     )
 }
 
@@ -76,6 +96,7 @@ fn stopped_outcome(
     stop: budget::Stopped,
     check: &budget::StopCheck,
     parameterization: Parameterization,
+    last_run: Option<LastRun>,
 ) -> Result<ContactOutcome, ContactError> {
     // No pair rows: built in time linear in N_t, only for the initial guess's state.
     let settings = NlpSettings {
@@ -107,6 +128,12 @@ fn stopped_outcome(
     } else {
         "the solve was stopped before any point passed the exact check: the initial guess is written"
     });
+    if let Some(run) = last_run {
+        // Ipopt ran: the record names its last run as for any other solve.
+        solution.linear_solver = Some(run.linear_solver);
+        solution.termination.ipopt = Some(run.ipopt_status.name().to_owned());
+        solution.parameterization = Some(used_parameterization(parameterization));
+    }
     stopped_by(&mut solution, stop.cause, tol, from_best);
     solution.seconds = stop.started.elapsed().as_secs_f64();
     let (variables, constraints, jacobian_nonzeros) = sizes(&nlp);
@@ -114,8 +141,10 @@ fn stopped_outcome(
         solution,
         violations: c.violations,
         parameterization,
-        // Ipopt did not run on the stopped round: the stop was requested.
-        ipopt_status: crate::nlp::IpoptStatus::UserRequestedStop,
+        // The last Ipopt run's status; none ran on the stopped round: the stop was requested.
+        ipopt_status: last_run.map_or(crate::nlp::IpoptStatus::UserRequestedStop, |r| {
+            r.ipopt_status
+        }),
         variables,
         constraints,
         jacobian_nonzeros,
@@ -128,6 +157,14 @@ fn stopped_outcome(
         reason: None,
         best_feasible: from_best,
     })
+}
+
+/// The parameterization an NLP built with `p` uses (`Auto` builds the full one).
+fn used_parameterization(p: Parameterization) -> UsedParameterization {
+    match p {
+        Parameterization::Reduced => UsedParameterization::Reduced,
+        Parameterization::Full | Parameterization::Auto => UsedParameterization::Full,
+    }
 }
 
 /// Variables, constraints and Jacobian non-zeros of an NLP.
@@ -167,10 +204,7 @@ pub(super) fn finish(
     solution.linear_solver = Some(result.linear_solver);
     solution.max_violation = c.max_violation;
     solution.residuals = residuals;
-    solution.parameterization = match parameterization {
-        Parameterization::Reduced => Some(UsedParameterization::Reduced),
-        Parameterization::Full | Parameterization::Auto => Some(UsedParameterization::Full),
-    };
+    solution.parameterization = Some(used_parameterization(parameterization));
     // The one termination model: `solved` only at Ipopt's own converged iterate within
     // tolerance; the best feasible point of another iterate is at most `feasible`.
     solution.conclude(Termination::ipopt(result.ipopt_status), tol, best_feasible);
@@ -248,6 +282,7 @@ pub(in crate::contact) fn by_continuity(
             stop,
             &options.stop,
             Parameterization::Full,
+            None,
         )
         .map(Some)
     };
