@@ -3,8 +3,9 @@
 //! gives `time_limit`, and SIGKILL never leaves a partial solution.json nor an earlier
 //! problem's solution beside the new problem.
 //!
-//! tests/data/hex-spin-300.toml (N_t = 300) is stopped during its set-up. The long solve is tests/data/square-slide-100.toml, the square slide with N_t = 100: it runs
-//! for tens of seconds in release, so it is still running when the signal comes (the N_t = 20
+//! tests/data/hex-spin-300.toml (N_t = 300) is stopped during its set-up. The long solve is tests/data/square-slide-100.toml, the square slide with N_t = 100: with
+//! MUMPS (`--linear-solver mumps`) it runs for tens of seconds in release (the default's
+//! LDLᵀ solves it in about a second), so it is still running when the signal comes (the N_t = 20
 //! example now solves in about 50 iterations and a fraction of a second). Signals are sent with `kill(1)`, so no extra crate is needed.
 
 use std::path::{Path, PathBuf};
@@ -15,14 +16,21 @@ fn effopt_path() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_effopt"))
 }
 
-/// Starts `effopt solve PROBLEM --out OUT --quiet ARGS...`.
+/// The long solve's linear solver: MUMPS takes tens of seconds on [`SLOW`], where the default
+/// (the LDLᵀ above 10 000 KKT rows) solves it in about a second, before a signal comes.
+const LONG: [&str; 2] = ["--linear-solver", "mumps"];
+
+/// Starts `effopt solve PROBLEM --out OUT --quiet ARGS...`, with MUMPS ([`LONG`]) unless ARGS
+/// name a linear solver.
 fn start(problem: &Path, out: &Path, args: &[&str]) -> Child {
+    let solver: &[&str] = if args.contains(&LONG[0]) { &[] } else { &LONG };
     Command::new(effopt_path())
         .arg("solve")
         .arg(problem)
         .arg("--out")
         .arg(out)
         .arg("--quiet")
+        .args(solver)
         .args(args)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -146,6 +154,7 @@ fn sigint_in_a_batch_stops_the_batch() {
     let mut child = Command::new(effopt_path())
         .args(["solve", SLOW, "problems/cam.toml", "--quiet", "--out"])
         .arg(&out)
+        .args(LONG)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
