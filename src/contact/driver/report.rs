@@ -78,25 +78,23 @@ pub(super) fn stopped_after(
         ctx.kin,
         ctx.extra.clone(),
         best,
-        stop,
+        (stop, last_run),
         &ctx.options.stop,
         parameterization,
-        last_run,
     )
 }
 
-/// The outcome of a solve stopped while an NLP was built or a point was checked: the best
-/// feasible point seen, else the initial guess, with the exact check when it ends within its
+/// The outcome of a solve stopped while an NLP was built or a point was checked (after
+/// `last_run`, when Ipopt had run): the best feasible point seen, else the initial guess, with the exact check when it ends within its
 /// grace after the stop (`check`), else unchecked (`max_violation` not known).
 fn stopped_outcome(
     problem: &ContactProblem,
     kin: &Kinematics,
     extra: Vec<(f64, &dyn CostFunction)>,
     best: Option<Candidate>,
-    stop: budget::Stopped,
+    (stop, last_run): (budget::Stopped, Option<LastRun>),
     check: &budget::StopCheck,
     parameterization: Parameterization,
-    last_run: Option<LastRun>,
 ) -> Result<ContactOutcome, ContactError> {
     // No pair rows: built in time linear in N_t, only for the initial guess's state.
     let settings = NlpSettings {
@@ -279,10 +277,9 @@ pub(in crate::contact) fn by_continuity(
             kin,
             extra.to_vec(),
             None,
-            stop,
+            (stop, None),
             &options.stop,
             Parameterization::Full,
-            None,
         )
         .map(Some)
     };
