@@ -71,7 +71,7 @@ pub(crate) fn solve_problem<'o>(
     let mut best = solve_from(problem, options, extra.clone(), observer.as_deref_mut())?;
     let done = |o: &ContactOutcome, used: usize| {
         o.solution.max_violation <= tol
-            || matches!(o.solution.status, Status::Interrupted | Status::TimeLimit)
+            || o.solution.status.is_stop()
             || options.stop.cause().is_some()
             || used >= budget
     };
@@ -88,10 +88,7 @@ pub(crate) fn solve_problem<'o>(
         from.solver.max_iterations = budget - used;
         let next = solve_from(&from, options, extra.clone(), observer.as_deref_mut())?;
         used += next.solution.iterations;
-        let stopped = matches!(
-            next.solution.status,
-            Status::Interrupted | Status::TimeLimit
-        );
+        let stopped = next.solution.status.is_stop();
         // NaN (an unchecked point) is never better.
         if next.solution.max_violation < best.solution.max_violation
             || best.solution.max_violation.is_nan() && !next.solution.max_violation.is_nan()
@@ -187,7 +184,7 @@ fn solve_from<'o>(
         let c = candidate_after_stop(&mut nlp, problem, &kin, &result.x, &options.stop)?;
         current.solver.initial_guess = Some(c.state.poses.clone());
         consider(&mut best, c);
-        if matches!(result.status, Status::Interrupted | Status::TimeLimit) {
+        if result.status.is_stop() {
             let c = best.take().map_or_else(
                 || candidate_after_stop(&mut nlp, problem, &kin, &result.x, &options.stop),
                 Ok,

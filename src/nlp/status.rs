@@ -157,6 +157,11 @@ impl Status {
     pub fn is_usable(self) -> bool {
         matches!(self, Status::Solved | Status::Feasible)
     }
+
+    /// Whether a stop ended the solve: `interrupted` (a request, Ctrl-C) or `time_limit`.
+    pub fn is_stop(self) -> bool {
+        matches!(self, Status::Interrupted | Status::TimeLimit)
+    }
 }
 
 impl std::fmt::Display for Status {

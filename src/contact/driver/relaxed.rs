@@ -184,7 +184,7 @@ pub(super) fn solve<'o>(
         out.seconds += result.seconds;
         out.callback_seconds += result.callback_seconds;
         out.candidates.extend(start.into_iter().chain(seen));
-        if matches!(result.status, Status::Interrupted | Status::TimeLimit) {
+        if result.status.is_stop() {
             // The deadline or flag that stopped Ipopt's observer, when it is ours too.
             out.stopped = Some(ctx.options.stop.cause().unwrap_or(
                 if result.status == Status::TimeLimit {

@@ -169,9 +169,8 @@ pub(super) fn run<'p, 'c: 'p, 'o>(
             _ => None,
         })
         .collect();
-    let stopped = matches!(result.status, Status::Interrupted | Status::TimeLimit)
-        || stop.cause().is_some()
-        || result.iterations >= req.budget;
+    let stopped =
+        result.status.is_stop() || stop.cause().is_some() || result.iterations >= req.budget;
     let converged = matches!(result.status, Status::Solved | Status::Feasible);
     let add = (req.generate && !stopped && (converged || !req.obstacles_only))
         .then(|| {
