@@ -580,6 +580,19 @@ fn a_usable_design_with_interpenetrating_jaws_is_named_in_the_summary() {
     assert_eq!(notes.len(), 1, "{s}");
     assert!(line.ends_with(notes[0].as_str().unwrap()), "{line} / {s}");
 
+    // `effopt export` of that design says it too (its jaw checks do not cover it).
+    let o = run(effopt()
+        .args(["export", "--format", "svg", "--out"])
+        .arg(dir.join("export"))
+        .arg(out.join("solution.json")));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let exported = err
+        .lines()
+        .find(|l| l.contains("jaws interpenetrate"))
+        .unwrap_or_else(|| panic!("no interpenetration note from export: {err}"));
+    assert!(exported.ends_with(notes[0].as_str().unwrap()), "{exported}");
+
     // The square alone: its jaws stay apart, no note.
     let square = dir.join("square.toml");
     let body = "kind = \"grasp\"\nrestarts = 1\n[[objects]]\npolygon = { rectangle = [1.2, 1.2] }\ncontacts = [ { edge = 1, jaw = 1 }, { edge = 3, jaw = 0 } ]\n";
@@ -597,6 +610,13 @@ fn a_usable_design_with_interpenetrating_jaws_is_named_in_the_summary() {
         "{s}"
     );
     assert_eq!(s["problems"][0]["notes"], serde_json::json!([]), "{s}");
+    let o = run(effopt()
+        .args(["export", "--format", "svg", "--out"])
+        .arg(dir.join("square-export"))
+        .arg(dir.join("square").join("solution.json")));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(!err.contains("interpenetrate"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -459,6 +459,8 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
         );
         return Outcome::InvalidInput;
     }
+    // Notes on the exported design that its checks do not count (jaw interpenetration).
+    let mut notes = Vec::new();
     let result: Result<Vec<ExportFile>, ExportRefusal> = match &problem {
         Problem::Contact(p) => read_json::<ContactSolution>(&args.solution)
             .map_err(ExportRefusal::from)
@@ -497,6 +499,12 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
                     )
                 })?;
                 let profiles = jaw_profiles(&design).map_err(|e| e.to_string())?;
+                notes.extend(super::grasp::interpenetration_note(
+                    p,
+                    kept,
+                    index + 1,
+                    &super::grasp::settings(false).nlp,
+                ));
                 let p = &resolve_recorded(p, &kept.grasps)?;
                 let reports = check_jaws(p, &design, None, 8).map_err(|e| e.to_string())?;
                 let base = args.out.clone().unwrap_or_else(|| dir.to_path_buf());
@@ -549,6 +557,9 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
         if !passed {
             outcome = Outcome::NoSolution;
         }
+    }
+    for n in notes {
+        eprintln!("note: {n}");
     }
     outcome
 }

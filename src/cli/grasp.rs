@@ -24,9 +24,10 @@ use effopt::grasp::design::{
 };
 use effopt::grasp::multistart::{self, MultistartSettings, RunOutcome, ShardOutcomes, ShardSpec};
 use effopt::grasp::nlp::keepout::KeepoutSettings;
+use effopt::grasp::nlp::GraspSettings;
 use effopt::grasp::problem::GraspProblem;
 use effopt::grasp::recheck::recheck_design;
-use effopt::grasp::solution::GraspSolution;
+use effopt::grasp::solution::{GraspSolution, GripperSolution};
 use effopt::io::{load_problem, write_json_atomic, Problem};
 use effopt::nlp::Status;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -234,29 +235,38 @@ pub(super) fn interpenetration_notes(
         .solutions
         .iter()
         .enumerate()
-        .filter(|(_, s)| s.jaws.is_some())
-        .filter_map(|(i, s)| {
-            let check = recheck_design(problem, s, &nlp).ok()?;
-            let family = check.verification.jaw_interpenetration?;
-            (!family.passed).then(|| {
-                format!(
-                    "design {} (run {}, {}): its jaws interpenetrate by {:.3e}{} (the overlap \
-                     area over the largest object's diagonal, in the file's length unit); \
-                     `effopt verify` reports this but does not count it in the status{}",
-                    i + 1,
-                    s.run,
-                    s.status,
-                    family.violation * check.length,
-                    family.at.map(|at| format!(" {at}")).unwrap_or_default(),
-                    if jaw_keepout {
-                        ""
-                    } else {
-                        "; `--jaw-keepout` keeps the jaws apart (Sec. 3.5.3)"
-                    }
-                )
-            })
-        })
+        .filter_map(|(i, s)| interpenetration_note(problem, s, i + 1, &nlp))
         .collect()
+}
+
+/// The note of one kept design (`rank`, from 1) whose jaws interpenetrate while closing, or
+/// `None` when they do not or the design has no jaws. `effopt export` writes it for the design it
+/// exports, `effopt solve` and `merge` for every kept design.
+pub(super) fn interpenetration_note(
+    problem: &GraspProblem,
+    design: &GripperSolution,
+    rank: usize,
+    nlp: &GraspSettings,
+) -> Option<String> {
+    design.jaws.as_ref()?;
+    let check = recheck_design(problem, design, nlp).ok()?;
+    let family = check.verification.jaw_interpenetration?;
+    (!family.passed).then(|| {
+        format!(
+            "design {rank} (run {}, {}): its jaws interpenetrate by {:.3e}{} (the overlap \
+             area over the largest object's diagonal, in the file's length unit); \
+             `effopt verify` reports this but does not count it in the status{}",
+            design.run,
+            design.status,
+            family.violation * check.length,
+            family.at.map(|at| format!(" {at}")).unwrap_or_default(),
+            if nlp.jaw_keepout.is_some() {
+                ""
+            } else {
+                "; `--jaw-keepout` keeps the jaws apart (Sec. 3.5.3)"
+            }
+        )
+    })
 }
 
 /// How `effopt solve` runs a grasp design problem.
