@@ -415,3 +415,65 @@ contacts = [{ edge = 3, jaw = 0, t = 0.5 }, { edge = 1, jaw = 1, t = 0.5 }]
         .unwrap();
     assert_eq!(status.status.code(), Some(2));
 }
+
+/// A design made for a `[robustness]` section's copies (shape noise only) is measured at the
+/// default perturbation, which varies more than shape: the command says so, and says nothing
+/// once only the shape is varied.
+#[test]
+fn a_design_for_robustness_copies_is_told_what_the_default_perturbs() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = dir.path().join("square-robust.toml");
+    std::fs::write(
+        &problem,
+        r#"kind = "grasp"
+restarts = 1
+[[objects]]
+polygon = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
+contacts = [{ edge = 3, jaw = 0, t = 0.5 }, { edge = 1, jaw = 1, t = 0.5 }]
+[robustness]
+variations = 1
+shape = 0.01
+"#,
+    )
+    .unwrap();
+    // The faces design with a grasp of the copy too (the originals' grasps come first).
+    let mut design = serde_json::to_value(faces_design()).unwrap();
+    let grasp = design["grasps"][0].clone();
+    design["grasps"] = serde_json::json!([grasp.clone(), grasp]);
+    let solution = dir.path().join("solution.json");
+    let file = serde_json::json!({
+        "kind": "grasp", "runs": 1, "seconds": 0.0, "solutions": [design],
+    });
+    std::fs::write(&solution, file.to_string()).unwrap();
+    let measure = |extra: &[&str], out: &str| {
+        let o = assert_cmd::Command::cargo_bin("effopt")
+            .unwrap()
+            .args(["robustness"])
+            .arg(&problem)
+            .arg(&solution)
+            .args(["--samples", "50", "--seed", "4"])
+            .args(extra)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{o:?}");
+        String::from_utf8(o.stderr).unwrap()
+    };
+    let err = measure(&[], "default");
+    assert!(err.contains("made for its `[robustness]` copies"), "{err}");
+    let err = measure(
+        &[
+            "--position",
+            "0",
+            "--rotation",
+            "0",
+            "--opening",
+            "0",
+            "--jaw-shape",
+            "0",
+        ],
+        "shape-only",
+    );
+    assert!(!err.contains("[robustness]"), "{err}");
+}

@@ -147,10 +147,14 @@ pub fn run(args: &Args) -> Outcome {
     }
     let mut design = design.clone();
     let k = problem.objects.len();
+    // A design made for the perturbed copies of a `[robustness]` section (its grasps of the
+    // copies follow the originals').
+    let mut for_copies = false;
     if design.grasps.len() > k {
         if let Ok(Problem::Grasp(expanded)) = load_problem(&args.problem) {
             if expanded.objects.len() == design.grasps.len() {
                 design.grasps.truncate(k);
+                for_copies = true;
             }
         }
     }
@@ -231,6 +235,18 @@ pub fn run(args: &Args) -> Outcome {
         tol.normal,
         tol.clearance
     );
+    if for_copies
+        && [p.position, p.rotation, p.opening, p.jaw_shape]
+            .iter()
+            .any(|&x| x > 0.0)
+    {
+        eprintln!(
+            "note: this design was made for its `[robustness]` copies, which vary the objects' \
+             shape only; the rates above also vary position, rotation, opening or jaw shape. \
+             `--position 0 --rotation 0 --opening 0 --jaw-shape 0 --shape S` (S the section's \
+             `shape`, default 0.01) measures the model it was made for"
+        );
+    }
     Outcome::Success
 }
 
