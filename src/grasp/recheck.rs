@@ -67,6 +67,11 @@ fn close(a: f64, b: f64) -> bool {
 /// Rechecks `design` against `problem` with the NLP's settings `nlp` (its sweep length and
 /// constraint tolerance) (module docs).
 ///
+/// `nlp` is the [`GraspSettings`] the design was solved with: [`GraspSettings::default()`] for a
+/// design of `effopt solve` (with or without `--jaw-keepout`) or of [`crate::grasp::design`]
+/// with default settings. Only `sweep_length`, `sweep_factor` and `constraint_tolerance` are
+/// read.
+///
 /// # Errors
 /// [`ShapeMismatch`] when the design has not one grasp per object or not one `t` per contact.
 pub fn recheck_design(
