@@ -68,7 +68,7 @@ fn close(a: f64, b: f64) -> bool {
 /// constraint tolerance) (module docs).
 ///
 /// `nlp` is the [`GraspSettings`] the design was solved with: [`GraspSettings::default()`] for a
-/// design of `effopt solve` (with or without `--jaw-keepout`) or of [`crate::grasp::design`]
+/// design of `effopt solve` (with or without `--jaw-keepout`) or of [`crate::grasp::design()`]
 /// with default settings. Only `sweep_length`, `sweep_factor` and `constraint_tolerance` are
 /// read.
 ///
