@@ -27,6 +27,8 @@ pub(crate) struct Context<'a, 'o, P: ?Sized> {
     pub(crate) hessian_structure: Vec<(sys::Index, sys::Index)>,
     pub(crate) panic: Option<String>,
     pub(crate) iterations: usize,
+    /// The barrier parameter of the last iteration.
+    pub(crate) mu: f64,
     pub(crate) callback_time: Duration,
     /// Polled before every evaluation and at every iteration.
     pub(crate) stop: Option<StopPoll>,
@@ -372,6 +374,7 @@ pub(crate) unsafe extern "C" fn intermediate<P: NlpProblem + ?Sized>(
     unsafe {
         with_context::<P>(user_data, true, |ctx| {
             ctx.iterations = info.iteration;
+            ctx.mu = info.mu;
             match ctx.observer.as_mut() {
                 Some(obs) => obs.on_iteration(&info) == ObserverAction::Continue,
                 None => true,

@@ -83,4 +83,102 @@ pub trait NlpProblem {
     ) -> EvalResult<()> {
         Err(EvalFailure::new("this problem provides no Hessian"))
     }
+
+    /// Writes the starting multipliers (constraints `lambda`, lengths `m`; the variables'
+    /// lower and upper bounds `z_lower`, `z_upper`, lengths `n`) and returns `true` for a warm
+    /// start from them (the solver then sets Ipopt's `warm_start_init_point` to `yes` unless
+    /// the options say otherwise); `false` (the default) leaves Ipopt's own initial
+    /// multipliers. Signs as [`crate::nlp::SolveResult`] reports them.
+    fn initial_multipliers(
+        &self,
+        _lambda: &mut [f64],
+        _z_lower: &mut [f64],
+        _z_upper: &mut [f64],
+    ) -> bool {
+        false
+    }
+}
+
+/// `problem` started from given multipliers (a warm start, see
+/// [`NlpProblem::initial_multipliers`]): every other method is `problem`'s own.
+pub struct WithMultipliers<'a, P: ?Sized> {
+    problem: &'a mut P,
+    lambda: &'a [f64],
+    z_lower: &'a [f64],
+    z_upper: &'a [f64],
+}
+
+impl<'a, P: NlpProblem + ?Sized> WithMultipliers<'a, P> {
+    /// `problem` with these starting multipliers; `None` when a length does not match the
+    /// problem's (`m` for `lambda`, `n` for `z_lower` and `z_upper`).
+    pub fn new(
+        problem: &'a mut P,
+        lambda: &'a [f64],
+        z_lower: &'a [f64],
+        z_upper: &'a [f64],
+    ) -> Option<Self> {
+        let (n, m) = (problem.num_variables(), problem.num_constraints());
+        (lambda.len() == m && z_lower.len() == n && z_upper.len() == n).then_some(Self {
+            problem,
+            lambda,
+            z_lower,
+            z_upper,
+        })
+    }
+}
+
+impl<P: NlpProblem + ?Sized> NlpProblem for WithMultipliers<'_, P> {
+    fn num_variables(&self) -> usize {
+        self.problem.num_variables()
+    }
+    fn num_constraints(&self) -> usize {
+        self.problem.num_constraints()
+    }
+    fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        self.problem.variable_bounds(lower, upper);
+    }
+    fn constraint_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
+        self.problem.constraint_bounds(lower, upper);
+    }
+    fn initial_point(&self, x: &mut [f64]) {
+        self.problem.initial_point(x);
+    }
+    fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
+        self.problem.objective(x)
+    }
+    fn gradient(&mut self, x: &[f64], grad: &mut [f64]) -> EvalResult<()> {
+        self.problem.gradient(x, grad)
+    }
+    fn constraints(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
+        self.problem.constraints(x, g)
+    }
+    fn jacobian_structure(&self) -> Vec<(usize, usize)> {
+        self.problem.jacobian_structure()
+    }
+    fn jacobian_values(&mut self, x: &[f64], values: &mut [f64]) -> EvalResult<()> {
+        self.problem.jacobian_values(x, values)
+    }
+    fn hessian_structure(&self) -> Option<Vec<(usize, usize)>> {
+        self.problem.hessian_structure()
+    }
+    fn hessian_values(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        values: &mut [f64],
+    ) -> EvalResult<()> {
+        self.problem.hessian_values(x, sigma, lambda, values)
+    }
+    fn initial_multipliers(
+        &self,
+        lambda: &mut [f64],
+        z_lower: &mut [f64],
+        z_upper: &mut [f64],
+    ) -> bool {
+        lambda.copy_from_slice(self.lambda);
+        z_lower.copy_from_slice(self.z_lower);
+        z_upper.copy_from_slice(self.z_upper);
+        true
+    }
 }

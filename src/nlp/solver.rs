@@ -139,6 +139,9 @@ pub struct SolveResult {
     pub objective: f64,
     /// Iterations taken.
     pub iterations: usize,
+    /// The barrier parameter at the last iteration (NaN when none was reported): a warm
+    /// start's `mu_init`.
+    pub mu: f64,
     /// Wall time of the solve, seconds (the lock wait excluded).
     pub seconds: f64,
     /// Wall time spent inside the problem's callbacks, seconds.
@@ -232,6 +235,16 @@ impl Solver {
                 OptionValue::Str("limited-memory".into()),
             ));
         }
+        let mut lambda = vec![0.0; m];
+        let mut z_lower = vec![0.0; n];
+        let mut z_upper = vec![0.0; n];
+        // Ipopt reads a warm start's multipliers from the arrays it writes its own into.
+        if problem.initial_multipliers(&mut lambda, &mut z_lower, &mut z_upper) {
+            options.push((
+                "warm_start_init_point".into(),
+                OptionValue::Str("yes".into()),
+            ));
+        }
         let kkt_rows = linear_solver::kkt_rows(n, m);
         let selection = linear_solver::resolve(&self.options, kkt_rows);
         options.extend(linear_solver::ipopt_options(selection.solver));
@@ -262,14 +275,12 @@ impl Solver {
             hessian_structure,
             panic: None,
             iterations: 0,
+            mu: f64::NAN,
             callback_time: Duration::ZERO,
             stop: self.options.stop_poll().cloned(),
             stopped: false,
         };
         let mut g = vec![0.0; m];
-        let mut lambda = vec![0.0; m];
-        let mut z_lower = vec![0.0; n];
-        let mut z_upper = vec![0.0; n];
         let mut objective = 0.0;
 
         let _guard = SOLVE_LOCK.lock().unwrap_or_else(|e| e.into_inner());
@@ -395,6 +406,7 @@ impl Solver {
             z_upper,
             objective,
             iterations: ctx.iterations,
+            mu: ctx.mu,
             seconds,
             callback_seconds: ctx.callback_time.as_secs_f64(),
             linear_solver: selection.solver,
@@ -436,148 +448,4 @@ impl Drop for ProblemHandle {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::nlp::problem::EvalResult;
-    use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::Arc;
-
-    /// min sum (x_i - 1)^4 from 0, which takes Ipopt a few dozen iterations; the stop flag is
-    /// set by the `stop_at`-th evaluation of any kind (a Ctrl-C arriving then).
-    struct Quartic {
-        /// Variables.
-        n: usize,
-        evaluations: usize,
-        stop_at: usize,
-        flag: Arc<AtomicBool>,
-    }
-
-    impl Quartic {
-        fn count(&mut self) {
-            self.evaluations += 1;
-            if self.evaluations == self.stop_at {
-                self.flag.store(true, Ordering::SeqCst);
-            }
-        }
-    }
-
-    impl NlpProblem for Quartic {
-        fn num_variables(&self) -> usize {
-            self.n
-        }
-        fn num_constraints(&self) -> usize {
-            0
-        }
-        fn variable_bounds(&self, l: &mut [f64], u: &mut [f64]) {
-            l.fill(-10.0);
-            u.fill(10.0);
-        }
-        fn constraint_bounds(&self, _: &mut [f64], _: &mut [f64]) {}
-        fn initial_point(&self, x: &mut [f64]) {
-            x.fill(0.0);
-        }
-        fn objective(&mut self, x: &[f64]) -> EvalResult<f64> {
-            self.count();
-            Ok(x.iter().map(|v| (v - 1.0).powi(4)).sum())
-        }
-        fn gradient(&mut self, x: &[f64], g: &mut [f64]) -> EvalResult<()> {
-            self.count();
-            for (g, v) in g.iter_mut().zip(x) {
-                *g = 4.0 * (v - 1.0).powi(3);
-            }
-            Ok(())
-        }
-        fn constraints(&mut self, _: &[f64], _: &mut [f64]) -> EvalResult<()> {
-            self.count();
-            Ok(())
-        }
-        fn jacobian_structure(&self) -> Vec<(usize, usize)> {
-            Vec::new()
-        }
-        fn jacobian_values(&mut self, _: &[f64], _: &mut [f64]) -> EvalResult<()> {
-            self.count();
-            Ok(())
-        }
-    }
-
-    fn solve_stopped_at(stop_at: usize) -> (SolveResult, usize) {
-        let flag = Arc::new(AtomicBool::new(false));
-        let mut p = Quartic {
-            n: 3,
-            evaluations: 0,
-            stop_at,
-            flag: flag.clone(),
-        };
-        let options = SolverOptions::default().stop_when(move || flag.load(Ordering::SeqCst));
-        let r = Solver::new(options).solve(&mut p, None).unwrap();
-        (r, p.evaluations)
-    }
-
-    #[test]
-    fn a_stop_during_the_first_evaluation_ends_the_solve_before_any_iteration() {
-        let (r, evaluations) = solve_stopped_at(1);
-        assert_eq!(r.ipopt_status, IpoptStatus::UserRequestedStop);
-        assert_eq!(r.status, Status::Interrupted);
-        assert_eq!(r.iterations, 0);
-        // Every callback after the stop failed at once, without evaluating.
-        assert_eq!(evaluations, 1);
-    }
-
-    #[test]
-    fn a_stop_between_iterations_is_not_evaluated_past() {
-        let (free, total) = solve_stopped_at(0);
-        assert_eq!(free.status, Status::Solved);
-        assert!(total > 40, "{total} evaluations");
-        let (r, evaluations) = solve_stopped_at(20);
-        assert_eq!(r.ipopt_status, IpoptStatus::UserRequestedStop);
-        assert!(
-            r.iterations < free.iterations,
-            "{} {}",
-            r.iterations,
-            free.iterations
-        );
-        assert_eq!(evaluations, 20);
-    }
-
-    #[test]
-    fn a_stop_inside_a_factorization_of_the_ldl_ends_the_solve_there() {
-        use crate::nlp::linear_solver::Choice;
-        use std::sync::atomic::AtomicUsize;
-        // 400 variables: a KKT system on the LDL^T library's sparse path, polled before each
-        // pivot. The poll says stop from its 40th call on: before the first factorization
-        // fewer than 10 callbacks have polled, and the factorization polls about 400 times.
-        let polls = Arc::new(AtomicUsize::new(0));
-        let counted = polls.clone();
-        let options = SolverOptions::default()
-            .linear_solver(Choice::Ldl)
-            .stop_when(move || counted.fetch_add(1, Ordering::SeqCst) + 1 >= 40);
-        let mut p = Quartic {
-            n: 400,
-            evaluations: 0,
-            stop_at: 0,
-            flag: Arc::new(AtomicBool::new(false)),
-        };
-        let r = Solver::new(options).solve(&mut p, None).unwrap();
-        assert_eq!(r.linear_solver, LinearSolver::Ldl);
-        assert_eq!(r.ipopt_status, IpoptStatus::UserRequestedStop);
-        assert_eq!(r.status, Status::Interrupted);
-        // Stopped inside the first factorization: only the starting point was evaluated (by
-        // callbacks alone, 40 polls would have taken about 40 evaluations), no step was taken.
-        assert!(p.evaluations < 10, "{} evaluations", p.evaluations);
-        assert!(r.iterations <= 1, "{} iterations", r.iterations);
-        assert!(r.x.iter().all(|&v| v == 0.0));
-        // The hook went with the solve: a later one without a poll runs to the end and
-        // never reaches the first one's poll.
-        let before = polls.load(Ordering::SeqCst);
-        let mut free = Quartic {
-            n: 400,
-            evaluations: 0,
-            stop_at: 0,
-            flag: Arc::new(AtomicBool::new(false)),
-        };
-        let options = SolverOptions::default().linear_solver(Choice::Ldl);
-        let r = Solver::new(options).solve(&mut free, None).unwrap();
-        assert_eq!(r.status, Status::Solved);
-        assert_eq!(polls.load(Ordering::SeqCst), before);
-    }
-}
+mod tests;
