@@ -2,7 +2,8 @@
 //! slide (`contact::samples::square_slide`) generated at each `N_t` given on the command line
 //! (default 20 50 100 200 400 1000 2000), one solve each, one line per `N_t`: status, NLP
 //! variables, constraints, Jacobian non-zeros, pair rows, rounds, iterations, wall seconds,
-//! seconds per iteration, `J_d`, and the Ipopt solves the iterations went to (one entry per
+//! seconds per iteration, the seconds inside effopt's callbacks (evaluations of the rows, the
+//! costs and their derivatives) and outside Ipopt (set-up, pair selection, exact checks), `J_d`, and the Ipopt solves the iterations went to (one entry per
 //! solve: its iterations, `+Nr` of them in Ipopt's restoration phase, and its wall seconds;
 //! the edge-lines phase and each constraint-generation round are solves of their own; with
 //! the LDLᵀ also its factorizations, milliseconds and delayed pivots per factorization, and
@@ -145,8 +146,8 @@ fn main() {
     } else {
         args
     };
-    println!("| N_t | status | variables | constraints | Jacobian nnz | pair rows | rounds | iterations | wall s | s / iteration | J_d | Ipopt solves |");
-    println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
+    println!("| N_t | status | variables | constraints | Jacobian nnz | pair rows | rounds | iterations | wall s | s / iteration | callbacks s | outside Ipopt s | J_d | Ipopt solves |");
+    println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|");
     for n_t in sizes {
         let mut problem = samples::square_slide(n_t);
         if let Some(cap) = cap {
@@ -182,7 +183,7 @@ fn main() {
                 let wall = started.elapsed().as_secs_f64();
                 let s = &o.solution;
                 println!(
-                    "| {n_t} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.6} | {} |",
+                    "| {n_t} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2e} | {:.2} | {:.2} | {:.6} | {} |",
                     s.status,
                     o.variables,
                     o.constraints,
@@ -192,12 +193,14 @@ fn main() {
                     s.iterations,
                     wall,
                     wall / s.iterations.max(1) as f64,
+                    o.callback_seconds,
+                    wall - o.ipopt_seconds,
                     s.objective,
                     solves_column(&solves),
                 );
             }
             Err(e) => println!(
-                "| {n_t} | error: {e} | | | | | | | {:.2} | | | |",
+                "| {n_t} | error: {e} | | | | | | | {:.2} | | | | | |",
                 started.elapsed().as_secs_f64()
             ),
         }

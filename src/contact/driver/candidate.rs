@@ -10,6 +10,7 @@ use crate::contact::layout::State;
 use crate::contact::nlp::ContactNlp;
 use crate::contact::problem::ContactProblem;
 use crate::contact::{ContactError, SolveOptions};
+use crate::nlp::problem::WithMultipliers;
 use crate::nlp::{Observer, OptionValue, SolveResult, SolverOptions};
 
 /// A candidate point to report.
@@ -46,6 +47,15 @@ impl Candidate {
     }
 }
 
+/// The multipliers a round starts from (a warm start): `lambda` per row of the round's NLP,
+/// `z_lower` / `z_upper` per variable, and the barrier parameter `mu` they belong to.
+pub(super) struct StartDuals {
+    pub lambda: Vec<f64>,
+    pub z_lower: Vec<f64>,
+    pub z_upper: Vec<f64>,
+    pub mu: f64,
+}
+
 /// One Ipopt solve of `nlp` with the problem's tolerance and the remaining iteration budget.
 pub(in crate::contact) fn run_ipopt<'o>(
     nlp: &mut ContactNlp<'_>,
@@ -55,8 +65,33 @@ pub(in crate::contact) fn run_ipopt<'o>(
     budget: usize,
     observer: Option<&mut (dyn Observer + 'o)>,
 ) -> Result<SolveResult, ContactError> {
+    run_ipopt_from(
+        nlp,
+        problem,
+        options,
+        feasibility_only,
+        budget,
+        observer,
+        None,
+    )
+}
+
+/// [`run_ipopt`], started from `duals` when given (Ipopt's warm start, see [`warm_options`]).
+pub(super) fn run_ipopt_from<'o>(
+    nlp: &mut ContactNlp<'_>,
+    problem: &ContactProblem,
+    options: &SolveOptions,
+    feasibility_only: bool,
+    budget: usize,
+    observer: Option<&mut (dyn Observer + 'o)>,
+    duals: Option<&StartDuals>,
+) -> Result<SolveResult, ContactError> {
     let observer = observer.map(|o| o as &mut dyn Observer);
     let tol = problem.solver.tolerance;
+    // The rounds' multipliers only when the caller asks for Ipopt's warm start (see
+    // `warm_requested`).
+    let push = interior_push(problem);
+    let duals = duals.filter(|_| warm_requested(options));
     // Ipopt's `tol` bounds the scaled optimality error; the contract's max_violation is
     // unscaled, so the constraint tolerance is set to the same value, and inequality bounds
     // are not relaxed (a relaxed bound would let phi end slightly negative).
@@ -67,7 +102,7 @@ pub(in crate::contact) fn run_ipopt<'o>(
         .number("bound_relax_factor", 0.0)
         .string("mu_strategy", "adaptive")
         .verbose(options.verbose);
-    if let Some(push) = interior_push(problem) {
+    if let Some(push) = push {
         // The start's slacks and epigraph variables sit at their bounds (coinciding snapshots:
         // every pair row at phi = 0); see `interior_push`.
         for name in [
@@ -77,6 +112,14 @@ pub(in crate::contact) fn run_ipopt<'o>(
             "slack_bound_frac",
         ] {
             opts = opts.number(name, push);
+        }
+    }
+    if let Some(d) = duals {
+        opts = opts.number("mu_init", d.mu);
+        if let Some(push) = push {
+            for (name, value) in warm_pushes(push) {
+                opts = opts.number(name, value);
+            }
         }
     }
     if let Some(a) = options.acceptance {
@@ -99,6 +142,12 @@ pub(in crate::contact) fn run_ipopt<'o>(
             );
     }
     for (name, value) in &options.ipopt {
+        // A warm start needs multipliers to start from: a solve without them (the first) is
+        // Ipopt's cold start (from zero multipliers, the square slide at `N_t = 200` took 481
+        // iterations instead of 188, 2026-12-17).
+        if duals.is_none() && name == "warm_start_init_point" {
+            continue;
+        }
         opts = match value {
             OptionValue::Str(s) => opts.string(name, s),
             OptionValue::Num(v) => opts.number(name, *v),
@@ -111,7 +160,42 @@ pub(in crate::contact) fn run_ipopt<'o>(
     // The stop flag and deadline also act before the first iteration and inside a line search.
     let stop = options.stop.clone();
     opts = opts.stop_when(move || stop.cause().is_some());
-    Ok(crate::nlp::Solver::new(opts).solve(nlp, observer)?)
+    let solver = crate::nlp::Solver::new(opts);
+    let warm = duals.and_then(|d| WithMultipliers::new(nlp, &d.lambda, &d.z_lower, &d.z_upper));
+    Ok(match warm {
+        Some(mut warm) => solver.solve(&mut warm, observer)?,
+        None => solver.solve(nlp, observer)?,
+    })
+}
+
+/// Whether the caller asked for Ipopt's warm start (`warm_start_init_point = yes` among
+/// [`SolveOptions::ipopt`]): then each round after the first starts from the multipliers of
+/// the round before (the first, with none to start from, is Ipopt's cold start) for the rows that persist (the same pair, continuity or rate row; 0 for
+/// a new row), with `mu_init` the barrier parameter that round ended at. Not the default: on
+/// the square slide (2026-12-17, docs/benchmarks.md) it took the second solve at `N_t = 200`
+/// from 61+24r iterations to 46+2r, but at 400 from 125+20r to more than 204+12r, and on the
+/// examples and the generated family it took square-slide.toml from 50 to 55 iterations and
+/// lost roll seed 1 of `bench_contact_family 5 5` (solved in 1 036, then feasible after 1 068).
+pub(super) fn warm_requested(options: &SolveOptions) -> bool {
+    options.ipopt.iter().any(|(name, value)| {
+        name == "warm_start_init_point"
+            && matches!(value, OptionValue::Str(s) if s.eq_ignore_ascii_case("yes"))
+    })
+}
+
+/// A warm start's pushes of the point, the slacks and the bound multipliers off their bounds
+/// where the rows are finer than Ipopt's pushes ([`interior_push`] gives `push`; elsewhere
+/// Ipopt's own, 1e-3): the square slide at `N_t = 200`, 2026-12-17, second solve 46+2r
+/// iterations with all five at `push`, 55+3r with the multipliers' at 1e-3, 219+21r with all
+/// at 1e-6.
+fn warm_pushes(push: f64) -> [(&'static str, f64); 5] {
+    [
+        ("warm_start_bound_push", push),
+        ("warm_start_bound_frac", push),
+        ("warm_start_slack_bound_push", push),
+        ("warm_start_slack_bound_frac", push),
+        ("warm_start_mult_bound_push", push),
+    ]
 }
 
 /// Ipopt's default pushes (`bound_push`, `bound_frac` and their slack twins, 1e-2) and the
@@ -200,6 +284,25 @@ pub(super) fn candidate_after_stop(
 mod tests {
     use super::*;
     use crate::contact::samples;
+
+    #[test]
+    fn the_rounds_warm_start_only_when_the_caller_asks_for_it() {
+        let mut options = SolveOptions::default();
+        assert!(!warm_requested(&options));
+        options.ipopt.push((
+            "warm_start_init_point".into(),
+            OptionValue::Str("no".into()),
+        ));
+        assert!(!warm_requested(&options));
+        options.ipopt.push((
+            "warm_start_init_point".into(),
+            OptionValue::Str("yes".into()),
+        ));
+        assert!(warm_requested(&options));
+        // Finer rows: all five pushes at the rows' scale.
+        let push = interior_push(&samples::square_slide(400)).expect("finer rows");
+        assert!(warm_pushes(push).iter().all(|&(_, v)| v == push));
+    }
 
     #[test]
     fn step_motion_is_the_contacts_largest_step() {

@@ -147,7 +147,7 @@ pub(super) fn solve<'o>(
         out.stopped = Some(stop_cause(ctx));
         return Ok(out);
     };
-    let mut warm: Option<Vec<f64>> = None;
+    let mut warm: Option<round::Warm> = None;
     for round in 1..=MAX_ROUNDS {
         let req = Request {
             from: problem,
@@ -177,6 +177,7 @@ pub(super) fn solve<'o>(
             seen,
             last,
             add,
+            warm: next,
             ..
         } = done;
         out.iterations += result.iterations;
@@ -229,7 +230,7 @@ pub(super) fn solve<'o>(
         match add {
             Some(more) if out.iterations < budget => {
                 rows.extend(more);
-                warm = Some(result.x);
+                warm = Some(next);
             }
             _ => break,
         }

@@ -3,9 +3,10 @@
 //! exact checks of the points it leaves (the start, the best feasible iterate, the last
 //! iterate) and the pairs to add at the last one.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
-use super::{candidate_until, run_ipopt, Candidate};
+use super::candidate::{run_ipopt_from, StartDuals};
+use super::{candidate_until, Candidate};
 use crate::contact::budget::{self, StopCause};
 use crate::contact::constraints::Row;
 use crate::contact::costs::CostFunction;
@@ -34,8 +35,8 @@ pub(super) struct Request<'s> {
     /// The problem whose initial guess starts the round.
     pub from: &'s ContactProblem,
     pub settings: NlpSettings,
-    /// Ipopt's start instead of the NLP's own initial point.
-    pub warm_x: Option<Vec<f64>>,
+    /// Ipopt's start instead of the NLP's own initial point, and its multipliers.
+    pub warm_x: Option<Warm>,
     /// Check the start exactly (the first round of a solve; a later round starts at a point
     /// checked already).
     pub check_start: bool,
@@ -50,6 +51,88 @@ pub(super) struct Request<'s> {
     pub obstacles_only: bool,
     /// The pair margin of [`pairs::select`].
     pub margin: f64,
+}
+
+/// A row's identity across rounds: the same key is the same constraint of the problem (a
+/// pair row is its pair, with or without the epigraph variable, exact or edge-lines).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum RowKey {
+    Continuity(usize, usize, usize),
+    Pair(Pair),
+    Union(usize, usize, bool),
+    Speed(usize),
+    Turn(usize),
+}
+
+impl RowKey {
+    fn of(row: &Row) -> Self {
+        match *row {
+            Row::Continuity { k, i, r } => Self::Continuity(k, i, r),
+            Row::Pair { pair, .. } => Self::Pair(pair),
+            Row::Union { k, i, obstacle } => Self::Union(k, i, obstacle),
+            Row::Speed { k } => Self::Speed(k),
+            Row::Turn { k } => Self::Turn(k),
+        }
+    }
+}
+
+/// Ipopt's multipliers at the end of a round, by row: the next round's start for the rows
+/// that persist (a warm start, [`StartDuals`]).
+pub(super) struct RoundDuals {
+    lambda: HashMap<RowKey, f64>,
+    z_lower: Vec<f64>,
+    z_upper: Vec<f64>,
+    mu: f64,
+}
+
+impl RoundDuals {
+    fn of(nlp: &ContactNlp<'_>, result: &SolveResult) -> Self {
+        Self {
+            lambda: nlp
+                .constraints
+                .rows
+                .iter()
+                .zip(&result.lambda)
+                .map(|(r, &l)| (RowKey::of(r), l))
+                .collect(),
+            z_lower: result.z_lower.clone(),
+            z_upper: result.z_upper.clone(),
+            mu: result.mu,
+        }
+    }
+
+    /// The multipliers for `nlp`'s rows: a persisting row's own, 0 for a new one; `None`
+    /// when the variables differ in number or no barrier parameter was reported.
+    fn for_rows(&self, nlp: &ContactNlp<'_>) -> Option<StartDuals> {
+        let n = crate::nlp::NlpProblem::num_variables(nlp);
+        (self.z_lower.len() == n && self.z_upper.len() == n && self.mu.is_finite()).then(|| {
+            StartDuals {
+                lambda: nlp
+                    .constraints
+                    .rows
+                    .iter()
+                    .map(|r| self.lambda.get(&RowKey::of(r)).copied().unwrap_or(0.0))
+                    .collect(),
+                z_lower: self.z_lower.clone(),
+                z_upper: self.z_upper.clone(),
+                mu: self.mu,
+            }
+        })
+    }
+}
+
+/// A round's warm start: Ipopt's primal start (`None`: the NLP's own initial point) and the
+/// multipliers of the round before.
+pub(super) struct Warm {
+    pub x: Option<Vec<f64>>,
+    pub duals: Option<RoundDuals>,
+}
+
+impl Warm {
+    /// The multipliers only (the NLP's own initial point).
+    pub(super) fn duals_only(self) -> Self {
+        Self { x: None, ..self }
+    }
 }
 
 /// A round that ran Ipopt to its end.
@@ -71,6 +154,8 @@ pub(super) struct Done<'p> {
     pub add: Option<Vec<Pair>>,
     /// Ipopt or `options.stop` stopped the round, or it used the iterations left.
     pub stopped: bool,
+    /// Ipopt's last iterate and multipliers, to warm-start the next round from.
+    pub warm: Warm,
 }
 
 /// A round that a stop cut short: the candidates it checked before, and its iterations.
@@ -114,8 +199,12 @@ pub(super) fn run<'p, 'c: 'p, 'o>(
         }
         other => other?,
     };
-    if let Some(x) = req.warm_x {
-        nlp.set_initial_x(x);
+    let mut duals = None;
+    if let Some(warm) = req.warm_x {
+        if let Some(x) = warm.x {
+            nlp.set_initial_x(x);
+        }
+        duals = warm.duals.and_then(|d| d.for_rows(&nlp));
     }
     nlp.track_feasible(tol);
     let mut start = None;
@@ -128,13 +217,14 @@ pub(super) fn run<'p, 'c: 'p, 'o>(
     }
     let start_met =
         req.feasible_start_ends && start.as_ref().is_some_and(|s| s.max_violation <= tol);
-    let result = run_ipopt(
+    let result = run_ipopt_from(
         &mut nlp,
         problem,
         ctx.options,
         ctx.feasibility_only,
         if start_met { 0 } else { req.budget },
         observer,
+        duals.as_ref(),
     )?;
     let best_x = nlp.best_feasible().map(|(_, x)| x.to_vec());
     // The best feasible iterate is often Ipopt's last one (a converged solve): then it is
@@ -179,7 +269,12 @@ pub(super) fn run<'p, 'c: 'p, 'o>(
             pairs_to_add(ctx, &last.state, &rows, t, req.margin, req.obstacles_only)
         })
         .flatten();
+    let warm = Warm {
+        x: Some(result.x.clone()),
+        duals: Some(RoundDuals::of(&nlp, &result)),
+    };
     Ok(Round::Done(Box::new(Done {
+        warm,
         nlp,
         result,
         start,
