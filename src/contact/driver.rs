@@ -230,7 +230,7 @@ fn solve_from<'o>(
     let mut union_form = false;
     let mut pair_rows: Option<Vec<(usize, usize, usize)>> = None;
     let mut start_poses: Vec<crate::geometry::Pose> = Vec::new();
-    let mut warm_x: Option<Vec<f64>> = None;
+    let mut warm_x: Option<round::Warm> = None;
     let mut rounds = 0;
     // From a start with coinciding snapshots, a problem with J_d is solved first with the
     // edge-lines rows (`crate::contact::pairs::PairMember::edge_lines`), then with the exact
@@ -357,6 +357,7 @@ fn solve_from<'o>(
             rows,
             add,
             stopped,
+            warm,
         } = done;
         if let Some(start) = start {
             if start_poses.is_empty() {
@@ -395,6 +396,10 @@ fn solve_from<'o>(
             };
             current = problem.clone();
             current.solver.initial_guess = from.or(current.solver.initial_guess.take());
+            // The exact rows start from the phase's multipliers (the same pairs' rows).
+            if last.max_violation <= tol {
+                warm_x = Some(warm.duals_only());
+            }
             consider(&mut best, last);
             continue;
         }
@@ -456,7 +461,7 @@ fn solve_from<'o>(
                     None => {
                         current.solver.initial_guess = Some(last.state.poses.clone());
                         if parameterization == Parameterization::Full {
-                            warm_x = Some(result.x.clone());
+                            warm_x = Some(warm);
                         }
                     }
                 }
