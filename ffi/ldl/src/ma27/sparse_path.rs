@@ -35,6 +35,77 @@ thread_local! {
 struct Scratch {
     cols: sparse::Columns,
     ws: sparse::Workspace,
+    pattern: Pattern,
+}
+
+/// The last pattern `ma27bd_`'s sparse path factorized, converted once: Ipopt factorizes
+/// matrices of one structure (`IRN`, `ICN` and the order in `IKEEP` unchanged) once or more
+/// per iteration, and sorting the entries into columns and mapping them to variables and
+/// positions took about a quarter of the library's time on a 2 000-row KKT matrix
+/// (docs/benchmarks.md). Kept only for patterns without entries out of range; a call whose
+/// `IRN`, `ICN` or order differ from the kept ones (compared in full) converts its own.
+#[derive(Default)]
+struct Pattern {
+    /// The key: `IRN(1:NZ)`, `ICN(1:NZ)`, `IKEEP(1:N)` of the pattern kept (empty: none).
+    irn: Vec<Int>,
+    icn: Vec<Int>,
+    order: Vec<Int>,
+    /// Each entry's row and column variable (0-based).
+    row: Vec<u32>,
+    col: Vec<u32>,
+    /// Where each entry's value goes in the columns' values ([`sparse::Columns::fill_pattern`]).
+    slot: Vec<usize>,
+    /// The variable at each position.
+    var_of: Vec<usize>,
+    /// The scale of the last matrix and the equilibration's scratch.
+    scale: Vec<f64>,
+    row_max: Vec<f64>,
+}
+
+impl Pattern {
+    /// Whether the kept pattern is that of `irn`, `icn` in the order `order`.
+    fn holds(&self, irn: &[Int], icn: &[Int], order: &[Int]) -> bool {
+        !self.order.is_empty() && self.irn == irn && self.icn == icn && self.order == order
+    }
+
+    /// Converts the pattern `irn`, `icn` (every entry in range) in the order `order` (valid)
+    /// and lays out `cols` for it.
+    fn keep(
+        &mut self,
+        n: usize,
+        irn: &[Int],
+        icn: &[Int],
+        order: &[Int],
+        cols: &mut sparse::Columns,
+    ) {
+        self.irn.clear();
+        self.irn.extend_from_slice(irn);
+        self.icn.clear();
+        self.icn.extend_from_slice(icn);
+        self.order.clear();
+        self.order.extend_from_slice(order);
+        self.row.clear();
+        self.row.extend(irn.iter().map(|&r| (r - 1) as u32));
+        self.col.clear();
+        self.col.extend(icn.iter().map(|&c| (c - 1) as u32));
+        self.var_of.clear();
+        self.var_of.resize(n, 0);
+        for (var, &p) in order.iter().enumerate() {
+            self.var_of[p as usize - 1] = var;
+        }
+        let pos = |v: u32| order[v as usize] as usize - 1;
+        let entries = self
+            .row
+            .iter()
+            .zip(&self.col)
+            .map(|(&r, &c)| (pos(r), pos(c)));
+        cols.fill_pattern(n, entries, &mut self.slot);
+    }
+
+    /// Forgets the kept pattern.
+    fn clear(&mut self) {
+        self.order.clear();
+    }
 }
 
 /// Runs `f` with `tol` as the null-pivot tolerance of the factorizations this thread makes
@@ -283,40 +354,71 @@ pub(super) unsafe fn factorize_sparse(
             slice::from_raw_parts(cntl, 5),
         )
     };
-    let pos = |v: Int| ikeep[v as usize - 1] as usize - 1;
-    let ok = |v: Int| v >= 1 && (v as usize) <= n;
-    let in_range = irn
-        .iter()
-        .zip(icn)
-        .zip(values)
-        .filter(|((&r, &c), _)| ok(r) && ok(c))
-        .map(|((&r, &c), &v)| (r as usize - 1, c as usize - 1, v));
-    // The matrix factorized is S M S (sparse::scaling); the scale is kept after the factors.
-    let scale = sparse::scaling::equilibrate(n, in_range.clone());
-    let entries = in_range.map(|(r, c, v)| {
-        (
-            pos(r as Int + 1),
-            pos(c as Int + 1),
-            v * scale[r] * scale[c],
-        )
-    });
-    let out_of_range = irn
-        .iter()
-        .zip(icn)
-        .filter(|(&r, &c)| !ok(r) || !ok(c))
-        .count();
-    let mut var_of = vec![0usize; n];
-    for (var, &p) in ikeep[..n].iter().enumerate() {
-        var_of[p as usize - 1] = var;
-    }
     // MA27's threshold u = CNTL(1) (Ipopt's `ma27_pivtol`: its default 1e-8, or 1e-4 as effopt
     // sets it), capped at 0.5 as in MA27 and kept above 0 so that a null pivot never passes.
     let u = cntl[0].clamp(f64::EPSILON, 0.5);
     let zero_tol = cntl[2].max(0.0);
-    let run = |scratch: &mut Scratch| {
-        let Scratch { cols, ws } = scratch;
-        cols.fill(n, entries);
-        let stored = sparse::factorize_in(ws, cols, an, &var_of, u, zero_tol, 0.0);
+    let order = &ikeep[..n];
+    let mut run = |scratch: &mut Scratch| {
+        let Scratch { cols, ws, pattern } = scratch;
+        let ok = |v: Int| v >= 1 && (v as usize) <= n;
+        if !pattern.holds(irn, icn, order) {
+            pattern.clear();
+            if irn.iter().zip(icn).all(|(&r, &c)| ok(r) && ok(c)) {
+                pattern.keep(n, irn, icn, order, cols);
+            }
+        }
+        let fresh_scale;
+        let (scale, var_of, out_of_range): (&[f64], &[usize], usize) = if pattern
+            .holds(irn, icn, order)
+        {
+            // The kept pattern: the same scale and columns as below, from plain arrays.
+            let Pattern {
+                row,
+                col,
+                slot,
+                var_of,
+                scale,
+                row_max,
+                ..
+            } = pattern;
+            sparse::scaling::equilibrate_into(n, row, col, values, scale, row_max);
+            for (((&at, &r), &c), &v) in slot.iter().zip(row.iter()).zip(col.iter()).zip(values) {
+                cols.value[at] = v * scale[r as usize] * scale[c as usize];
+            }
+            (scale, var_of, 0)
+        } else {
+            let pos = |v: Int| ikeep[v as usize - 1] as usize - 1;
+            let in_range = irn
+                .iter()
+                .zip(icn)
+                .zip(values)
+                .filter(|((&r, &c), _)| ok(r) && ok(c))
+                .map(|((&r, &c), &v)| (r as usize - 1, c as usize - 1, v));
+            // The matrix factorized is S M S (sparse::scaling); the scale is kept after the factors.
+            fresh_scale = sparse::scaling::equilibrate(n, in_range.clone());
+            let scale = &fresh_scale;
+            let entries = in_range.map(|(r, c, v)| {
+                (
+                    pos(r as Int + 1),
+                    pos(c as Int + 1),
+                    v * scale[r] * scale[c],
+                )
+            });
+            cols.fill(n, entries);
+            let out_of_range = irn
+                .iter()
+                .zip(icn)
+                .filter(|(&r, &c)| !ok(r) || !ok(c))
+                .count();
+            pattern.var_of.clear();
+            pattern.var_of.resize(n, 0);
+            for (var, &p) in order.iter().enumerate() {
+                pattern.var_of[p as usize - 1] = var;
+            }
+            (scale, &pattern.var_of, out_of_range)
+        };
+        let stored = sparse::factorize_in(ws, cols, an, var_of, u, zero_tol, 0.0);
         // SAFETY: forwarded from this function's contract (`ws` is not the caller's).
         unsafe {
             finish(
@@ -329,7 +431,7 @@ pub(super) unsafe fn factorize_sparse(
                 la,
                 iw,
                 liw,
-                &scale,
+                scale,
                 out_of_range,
                 maxfrt,
                 info,

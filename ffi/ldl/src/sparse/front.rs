@@ -24,10 +24,23 @@ impl Front<'_> {
 
     /// Largest modulus in column `k` over the active rows `e..f`, skipping `k` and `skip`.
     pub(super) fn col_max(&self, e: usize, k: usize, skip: usize) -> f64 {
+        let f = self.f;
         let mut m: f64 = 0.0;
-        for i in e..self.f {
-            if i != k && i != skip {
-                m = m.max(self.get(i, k).abs());
+        // Row k of the columns e..k (those rows i < k of column k), then column k below k:
+        // contiguous, without the test of `get`.
+        for i in e..k.min(f) {
+            if i != skip {
+                m = m.max(self.a[k + i * f].abs());
+            }
+        }
+        if k < f {
+            let below = &self.a[k + 1 + k * f..(k + 1) * f];
+            if skip > k && skip < f {
+                let (head, tail) = below.split_at(skip - k - 1);
+                m = head.iter().fold(m, |m, v| m.max(v.abs()));
+                m = tail[1..].iter().fold(m, |m, v| m.max(v.abs()));
+            } else {
+                m = below.iter().fold(m, |m, v| m.max(v.abs()));
             }
         }
         m

@@ -164,6 +164,42 @@ impl Columns {
         }
         start.truncate(n + 1);
     }
+
+    /// The pattern of [`Columns::fill`] for the entries `(i, j)` (positions, either triangle):
+    /// the column starts and rows, the values zero, and in `slot[k]` where the value of entry
+    /// `k` goes in [`Columns::value`]. Writing `value[slot[k]] = v_k` then gives the columns
+    /// [`Columns::fill`] gives for the entries `(i, j, v_k)`, bit for bit, without sorting
+    /// them again (a factorization per matrix of one pattern).
+    pub fn fill_pattern(
+        &mut self,
+        n: usize,
+        entries: impl Iterator<Item = (usize, usize)> + Clone,
+        slot: &mut Vec<usize>,
+    ) {
+        let Columns { start, row, value } = self;
+        start.clear();
+        start.resize(n + 2, 0);
+        for (i, j) in entries.clone() {
+            start[i.min(j) + 2] += 1;
+        }
+        for j in 0..n {
+            start[j + 2] += start[j + 1];
+        }
+        let len = start[n + 1];
+        row.clear();
+        row.resize(len, 0);
+        value.clear();
+        value.resize(len, 0.0);
+        slot.clear();
+        for (i, j) in entries {
+            let c = i.min(j);
+            let at = start[c + 1];
+            start[c + 1] += 1;
+            row[at] = i.max(j);
+            slot.push(at);
+        }
+        start.truncate(n + 1);
+    }
 }
 
 /// Factorizes `M` (its lower triangle in `cols`, positions) with the tree and supernodes of
@@ -208,6 +244,7 @@ pub fn factorize_in(
         front: buf,
         kinds,
         blocks,
+        map,
         factors: out,
     } = ws;
     supernode.clear();
@@ -271,26 +308,38 @@ pub fn factorize_in(
         }
         let f = rows.len();
         inertia.max_front = inertia.max_front.max(f);
-        buf.clear();
-        buf.resize(f * f, 0.0);
+        // Only the lower triangle of the front is ever read or written (assembly, pivots,
+        // factors, contribution block): only it is zeroed, half the writes of the square.
+        if buf.len() < f * f {
+            buf.resize(f * f, 0.0);
+        }
+        for j in 0..f {
+            buf[j + j * f..(j + 1) * f].fill(0.0);
+        }
+        let front: &mut [f64] = &mut buf[..f * f];
         // Assembly: own columns, then extend-add of the children.
         for j in lo..hi {
             let lj = local[j];
-            for at in cols.start[j]..cols.start[j + 1] {
-                let li = local[cols.row[at]];
+            for (&r, &v) in cols.row[cols.start[j]..cols.start[j + 1]]
+                .iter()
+                .zip(&cols.value[cols.start[j]..cols.start[j + 1]])
+            {
+                let li = local[r];
                 let (a, b) = (li.max(lj), li.min(lj));
-                buf[a + b * f] += cols.value[at];
+                front[a + b * f] += v;
             }
         }
         for c in children() {
             let m = c.rows.len();
+            // The front's row of each of the block's rows, looked up once per block.
+            map.clear();
+            map.extend(c.rows.iter().map(|&r| local[r]));
             let mut o = 0;
-            for (cj, &rj) in c.rows.iter().enumerate() {
-                let lj = local[rj];
-                for (ci, &v) in (cj..m).zip(&c.values[o..o + m - cj]) {
-                    let li = local[c.rows[ci]];
+            for cj in 0..m {
+                let lj = map[cj];
+                for (&li, &v) in map[cj..].iter().zip(&c.values[o..o + m - cj]) {
                     let (a, b) = (li.max(lj), li.min(lj));
-                    buf[a + b * f] += v;
+                    front[a + b * f] += v;
                 }
                 o += m - cj;
             }
@@ -298,7 +347,10 @@ pub fn factorize_in(
         blocks.free(s);
         // Partial factorization of the fully summed rows.
         let root = an.parent[hi - 1] == NONE;
-        let mut fr = Front { f, a: buf };
+        let mut fr = Front {
+            f,
+            a: &mut buf[..f * f],
+        };
         kinds.clear();
         let mut e = 0;
         // Rows that failed since the last full pass sit at the end of the fully summed block;

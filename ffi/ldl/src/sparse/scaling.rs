@@ -36,6 +36,38 @@ pub fn equilibrate(
     s
 }
 
+/// [`equilibrate`] of the entries `(row[k], col[k], value[k])` (0-based, in range) into `s`,
+/// with `row_max` as scratch (both keep their space): the same scale, bit for bit, from
+/// plain arrays, so that a caller that factorizes many matrices of one pattern (Ipopt's
+/// `ma27bd_` once per iteration) converts the pattern to variables once.
+pub fn equilibrate_into(
+    n: usize,
+    row: &[u32],
+    col: &[u32],
+    value: &[f64],
+    s: &mut Vec<f64>,
+    row_max: &mut Vec<f64>,
+) {
+    s.clear();
+    s.resize(n, 1.0);
+    row_max.clear();
+    row_max.resize(n, 0.0);
+    for _ in 0..PASSES {
+        row_max.fill(0.0);
+        for ((&i, &j), &v) in row.iter().zip(col).zip(value) {
+            let (i, j) = (i as usize, j as usize);
+            let m = (s[i] * s[j] * v).abs();
+            row_max[i] = row_max[i].max(m);
+            row_max[j] = row_max[j].max(m);
+        }
+        for (si, &m) in s.iter_mut().zip(row_max.iter()) {
+            if m > 0.0 && m.is_finite() {
+                *si /= m.sqrt();
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -52,6 +84,28 @@ mod tests {
         // Both rows' largest entries near 1.
         assert!((s[0] * s[0] * 1e10 - 1.0).abs() < 1e-3);
         assert!(s[1] * s[0] > 0.1);
+    }
+
+    #[test]
+    fn arrays_give_the_iterators_scale_bit_for_bit() {
+        let e = [
+            (0, 0, 1e10),
+            (1, 0, 1.0),
+            (1, 1, -1e-9),
+            (2, 1, 3.5),
+            (2, 1, -7.25),
+            (3, 0, 1e-3),
+        ];
+        let want = equilibrate(5, e.iter().copied());
+        let row: Vec<u32> = e.iter().map(|t| t.0 as u32).collect();
+        let col: Vec<u32> = e.iter().map(|t| t.1 as u32).collect();
+        let value: Vec<f64> = e.iter().map(|t| t.2).collect();
+        let (mut s, mut scratch) = (vec![9.0; 2], Vec::new());
+        equilibrate_into(5, &row, &col, &value, &mut s, &mut scratch);
+        assert_eq!(
+            s.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            want.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
     }
 
     #[test]

@@ -147,6 +147,8 @@ pub struct Workspace {
     pub(super) kinds: Vec<i32>,
     /// Contribution blocks waiting for their parents.
     pub(super) blocks: Blocks,
+    /// The front's row of each row of the contribution block being assembled.
+    pub(super) map: Vec<usize>,
     /// The factors of the last factorization.
     pub(super) factors: Factors,
 }
