@@ -28,19 +28,21 @@ impl Front<'_> {
         let mut m: f64 = 0.0;
         // Row k of the columns e..k (those rows i < k of column k), then column k below k:
         // contiguous, without the test of `get`.
+        // `if v > m` is `f64::max` here (m starts at +0 and a NaN entry is skipped by both).
+        let up = |m: f64, v: &f64| if v.abs() > m { v.abs() } else { m };
         for i in e..k.min(f) {
             if i != skip {
-                m = m.max(self.a[k + i * f].abs());
+                m = up(m, &self.a[k + i * f]);
             }
         }
         if k < f {
             let below = &self.a[k + 1 + k * f..(k + 1) * f];
             if skip > k && skip < f {
                 let (head, tail) = below.split_at(skip - k - 1);
-                m = head.iter().fold(m, |m, v| m.max(v.abs()));
-                m = tail[1..].iter().fold(m, |m, v| m.max(v.abs()));
+                m = head.iter().fold(m, up);
+                m = tail[1..].iter().fold(m, up);
             } else {
-                m = below.iter().fold(m, |m, v| m.max(v.abs()));
+                m = below.iter().fold(m, up);
             }
         }
         m
@@ -70,9 +72,9 @@ impl Front<'_> {
         for j in e + 1..f {
             let lj = ce[j] / d;
             if lj != 0.0 {
-                let cj = &mut tail[(j - e - 1) * f..(j - e) * f];
-                for i in j..f {
-                    cj[i] -= ce[i] * lj;
+                let cj = &mut tail[(j - e - 1) * f + j..(j - e) * f];
+                for (x, &l) in cj.iter_mut().zip(&ce[j..f]) {
+                    *x -= l * lj;
                 }
             }
         }
@@ -96,9 +98,9 @@ impl Front<'_> {
             let l1 = (c1[j] * d22 - c2[j] * d21) / det;
             let l2 = (c2[j] * d11 - c1[j] * d21) / det;
             if l1 != 0.0 || l2 != 0.0 {
-                let cj = &mut tail[(j - e - 2) * f..(j - e - 1) * f];
-                for i in j..f {
-                    cj[i] -= c1[i] * l1 + c2[i] * l2;
+                let cj = &mut tail[(j - e - 2) * f + j..(j - e - 1) * f];
+                for ((x, &a), &b) in cj.iter_mut().zip(&c1[j..f]).zip(&c2[j..f]) {
+                    *x -= a * l1 + b * l2;
                 }
             }
         }

@@ -57,8 +57,14 @@ pub fn equilibrate_into(
         for ((&i, &j), &v) in row.iter().zip(col).zip(value) {
             let (i, j) = (i as usize, j as usize);
             let m = (s[i] * s[j] * v).abs();
-            row_max[i] = row_max[i].max(m);
-            row_max[j] = row_max[j].max(m);
+            // `f64::max` without its NaN handling: a NaN `m` fails the test and is skipped, as
+            // `max` skips it, and the maxima start at +0, so the result is the same.
+            if m > row_max[i] {
+                row_max[i] = m;
+            }
+            if m > row_max[j] {
+                row_max[j] = m;
+            }
         }
         for (si, &m) in s.iter_mut().zip(row_max.iter()) {
             if m > 0.0 && m.is_finite() {
