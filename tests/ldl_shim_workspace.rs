@@ -215,3 +215,97 @@ fn ma27bd_sequence_matches_fresh_threads() {
         assert_eq!(&alone[0], got);
     }
 }
+
+/// `t`'s pattern with each value multiplied by a random factor in `[0.5, 2)`.
+fn revalued(t: &Triplets, rng: &mut ChaCha8Rng) -> Triplets {
+    Triplets {
+        n: t.n,
+        irn: t.irn.clone(),
+        icn: t.icn.clone(),
+        val: t
+            .val
+            .iter()
+            .map(|v| v * rng.random_range(0.5..2.0))
+            .collect(),
+    }
+}
+
+/// What one analysis of `pattern` and a factorization and solve of each of `values` leave:
+/// `IW`, `A` (bits), `INFO` and the solution (bits) of a fixed right-hand side.
+type Left = (Vec<Int>, Vec<u64>, [Int; 20], Vec<u64>);
+
+fn analyse_then_factor(pattern: &Triplets, values: &[&Triplets]) -> Vec<Left> {
+    with_dense_max(0, || {
+        with_matching(false, || {
+            let mut s = Ma27::analyse(pattern, 1.0);
+            values
+                .iter()
+                .map(|t| {
+                    s.factor(t);
+                    let mut x: Vec<f64> = (0..t.n).map(|k| 1.0 + k as f64 / 7.0).collect();
+                    assert_eq!(s.solve(t.n, &mut x), 0);
+                    // The parts written (the arrays may have grown in an earlier call and
+                    // hold its data beyond): IW's header and factor stream (its length in
+                    // the stream's header), A's values, factors and scale.
+                    let (reals, ints) = (s.iw[6] as usize, s.iw[7] as usize);
+                    let a = s.a[..t.val.len() + reals + t.n]
+                        .iter()
+                        .map(|v| v.to_bits())
+                        .collect();
+                    let x = x.iter().map(|v| v.to_bits()).collect();
+                    (s.iw[..5 + ints].to_vec(), a, s.info, x)
+                })
+                .collect()
+        })
+    })
+}
+
+/// `ma27bd_`'s sparse path keeps the last pattern it converted (entries to variables and
+/// columns): on one thread, matrices of one pattern with new values, then another pattern,
+/// then the first with an entry out of range (converted afresh, not kept), then the first
+/// again, each leave the arrays, `INFO` and solution that a fresh thread leaves for the same
+/// analysis and values, bit for bit.
+#[test]
+fn kept_pattern_gives_the_fresh_arrays() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (m, other) = (random_sparse(150, &mut rng), random_sparse(150, &mut rng));
+    let first = Triplets::lower_of(&m);
+    let (second, third) = (revalued(&first, &mut rng), revalued(&first, &mut rng));
+    let other = Triplets::lower_of(&other);
+    let mut outside = revalued(&first, &mut rng);
+    outside.irn.push(151);
+    outside.icn.push(1);
+    outside.val.push(3.0);
+    let steps: Vec<(&Triplets, Vec<&Triplets>)> = vec![
+        (&first, vec![&first, &second, &third]),
+        (&other, vec![&other]),
+        (&outside, vec![&outside]),
+        (&first, vec![&third, &first]),
+    ];
+    let together = std::thread::scope(|s| {
+        s.spawn(|| {
+            steps
+                .iter()
+                .flat_map(|(p, vs)| analyse_then_factor(p, vs))
+                .collect::<Vec<_>>()
+        })
+        .join()
+        .unwrap()
+    });
+    let alone: Vec<Left> = steps
+        .iter()
+        .flat_map(|(p, vs)| vs.iter().map(move |v| (*p, *v)))
+        .map(|(p, v)| {
+            std::thread::scope(|s| s.spawn(|| analyse_then_factor(p, &[v])).join().unwrap())
+                .remove(0)
+        })
+        .collect();
+    assert_eq!(together.len(), 7);
+    assert_eq!(together, alone);
+    // The out-of-range entry was reported (INFO(1) = 1) and the others factorized cleanly.
+    assert_eq!(together[4].2[0], 1);
+    assert!(together
+        .iter()
+        .enumerate()
+        .all(|(k, l)| k == 4 || l.2[0] == 0));
+}
