@@ -411,3 +411,31 @@ fn rows_below_the_threshold_are_delayed_a_bounded_number_of_times() {
     assert_eq!(negative, few);
     assert!(res < 1e-9, "residual {res}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// `Columns::fill_pattern` and its slots lay out the columns `Columns::fill` lays out:
+    /// entries of either triangle, duplicates kept, in any order.
+    #[test]
+    fn pattern_slots_give_the_filled_columns(
+        n in 1usize..40, picks in proptest::collection::vec((0usize..40, 0usize..40, -5.0f64..5.0), 0..200)
+    ) {
+        use hsl::sparse::Columns;
+        let entries: Vec<(usize, usize, f64)> =
+            picks.iter().map(|&(i, j, v)| (i % n, j % n, v)).collect();
+        let filled = Columns::new(n, entries.iter().copied());
+        let (mut laid, mut slot) = (Columns::default(), Vec::new());
+        laid.fill_pattern(n, entries.iter().map(|&(i, j, _)| (i, j)), &mut slot);
+        prop_assert_eq!(slot.len(), entries.len());
+        for (&at, &(_, _, v)) in slot.iter().zip(&entries) {
+            laid.value[at] = v;
+        }
+        prop_assert_eq!(&laid.start, &filled.start);
+        prop_assert_eq!(&laid.row, &filled.row);
+        prop_assert_eq!(
+            laid.value.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            filled.value.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+    }
+}
