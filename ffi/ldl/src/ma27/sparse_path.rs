@@ -27,10 +27,11 @@ thread_local! {
 /// columns and the factorization's work arrays and factors ([`sparse::Workspace`]). Ipopt
 /// factorizes a matrix of one structure per iteration; kept, these arrays are allocated at
 /// the first factorizations and reused, where allocating and freeing them per call made the
-/// kernel fault their pages in again at every call (docs/benchmarks.md). They are only
-/// scratch: the factors a call makes are copied into the caller's `IW` and `A` before it
-/// returns, so nothing read later lives here, and the space (the largest of the thread's
-/// factorizations so far) is freed when the thread ends.
+/// kernel fault their pages in again at every call (docs/benchmarks.md). The factors a call
+/// makes are copied into the caller's `IW` and `A` before it returns, so no later solve reads
+/// anything here; a later factorization reuses the converted pattern ([`Pattern`]) only after
+/// comparing it in full with its own. The space (the largest of the thread's factorizations
+/// so far) is freed when the thread ends.
 #[derive(Default)]
 struct Scratch {
     cols: sparse::Columns,
