@@ -146,3 +146,31 @@ fn with_free_dofs_the_test_says_nothing() {
     assert_eq!(v["continuity_inconsistent"], Value::Null, "{v}");
     assert_eq!(v["no_motion"], Value::Null, "{v}");
 }
+
+#[test]
+fn a_problem_whose_every_continuity_chain_penetrates_ends_infeasible_before_any_solve() {
+    // A later step has several continuity roots (so every chain is searched,
+    // `contact::determined::search`), and the root of step 1 puts the step-0 contact point
+    // inside the square of step 1: the `NoMotion` verdict, not a solve.
+    let dir = tempfile::tempdir().unwrap();
+    let (code, v) = solve("no-motion-square", dir.path());
+    assert_eq!(code, Some(3), "{v}");
+    assert_eq!(v["status"], "infeasible", "{v}");
+    assert_eq!(v["termination"]["rule"], "determined", "{v}");
+    assert_eq!(v["iterations"], 0, "{v}");
+    let reason = v["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("every motion that meets continuity (Eq. 2.1) from the fixed start")
+            && reason.contains("the deepest reaches step 1")
+            && reason.contains("inside the object of step 1 (Eq. 2.2)"),
+        "{reason}"
+    );
+    assert!(v["max_violation"].as_f64().unwrap() > 1e-2, "{v}");
+    let c = check_json("no-motion-square");
+    assert_eq!(c["motion_determined"], false, "{c}");
+    assert_eq!(c["continuity_inconsistent"], Value::Null, "{c}");
+    assert_eq!(c["no_motion"]["step"], 1, "{c}");
+    assert!(c["no_motion"]["chains"].as_u64().unwrap() >= 1, "{c}");
+    let why = c["no_motion"]["reason"].as_str().unwrap();
+    assert!(why.contains("inside the object of step 1"), "{why}");
+}

@@ -221,3 +221,47 @@ t = 0.5
     assert_eq!(step, 1);
     assert!(residual > p.solver.tolerance);
 }
+
+#[test]
+fn a_problem_whose_every_chain_of_roots_penetrates_has_no_motion() {
+    // tests/data/no-motion-square.toml: a theta-only effector touching a square that moves off
+    // while turning; from every continuity root of step 1 the step-0 contact point lies inside
+    // the square of step 1.
+    let file = contact(include_str!("../../tests/data/no-motion-square.toml"));
+    assert!(matches!(
+        continuity_determination(&file),
+        Ok(Determination::NoMotion { step: 1, .. })
+    ));
+    // The test runs in internal units (`crate::contact::scale`), as `solve` and `check` do.
+    let p = crate::contact::scale::ContactScale::of(&file)
+        .to_internal(&file)
+        .unwrap();
+    let kin = Kinematics::new(&p);
+    // Along the chain of unique roots some later step has several: the search over every
+    // chain runs (`search.rs`), and it cuts each chain at step 1.
+    let mut prev = p.effector.start;
+    let several = (1..=p.num_intervals()).find(|&k| {
+        let r = step_roots(&p, &kin, &[2], prev, k).expect("every step has roots");
+        prev = r[0];
+        r.len() >= 2
+    });
+    assert!(several.is_some_and(|k| k > 1), "{several:?}");
+    let roots = step_roots(&p, &kin, &[2], p.effector.start, 1).expect("step 1 has roots");
+    let Determination::NoMotion { step, chains, why } = determine(&p, &kin) else {
+        panic!("{:?}", determine(&p, &kin));
+    };
+    assert_eq!(step, 1);
+    assert!(chains >= 1);
+    assert!(
+        why.contains("inside the object of step 1 (Eq. 2.2)"),
+        "{why}"
+    );
+    // The verdict is a fact about every motion: the roots, taken one by one, each penetrate.
+    for e in roots {
+        let mut poses = vec![p.effector.start; p.steps.len()];
+        poses[1] = e;
+        let state = state_of(&p, &kin, &[2], poses);
+        let check = exact_check(&p, &kin, &state);
+        assert!(check.violations.non_penetration > 1e-2, "{e:?}: {check:?}");
+    }
+}
