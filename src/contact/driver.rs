@@ -19,9 +19,9 @@
 //!    (the exact union SDF of Eq. (2.2), `crate::contact::exact`); otherwise the feasible
 //!    point of lowest cost among every point evaluated, when there is one (never an
 //!    infeasible last iterate after a feasible point was seen).
-//! 4. Without a given `initial_guess`, a solve from the default start that ends with no
-//!    feasible point is run again from the next ranked start candidates (see
-//!    [`solve_problem`]).
+//! 4. Without a given `initial_guess`, the default start candidates are ranked once; a solve
+//!    from one that ends with no feasible point, or makes no progress to feasibility, is run
+//!    again from the next ([`starts`], [`solve_problem`]).
 
 use std::time::Instant;
 
@@ -40,6 +40,7 @@ mod candidate;
 mod relaxed;
 mod report;
 mod round;
+mod starts;
 
 use candidate::{candidate_after_stop, candidate_until};
 pub(super) use candidate::{run_ipopt, Candidate};
@@ -50,64 +51,20 @@ use round::{Context, Request, Round};
 /// The most constraint-generation rounds.
 pub(super) const MAX_ROUNDS: usize = 12;
 
-/// The most default start candidates tried by [`solve_problem`] (the first included).
-pub(super) const MAX_STARTS: usize = 3;
-
-/// See the module docs. Without a given `initial_guess`, a solve that ends with no feasible
-/// point (and was not stopped, and has iterations left) is run again from the next default
-/// start candidate (`crate::contact::guess::ranked_starts`), up to [`MAX_STARTS`] in all,
-/// `max_iterations` capping them together; the outcome reported is the first that found a
-/// feasible point, else the one of least violation, and a stop (Ctrl-C, a time limit) during
-/// a later start gives the status and rule of the whole solve.
+/// See the module docs. Without a given `initial_guess`, the default start candidates are
+/// ranked once (`crate::contact::guess::ranked_starts`) and solved in turn, up to
+/// [`starts::MAX_STARTS`], until one finds a feasible point; `max_iterations` caps them
+/// together, and a start that makes no progress to feasibility is abandoned for the next
+/// ([`starts`]). The outcome reported is the first that found a feasible point, else the one
+/// of least violation, and a stop (Ctrl-C, a time limit) during a later start gives the status
+/// and rule of the whole solve.
 pub(crate) fn solve_problem<'o>(
     problem: &ContactProblem,
     options: &SolveOptions,
     extra: Vec<(f64, &dyn CostFunction)>,
-    mut observer: Option<&mut (dyn Observer + 'o)>,
+    observer: Option<&mut (dyn Observer + 'o)>,
 ) -> Result<ContactOutcome, ContactError> {
-    let started = Instant::now();
-    let tol = problem.solver.tolerance;
-    let budget = problem.solver.max_iterations;
-    let mut best = solve_from(problem, options, extra.clone(), observer.as_deref_mut())?;
-    let done = |o: &ContactOutcome, used: usize| {
-        o.solution.max_violation <= tol
-            || o.solution.status.is_stop()
-            || options.stop.cause().is_some()
-            || used >= budget
-    };
-    let mut used = best.solution.iterations;
-    if problem.solver.initial_guess.is_some() || done(&best, used) {
-        return Ok(best);
-    }
-    let Some(starts) = crate::contact::guess::ranked_starts(problem) else {
-        return Ok(best);
-    };
-    for poses in starts.into_iter().skip(1).take(MAX_STARTS - 1) {
-        let mut from = problem.clone();
-        from.solver.initial_guess = Some(poses);
-        from.solver.max_iterations = budget - used;
-        let next = solve_from(&from, options, extra.clone(), observer.as_deref_mut())?;
-        used += next.solution.iterations;
-        let stopped = next.solution.status.is_stop();
-        // NaN (an unchecked point) is never better.
-        if next.solution.max_violation < best.solution.max_violation
-            || best.solution.max_violation.is_nan() && !next.solution.max_violation.is_nan()
-        {
-            best = next;
-        } else if stopped {
-            // The point of an earlier start is kept, but the solve as a whole was stopped: its
-            // status and rule say so, not how that earlier start had ended.
-            best.solution.status = next.solution.status;
-            best.solution.termination = next.solution.termination;
-            best.solution.reason = next.solution.reason;
-        }
-        if stopped || done(&best, used) {
-            break;
-        }
-    }
-    best.solution.iterations = used;
-    best.solution.seconds = started.elapsed().as_secs_f64();
-    Ok(best)
+    starts::solve_problem(problem, options, extra, observer)
 }
 
 /// One solve from the problem's start (see the module docs).
