@@ -168,8 +168,10 @@ fn follow_xyt_solves() {
     assert_family_solves(Family::FollowXyt);
 }
 
+/// Seed 3 (constant cost) stalls from its best-ranked start (0.29 after 158 iterations) and
+/// is `solved` after that start is abandoned (`contact::driver::starts`, 200 iterations in
+/// all in the family bench of 2026-12-17).
 #[test]
-#[ignore = "issue #11: roll seed 3 (L shape, N_t 39, dofs x theta, constant cost, 2 obstacles): its best-ranked start (the effector following the object) violates an obstacle by 0.32 and a rate by 0.096 (internal units), the rounds are at 0.29 when the 5 s CPU limit stops them (158 iterations), before the next start is tried; forced to start from the fitted candidate it solves in 32 iterations. Seeds 0-2 and 4 solve (seed 1 through its second start: 741 + 295 iterations) (2026-12-17)"]
 fn roll_solves() {
     assert_family_solves(Family::Roll);
 }
