@@ -36,7 +36,77 @@ pub struct FixedSolve {
     pub margin: f64,
 }
 
+/// Singular values of the held KKT system below this fraction of the largest are dropped
+/// (module docs).
+pub(super) const HELD_CUTOFF: f64 = 1e-12;
+
+/// The held KKT system at one parameter point (module docs).
+pub(super) struct HeldSystem {
+    /// The constraint matrix `A(theta, t)`, dense.
+    pub a: DMatrix<f64>,
+    /// The rows of `A` held as equalities: the zero cone's, then the active cone rows.
+    pub held: Vec<usize>,
+    /// `[P A_E'; A_E 0]`.
+    pub kkt: DMatrix<f64>,
+    /// `[0; b_E]`.
+    pub rhs: DVector<f64>,
+    /// The characteristic length `L`.
+    pub length: f64,
+}
+
 impl GraspQp {
+    /// Writes `(theta, t)` into `A` and assembles the held system with the cone rows marked
+    /// in `active` held (checked by the caller: lengths and finite parameters).
+    pub(super) fn held_system(
+        &mut self,
+        theta: f64,
+        t: &[f64],
+        active: &[bool],
+    ) -> Result<HeldSystem, QpError> {
+        let length = self.set_parameters(theta, t)?;
+        let (nv, rows, m_eq) = (
+            self.layout.n_variables(),
+            self.layout.n_rows(),
+            self.layout.m_eq,
+        );
+        let a = self.dense(&self.layout.values, rows);
+        let held: Vec<usize> = (0..m_eq)
+            .chain((0..active.len()).filter(|&i| active[i]).map(|i| m_eq + i))
+            .collect();
+        let dim = nv + held.len();
+        let mut kkt = DMatrix::<f64>::zeros(dim, dim);
+        let mut rhs = DVector::<f64>::zeros(dim);
+        for d in 0..super::N_DISPLACEMENTS {
+            kkt[(d, d)] = 2.0;
+        }
+        for (j, &row) in held.iter().enumerate() {
+            for col in 0..nv {
+                kkt[(nv + j, col)] = a[(row, col)];
+                kkt[(col, nv + j)] = a[(row, col)];
+            }
+            rhs[nv + j] = self.b[row];
+        }
+        Ok(HeldSystem {
+            a,
+            held,
+            kkt,
+            rhs,
+            length,
+        })
+    }
+
+    /// The dense `rows x n_variables` matrix of CSC `values` in `A`'s structure.
+    pub(super) fn dense(&self, values: &[f64], rows: usize) -> DMatrix<f64> {
+        let nv = self.layout.n_variables();
+        let mut a = DMatrix::<f64>::zeros(rows, nv);
+        for col in 0..nv {
+            for k in self.layout.colptr[col]..self.layout.colptr[col + 1] {
+                a[(self.layout.rowval[k], col)] = values[k];
+            }
+        }
+        a
+    }
+
     /// Per friction-cone row (3.1f) (the non-negative cone, in row order): whether it is active
     /// at the last solve of the QP itself ([`GraspQp::solve`]). `None` before a successful
     /// solve or when the last one held an active set.
@@ -69,36 +139,17 @@ impl GraspQp {
         if !theta.is_finite() || t.iter().any(|v| !v.is_finite()) {
             return Err(QpError::NonFiniteParameter);
         }
-        let length = self.set_parameters(theta, t)?;
-        let (nv, rows, m_eq) = (
-            self.layout.n_variables(),
-            self.layout.n_rows(),
-            self.layout.m_eq,
-        );
-        let mut a = DMatrix::<f64>::zeros(rows, nv);
-        for col in 0..nv {
-            for k in self.layout.colptr[col]..self.layout.colptr[col + 1] {
-                a[(self.layout.rowval[k], col)] = self.layout.values[k];
-            }
-        }
-        let held: Vec<usize> = (0..m_eq)
-            .chain((0..active.len()).filter(|&i| active[i]).map(|i| m_eq + i))
-            .collect();
-        let dim = nv + held.len();
-        let mut kkt = DMatrix::<f64>::zeros(dim, dim);
-        let mut rhs = DVector::<f64>::zeros(dim);
-        for d in 0..super::N_DISPLACEMENTS {
-            kkt[(d, d)] = 2.0;
-        }
-        for (j, &row) in held.iter().enumerate() {
-            for col in 0..nv {
-                kkt[(nv + j, col)] = a[(row, col)];
-                kkt[(col, nv + j)] = a[(row, col)];
-            }
-            rhs[nv + j] = self.b[row];
-        }
+        let system = self.held_system(theta, t, active)?;
+        let HeldSystem {
+            a,
+            held,
+            kkt,
+            rhs,
+            length,
+        } = system;
+        let nv = self.layout.n_variables();
         let svd = kkt.svd(true, true);
-        let cutoff = 1e-12 * svd.singular_values.max();
+        let cutoff = HELD_CUTOFF * svd.singular_values.max();
         let y = svd
             .solve(&rhs, cutoff)
             .map_err(|e| QpError::SolverFailed(format!("held active set: {e}")))?;
@@ -113,6 +164,7 @@ impl GraspQp {
             self.z[row] = y[nv + j];
         }
         // The rest of the QP's KKT conditions (module docs).
+        let m_eq = self.layout.m_eq;
         let x_scale = self.x.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
         let z_scale = self.z.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
         let ax = &a * DVector::from_column_slice(&self.x);

@@ -207,4 +207,43 @@ impl Layout {
             }
         }
     }
+
+    /// Writes into `out` (the shape of `values`) the derivative of `A`'s values with respect to
+    /// parameter `j` at the effector x axis `a`: `j = 0` is `theta` (`da/dtheta = a_perp`),
+    /// `j = 1 + i` is `t_i` (`dp_i/dt_i = e_i`, the edge vector); every other entry is
+    /// constant and gets 0. Each entry of [`Layout::write_parameters`] is linear in `a` or in
+    /// `p_i`, so these are its exact derivatives (`envelope`'s list).
+    pub fn parameter_derivative(
+        &self,
+        contacts: &[ContactGeometry],
+        a: [f64; 2],
+        j: usize,
+        out: &mut [f64],
+    ) {
+        out.fill(0.0);
+        let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+        let dot = |u: [f64; 2], v: [f64; 2]| u[0] * v[0] + u[1] * v[1];
+        if j == 0 {
+            let a_perp = [-a[1], a[0]];
+            for (i, c) in contacts.iter().enumerate() {
+                let n = [c.normal.x, c.normal.y];
+                let t = [c.tangent.x, c.tangent.y];
+                out[self.idx_q[i]] = -c.closing_sign * dot(n, a_perp);
+                if let Some(k) = self.idx_cn_preload[i] {
+                    out[k] = dot(n, a_perp);
+                }
+                if let Some(k) = self.idx_ct_preload[i] {
+                    out[k] = dot(t, a_perp);
+                }
+            }
+        } else {
+            let i = j - 1;
+            let c = &contacts[i];
+            let e = [c.edge.x, c.edge.y];
+            let e_cross_n = cross(e, [c.normal.x, c.normal.y]);
+            out[self.idx_r2[i]] = e_cross_n;
+            out[self.idx_cn_torque[i]] = e_cross_n;
+            out[self.idx_ct_torque[i]] = cross(e, [c.tangent.x, c.tangent.y]);
+        }
+    }
 }

@@ -78,6 +78,7 @@ mod envelope;
 mod fixed;
 mod layout;
 mod settings;
+mod validity;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
