@@ -9,7 +9,8 @@
 //! [`effopt::grasp::auto::rounds`], elite of 3) and examples `compact`, `torque`, `nonconvex`
 //! (all when none is named); `members` solves with `GraspSettings::member_rows` on, `held`
 //! with `GraspSettings::hold_active_set` on (then a line per example and strategy counts the
-//! held re-solves' verdicts, `effopt::grasp::multistart::HeldVerdict`).
+//! held re-solves' verdicts, `effopt::grasp::multistart::HeldVerdict`); `unguarded` with `held`
+//! leaves the held problem's validity rows out (`GraspSettings::held_validity` off).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
@@ -66,6 +67,7 @@ fn main() {
             settings.nlp.member_rows = wanted.iter().any(|w| w == "members");
             // `held`: the re-solve with the grasp QPs' active sets held.
             settings.nlp.hold_active_set = wanted.iter().any(|w| w == "held");
+            settings.nlp.held_validity = !wanted.iter().any(|w| w == "unguarded");
             let clock = Instant::now();
             let internal = Scale::of(&problem).to_internal(&problem);
             let plan = auto::plan(&internal, &settings.auto);

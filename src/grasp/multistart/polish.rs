@@ -78,6 +78,13 @@ pub enum HeldVerdict {
         /// Friction-cone rows (over every QP) whose activity differs.
         rows: usize,
     },
+    /// Test 2: after the last held solve some of its validity rows bind
+    /// ([`GraspSettings::held_validity`]): the answer lies on the border of the region where
+    /// the held metric is `J_G*`, and its multipliers there are not those of Problem (3.4).
+    ValidityBinds {
+        /// Validity rows whose multiplier is not negligible.
+        rows: usize,
+    },
     /// Test 2: the active sets agree but the cost or its gradient does not (to `1e-7`).
     Disagrees,
     /// Test 3: the answer is dearer than the run's point (by more than the margin).
@@ -130,13 +137,14 @@ pub(super) fn polish(
     // The rows per other object: the union's row switches members where several sweeps are
     // near a contact ([`GraspSettings::member_rows`]); the same feasible set.
     nlp.set_member_rows(true);
+    nlp.set_held_validity(settings.held_validity);
     let mut from = x.to_vec();
     let mut iterations = 0;
     let mut verdict = Err(HeldVerdict::ActiveSetChanged { rows: 0 });
     for round in 1..=HELD_ROUNDS {
         let answer = held_round(nlp, settings, &held, &from);
         iterations += answer.iterations;
-        let Some((p, result, held_cost, held_grad)) = answer.point else {
+        let Some((p, result, held_cost, held_grad, binding)) = answer.point else {
             verdict = Err(HeldVerdict::NotConverged {
                 round,
                 ipopt: answer.stop,
@@ -159,6 +167,18 @@ pub(super) fn polish(
             from = p;
             continue;
         }
+        // A binding validity row: the answer is where that cone row changes its activity;
+        // the next held solve holds it changed, from the answer.
+        if !binding.is_empty() {
+            verdict = Err(HeldVerdict::ValidityBinds {
+                rows: binding.len(),
+            });
+            for &(k, w, i) in &binding {
+                held[k][w][i] = !held[k][w][i];
+            }
+            from = p;
+            continue;
+        }
         let answer = Answer {
             round,
             x: p,
@@ -169,6 +189,7 @@ pub(super) fn polish(
         verdict = checked(nlp, settings, answer, cost, margin);
         break;
     }
+    nlp.set_held_validity(false);
     nlp.hold_active_sets(None, &start);
     if verdict.is_err() {
         nlp.set_member_rows(settings.member_rows);
@@ -185,10 +206,18 @@ fn changed_rows(a: &[Vec<Vec<bool>>], b: &[Vec<Vec<bool>>]) -> usize {
         .sum()
 }
 
-/// One held solve's answer (inside the variable bounds), Ipopt's result and the held cost and
-/// gradient there; `None` with why not.
+/// One held solve's answer (inside the variable bounds), Ipopt's result (its multipliers of
+/// the rows of Problem (3.4) only), the held cost and gradient there and the binding validity
+/// rows; `None` with why not.
 struct Round {
-    point: Option<(Vec<f64>, SolveResult, f64, Vec<f64>)>,
+    #[allow(clippy::type_complexity)]
+    point: Option<(
+        Vec<f64>,
+        SolveResult,
+        f64,
+        Vec<f64>,
+        Vec<(usize, usize, usize)>,
+    )>,
     stop: String,
     iterations: usize,
 }
@@ -212,7 +241,7 @@ fn held_round(
 ) -> Round {
     nlp.hold_active_sets(Some(held.to_vec()), from);
     let round = match held_solve(nlp, settings) {
-        Ok(result) => {
+        Ok(mut result) => {
             let mut p = result.x.clone();
             let n = p.len();
             let (mut lower, mut upper) = (vec![0.0; n], vec![0.0; n]);
@@ -225,9 +254,13 @@ fn held_round(
             let value = nlp
                 .objective(&p)
                 .and_then(|c| nlp.gradient(&p, &mut grad).map(|()| c));
-            match value {
-                Ok(c) => Round {
-                    point: Some((p, result, c, grad)),
+            let binding = nlp.binding_validity_rows(&p, &result.lambda, settings.tolerance);
+            // Ipopt's multipliers of the validity rows are not multipliers of (3.4).
+            let base = result.lambda.len() - nlp.validity_rows();
+            result.lambda.truncate(base);
+            match value.and_then(|c| binding.map(|b| (c, b))) {
+                Ok((c, binding)) => Round {
+                    point: Some((p, result, c, grad, binding)),
                     stop: String::new(),
                     iterations,
                 },

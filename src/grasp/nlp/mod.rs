@@ -36,6 +36,7 @@ pub mod points;
 mod problem;
 pub mod settings;
 pub mod swept;
+mod validity;
 
 use std::time::Instant;
 
@@ -131,6 +132,15 @@ pub struct GraspNlp<'p> {
     /// Per object and QP workspace, the friction-cone rows held active
     /// ([`GraspNlp::hold_active_sets`]); `None`: the QPs themselves.
     held: Option<Vec<Vec<Vec<bool>>>>,
+    /// Whether the held problem carries the validity rows ([`GraspNlp::set_held_validity`]).
+    held_validity: bool,
+    /// The validity rows at `con_x` (empty without them).
+    valid_g: Vec<f64>,
+    /// Their Jacobian, row by row: `theta_E` of the row's object, then its `t`.
+    valid_rows: Vec<f64>,
+    /// Per object and QP workspace, the QP's own solution where the active sets were held
+    /// (the held systems' reference where they are singular).
+    held_reference: Vec<Vec<Option<Vec<f64>>>>,
 }
 
 impl std::fmt::Debug for GraspNlp<'_> {
@@ -263,6 +273,10 @@ impl<'p> GraspNlp<'p> {
             best: BestFeasible::new(),
             stats: EvalStats::default(),
             held: None,
+            held_validity: false,
+            valid_g: Vec::new(),
+            valid_rows: Vec::new(),
+            held_reference: Vec::new(),
         };
         // The metric cap relative to the start (Sec. 3.4; see `GraspSettings::metric_cap`):
         // no cap when some QP is infeasible at the start (it cannot be measured there).
@@ -360,7 +374,12 @@ impl<'p> GraspNlp<'p> {
         self.con_violation = f64::INFINITY;
         self.con_value = self.compute_constraints(x);
         self.con_violation = if self.con_value.is_ok() {
-            let rows = self.con_g.iter().chain(&self.own_g).map(|&v| -v);
+            let rows = self
+                .con_g
+                .iter()
+                .chain(&self.own_g)
+                .chain(&self.valid_g)
+                .map(|&v| -v);
             let visibility = self.visibility(x).map(|(v, _)| -v);
             worst_violation(rows.chain(visibility))
         } else {
@@ -406,7 +425,7 @@ impl<'p> GraspNlp<'p> {
             self.own_rows[5 * r..5 * r + 5].copy_from_slice(&own);
         }
         self.stats.geometry_seconds += clock.elapsed().as_secs_f64();
-        Ok(())
+        self.compute_validity(x)
     }
 
     /// Keeps `x` as the best feasible point when its cost and its rows have both been
@@ -472,6 +491,7 @@ impl<'p> GraspNlp<'p> {
     pub fn hold_active_sets(&mut self, held: Option<Vec<Vec<Vec<bool>>>>, start: &[f64]) {
         self.held = held;
         self.start.copy_from_slice(start);
+        self.resize_validity(start);
         self.cost_x.clear();
         self.con_x.clear();
         self.best_x.clear();

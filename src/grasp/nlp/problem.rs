@@ -13,9 +13,10 @@ impl NlpProblem for GraspNlp<'_> {
 
     /// `m` non-penetration rows (one per contact, or `K - 1` per contact with
     /// [`super::GraspSettings::member_rows`]), `m` own-edge visibility rows, then `m` own-object
-    /// occlusion rows (see [`super::nonpen`]).
+    /// occlusion rows (see [`super::nonpen`]); while active sets are held with the validity
+    /// rows on, those after them (`super::validity`).
     fn num_constraints(&self) -> usize {
-        self.con_g.len() + 2 * self.own_g.len()
+        self.con_g.len() + 2 * self.own_g.len() + self.valid_g.len()
     }
 
     fn variable_bounds(&self, lower: &mut [f64], upper: &mut [f64]) {
@@ -67,7 +68,9 @@ impl NlpProblem for GraspNlp<'_> {
         for (r, (vis, _)) in self.visibility(x).enumerate() {
             g[rows + r] = vis;
         }
-        g[rows + self.own_g.len()..].copy_from_slice(&self.own_g);
+        let m = self.own_g.len();
+        g[rows + m..rows + 2 * m].copy_from_slice(&self.own_g);
+        g[rows + 2 * m..].copy_from_slice(&self.valid_g);
         self.record_if_best(x);
         Ok(())
     }
@@ -110,6 +113,7 @@ impl NlpProblem for GraspNlp<'_> {
                 r += 1;
             }
         }
+        self.validity_structure(r, &mut s);
         s
     }
 
@@ -121,7 +125,8 @@ impl NlpProblem for GraspNlp<'_> {
         for (r, (_, d)) in self.visibility(x).enumerate() {
             values[n + r] = d;
         }
-        values[n + m..].copy_from_slice(&self.own_rows);
+        values[n + m..n + 6 * m].copy_from_slice(&self.own_rows);
+        values[n + 6 * m..].copy_from_slice(&self.valid_rows);
         Ok(())
     }
 }

@@ -7,13 +7,21 @@
 //! `s_i(theta, t) = b_i - A_i(theta, t) x(theta, t) >= 0`. Where all of them hold the held
 //! solution is the QP's own solution (convexity), so the held metric is `J_G*`.
 //!
-//! The held solution is `y = K^+ r` (`K = [P A_E'; A_E 0]`, `r = [0; b_E]`, `K^+` the
-//! pseudo-inverse with `fixed`'s cutoff: the inverse where `K` is regular). Only `A` depends on
-//! the parameters (`Layout::parameter_derivative`), so with `dK` the derivative of `K` along a
-//! parameter and `K` symmetric, the derivative of the pseudo-inverse at constant rank gives
+//! With `K = [P A_E'; A_E 0]`, `r = [0; b_E]`, `K^+` the pseudo-inverse with `fixed`'s cutoff
+//! and `N = I - K^+ K` the projector onto `K`'s null space, the held solution is
+//! `y = K^+ r + N y_ref`: where `K` is regular, `K^{-1} r`; where it is singular (tangential
+//! forces statically indeterminate, e.g. two contacts on each of two parallel faces) the forces
+//! and multipliers are not unique, and the solution taken is the one nearest to a reference
+//! `y_ref`, the QP's own solution where the active set was held (so that at that point the
+//! conditions are those of the QP's solution: the minimum-norm one may leave a friction cone
+//! where the QP's does not). Only `A` depends on the parameters
+//! (`Layout::parameter_derivative`), so with `dK` the derivative of `K` along a parameter, `K`
+//! symmetric and its rank constant, `y_0 = K^+ r`,
 //!
 //! ```text
-//! dy = -K^+ dK y + K^+ K^+ dK (r - K y) + (I - K^+ K) dK K^+ y
+//! d(K^+) r = -K^+ dK y_0 + K^+ K^+ dK (r - K y_0) + N dK K^+ y_0
+//! dN y_ref = -(N dK K^+ + K^+ dK N) y_ref
+//! dy       = d(K^+) r + dN y_ref
 //! ```
 //!
 //! (`-K^{-1} dK y` where `K` is regular). Then `dz_i` is an entry of `dy` and
@@ -31,9 +39,19 @@ impl GraspQp {
         self.layout.m_in
     }
 
+    /// The primal solution `[r, q, c]` and the multipliers of every row of the last solve of
+    /// the QP itself ([`GraspQp::solve`]), one vector: the reference of
+    /// [`GraspQp::held_conditions`]. `None` before a successful solve or when the last one
+    /// held an active set.
+    pub fn primal_dual(&self) -> Option<Vec<f64>> {
+        (self.solved && !self.last_fixed).then(|| [self.x.as_slice(), &self.z].concat())
+    }
+
     /// The validity conditions of the held system at `(theta, t)` with the cone rows in
     /// `active` held (module docs), one per cone row into `g`, and their Jacobian with respect
     /// to `[theta, t_0, ..., t_{N-1}]` row by row into `jac` (`cone_rows * (1 + N)` entries).
+    /// `reference` ([`GraspQp::primal_dual`], or `None` for zero) picks the solution where the
+    /// held system is singular.
     /// The workspace's stored solution is left unsolved (the next [`GraspQp::solve`] solves).
     ///
     /// # Errors
@@ -44,6 +62,7 @@ impl GraspQp {
         theta: f64,
         t: &[f64],
         active: &[bool],
+        reference: Option<&[f64]>,
         g: &mut [f64],
         jac: &mut [f64],
     ) -> Result<(), QpError> {
@@ -69,16 +88,26 @@ impl GraspQp {
         let k_plus = svd
             .pseudo_inverse(cutoff)
             .map_err(|e| QpError::SolverFailed(format!("held active set: {e}")))?;
-        let y = &k_plus * &system.rhs;
+        let y0 = &k_plus * &system.rhs;
+        let dim = k.nrows();
+        let null_projector = DMatrix::<f64>::identity(dim, dim) - &k_plus * k;
+        let mut y_ref = DVector::<f64>::zeros(dim);
+        if let Some(r) = reference.filter(|r| r.len() == nv + rows) {
+            y_ref.rows_mut(0, nv).copy_from_slice(&r[..nv]);
+            for (j, &row) in system.held.iter().enumerate() {
+                y_ref[nv + j] = r[nv + row];
+            }
+        }
+        let y = &y0 + &null_projector * &y_ref;
         if y.iter().any(|v| !v.is_finite()) {
             return Err(QpError::SolverFailed(
                 "held active set: no finite solution".into(),
             ));
         }
-        let residual = &system.rhs - k * &y;
-        let k_plus_y = &k_plus * &y;
-        let dim = k.nrows();
-        let null_projector = DMatrix::<f64>::identity(dim, dim) - &k_plus * k;
+        let residual = &system.rhs - k * &y0;
+        let k_plus_y0 = &k_plus * &y0;
+        let k_plus_ref = &k_plus * &y_ref;
+        let null_ref = &null_projector * &y_ref;
         let x = y.rows(0, nv).into_owned();
         let ax = &system.a * &x;
         // Position of each held row in `y`'s multiplier part.
@@ -106,9 +135,11 @@ impl GraspQp {
                     d_k[(col, nv + h)] = d_a[(row, col)];
                 }
             }
-            let dy: DVector<f64> = -(&k_plus * (&d_k * &y))
+            let dy: DVector<f64> = -(&k_plus * (&d_k * &y0))
                 + &k_plus * (&k_plus * (&d_k * &residual))
-                + &null_projector * (&d_k * &k_plus_y);
+                + &null_projector * (&d_k * &k_plus_y0)
+                - &null_projector * (&d_k * &k_plus_ref)
+                - &k_plus * (&d_k * &null_ref);
             let dx = dy.rows(0, nv);
             let d_ax = &d_a * &x + &system.a * dx;
             for i in 0..m_in {
@@ -150,8 +181,10 @@ mod tests {
     }
 
     /// Central differences of the conditions agree with their Jacobian, with the active set
-    /// of the QP at the point held and with other active sets held (where the conditions are
-    /// negative: the Jacobian holds there too).
+    /// of the QP at the point held and with one cone row's activity flipped (where some
+    /// condition is negative: the Jacobian holds there too). Held sets far from the QP's own
+    /// (e.g. every cone row left out) can make the held system change its rank along a
+    /// parameter, where the pseudo-inverse has no derivative; the re-solve never holds them.
     fn check_jacobian(
         object: &GraspObject,
         preload: Preload,
@@ -162,16 +195,16 @@ mod tests {
         let mut qp = GraspQp::new(object, 0.3, preload, wrench, &QpSettings::default()).unwrap();
         qp.solve(theta, t).unwrap();
         let own = qp.active_set().unwrap().to_vec();
+        let reference = qp.primal_dual().unwrap();
         let m = qp.cone_rows();
         let n = t.len();
-        let mut sets = vec![own.clone(), vec![false; m]];
         let mut flipped = own.clone();
         flipped[0] = !flipped[0];
-        sets.push(flipped);
+        let sets = [own.clone(), flipped];
         let mut checked = 0;
         for active in &sets {
             let (mut g, mut jac) = (vec![0.0; m], vec![0.0; m * (n + 1)]);
-            qp.held_conditions(theta, t, active, &mut g, &mut jac)
+            qp.held_conditions(theta, t, active, Some(&reference), &mut g, &mut jac)
                 .unwrap();
             if active == &own {
                 // The QP's own active set: every condition holds (to the QP's tolerance).
@@ -189,16 +222,16 @@ mod tests {
                 }
                 let (mut gp, mut gq) = (vec![0.0; m], vec![0.0; m]);
                 let mut scratch = vec![0.0; m * (n + 1)];
-                qp.held_conditions(p.0, &p.1, active, &mut gp, &mut scratch)
+                qp.held_conditions(p.0, &p.1, active, Some(&reference), &mut gp, &mut scratch)
                     .unwrap();
-                qp.held_conditions(q.0, &q.1, active, &mut gq, &mut scratch)
+                qp.held_conditions(q.0, &q.1, active, Some(&reference), &mut gq, &mut scratch)
                     .unwrap();
                 for i in 0..m {
                     let fd = (gp[i] - gq[i]) / (2.0 * h);
                     let an = jac[i * (n + 1) + j];
                     assert!(
                         (fd - an).abs() <= 1e-5 * (1.0 + an.abs()),
-                        "row {i} parameter {j}: central difference {fd}, Jacobian {an}"
+                        "set {active:?} row {i} parameter {j}: central difference {fd}, Jacobian {an}"
                     );
                     checked += 1;
                 }
