@@ -10,7 +10,7 @@
 //! (all when none is named); `members` solves with `GraspSettings::member_rows` on, `held`
 //! with `GraspSettings::hold_active_set` on (then a line per example and strategy counts the
 //! held re-solves' verdicts, `effopt::grasp::multistart::HeldVerdict`); `unguarded` with `held`
-//! leaves the held problem's validity rows out (`GraspSettings::held_validity` off).
+//! leaves out the repeat with the validity rows (`GraspSettings::held_validity` off).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
@@ -112,6 +112,11 @@ fn main() {
                 .iter()
                 .map(|(k, (n, it))| format!("{k}: {n} ({it} iterations)"))
                 .collect();
+            let cheapest_solved = outcomes
+                .iter()
+                .filter(|o| o.is_complete() && o.status == Status::Solved)
+                .filter_map(|o| o.cost.map(|c| (c, o.run)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
             let best = multistart::best(outcomes, 1);
             let (status, cost, run) = best
                 .first()
@@ -131,6 +136,9 @@ fn main() {
                 counts.join(", "),
                 tried.len()
             );
+            if let Some((c, r)) = cheapest_solved {
+                println!("cheapest solved design of {name} / {label}: {c:.4} (run {r})");
+            }
             if !verdicts.is_empty() {
                 println!(
                     "held re-solves of {name} / {label}: {}",

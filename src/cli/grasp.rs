@@ -77,9 +77,10 @@ pub fn fingerprint(bytes: &[u8]) -> String {
 }
 
 /// The multi-start settings: the library's defaults, with the jaw-jaw keep-outs of Sec. 3.5.3
-/// when asked for.
-pub fn settings(jaw_keepout: bool) -> MultistartSettings {
+/// and the held re-solve (`GraspSettings::hold_active_set`) when asked for.
+pub fn settings(jaw_keepout: bool, hold_active_set: bool) -> MultistartSettings {
     let mut s = MultistartSettings::default();
+    s.nlp.hold_active_set = hold_active_set;
     if jaw_keepout {
         s.nlp.jaw_keepout = Some(KeepoutSettings::default());
     }
@@ -122,6 +123,15 @@ pub struct WorkerPool<'a> {
     pub jobs: usize,
     /// The workers' `--jaw-keepout`.
     pub jaw_keepout: bool,
+    /// The workers' `--hold-active-set`.
+    pub hold_active_set: bool,
+}
+
+impl WorkerPool<'_> {
+    /// The workers' flags: `--jaw-keepout`, `--hold-active-set`.
+    fn flags(&self) -> [bool; 2] {
+        [self.jaw_keepout, self.hold_active_set]
+    }
 }
 
 impl Executor for WorkerPool<'_> {
@@ -139,7 +149,7 @@ impl Executor for WorkerPool<'_> {
                     "cannot find the effopt binary to start workers: {e}"
                 ))
             })?;
-            let spawn = |id, tx| Worker::spawn(&exe, self.problem_path, self.jaw_keepout, id, tx);
+            let spawn = |id, tx| Worker::spawn(&exe, self.problem_path, self.flags(), id, tx);
             let (tx, rx) = mpsc::channel::<(usize, Option<RunOutcome>)>();
             let mut workers: Vec<Worker> = Vec::new();
             let mut in_flight = 0usize;
@@ -229,7 +239,7 @@ pub(super) fn interpenetration_notes(
     solution: &GraspSolution,
     jaw_keepout: bool,
 ) -> Vec<String> {
-    let nlp = settings(jaw_keepout).nlp;
+    let nlp = settings(jaw_keepout, false).nlp;
     solution
         .solutions
         .iter()
@@ -272,6 +282,8 @@ pub struct RunOptions {
     pub figures: bool,
     /// The jaw-jaw keep-outs of Sec. 3.5.3.
     pub jaw_keepout: bool,
+    /// `--hold-active-set`.
+    pub hold_active_set: bool,
     /// `--time-limit`: no run is started after this long (the runs under way finish).
     pub time_limit: Option<std::time::Duration>,
     /// `--json`: the summary goes to stdout as JSON (written by the caller), so none on
@@ -295,6 +307,7 @@ pub fn solve(
         quiet,
         figures,
         jaw_keepout,
+        hold_active_set,
         time_limit,
         json,
     } = *options;
@@ -305,12 +318,13 @@ pub fn solve(
     let mut design_settings = DesignSettings::new()
         .shard(spec)
         .stop_flag(stop)
-        .multistart(settings(jaw_keepout));
+        .multistart(settings(jaw_keepout, hold_active_set));
     design_settings.time_limit = time_limit;
     let mut executor = WorkerPool {
         problem_path,
         jobs,
         jaw_keepout,
+        hold_active_set,
     };
     let mut progress = super::observe::show_progress(quiet)
         .then(|| Progress::new(spec.runs(problem.restarts).count()));

@@ -75,6 +75,9 @@ enum Command {
         /// Jaw-jaw keep-outs (Sec. 3.5.3), as `effopt solve --jaw-keepout`.
         #[arg(long)]
         jaw_keepout: bool,
+        /// The held re-solve, as `effopt solve --hold-active-set`.
+        #[arg(long)]
+        hold_active_set: bool,
     },
     /// Evaluates grasp quality (the QP of thesis Sec. 3.2) and prints JSON on stdout.
     GraspQuality(quality::Args),
@@ -207,7 +210,8 @@ pub fn run() -> ExitCode {
         Command::Worker {
             problem,
             jaw_keepout,
-        } => worker::worker(&problem, jaw_keepout),
+            hold_active_set,
+        } => worker::worker(&problem, jaw_keepout, hold_active_set),
     };
     if STDOUT_FAILED.load(std::sync::atomic::Ordering::Relaxed) && outcome == Outcome::Success {
         return Outcome::Error.into();

@@ -63,6 +63,10 @@ pub struct Args {
     /// Sec. 3.5.3).
     #[arg(long)]
     pub jaw_keepout: bool,
+    /// Grasp problems: re-solve each run that ends feasible but unconverged with the grasp QPs'
+    /// active sets held; its answer counts only when `solved` (docs/auto-contacts.md).
+    #[arg(long)]
+    pub hold_active_set: bool,
     /// Contact problems: solve first with the SDF smoothed by a soft minimum of this radius
     /// (Appendix A's ridges), then re-solve exactly from there; the result and its status are
     /// always the exact problem's.
@@ -133,6 +137,7 @@ fn inapplicable_flag(args: &Args, job: &Job) -> Option<String> {
                 ("--jobs", args.jobs.is_some()),
                 ("--shard", args.shard.is_some()),
                 ("--jaw-keepout", args.jaw_keepout),
+                ("--hold-active-set", args.hold_active_set),
             ],
         ),
         Problem::Grasp(_) => (
@@ -344,6 +349,7 @@ pub fn run(args: &Args) -> Outcome {
                         quiet: args.quiet,
                         figures: !args.no_figures,
                         jaw_keepout: args.jaw_keepout,
+                        hold_active_set: args.hold_active_set,
                         time_limit: args.time_limit,
                         json: args.json,
                     };

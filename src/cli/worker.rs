@@ -36,7 +36,7 @@ impl Worker {
     pub(super) fn spawn(
         exe: &Path,
         problem: &Path,
-        jaw_keepout: bool,
+        [jaw_keepout, hold_active_set]: [bool; 2],
         id: usize,
         tx: mpsc::Sender<(usize, Option<RunOutcome>)>,
     ) -> Result<Self, String> {
@@ -49,6 +49,7 @@ impl Worker {
             .arg("worker")
             .arg(problem)
             .args(jaw_keepout.then_some("--jaw-keepout"))
+            .args(hold_active_set.then_some("--hold-active-set"))
             .stdin(Stdio::from(OwnedFd::from(worker_end)))
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -118,7 +119,7 @@ fn read_answer(line: &str) -> Option<RunOutcome> {
 
 /// `effopt worker PROBLEM`: reads run indices from the protocol socket on its stdin and
 /// answers one tagged JSON outcome per line on the same socket.
-pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
+pub fn worker(problem: &Path, jaw_keepout: bool, hold_active_set: bool) -> Outcome {
     let channel = std::io::stdin()
         .as_fd()
         .try_clone_to_owned()
@@ -135,7 +136,7 @@ pub fn worker(problem: &Path, jaw_keepout: bool) -> Outcome {
     };
     // A worker ignores Ctrl-C: the parent stops handing out runs and lets the current ones end.
     super::observe::interrupt_flag();
-    let settings = settings(jaw_keepout);
+    let settings = settings(jaw_keepout, hold_active_set);
     let Ok(input) = channel.try_clone() else {
         return Outcome::Error;
     };

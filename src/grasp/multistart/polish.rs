@@ -19,7 +19,14 @@
 //!
 //! When only test 2's active sets differ (the answer lies on another piece of the metric), the
 //! re-solve is repeated from the answer with the active sets found there held, at most
-//! [`HELD_ROUNDS`] held solves in all. Anything else keeps the run's own point and status, and
+//! [`HELD_ROUNDS`] held solves in all. When test 2 fails because a QP of (3.4) is infeasible
+//! at the answer (Ipopt left the region where the held system is the QP's solution), the whole
+//! re-solve is repeated with that region's conditions as rows of the held problem
+//! ([`GraspSettings::held_validity`], `crate::grasp::nlp`'s `validity`); there a validity row
+//! that binds at the answer (its multiplier times its gradient above Ipopt's tolerance: the
+//! answer is where that cone row changes its activity, and the multipliers are not those of
+//! (3.4)) is held changed in the next held solve, from the answer, and the validity rows'
+//! multipliers are dropped from the reported ones. Anything else keeps the run's own point and status, and
 //! [`HeldVerdict`] says which test failed.
 
 use serde::{Deserialize, Serialize};
@@ -85,6 +92,12 @@ pub enum HeldVerdict {
         /// Validity rows whose multiplier is not negligible.
         rows: usize,
     },
+    /// Test 2 failed with [`HeldVerdict::QpFails`], and the re-solve repeated with the validity
+    /// rows ([`GraspSettings::held_validity`]) failed as this says.
+    Guarded {
+        /// How the repeat with the validity rows failed.
+        then: Box<HeldVerdict>,
+    },
     /// Test 2: the active sets agree but the cost or its gradient does not (to `1e-7`).
     Disagrees,
     /// Test 3: the answer is dearer than the run's point (by more than the margin).
@@ -128,7 +141,7 @@ pub(super) fn polish(
     cost: f64,
     margin: f64,
 ) -> (Result<Polished, HeldVerdict>, usize) {
-    let mut held = match nlp.active_sets(x) {
+    let held = match nlp.active_sets(x) {
         Ok(h) => h,
         Err(object) => return (Err(HeldVerdict::NoActiveSet { object }), 0),
     };
@@ -137,7 +150,33 @@ pub(super) fn polish(
     // The rows per other object: the union's row switches members where several sweeps are
     // near a contact ([`GraspSettings::member_rows`]); the same feasible set.
     nlp.set_member_rows(true);
-    nlp.set_held_validity(settings.held_validity);
+    let (mut verdict, mut iterations) = held_rounds(nlp, settings, held.clone(), x, cost, margin);
+    // Test 2 failed because Ipopt left the region where the held metric is `J_G*`: once more
+    // with that region's conditions as rows ([`GraspSettings::held_validity`]).
+    if settings.held_validity && matches!(verdict, Err(HeldVerdict::QpFails { .. })) {
+        nlp.set_held_validity(true);
+        let (v, it) = held_rounds(nlp, settings, held, x, cost, margin);
+        nlp.set_held_validity(false);
+        verdict = v.map_err(|v| HeldVerdict::Guarded { then: Box::new(v) });
+        iterations += it;
+    }
+    nlp.hold_active_sets(None, &start);
+    if verdict.is_err() {
+        nlp.set_member_rows(settings.member_rows);
+    }
+    (verdict, iterations)
+}
+
+/// The held solves from `x` with `held` held, re-holding as the module docs say: the answer
+/// or the verdict, and the Ipopt iterations spent.
+fn held_rounds(
+    nlp: &mut GraspNlp<'_>,
+    settings: &GraspSettings,
+    mut held: Vec<Vec<Vec<bool>>>,
+    x: &[f64],
+    cost: f64,
+    margin: f64,
+) -> (Result<Polished, HeldVerdict>, usize) {
     let mut from = x.to_vec();
     let mut iterations = 0;
     let mut verdict = Err(HeldVerdict::ActiveSetChanged { rows: 0 });
@@ -188,11 +227,6 @@ pub(super) fn polish(
         };
         verdict = checked(nlp, settings, answer, cost, margin);
         break;
-    }
-    nlp.set_held_validity(false);
-    nlp.hold_active_sets(None, &start);
-    if verdict.is_err() {
-        nlp.set_member_rows(settings.member_rows);
     }
     (verdict, iterations)
 }
@@ -390,6 +424,9 @@ mod tests {
                 ipopt: "Maximum_Iterations_Exceeded".into(),
             },
             HeldVerdict::Dearer,
+            HeldVerdict::Guarded {
+                then: Box::new(HeldVerdict::ValidityBinds { rows: 2 }),
+            },
         ] {
             let report = HeldReport {
                 verdict: v,

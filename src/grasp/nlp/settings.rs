@@ -59,10 +59,11 @@ pub struct GraspSettings {
     /// example 7 of 20 runs end `solved` with it, the best of them 9% dearer than the best
     /// `feasible` design, at several times the CPU time; on the compact one 2 of 195).
     pub hold_active_set: bool,
-    /// With [`GraspSettings::hold_active_set`], the held problem keeps the conditions under
-    /// which the held system is the QP's own solution as rows `>= 0` (the held friction-cone
-    /// rows' multipliers, the left-out rows' slacks; `crate::grasp::nlp`'s `validity`), so
-    /// that Ipopt cannot leave the region where the held metric is `J_G*`. Default `true`.
+    /// With [`GraspSettings::hold_active_set`], a held re-solve whose answer has an infeasible
+    /// grasp QP is repeated with the conditions under which the held system is the QP's own
+    /// solution as rows `>= 0` (the held friction-cone rows' multipliers, the left-out rows'
+    /// slacks; `crate::grasp::nlp`'s `validity`), so that Ipopt cannot leave the region where
+    /// the held metric is `J_G*`. Default `true` (measured in docs/auto-contacts.md).
     pub held_validity: bool,
 }
 
