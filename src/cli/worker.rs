@@ -208,7 +208,7 @@ mod tests {
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
         let (tx, rx) = mpsc::channel();
-        let mut w = Worker::spawn(&script, "unused.toml".as_ref(), false, 4, tx).unwrap();
+        let mut w = Worker::spawn(&script, "unused.toml".as_ref(), [false; 2], 4, tx).unwrap();
         w.assign(7);
         let (id, answer) = rx.recv_timeout(std::time::Duration::from_secs(30)).unwrap();
         assert_eq!(id, 4);
