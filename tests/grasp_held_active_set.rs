@@ -77,3 +77,34 @@ fn a_held_answer_on_another_piece_is_re_solved_with_its_active_sets() {
     assert!(after.is_complete());
     assert!(after.max_violation.unwrap() <= 1e-6);
 }
+
+/// `effopt solve --hold-active-set` hands the re-solve to its workers: the torque-robust auto
+/// file's best design, `feasible` without it, is the `solved` run 12.
+#[test]
+fn the_command_line_switch_reaches_the_workers() {
+    let out = std::env::temp_dir().join(format!("effopt-held-cli-{}", std::process::id()));
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_effopt"))
+        .args([
+            "solve",
+            "--jobs",
+            "2",
+            "--hold-active-set",
+            "--no-figures",
+            "-q",
+            "-o",
+        ])
+        .arg(&out)
+        .arg(format!(
+            "{}/problems/grasp-torque-auto.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .status()
+        .unwrap();
+    assert!(status.success(), "{status:?}");
+    let text = std::fs::read_to_string(out.join("solution.json")).unwrap();
+    std::fs::remove_dir_all(&out).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let best = &v["solutions"][0];
+    assert_eq!(best["status"], "solved", "{best}");
+    assert_eq!(best["run"], 12, "{best}");
+}
