@@ -19,7 +19,14 @@
 //!
 //! When only test 2's active sets differ (the answer lies on another piece of the metric), the
 //! re-solve is repeated from the answer with the active sets found there held, at most
-//! [`HELD_ROUNDS`] held solves in all. Anything else keeps the run's own point and status, and
+//! [`HELD_ROUNDS`] held solves in all. When test 2 fails because a QP of (3.4) is infeasible
+//! at the answer (Ipopt left the region where the held system is the QP's solution), the whole
+//! re-solve is repeated with that region's conditions as rows of the held problem
+//! ([`GraspSettings::held_validity`], `crate::grasp::nlp`'s `validity`); there a validity row
+//! that binds at the answer (its multiplier times its gradient above Ipopt's tolerance: the
+//! answer is where that cone row changes its activity, and the multipliers are not those of
+//! (3.4)) is held changed in the next held solve, from the answer, and the validity rows'
+//! multipliers are dropped from the reported ones. Anything else keeps the run's own point and status, and
 //! [`HeldVerdict`] says which test failed.
 
 use serde::{Deserialize, Serialize};
@@ -78,6 +85,19 @@ pub enum HeldVerdict {
         /// Friction-cone rows (over every QP) whose activity differs.
         rows: usize,
     },
+    /// Test 2: after the last held solve some of its validity rows bind
+    /// ([`GraspSettings::held_validity`]): the answer lies on the border of the region where
+    /// the held metric is `J_G*`, and its multipliers there are not those of Problem (3.4).
+    ValidityBinds {
+        /// Validity rows whose multiplier is not negligible.
+        rows: usize,
+    },
+    /// Test 2 failed with [`HeldVerdict::QpFails`], and the re-solve repeated with the validity
+    /// rows ([`GraspSettings::held_validity`]) failed as this says.
+    Guarded {
+        /// How the repeat with the validity rows failed.
+        then: Box<HeldVerdict>,
+    },
     /// Test 2: the active sets agree but the cost or its gradient does not (to `1e-7`).
     Disagrees,
     /// Test 3: the answer is dearer than the run's point (by more than the margin).
@@ -121,7 +141,7 @@ pub(super) fn polish(
     cost: f64,
     margin: f64,
 ) -> (Result<Polished, HeldVerdict>, usize) {
-    let mut held = match nlp.active_sets(x) {
+    let held = match nlp.active_sets(x) {
         Ok(h) => h,
         Err(object) => return (Err(HeldVerdict::NoActiveSet { object }), 0),
     };
@@ -130,13 +150,40 @@ pub(super) fn polish(
     // The rows per other object: the union's row switches members where several sweeps are
     // near a contact ([`GraspSettings::member_rows`]); the same feasible set.
     nlp.set_member_rows(true);
+    let (mut verdict, mut iterations) = held_rounds(nlp, settings, held.clone(), x, cost, margin);
+    // Test 2 failed because Ipopt left the region where the held metric is `J_G*`: once more
+    // with that region's conditions as rows ([`GraspSettings::held_validity`]).
+    if settings.held_validity && matches!(verdict, Err(HeldVerdict::QpFails { .. })) {
+        nlp.set_held_validity(true);
+        let (v, it) = held_rounds(nlp, settings, held, x, cost, margin);
+        nlp.set_held_validity(false);
+        verdict = v.map_err(|v| HeldVerdict::Guarded { then: Box::new(v) });
+        iterations += it;
+    }
+    nlp.hold_active_sets(None, &start);
+    if verdict.is_err() {
+        nlp.set_member_rows(settings.member_rows);
+    }
+    (verdict, iterations)
+}
+
+/// The held solves from `x` with `held` held, re-holding as the module docs say: the answer
+/// or the verdict, and the Ipopt iterations spent.
+fn held_rounds(
+    nlp: &mut GraspNlp<'_>,
+    settings: &GraspSettings,
+    mut held: Vec<Vec<Vec<bool>>>,
+    x: &[f64],
+    cost: f64,
+    margin: f64,
+) -> (Result<Polished, HeldVerdict>, usize) {
     let mut from = x.to_vec();
     let mut iterations = 0;
     let mut verdict = Err(HeldVerdict::ActiveSetChanged { rows: 0 });
     for round in 1..=HELD_ROUNDS {
         let answer = held_round(nlp, settings, &held, &from);
         iterations += answer.iterations;
-        let Some((p, result, held_cost, held_grad)) = answer.point else {
+        let Some((p, result, held_cost, held_grad, binding)) = answer.point else {
             verdict = Err(HeldVerdict::NotConverged {
                 round,
                 ipopt: answer.stop,
@@ -159,6 +206,18 @@ pub(super) fn polish(
             from = p;
             continue;
         }
+        // A binding validity row: the answer is where that cone row changes its activity;
+        // the next held solve holds it changed, from the answer.
+        if !binding.is_empty() {
+            verdict = Err(HeldVerdict::ValidityBinds {
+                rows: binding.len(),
+            });
+            for &(k, w, i) in &binding {
+                held[k][w][i] = !held[k][w][i];
+            }
+            from = p;
+            continue;
+        }
         let answer = Answer {
             round,
             x: p,
@@ -168,10 +227,6 @@ pub(super) fn polish(
         };
         verdict = checked(nlp, settings, answer, cost, margin);
         break;
-    }
-    nlp.hold_active_sets(None, &start);
-    if verdict.is_err() {
-        nlp.set_member_rows(settings.member_rows);
     }
     (verdict, iterations)
 }
@@ -185,10 +240,18 @@ fn changed_rows(a: &[Vec<Vec<bool>>], b: &[Vec<Vec<bool>>]) -> usize {
         .sum()
 }
 
-/// One held solve's answer (inside the variable bounds), Ipopt's result and the held cost and
-/// gradient there; `None` with why not.
+/// One held solve's answer (inside the variable bounds), Ipopt's result (its multipliers of
+/// the rows of Problem (3.4) only), the held cost and gradient there and the binding validity
+/// rows; `None` with why not.
 struct Round {
-    point: Option<(Vec<f64>, SolveResult, f64, Vec<f64>)>,
+    #[allow(clippy::type_complexity)]
+    point: Option<(
+        Vec<f64>,
+        SolveResult,
+        f64,
+        Vec<f64>,
+        Vec<(usize, usize, usize)>,
+    )>,
     stop: String,
     iterations: usize,
 }
@@ -212,7 +275,7 @@ fn held_round(
 ) -> Round {
     nlp.hold_active_sets(Some(held.to_vec()), from);
     let round = match held_solve(nlp, settings) {
-        Ok(result) => {
+        Ok(mut result) => {
             let mut p = result.x.clone();
             let n = p.len();
             let (mut lower, mut upper) = (vec![0.0; n], vec![0.0; n]);
@@ -225,9 +288,13 @@ fn held_round(
             let value = nlp
                 .objective(&p)
                 .and_then(|c| nlp.gradient(&p, &mut grad).map(|()| c));
-            match value {
-                Ok(c) => Round {
-                    point: Some((p, result, c, grad)),
+            let binding = nlp.binding_validity_rows(&p, &result.lambda, settings.tolerance);
+            // Ipopt's multipliers of the validity rows are not multipliers of (3.4).
+            let base = result.lambda.len() - nlp.validity_rows();
+            result.lambda.truncate(base);
+            match value.and_then(|c| binding.map(|b| (c, b))) {
+                Ok((c, binding)) => Round {
+                    point: Some((p, result, c, grad, binding)),
                     stop: String::new(),
                     iterations,
                 },
@@ -357,6 +424,9 @@ mod tests {
                 ipopt: "Maximum_Iterations_Exceeded".into(),
             },
             HeldVerdict::Dearer,
+            HeldVerdict::Guarded {
+                then: Box::new(HeldVerdict::ValidityBinds { rows: 2 }),
+            },
         ] {
             let report = HeldReport {
                 verdict: v,
