@@ -503,7 +503,7 @@ pub fn export_command(args: &ExportArgs) -> Outcome {
                     p,
                     kept,
                     index + 1,
-                    &super::grasp::settings(false).nlp,
+                    &super::grasp::settings(false, false).nlp,
                 ));
                 let p = &resolve_recorded(p, &kept.grasps)?;
                 let reports = check_jaws(p, &design, None, 8).map_err(|e| e.to_string())?;
