@@ -18,9 +18,10 @@
 //! As in MA27, in Ipopt's own arrays: `A(NZ+1 : NZ+n(n+1)/2)` holds the packed factors and `IW`
 //! a header, the pivot order and the pivot kinds. Nothing a later call reads is kept across
 //! calls, so nothing leaks when Ipopt frees or grows its arrays, and a new `ma27bd_` call simply
-//! overwrites them. The sparse path keeps only its scratch arrays between calls, per thread
-//! (`sparse_path`'s workspace), so that a factorization per iteration does not allocate them
-//! again.
+//! overwrites them. The sparse path keeps, per thread, its scratch arrays and the last pattern
+//! it converted (`sparse_path`'s workspace): a factorization per iteration neither allocates
+//! them again nor redoes the conversion of an unchanged pattern, which is compared in full at
+//! each call, so the results are those of a fresh thread.
 //!
 //! # What differs from MA27
 //! - The factorization is one dense front in a fill-reducing order (AMD) whose updates skip zero
