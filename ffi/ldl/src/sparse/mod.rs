@@ -141,10 +141,26 @@ impl Columns {
     /// [`Columns::new`] into these arrays, which keep their space (a factorization per
     /// matrix of one structure then allocates nothing here).
     pub fn fill(&mut self, n: usize, entries: impl Iterator<Item = (usize, usize, f64)> + Clone) {
+        self.lay_out(n, entries.clone().map(|(i, j, _)| (i, j)));
+        let Columns { start, row, value } = self;
+        for (i, j, v) in entries {
+            let c = i.min(j);
+            let at = start[c + 1];
+            start[c + 1] += 1;
+            row[at] = i.max(j);
+            value[at] = v;
+        }
+        start.truncate(n + 1);
+    }
+
+    /// The columns' layout for the entries `(i, j)` (either triangle): `start[c + 1]` the first
+    /// place of column `c` (advanced by the caller as it places each entry, so that it ends as
+    /// `start[c + 2]` did), rows and values zeroed to the entries' count.
+    fn lay_out(&mut self, n: usize, entries: impl Iterator<Item = (usize, usize)>) {
         let Columns { start, row, value } = self;
         start.clear();
         start.resize(n + 2, 0);
-        for (i, j, _) in entries.clone() {
+        for (i, j) in entries {
             start[i.min(j) + 2] += 1;
         }
         for j in 0..n {
@@ -155,14 +171,6 @@ impl Columns {
         row.resize(len, 0);
         value.clear();
         value.resize(len, 0.0);
-        for (i, j, v) in entries {
-            let c = i.min(j);
-            let at = start[c + 1];
-            start[c + 1] += 1;
-            row[at] = i.max(j);
-            value[at] = v;
-        }
-        start.truncate(n + 1);
     }
 
     /// The pattern of [`Columns::fill`] for the entries `(i, j)` (positions, either triangle):
@@ -176,20 +184,8 @@ impl Columns {
         entries: impl Iterator<Item = (usize, usize)> + Clone,
         slot: &mut Vec<usize>,
     ) {
-        let Columns { start, row, value } = self;
-        start.clear();
-        start.resize(n + 2, 0);
-        for (i, j) in entries.clone() {
-            start[i.min(j) + 2] += 1;
-        }
-        for j in 0..n {
-            start[j + 2] += start[j + 1];
-        }
-        let len = start[n + 1];
-        row.clear();
-        row.resize(len, 0);
-        value.clear();
-        value.resize(len, 0.0);
+        self.lay_out(n, entries.clone());
+        let Columns { start, row, .. } = self;
         slot.clear();
         for (i, j) in entries {
             let c = i.min(j);
