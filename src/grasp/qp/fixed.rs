@@ -56,13 +56,23 @@ pub(super) struct HeldSystem {
 
 impl GraspQp {
     /// Writes `(theta, t)` into `A` and assembles the held system with the cone rows marked
-    /// in `active` held (checked by the caller: lengths and finite parameters).
+    /// in `active` held, after checking `t`'s and `active`'s lengths and that `(theta, t)` is finite.
     pub(super) fn held_system(
         &mut self,
         theta: f64,
         t: &[f64],
         active: &[bool],
     ) -> Result<HeldSystem, QpError> {
+        let n = self.contacts.len();
+        if t.len() != n || active.len() != self.layout.m_in {
+            return Err(QpError::WrongContactCount {
+                expected: n,
+                got: t.len(),
+            });
+        }
+        if !theta.is_finite() || t.iter().any(|v| !v.is_finite()) {
+            return Err(QpError::NonFiniteParameter);
+        }
         let length = self.set_parameters(theta, t)?;
         let (nv, rows, m_eq) = (
             self.layout.n_variables(),
@@ -129,16 +139,6 @@ impl GraspQp {
         t: &[f64],
         active: &[bool],
     ) -> Result<FixedSolve, QpError> {
-        let n = self.contacts.len();
-        if t.len() != n || active.len() != self.layout.m_in {
-            return Err(QpError::WrongContactCount {
-                expected: n,
-                got: t.len(),
-            });
-        }
-        if !theta.is_finite() || t.iter().any(|v| !v.is_finite()) {
-            return Err(QpError::NonFiniteParameter);
-        }
         let system = self.held_system(theta, t, active)?;
         let HeldSystem {
             a,

@@ -74,9 +74,7 @@ impl GraspQp {
                 got: t.len(),
             });
         }
-        if !theta.is_finite() || t.iter().any(|v| !v.is_finite()) {
-            return Err(QpError::NonFiniteParameter);
-        }
+        // `held_system` checks that the parameters are finite.
         let system = self.held_system(theta, t, active)?;
         // The stored solution no longer describes the values of `A`.
         self.solved = false;
